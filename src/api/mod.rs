@@ -1,0 +1,260 @@
+//! Wire types of API.md and their conversion into the validated model.
+//!
+//! Every field is optional; values resolve as defaults → `preset` →
+//! explicit fields, with `apex_time` defaulting last to
+//! `(step_period + double_support)/2`. Decoding errors name the offending
+//! field by its request path. No planning happens here.
+
+use crate::error::{Error, Result};
+use crate::model::{Foot, Gait, HipKnots, Link, Model, Preset, Robot, Sampling};
+use serde::{de::DeserializeOwned, Deserialize, Serialize};
+
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinkInput {
+    pub length: Option<f64>,
+    pub mass: Option<f64>,
+    pub inertia: Option<f64>,
+    pub com_ratio: Option<f64>,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct FootInput {
+    pub mass: Option<f64>,
+    pub inertia: Option<f64>,
+    pub ankle_height: Option<f64>,
+    pub heel_length: Option<f64>,
+    pub toe_length: Option<f64>,
+    pub com_along: Option<f64>,
+    pub com_below: Option<f64>,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotInput {
+    pub trunk: Option<LinkInput>,
+    pub thigh: Option<LinkInput>,
+    pub shin: Option<LinkInput>,
+    pub foot: Option<FootInput>,
+    pub gravity: Option<f64>,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct GaitInput {
+    pub step_length: Option<f64>,
+    pub step_period: Option<f64>,
+    pub double_support: Option<f64>,
+    pub apex_time: Option<f64>,
+    pub apex_x: Option<f64>,
+    pub apex_lift: Option<f64>,
+    pub toe_off_angle: Option<f64>,
+    pub heel_strike_angle: Option<f64>,
+    pub hip_height: Option<f64>,
+    pub trunk_angle: Option<f64>,
+    pub heel_off_delay: Option<f64>,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SamplingInput {
+    pub dt: Option<f64>,
+    pub contact_tolerance: Option<f64>,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct HipInput {
+    pub x_sd: Option<f64>,
+    pub x_ed: Option<f64>,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputInput {
+    pub series: Option<bool>,
+}
+
+/// The inputs every call shares (API.md *Inputs*).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Inputs<'a> {
+    pub preset: Option<&'a str>,
+    pub robot: Option<&'a RobotInput>,
+    pub gait: Option<&'a GaitInput>,
+    pub sampling: Option<&'a SamplingInput>,
+}
+
+/// `POST /v1/evaluate`.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct EvaluateRequest {
+    pub preset: Option<String>,
+    pub robot: Option<RobotInput>,
+    pub gait: Option<GaitInput>,
+    pub sampling: Option<SamplingInput>,
+    pub hip: Option<HipInput>,
+    pub output: Option<OutputInput>,
+}
+
+impl EvaluateRequest {
+    pub fn inputs(&self) -> Inputs<'_> {
+        Inputs {
+            preset: self.preset.as_deref(),
+            robot: self.robot.as_ref(),
+            gait: self.gait.as_ref(),
+            sampling: self.sampling.as_ref(),
+        }
+    }
+
+    pub fn series(&self) -> bool {
+        self.output.as_ref().and_then(|o| o.series).unwrap_or(false)
+    }
+
+    /// The validated model and hip knots of this request.
+    pub fn resolve(&self) -> Result<(Model, HipKnots)> {
+        let model = self.inputs().resolve()?;
+        let hip = self
+            .hip
+            .as_ref()
+            .ok_or_else(|| Error::field("hip", "is required: {\"x_sd\": .., \"x_ed\": ..}"))?;
+        let need = |v: Option<f64>, name: &str| {
+            v.ok_or_else(|| Error::field(name, "is required"))
+        };
+        let knots = HipKnots {
+            x_sd: need(hip.x_sd, "hip.x_sd")?,
+            x_ed: need(hip.x_ed, "hip.x_ed")?,
+        };
+        crate::evaluate::validate_hip(knots)?;
+        Ok((model, knots))
+    }
+}
+
+fn set(slot: &mut f64, v: Option<f64>) {
+    if let Some(v) = v {
+        *slot = v;
+    }
+}
+
+fn apply_link(l: &mut Link, i: Option<&LinkInput>) {
+    if let Some(i) = i {
+        set(&mut l.length, i.length);
+        set(&mut l.mass, i.mass);
+        set(&mut l.inertia, i.inertia);
+        set(&mut l.com_ratio, i.com_ratio);
+    }
+}
+
+fn apply_foot(f: &mut Foot, i: Option<&FootInput>) {
+    if let Some(i) = i {
+        set(&mut f.mass, i.mass);
+        set(&mut f.inertia, i.inertia);
+        set(&mut f.ankle_height, i.ankle_height);
+        set(&mut f.heel_length, i.heel_length);
+        set(&mut f.toe_length, i.toe_length);
+        set(&mut f.com_along, i.com_along);
+        set(&mut f.com_below, i.com_below);
+    }
+}
+
+impl Inputs<'_> {
+    /// Defaults, then the preset, then explicit fields; then validation.
+    pub fn resolve(&self) -> Result<Model> {
+        let mut gait = match self.preset {
+            None => Gait::default(),
+            Some(name) => Preset::parse(name)
+                .ok_or_else(|| {
+                    Error::field(
+                        "preset",
+                        format!("unknown preset {name:?}; use \"paper-fig7\" or \"paper-fig8\""),
+                    )
+                })?
+                .gait(),
+        };
+        let mut robot = Robot::default();
+        if let Some(r) = self.robot {
+            apply_link(&mut robot.trunk, r.trunk.as_ref());
+            apply_link(&mut robot.thigh, r.thigh.as_ref());
+            apply_link(&mut robot.shin, r.shin.as_ref());
+            apply_foot(&mut robot.foot, r.foot.as_ref());
+            set(&mut robot.gravity, r.gravity);
+        }
+        let mut apex_time = None;
+        if let Some(g) = self.gait {
+            set(&mut gait.step_length, g.step_length);
+            set(&mut gait.step_period, g.step_period);
+            set(&mut gait.double_support, g.double_support);
+            set(&mut gait.apex_x, g.apex_x);
+            set(&mut gait.apex_lift, g.apex_lift);
+            set(&mut gait.toe_off_angle, g.toe_off_angle);
+            set(&mut gait.heel_strike_angle, g.heel_strike_angle);
+            set(&mut gait.hip_height, g.hip_height);
+            set(&mut gait.trunk_angle, g.trunk_angle);
+            set(&mut gait.heel_off_delay, g.heel_off_delay);
+            apex_time = g.apex_time;
+        }
+        gait.apex_time =
+            apex_time.unwrap_or(0.5 * (gait.step_period + gait.double_support));
+        let mut sampling = Sampling::default();
+        if let Some(s) = self.sampling {
+            set(&mut sampling.dt, s.dt);
+            set(&mut sampling.contact_tolerance, s.contact_tolerance);
+        }
+        Model::new(robot, gait, sampling)
+    }
+}
+
+/// Decodes a JSON request body: syntax errors (and numbers no double can
+/// hold) are `invalid_json`; a wrong type, missing or unknown field is
+/// `invalid_field` with its path.
+pub fn decode_json<T: DeserializeOwned>(body: &[u8]) -> Result<T> {
+    let de = &mut serde_json::Deserializer::from_slice(body);
+    match serde_path_to_error::deserialize::<_, T>(de) {
+        Ok(v) => Ok(v),
+        Err(e) => {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            match inner.classify() {
+                serde_json::error::Category::Data => Err(Error::field(
+                    if path == "." { String::new() } else { path },
+                    inner.to_string(),
+                )),
+                _ => Err(Error::InvalidJson {
+                    message: inner.to_string(),
+                }),
+            }
+        }
+    }
+}
+
+/// API.md's error body: `{"error": {"code", "message", "field"}}`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ErrorBody {
+    pub error: ErrorDetail,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ErrorDetail {
+    pub code: String,
+    pub message: String,
+    pub field: Option<String>,
+}
+
+impl From<&Error> for ErrorBody {
+    fn from(e: &Error) -> Self {
+        ErrorBody {
+            error: ErrorDetail {
+                code: e.code().to_string(),
+                message: e.to_string(),
+                field: e.field_name().filter(|f| !f.is_empty()).map(str::to_string),
+            },
+        }
+    }
+}
+
+/// Runs an `evaluate` request end to end (decode → resolve → evaluate).
+pub fn evaluate_json(body: &[u8]) -> Result<crate::report::Report> {
+    let req: EvaluateRequest = decode_json(body)?;
+    let (model, hip) = req.resolve()?;
+    crate::evaluate::evaluate(&model, hip, req.series())
+}

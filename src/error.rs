@@ -1,0 +1,110 @@
+//! The one error type of gaitplan. Every failure names what is at fault:
+//! `field` is the request path of the offending value (`gait.double_support`,
+//! `robot.thigh.mass`, `hip`, …) so clients can point at it.
+
+use std::fmt;
+
+/// Which leg failed a reachability check.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Leg {
+    Left,
+    Right,
+}
+
+impl fmt::Display for Leg {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Leg::Left => "left",
+            Leg::Right => "right",
+        })
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum Error {
+    /// The request body is not valid JSON (or holds a number no double can).
+    InvalidJson { message: String },
+    /// A field is missing, of the wrong type, unknown, or out of its range.
+    InvalidField { field: String, reason: String },
+    /// A leg cannot reach its ankle at some evaluation instant.
+    Unreachable {
+        leg: Leg,
+        time: f64,
+        distance: f64,
+        min: f64,
+        max: f64,
+    },
+    /// The vertical ground reaction is not positive: the robot would lift off.
+    Airborne { time: f64, vertical_force: f64 },
+    /// A search found no point that is reachable and on the ground.
+    NoFeasiblePoint { evaluated: usize, infeasible: usize },
+}
+
+impl Error {
+    pub fn field(field: impl Into<String>, reason: impl Into<String>) -> Error {
+        Error::InvalidField {
+            field: field.into(),
+            reason: reason.into(),
+        }
+    }
+
+    /// The API.md error code.
+    pub fn code(&self) -> &'static str {
+        match self {
+            Error::InvalidJson { .. } => "invalid_json",
+            Error::InvalidField { .. } => "invalid_field",
+            Error::Unreachable { .. } => "unreachable",
+            Error::Airborne { .. } => "airborne",
+            Error::NoFeasiblePoint { .. } => "no_feasible_point",
+        }
+    }
+
+    /// The request field at fault, if a single one is.
+    pub fn field_name(&self) -> Option<&str> {
+        match self {
+            Error::InvalidJson { .. } | Error::NoFeasiblePoint { .. } => None,
+            Error::InvalidField { field, .. } => Some(field),
+            Error::Unreachable { .. } | Error::Airborne { .. } => Some("hip"),
+        }
+    }
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::InvalidJson { message } => write!(f, "request is not valid JSON: {message}"),
+            Error::InvalidField { field, reason } => write!(f, "{field}: {reason}"),
+            Error::Unreachable {
+                leg,
+                time,
+                distance,
+                min,
+                max,
+            } => write!(
+                f,
+                "{leg} leg cannot reach its ankle at t = {time:.6} s: hip-ankle distance \
+                 {distance:.6} m is outside ({min:.6}, {max:.6}) m"
+            ),
+            Error::Airborne {
+                time,
+                vertical_force,
+            } => write!(
+                f,
+                "the feet would leave the ground at t = {time:.6} s: vertical ground \
+                 reaction {vertical_force:.3} N is not positive"
+            ),
+            Error::NoFeasiblePoint {
+                evaluated,
+                infeasible,
+            } => write!(
+                f,
+                "no feasible hip trajectory in the search box: all {infeasible} of \
+                 {evaluated} grid points are unreachable or airborne"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+pub type Result<T> = std::result::Result<T, Error>;

@@ -1,0 +1,176 @@
+//! Leg inverse kinematics with exact time derivatives, link centres of mass
+//! and joint angles (MODEL.md §6).
+//!
+//! Inputs are jets (value, velocity, acceleration) of the hip and ankle, so
+//! every output carries its exact first and second time derivative.
+
+use crate::error::{Error, Leg};
+use crate::jet::{Jet, Jet2};
+use crate::model::Robot;
+use std::f64::consts::{FRAC_PI_2, PI};
+
+/// One leg solved: link angles (CCW from +x) and centres of mass.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LegPose {
+    /// `φ_th`
+    pub thigh_angle: Jet,
+    /// `φ_sh`
+    pub shin_angle: Jet,
+    pub knee: Jet2,
+    pub thigh_com: Jet2,
+    pub shin_com: Jet2,
+}
+
+/// Hip, knee and ankle joint angles (0 upright, knee flexion ≥ 0).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct JointAngles {
+    pub hip: Jet,
+    pub knee: Jet,
+    pub ankle: Jet,
+}
+
+/// Places the knee forward of the hip–ankle line (MODEL.md §6).
+///
+/// Fails with [`Error::Unreachable`] unless `|l_th − l_sh| < ℓ < l_th + l_sh`
+/// strictly; `time` and `leg` only label the error.
+#[inline]
+pub fn leg_ik(
+    robot: &Robot,
+    hip: Jet2,
+    ankle: Jet2,
+    leg: Leg,
+    time: f64,
+) -> Result<LegPose, Error> {
+    let (lt, ls) = (robot.thigh.length, robot.shin.length);
+    let d = ankle - hip;
+    let l2 = d.x * d.x + d.z * d.z;
+    let dist = l2.v.sqrt();
+    let (min, max) = robot.reach();
+    if !(dist > min && dist < max) {
+        return Err(Error::Unreachable {
+            leg,
+            time,
+            distance: dist,
+            min,
+            max,
+        });
+    }
+    let l = l2.sqrt();
+    // Law of cosines for the angle between thigh and hip–ankle line.
+    let cos_a = (l2 + Jet::constant(lt * lt - ls * ls)) * (l * (2.0 * lt)).recip();
+    let thigh_angle = Jet::atan2(d.z, d.x) + cos_a.acos();
+    let (st, ct) = thigh_angle.sin_cos();
+    let knee = hip.along(lt, ct, st);
+    let dk = ankle - knee;
+    let shin_angle = Jet::atan2(dk.z, dk.x);
+    let (ss, cs) = shin_angle.sin_cos();
+    Ok(LegPose {
+        thigh_angle,
+        shin_angle,
+        knee,
+        thigh_com: hip.along(robot.thigh.com_ratio * lt, ct, st),
+        shin_com: knee.along(robot.shin.com_ratio * ls, cs, ss),
+    })
+}
+
+/// Wraps an angle to (−π, π].
+pub fn wrap_angle(a: f64) -> f64 {
+    let w = a - 2.0 * PI * ((a + PI) / (2.0 * PI)).floor();
+    if w <= -PI {
+        w + 2.0 * PI
+    } else {
+        w
+    }
+}
+
+/// Joint angles of MODEL.md §6: hip `φ_th − θ_h + π`, knee `φ_th − φ_sh`,
+/// ankle `θ_a − φ_sh − π/2`, values wrapped to (−π, π].
+pub fn joint_angles(leg: &LegPose, trunk_angle: f64, foot_angle: Jet) -> JointAngles {
+    let wrap = |j: Jet| Jet::new(wrap_angle(j.v), j.d, j.dd);
+    JointAngles {
+        hip: wrap(leg.thigh_angle + Jet::constant(PI - trunk_angle)),
+        knee: wrap(leg.thigh_angle - leg.shin_angle),
+        ankle: wrap(foot_angle - leg.shin_angle - Jet::constant(FRAC_PI_2)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn path(t: f64) -> (Jet2, Jet2) {
+        // A hip moving forward and an ankle sweeping under it, as jets of t.
+        let tj = Jet::new(t, 1.0, 0.0);
+        let hip = Jet2::new(tj * 0.5 + (tj * 3.0).sin() * 0.02, Jet::constant(0.75));
+        let ankle = Jet2::new(
+            (tj * 2.0).cos() * 0.2 + tj * 0.5,
+            (tj * 5.0).sin() * 0.05 + Jet::constant(0.15),
+        );
+        (hip, ankle)
+    }
+
+    #[test]
+    fn ik_places_the_ankle_and_bends_the_knee_forward() {
+        let r = Robot::default();
+        for i in 0..20 {
+            let (hip, ankle) = path(i as f64 * 0.05);
+            let p = leg_ik(&r, hip, ankle, Leg::Left, 0.0).unwrap();
+            let (s, c) = p.shin_angle.v.sin_cos();
+            let ax = p.knee.x.v + r.shin.length * c;
+            let az = p.knee.z.v + r.shin.length * s;
+            assert!((ax - ankle.x.v).abs() < 1e-12 && (az - ankle.z.v).abs() < 1e-12);
+            // Knee forward: the knee lies left of the hip→ankle direction
+            // seen from the robot's right, i.e. flexion is positive.
+            let ja = joint_angles(&p, FRAC_PI_2, Jet::constant(0.0));
+            assert!(ja.knee.v > 0.0);
+        }
+    }
+
+    #[test]
+    fn derivatives_match_central_differences() {
+        let r = Robot::default();
+        let h = 1e-5;
+        let pose = |t: f64| {
+            let (hip, ankle) = path(t);
+            leg_ik(&r, hip, ankle, Leg::Right, t).unwrap()
+        };
+        for &t in &[0.1, 0.37, 0.8] {
+            let p = pose(t);
+            let (a, b) = (pose(t - h), pose(t + h));
+            let pairs = [
+                (p.thigh_angle, a.thigh_angle.v, b.thigh_angle.v),
+                (p.shin_angle, a.shin_angle.v, b.shin_angle.v),
+                (p.knee.x, a.knee.x.v, b.knee.x.v),
+                (p.shin_com.z, a.shin_com.z.v, b.shin_com.z.v),
+            ];
+            for (j, lo, hi) in pairs {
+                let fd = (hi - lo) / (2.0 * h);
+                let fdd = (hi - 2.0 * j.v + lo) / (h * h);
+                assert!((j.d - fd).abs() <= 1e-6 * (1.0 + fd.abs()), "{} vs {fd}", j.d);
+                assert!((j.dd - fdd).abs() <= 1e-4 * (1.0 + fdd.abs()), "{} vs {fdd}", j.dd);
+            }
+            // Accelerations from differences of the analytic velocity.
+            let fdd = (b.thigh_angle.d - a.thigh_angle.d) / (2.0 * h);
+            assert!((p.thigh_angle.dd - fdd).abs() <= 1e-6 * (1.0 + fdd.abs()));
+        }
+    }
+
+    #[test]
+    fn unreachable_is_an_error_not_nan() {
+        let r = Robot::default();
+        let hip = Jet2::new(Jet::constant(0.0), Jet::constant(0.75));
+        let far = Jet2::new(Jet::constant(0.9), Jet::constant(0.1));
+        let e = leg_ik(&r, hip, far, Leg::Left, 0.3).unwrap_err();
+        assert_eq!(e.code(), "unreachable");
+        // Fully stretched is unreachable too (strict bound).
+        let straight = Jet2::new(Jet::constant(0.0), Jet::constant(-0.05));
+        assert!(leg_ik(&r, hip, straight, Leg::Left, 0.0).is_err());
+    }
+
+    #[test]
+    fn wrap_is_half_open() {
+        assert!((wrap_angle(PI) - PI).abs() < 1e-15);
+        assert!((wrap_angle(-PI) - PI).abs() < 1e-15);
+        assert!((wrap_angle(3.0 * PI / 2.0) + FRAC_PI_2).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,99 @@
+//! What an evaluation returns (API.md `evaluate` response). Times are
+//! step-local (relative to `kT_c`), x positions relative to the rear ankle
+//! `kD_s`, SI units throughout.
+
+use serde::Serialize;
+
+/// The kind of evaluation instant (MODEL.md §7).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InstantKind {
+    Sample,
+    ContactSwitch,
+    PhaseBoundaryLeft,
+    PhaseBoundaryRight,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Warning {
+    pub code: &'static str,
+    pub message: String,
+    /// s, step-local, when the warning is about one instant
+    pub time: Option<f64>,
+}
+
+/// The stability report of one steady period.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MarginReport {
+    /// Stability margin [m]: the smallest `d(t)` over all evaluation instants.
+    pub min: f64,
+    /// Where `min` is attained first [s].
+    pub min_time: f64,
+    pub min_kind: InstantKind,
+    /// Mean of `d` over the `N + 1` samples [m].
+    pub mean: f64,
+    /// Largest |height| of the pivot (toe in toe-off, heel in heel strike)
+    /// over the samples [m].
+    pub pivot_error: f64,
+    /// Smallest height of the swing foot's heel or toe at an interior local
+    /// minimum [m]; `None` when there is none.
+    pub swing_clearance: Option<f64>,
+    /// Contact-switch instants [s].
+    pub events: Vec<f64>,
+    pub warnings: Vec<Warning>,
+    /// `T_h` used [s].
+    pub heel_off_delay: f64,
+    /// Jumps of the swing foot's `(ẍ_a, z̈_a, θ̈_a)` at the stride's start
+    /// and end [m/s², m/s², rad/s²]: the clamped splines start and stop with
+    /// non-zero acceleration.
+    pub acceleration_jumps: AccelerationJumps,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AccelerationJumps {
+    pub start: [f64; 3],
+    pub end: [f64; 3],
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct FootSeries {
+    pub x: Vec<f64>,
+    pub z: Vec<f64>,
+    pub angle: Vec<f64>,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct JointSeries {
+    pub left_hip: Vec<f64>,
+    pub left_knee: Vec<f64>,
+    pub left_ankle: Vec<f64>,
+    pub right_hip: Vec<f64>,
+    pub right_knee: Vec<f64>,
+    pub right_ankle: Vec<f64>,
+}
+
+/// Time series over the `N + 1` samples (API.md `series`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Series {
+    pub t: Vec<f64>,
+    pub zmp_x: Vec<f64>,
+    pub region_min: Vec<f64>,
+    pub region_max: Vec<f64>,
+    pub margin: Vec<f64>,
+    pub hip_x: Vec<f64>,
+    pub left: FootSeries,
+    pub right: FootSeries,
+    /// Joint angles [rad] (MODEL.md §6).
+    pub joints: JointSeries,
+    /// Joint angular velocities [rad/s].
+    pub joint_velocities: JointSeries,
+    /// Joint angular accelerations [rad/s²].
+    pub joint_accelerations: JointSeries,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    pub margin: MarginReport,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub series: Option<Series>,
+}

@@ -1,0 +1,271 @@
+//! Cubic splines of the paper's appendix (eq. 18–21): clamped (given end
+//! slopes, zero for every foot trajectory) and periodic (the hip).
+//!
+//! A spline stores its knots `t_j`, values `f_j` and second derivatives
+//! `M_j`; on `[t_j, t_{j+1}]` it is eq. 18. The `M_j` come from the
+//! tridiagonal (clamped) or cyclic tridiagonal (periodic) system of eq. 19–21,
+//! written in the equivalent un-normalised form
+//! `h_{j-1} M_{j-1} + 2(h_{j-1}+h_j) M_j + h_j M_{j+1} = 6(c_j − c_{j-1})`,
+//! and solved directly. The printed eq. 21 lacks a factor `h` in its end rows
+//! (MODEL.md erratum 7); the end rows here are derived from `S'(t_1) = s_0`,
+//! `S'(t_n) = s_1`.
+
+use crate::jet::Jet;
+
+/// A cubic spline through `(t_j, f_j)`, C² on `[t_1, t_n]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Spline {
+    t: Vec<f64>,
+    f: Vec<f64>,
+    m: Vec<f64>,
+    /// `Some(P)` for a periodic spline: evaluation wraps `t` into one period.
+    period: Option<f64>,
+}
+
+impl Spline {
+    /// The clamped spline with `S'(t_1) = slope_start`, `S'(t_n) = slope_end`.
+    ///
+    /// `t` must be strictly increasing with at least two knots (callers
+    /// validate the gait that produces them).
+    pub fn clamped(t: &[f64], f: &[f64], slope_start: f64, slope_end: f64) -> Spline {
+        let n = t.len();
+        assert!(n >= 2 && f.len() == n, "a clamped spline needs ≥ 2 knots");
+        let h: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+        let c: Vec<f64> = (0..n - 1).map(|j| (f[j + 1] - f[j]) / h[j]).collect();
+        // Tridiagonal rows (sub, diag, sup | rhs).
+        let mut sub = vec![0.0; n];
+        let mut diag = vec![0.0; n];
+        let mut sup = vec![0.0; n];
+        let mut rhs = vec![0.0; n];
+        diag[0] = 2.0 * h[0];
+        sup[0] = h[0];
+        rhs[0] = 6.0 * (c[0] - slope_start);
+        for j in 1..n - 1 {
+            sub[j] = h[j - 1];
+            diag[j] = 2.0 * (h[j - 1] + h[j]);
+            sup[j] = h[j];
+            rhs[j] = 6.0 * (c[j] - c[j - 1]);
+        }
+        sub[n - 1] = h[n - 2];
+        diag[n - 1] = 2.0 * h[n - 2];
+        rhs[n - 1] = 6.0 * (slope_end - c[n - 2]);
+        let m = solve_tridiagonal(&sub, &diag, &sup, rhs);
+        Spline {
+            t: t.to_vec(),
+            f: f.to_vec(),
+            m,
+            period: None,
+        }
+    }
+
+    /// The periodic spline of period `period` through knots `t` (strictly
+    /// increasing, all inside `[t_1, t_1 + period)`, at least two): C²
+    /// everywhere, including across the period's end.
+    pub fn periodic(t: &[f64], f: &[f64], period: f64) -> Spline {
+        let n = t.len();
+        assert!(n >= 2 && f.len() == n, "a periodic spline needs ≥ 2 knots");
+        let h: Vec<f64> = (0..n)
+            .map(|j| if j + 1 < n { t[j + 1] - t[j] } else { t[0] + period - t[j] })
+            .collect();
+        let c: Vec<f64> = (0..n).map(|j| (f[(j + 1) % n] - f[j]) / h[j]).collect();
+        // Cyclic system; with two knots both neighbours are the same unknown,
+        // so the coefficients are accumulated into a small dense matrix.
+        let mut a = vec![vec![0.0; n]; n];
+        let mut rhs = vec![0.0; n];
+        for j in 0..n {
+            let prev = (j + n - 1) % n;
+            a[j][prev] += h[prev];
+            a[j][j] += 2.0 * (h[prev] + h[j]);
+            a[j][(j + 1) % n] += h[j];
+            rhs[j] = 6.0 * (c[j] - c[prev]);
+        }
+        let m = solve_dense(a, rhs);
+        let mut tt = t.to_vec();
+        let mut ff = f.to_vec();
+        let mut mm = m;
+        // Close the period with a copy of the first knot so that evaluation
+        // needs no wrap-around inside a segment.
+        tt.push(t[0] + period);
+        ff.push(f[0]);
+        mm.push(mm[0]);
+        Spline {
+            t: tt,
+            f: ff,
+            m: mm,
+            period: Some(period),
+        }
+    }
+
+    /// Knot times (for a periodic spline, one period plus the closing knot).
+    pub fn knots(&self) -> &[f64] {
+        &self.t
+    }
+
+    /// Index of the segment `[t_j, t_{j+1}]` containing `t` (end segments
+    /// extend beyond the knots).
+    #[inline]
+    pub fn segment(&self, t: f64) -> usize {
+        let last = self.t.len() - 2;
+        self.t[1..=last].partition_point(|&k| k <= t).min(last)
+    }
+
+    #[inline]
+    fn wrap(&self, t: f64) -> f64 {
+        match self.period {
+            Some(p) => {
+                let t0 = self.t[0];
+                t - ((t - t0) / p).floor() * p
+            }
+            None => t,
+        }
+    }
+
+    /// Value, slope and curvature at `t`.
+    #[inline]
+    pub fn eval(&self, t: f64) -> Jet {
+        let t = self.wrap(t);
+        self.eval_segment(self.segment(t), t)
+    }
+
+    /// Eq. 18 and its derivatives on segment `j`, at any `t` (used for
+    /// one-sided limits at a knot).
+    #[inline]
+    pub fn eval_segment(&self, j: usize, t: f64) -> Jet {
+        let (t0, t1) = (self.t[j], self.t[j + 1]);
+        let h = t1 - t0;
+        let (m0, m1) = (self.m[j], self.m[j + 1]);
+        let (f0, f1) = (self.f[j], self.f[j + 1]);
+        let a = t1 - t;
+        let b = t - t0;
+        let v = (m0 * a * a * a + m1 * b * b * b) / (6.0 * h)
+            + (f0 - m0 * h * h / 6.0) * a / h
+            + (f1 - m1 * h * h / 6.0) * b / h;
+        let d = (-m0 * a * a + m1 * b * b) / (2.0 * h) + (f1 - f0) / h - (m1 - m0) * h / 6.0;
+        let dd = (m0 * a + m1 * b) / h;
+        Jet::new(v, d, dd)
+    }
+}
+
+/// Thomas algorithm; the clamped systems are diagonally dominant, so no
+/// pivoting is needed.
+fn solve_tridiagonal(sub: &[f64], diag: &[f64], sup: &[f64], mut rhs: Vec<f64>) -> Vec<f64> {
+    let n = diag.len();
+    let mut c = vec![0.0; n];
+    let mut beta = diag[0];
+    c[0] = sup[0] / beta;
+    rhs[0] /= beta;
+    for i in 1..n {
+        beta = diag[i] - sub[i] * c[i - 1];
+        c[i] = sup[i] / beta;
+        rhs[i] = (rhs[i] - sub[i] * rhs[i - 1]) / beta;
+    }
+    for i in (0..n - 1).rev() {
+        rhs[i] -= c[i] * rhs[i + 1];
+    }
+    rhs
+}
+
+/// Gaussian elimination with partial pivoting, for the small cyclic systems
+/// (at most a few dozen knots per period).
+fn solve_dense(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
+    let n = b.len();
+    for col in 0..n {
+        let piv = (col..n)
+            .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
+            .unwrap_or(col);
+        a.swap(col, piv);
+        b.swap(col, piv);
+        for row in col + 1..n {
+            let k = a[row][col] / a[col][col];
+            if k != 0.0 {
+                for c in col..n {
+                    a[row][c] -= k * a[col][c];
+                }
+                b[row] -= k * b[col];
+            }
+        }
+    }
+    let mut x = vec![0.0; n];
+    for row in (0..n).rev() {
+        let s: f64 = (row + 1..n).map(|c| a[row][c] * x[c]).sum();
+        x[row] = (b[row] - s) / a[row][row];
+    }
+    x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const T: [f64; 5] = [0.0, 0.18, 0.54, 0.9, 1.08];
+    const F: [f64; 5] = [0.0, 0.07, 0.25, 0.93, 1.0];
+
+    #[test]
+    fn clamped_hits_knots_is_c2_and_flat_at_ends() {
+        let s = Spline::clamped(&T, &F, 0.0, 0.0);
+        for (j, (&t, &f)) in T.iter().zip(&F).enumerate() {
+            assert!((s.eval(t).v - f).abs() < 1e-12);
+            if j > 0 && j + 1 < T.len() {
+                let l = s.eval_segment(j - 1, t);
+                let r = s.eval_segment(j, t);
+                assert!((l.v - r.v).abs() < 1e-12);
+                assert!((l.d - r.d).abs() < 1e-9);
+                assert!((l.dd - r.dd).abs() < 1e-9);
+            }
+        }
+        assert!(s.eval(0.0).d.abs() < 1e-12);
+        assert!(s.eval(1.08).d.abs() < 1e-12);
+    }
+
+    #[test]
+    fn clamped_reproduces_a_cubic_with_flat_ends() {
+        // p(t) = 3t² − 2t³ has p'(0) = p'(1) = 0: the spline must be p itself.
+        let p = |t: f64| 3.0 * t * t - 2.0 * t * t * t;
+        let t = [0.0, 0.2, 0.45, 0.7, 1.0];
+        let f: Vec<f64> = t.iter().map(|&x| p(x)).collect();
+        let s = Spline::clamped(&t, &f, 0.0, 0.0);
+        for i in 0..=100 {
+            let x = i as f64 / 100.0;
+            let j = s.eval(x);
+            assert!((j.v - p(x)).abs() < 1e-12);
+            assert!((j.d - (6.0 * x - 6.0 * x * x)).abs() < 1e-11);
+            assert!((j.dd - (6.0 - 12.0 * x)).abs() < 1e-10);
+        }
+    }
+
+    #[test]
+    fn periodic_is_c2_across_the_period() {
+        let t = [0.0, 0.18, 0.4];
+        let f = [0.17, -0.02, 0.05];
+        let p = 0.9;
+        let s = Spline::periodic(&t, &f, p);
+        for (&ti, &fi) in t.iter().zip(&f) {
+            assert!((s.eval(ti).v - fi).abs() < 1e-12);
+            assert!((s.eval(ti + 3.0 * p).v - fi).abs() < 1e-12);
+        }
+        let last = s.knots().len() - 2;
+        let end = s.eval_segment(last, p);
+        let start = s.eval_segment(0, 0.0);
+        assert!((end.v - start.v).abs() < 1e-12);
+        assert!((end.d - start.d).abs() < 1e-9);
+        assert!((end.dd - start.dd).abs() < 1e-9);
+        for j in 1..=last {
+            let l = s.eval_segment(j - 1, s.knots()[j]);
+            let r = s.eval_segment(j, s.knots()[j]);
+            assert!((l.d - r.d).abs() < 1e-9 && (l.dd - r.dd).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn derivatives_match_finite_differences() {
+        let s = Spline::clamped(&T, &F, 0.0, 0.0);
+        let h = 1e-6;
+        for &x in &[0.05, 0.3, 0.6, 1.0] {
+            let j = s.eval(x);
+            let d = (s.eval(x + h).v - s.eval(x - h).v) / (2.0 * h);
+            let dd = (s.eval(x + h).d - s.eval(x - h).d) / (2.0 * h);
+            assert!((j.d - d).abs() < 1e-6 * (1.0 + d.abs()));
+            assert!((j.dd - dd).abs() < 1e-6 * (1.0 + dd.abs()));
+        }
+    }
+}
