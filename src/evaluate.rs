@@ -12,9 +12,7 @@ use crate::hip::HipTrajectory;
 use crate::jet::{Jet, Jet2};
 use crate::kinematics::{joint_angles, leg_ik, JointAngles, LegPose};
 use crate::model::{HipKnots, Model};
-use crate::report::{
-    AccelerationJumps, InstantKind, MarginReport, Report, Series, Warning,
-};
+use crate::report::{AccelerationJumps, InstantKind, MarginReport, Report, Series, Warning};
 use crate::zmp::{Region, ZmpSums};
 
 /// Bracketing grid for contact switches and swing minima [s] (MODEL.md §7).
@@ -88,7 +86,10 @@ impl Stage {
             let mut t = tc * i as f64 / n as f64;
             let side = if i == n { Side::Left } else { Side::Right };
             let mut kind = InstantKind::Sample;
-            if let Some(&b) = boundaries.iter().find(|&&b| (t - b).abs() <= KNOT_TOLERANCE) {
+            if let Some(&b) = boundaries
+                .iter()
+                .find(|&&b| (t - b).abs() <= KNOT_TOLERANCE)
+            {
                 t = b;
                 kind = match side {
                     Side::Left => InstantKind::PhaseBoundaryLeft,
@@ -294,10 +295,7 @@ impl Stage {
         if let Some(c) = self.swing_clearance.filter(|&c| c < 0.0) {
             warnings.push(Warning {
                 code: "swing_collision",
-                message: format!(
-                    "the swing foot goes {:.4} m below the ground",
-                    -c
-                ),
+                message: format!("the swing foot goes {:.4} m below the ground", -c),
                 time: None,
             });
         }
@@ -348,8 +346,20 @@ impl Stage {
             );
             s.add(r.trunk.mass, r.trunk.inertia, &trunk, 0.0, grav);
             for leg in [&left, &right] {
-                s.add(r.thigh.mass, r.thigh.inertia, &leg.thigh_com, leg.thigh_angle.dd, grav);
-                s.add(r.shin.mass, r.shin.inertia, &leg.shin_com, leg.shin_angle.dd, grav);
+                s.add(
+                    r.thigh.mass,
+                    r.thigh.inertia,
+                    &leg.thigh_com,
+                    leg.thigh_angle.dd,
+                    grav,
+                );
+                s.add(
+                    r.shin.mass,
+                    r.shin.inertia,
+                    &leg.shin_com,
+                    leg.shin_angle.dd,
+                    grav,
+                );
             }
             if !(s.den > 0.0) {
                 return Err(Error::Airborne {
@@ -425,7 +435,13 @@ fn push_sample(
 fn sign_changes(f: &impl Fn(f64) -> f64, a: f64, b: f64, rising_only: bool) -> Vec<f64> {
     let mut roots = Vec::new();
     let steps = ((b - a) / ROOT_GRID).ceil() as usize;
-    let at = |i: usize| if i >= steps { b } else { a + i as f64 * ROOT_GRID };
+    let at = |i: usize| {
+        if i >= steps {
+            b
+        } else {
+            a + i as f64 * ROOT_GRID
+        }
+    };
     let mut t0 = a;
     let mut f0 = f(t0);
     for i in 1..=steps {
@@ -462,7 +478,10 @@ pub fn evaluate(model: &Model, hip: HipKnots, with_series: bool) -> Result<Repor
 pub fn validate_hip(hip: HipKnots) -> Result<()> {
     for (name, v) in [("hip.x_sd", hip.x_sd), ("hip.x_ed", hip.x_ed)] {
         if !v.is_finite() {
-            return Err(Error::field(name, format!("must be a finite number, got {v}")));
+            return Err(Error::field(
+                name,
+                format!("must be a finite number, got {v}"),
+            ));
         }
     }
     Ok(())

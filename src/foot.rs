@@ -148,12 +148,7 @@ impl FootTrajectory {
         );
         let times = [th, td, to, tc, end];
         let x = Spline::clamped(&times, &[0.0, xb, g.apex_x, xf, stride], 0.0, 0.0);
-        let z = Spline::clamped(
-            &times,
-            &[l_an, zb, l_an + g.apex_lift, zf, l_an],
-            0.0,
-            0.0,
-        );
+        let z = Spline::clamped(&times, &[l_an, zb, l_an + g.apex_lift, zf, l_an], 0.0, 0.0);
         FootTrajectory {
             angle,
             x,

@@ -18,11 +18,7 @@ pub struct HipTrajectory {
 impl HipTrajectory {
     /// The paper's two-knot hip: `x_h(0) = x_sd`, `x_h(T_d) = x_ed`.
     pub fn two_knot(gait: &Gait, hip: HipKnots) -> HipTrajectory {
-        HipTrajectory::through(
-            gait,
-            &[0.0, gait.double_support],
-            &[hip.x_sd, hip.x_ed],
-        )
+        HipTrajectory::through(gait, &[0.0, gait.double_support], &[hip.x_sd, hip.x_ed])
     }
 
     /// The C² periodic hip through `x_h(t_j) = x_j` (step-local `t_j` in
@@ -52,7 +48,13 @@ mod tests {
     #[test]
     fn advances_one_step_per_period_and_hits_its_knots() {
         let g = Gait::default();
-        let h = HipTrajectory::two_knot(&g, HipKnots { x_sd: 0.17, x_ed: 0.3 });
+        let h = HipTrajectory::two_knot(
+            &g,
+            HipKnots {
+                x_sd: 0.17,
+                x_ed: 0.3,
+            },
+        );
         assert!((h.eval(0.0).v - 0.17).abs() < 1e-12);
         assert!((h.eval(g.double_support).v - 0.3).abs() < 1e-12);
         for i in 0..50 {

@@ -179,8 +179,18 @@ mod tests {
         let v = |s: f64| f(Jet::constant(s)).v;
         let d = (v(t0 + h) - v(t0 - h)) / (2.0 * h);
         let dd = (v(t0 + h) - 2.0 * v(t0) + v(t0 - h)) / (h * h);
-        assert!((j.d - d).abs() < 1e-6 * (1.0 + d.abs()), "d {} vs {}", j.d, d);
-        assert!((j.dd - dd).abs() < 1e-4 * (1.0 + dd.abs()), "dd {} vs {}", j.dd, dd);
+        assert!(
+            (j.d - d).abs() < 1e-6 * (1.0 + d.abs()),
+            "d {} vs {}",
+            j.d,
+            d
+        );
+        assert!(
+            (j.dd - dd).abs() < 1e-4 * (1.0 + dd.abs()),
+            "dd {} vs {}",
+            j.dd,
+            dd
+        );
     }
 
     #[test]

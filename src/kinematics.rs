@@ -146,8 +146,16 @@ mod tests {
             for (j, lo, hi) in pairs {
                 let fd = (hi - lo) / (2.0 * h);
                 let fdd = (hi - 2.0 * j.v + lo) / (h * h);
-                assert!((j.d - fd).abs() <= 1e-6 * (1.0 + fd.abs()), "{} vs {fd}", j.d);
-                assert!((j.dd - fdd).abs() <= 1e-4 * (1.0 + fdd.abs()), "{} vs {fdd}", j.dd);
+                assert!(
+                    (j.d - fd).abs() <= 1e-6 * (1.0 + fd.abs()),
+                    "{} vs {fd}",
+                    j.d
+                );
+                assert!(
+                    (j.dd - fdd).abs() <= 1e-4 * (1.0 + fdd.abs()),
+                    "{} vs {fdd}",
+                    j.dd
+                );
             }
             // Accelerations from differences of the analytic velocity.
             let fdd = (b.thigh_angle.d - a.thigh_angle.d) / (2.0 * h);

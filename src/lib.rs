@@ -25,6 +25,7 @@ pub mod jet;
 pub mod kinematics;
 pub mod model;
 pub mod report;
+pub mod search;
 pub mod spline;
 pub mod zmp;
 

@@ -2,11 +2,16 @@
 
 use clap::{Parser, Subcommand};
 use gaitplan::api::{self, ErrorBody};
+use serde::Serialize;
 use std::io::Read;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "gaitplan", version, about = "Walking-pattern planner for biped robots")]
+#[command(
+    name = "gaitplan",
+    version,
+    about = "Walking-pattern planner for biped robots"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -23,6 +28,16 @@ enum Command {
         #[arg(long)]
         series: bool,
     },
+    /// Search the hip knots on a grid (the paper's eq. 17): prints the API.md
+    /// plan response.
+    Plan {
+        /// Request JSON file, or `-` for standard input.
+        #[arg(long, short)]
+        input: String,
+        /// Include the time series of the best point.
+        #[arg(long)]
+        series: bool,
+    },
 }
 
 fn read_input(path: &str) -> std::io::Result<Vec<u8>> {
@@ -35,34 +50,58 @@ fn read_input(path: &str) -> std::io::Result<Vec<u8>> {
     }
 }
 
+/// Prints the response (exit 0) or the API.md error body (exit 2) on stdout.
+fn respond<T: Serialize>(result: gaitplan::Result<T>) -> ExitCode {
+    match result {
+        Ok(v) => {
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&v).expect("responses serialise")
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            let body = ErrorBody::from(&e);
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&body).expect("errors serialise")
+            );
+            ExitCode::from(2)
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    let (input, series) = match &cli.command {
+        Command::Evaluate { input, series } | Command::Plan { input, series } => (input, *series),
+    };
+    let body = match read_input(input) {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("gaitplan: cannot read {input}: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    let output = api::OutputInput { series: Some(true) };
     match cli.command {
-        Command::Evaluate { input, series } => {
-            let body = match read_input(&input) {
-                Ok(b) => b,
-                Err(e) => {
-                    eprintln!("gaitplan: cannot read {input}: {e}");
-                    return ExitCode::from(1);
-                }
-            };
-            let result = api::decode_json::<api::EvaluateRequest>(&body).and_then(|mut req| {
+        Command::Evaluate { .. } => respond(
+            api::decode_json::<api::EvaluateRequest>(&body).and_then(|mut req| {
                 if series {
-                    req.output.get_or_insert_with(Default::default).series = Some(true);
+                    req.output = Some(output);
                 }
                 let (model, hip) = req.resolve()?;
                 gaitplan::evaluate(&model, hip, req.series())
-            });
-            match result {
-                Ok(report) => {
-                    println!("{}", serde_json::to_string_pretty(&report).expect("reports serialise"));
-                    ExitCode::SUCCESS
+            }),
+        ),
+        Command::Plan { .. } => respond(api::decode_json::<api::PlanRequest>(&body).and_then(
+            |mut req| {
+                if series {
+                    req.output = Some(output);
                 }
-                Err(e) => {
-                    println!("{}", serde_json::to_string_pretty(&ErrorBody::from(&e)).expect("errors serialise"));
-                    ExitCode::from(2)
-                }
-            }
-        }
+                let (model, grid) = req.resolve()?;
+                gaitplan::search::plan(&model, &grid, req.map(), req.series())
+            },
+        )),
     }
 }

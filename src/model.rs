@@ -243,7 +243,10 @@ fn finite(field: &str, v: f64) -> Result<f64> {
     if v.is_finite() {
         Ok(v)
     } else {
-        Err(Error::field(field, format!("must be a finite number, got {v}")))
+        Err(Error::field(
+            field,
+            format!("must be a finite number, got {v}"),
+        ))
     }
 }
 
@@ -379,9 +382,7 @@ fn validate_sampling(s: &Sampling, period: f64) -> Result<usize> {
     if ratio > MAX_SAMPLES as f64 + 0.5 {
         return Err(Error::field(
             "sampling.dt",
-            format!(
-                "gives {ratio:.0} samples per step period; at most {MAX_SAMPLES} are allowed"
-            ),
+            format!("gives {ratio:.0} samples per step period; at most {MAX_SAMPLES} are allowed"),
         ));
     }
     let n = ratio.round();
@@ -439,17 +440,26 @@ mod tests {
         assert_eq!(bad_robot(|r| r.thigh.mass = 0.0), "robot.thigh.mass");
         assert_eq!(bad_robot(|r| r.shin.length = f64::NAN), "robot.shin.length");
         assert_eq!(bad_robot(|r| r.trunk.inertia = -1.0), "robot.trunk.inertia");
-        assert_eq!(bad_robot(|r| r.foot.com_along = 1.5), "robot.foot.com_along");
+        assert_eq!(
+            bad_robot(|r| r.foot.com_along = 1.5),
+            "robot.foot.com_along"
+        );
         assert_eq!(bad_robot(|r| r.gravity = 0.0), "robot.gravity");
         assert_eq!(bad_gait(|g| g.double_support = 0.9), "gait.double_support");
         assert_eq!(bad_gait(|g| g.apex_time = 0.1), "gait.apex_time");
         assert_eq!(bad_gait(|g| g.apex_time = 0.9), "gait.apex_time");
         assert_eq!(bad_gait(|g| g.toe_off_angle = 0.1), "gait.toe_off_angle");
-        assert_eq!(bad_gait(|g| g.heel_strike_angle = -0.1), "gait.heel_strike_angle");
+        assert_eq!(
+            bad_gait(|g| g.heel_strike_angle = -0.1),
+            "gait.heel_strike_angle"
+        );
         assert_eq!(bad_gait(|g| g.trunk_angle = 0.0), "gait.trunk_angle");
         assert_eq!(bad_gait(|g| g.heel_off_delay = 0.18), "gait.heel_off_delay");
         assert_eq!(bad_gait(|g| g.hip_height = 1.0), "gait.hip_height");
-        assert_eq!(bad_gait(|g| g.step_period = f64::INFINITY), "gait.step_period");
+        assert_eq!(
+            bad_gait(|g| g.step_period = f64::INFINITY),
+            "gait.step_period"
+        );
         let bad_dt = |dt: f64| {
             field_of(Model::new(
                 r,

@@ -65,7 +65,13 @@ impl Spline {
         let n = t.len();
         assert!(n >= 2 && f.len() == n, "a periodic spline needs ≥ 2 knots");
         let h: Vec<f64> = (0..n)
-            .map(|j| if j + 1 < n { t[j + 1] - t[j] } else { t[0] + period - t[j] })
+            .map(|j| {
+                if j + 1 < n {
+                    t[j + 1] - t[j]
+                } else {
+                    t[0] + period - t[j]
+                }
+            })
             .collect();
         let c: Vec<f64> = (0..n).map(|j| (f[(j + 1) % n] - f[j]) / h[j]).collect();
         // Cyclic system; with two knots both neighbours are the same unknown,

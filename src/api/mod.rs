@@ -7,6 +7,7 @@
 
 use crate::error::{Error, Result};
 use crate::model::{Foot, Gait, HipKnots, Link, Model, Preset, Robot, Sampling};
+use crate::search::Grid;
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
@@ -118,9 +119,7 @@ impl EvaluateRequest {
             .hip
             .as_ref()
             .ok_or_else(|| Error::field("hip", "is required: {\"x_sd\": .., \"x_ed\": ..}"))?;
-        let need = |v: Option<f64>, name: &str| {
-            v.ok_or_else(|| Error::field(name, "is required"))
-        };
+        let need = |v: Option<f64>, name: &str| v.ok_or_else(|| Error::field(name, "is required"));
         let knots = HipKnots {
             x_sd: need(hip.x_sd, "hip.x_sd")?,
             x_ed: need(hip.x_ed, "hip.x_ed")?,
@@ -128,6 +127,71 @@ impl EvaluateRequest {
         crate::evaluate::validate_hip(knots)?;
         Ok((model, knots))
     }
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SearchInput {
+    pub resolution: Option<f64>,
+    pub x_sd: Option<[f64; 2]>,
+    pub x_ed: Option<[f64; 2]>,
+    pub map: Option<bool>,
+}
+
+/// `POST /v1/plan`.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanRequest {
+    pub preset: Option<String>,
+    pub robot: Option<RobotInput>,
+    pub gait: Option<GaitInput>,
+    pub sampling: Option<SamplingInput>,
+    pub search: Option<SearchInput>,
+    pub output: Option<OutputInput>,
+}
+
+/// Default grid resolution of `plan` [m] (MODEL.md §8).
+pub const DEFAULT_RESOLUTION: f64 = 0.005;
+
+impl PlanRequest {
+    pub fn inputs(&self) -> Inputs<'_> {
+        Inputs {
+            preset: self.preset.as_deref(),
+            robot: self.robot.as_ref(),
+            gait: self.gait.as_ref(),
+            sampling: self.sampling.as_ref(),
+        }
+    }
+
+    pub fn series(&self) -> bool {
+        self.output.as_ref().and_then(|o| o.series).unwrap_or(false)
+    }
+
+    pub fn map(&self) -> bool {
+        self.search.as_ref().and_then(|s| s.map).unwrap_or(false)
+    }
+
+    /// The validated model and grid (ranges default to the paper's box).
+    pub fn resolve(&self) -> Result<(Model, Grid)> {
+        let model = self.inputs().resolve()?;
+        let s = self.search.clone().unwrap_or_default();
+        let mut grid = Grid::paper(&model, s.resolution.unwrap_or(DEFAULT_RESOLUTION));
+        if let Some(r) = s.x_sd {
+            grid.x_sd = r;
+        }
+        if let Some(r) = s.x_ed {
+            grid.x_ed = r;
+        }
+        grid.axes()?;
+        Ok((model, grid))
+    }
+}
+
+/// Runs a `plan` request end to end.
+pub fn plan_json(body: &[u8]) -> Result<crate::search::Plan> {
+    let req: PlanRequest = decode_json(body)?;
+    let (model, grid) = req.resolve()?;
+    crate::search::plan(&model, &grid, req.map(), req.series())
 }
 
 fn set(slot: &mut f64, v: Option<f64>) {
@@ -193,8 +257,7 @@ impl Inputs<'_> {
             set(&mut gait.heel_off_delay, g.heel_off_delay);
             apex_time = g.apex_time;
         }
-        gait.apex_time =
-            apex_time.unwrap_or(0.5 * (gait.step_period + gait.double_support));
+        gait.apex_time = apex_time.unwrap_or(0.5 * (gait.step_period + gait.double_support));
         let mut sampling = Sampling::default();
         if let Some(s) = self.sampling {
             set(&mut sampling.dt, s.dt);
