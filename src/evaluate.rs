@@ -27,6 +27,16 @@ enum Point {
     Toe,
 }
 
+impl Point {
+    /// Signed distance along the sole from below the ankle.
+    fn along(self, f: &crate::model::Foot) -> f64 {
+        match self {
+            Point::Heel => -f.heel_length,
+            Point::Toe => f.toe_length,
+        }
+    }
+}
+
 /// One evaluation instant with its hip-independent state.
 #[derive(Debug, Clone, Copy)]
 struct Instant {
@@ -204,22 +214,28 @@ impl Stage {
         let g = self.model.gait;
         let f = self.model.robot.foot;
         let eps = self.model.sampling.contact_tolerance;
+        let tc = g.step_period;
+        // (foot, point, roll in step-local time, stride-time offset)
         let rolls = [
-            (0usize, Point::Heel, g.heel_off_delay, g.double_support),
-            (1usize, Point::Toe, 0.0, g.double_support),
+            (
+                0usize,
+                Point::Heel,
+                FootPhase::ToeOff,
+                g.heel_off_delay,
+                0.0,
+            ),
+            (1usize, Point::Toe, FootPhase::HeelStrike, 0.0, tc),
         ];
+        let b = g.double_support;
         let mut found = Vec::new();
-        for (foot, point, a, b) in rolls {
+        for (foot, point, phase, a, offset) in rolls {
+            let along = point.along(&f);
             let height = |t: f64| {
-                let s = self.feet_at(t, Side::Right);
-                let s = s[foot];
-                let p = match point {
-                    Point::Heel => s.heel(&f),
-                    Point::Toe => s.toe(&f),
-                };
-                p.z.v - eps
+                let s = self.feet.spline_state(t + offset, phase);
+                s.sole_point(&f, along).z.v - eps
             };
-            for t in sign_changes(&height, a, b, false) {
+            let (lip, _) = self.feet.height_bounds(&f, along, a + offset, b + offset);
+            for t in sign_changes(&height, a, b, false, lip) {
                 found.push((t, foot, point));
             }
         }
@@ -256,19 +272,20 @@ impl Stage {
     fn measure_swing_clearance(&self) -> Option<f64> {
         let g = &self.model.gait;
         let f = &self.model.robot.foot;
+        let (a, b) = (g.double_support, g.step_period);
         let mut best: Option<f64> = None;
         for point in [Point::Heel, Point::Toe] {
-            let jet = |t: f64| {
-                let s = self.feet.spline_state(t, FootPhase::Swing);
-                match point {
-                    Point::Heel => s.heel(f).z,
-                    Point::Toe => s.toe(f).z,
-                }
+            let along = point.along(f);
+            let height = |t: f64| {
+                self.feet
+                    .spline_state(t, FootPhase::Swing)
+                    .sole_point(f, along)
+                    .z
             };
-            let slope = |t: f64| jet(t).d;
-            for t in sign_changes(&slope, g.double_support, g.step_period, true) {
-                let h = jet(t).v;
-                best = Some(best.map_or(h, |b: f64| b.min(h)));
+            let (_, lip) = self.feet.height_bounds(f, along, a, b);
+            for t in sign_changes(&|t| height(t).d, a, b, true, lip) {
+                let h = height(t).v;
+                best = Some(best.map_or(h, |m: f64| m.min(h)));
             }
         }
         best
@@ -350,18 +367,19 @@ impl Stage {
                     r.thigh.mass,
                     r.thigh.inertia,
                     &leg.thigh_com,
-                    leg.thigh_angle.dd,
+                    leg.thigh.acceleration(),
                     grav,
                 );
                 s.add(
                     r.shin.mass,
                     r.shin.inertia,
                     &leg.shin_com,
-                    leg.shin_angle.dd,
+                    leg.shin.acceleration(),
                     grav,
                 );
             }
-            if !(s.den > 0.0) {
+            // `den` is never NaN here: every input is finite and every pose reachable.
+            if s.den <= 0.0 {
                 return Err(Error::Airborne {
                     time: inst.t,
                     vertical_force: s.den,
@@ -428,11 +446,21 @@ fn push_sample(
     }
 }
 
-/// Roots of `f` on `[a, b]` where it strictly changes sign between points of
-/// the fixed [`ROOT_GRID`], refined by bisection to [`ROOT_TOLERANCE`]. With
-/// `rising_only`, only − to + changes count (local minima of a height when
-/// `f` is its slope).
-fn sign_changes(f: &impl Fn(f64) -> f64, a: f64, b: f64, rising_only: bool) -> Vec<f64> {
+/// Roots of `f` on `[a, b]` where it strictly changes sign between
+/// consecutive points of the fixed [`ROOT_GRID`] (MODEL.md §7), refined by
+/// bisection to [`ROOT_TOLERANCE`]. With `rising_only`, only − to + changes
+/// count (local minima of a height when `f` is its slope).
+///
+/// `lipschitz` bounds `|f'|` on `[a, b]`: from a grid point with value `f_i`
+/// no grid point closer than `|f_i|/lipschitz` can have the other sign, so
+/// those are skipped. The roots found are exactly the dense grid's.
+fn sign_changes(
+    f: &impl Fn(f64) -> f64,
+    a: f64,
+    b: f64,
+    rising_only: bool,
+    lipschitz: f64,
+) -> Vec<f64> {
     let mut roots = Vec::new();
     let steps = ((b - a) / ROOT_GRID).ceil() as usize;
     let at = |i: usize| {
@@ -442,18 +470,26 @@ fn sign_changes(f: &impl Fn(f64) -> f64, a: f64, b: f64, rising_only: bool) -> V
             a + i as f64 * ROOT_GRID
         }
     };
-    let mut t0 = a;
-    let mut f0 = f(t0);
-    for i in 1..=steps {
-        let t1 = at(i);
-        let f1 = f(t1);
+    // Guard the bound against rounding; a zero bound means f is constant.
+    let reach = lipschitz * (1.0 + 1e-9) * ROOT_GRID + f64::MIN_POSITIVE;
+    let mut i = 0;
+    let mut f0 = f(a);
+    while i < steps {
+        let skip = (f0.abs() / reach).floor();
+        let j = if skip >= 2.0 {
+            (i + skip as usize).min(steps)
+        } else {
+            i + 1
+        };
+        let f1 = f(at(j));
         let crosses = (f0 < 0.0 && f1 > 0.0) || (!rising_only && f0 > 0.0 && f1 < 0.0);
         if crosses {
-            let (mut lo, mut hi, flo) = (t0, t1, f0);
+            // Every grid point before j has f0's sign: bracket [t_{j-1}, t_j].
+            let (mut lo, mut hi) = (at(j - 1), at(j));
             while hi - lo > ROOT_TOLERANCE {
                 let mid = 0.5 * (lo + hi);
                 let fm = f(mid);
-                if (fm < 0.0) == (flo < 0.0) && fm != 0.0 {
+                if fm != 0.0 && (fm < 0.0) == (f0 < 0.0) {
                     lo = mid;
                 } else {
                     hi = mid;
@@ -461,7 +497,7 @@ fn sign_changes(f: &impl Fn(f64) -> f64, a: f64, b: f64, rising_only: bool) -> V
             }
             roots.push(0.5 * (lo + hi));
         }
-        t0 = t1;
+        i = j;
         f0 = f1;
     }
     roots
@@ -485,4 +521,21 @@ pub fn validate_hip(hip: HipKnots) -> Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn skipping_finds_exactly_the_dense_grids_roots() {
+        let f = |t: f64| (40.0 * t).sin() * (3.0 * t).cos() - 0.3;
+        // |f'| ≤ 40 + 3
+        for rising in [false, true] {
+            let dense = sign_changes(&f, 0.013, 1.7, rising, f64::INFINITY);
+            let fast = sign_changes(&f, 0.013, 1.7, rising, 43.0);
+            assert!(dense.len() > 5, "{dense:?}");
+            assert_eq!(dense, fast);
+        }
+    }
 }

@@ -68,7 +68,7 @@ impl FootState {
 
     /// Point of the sole at signed distance `along` from below the ankle.
     #[inline]
-    fn sole_point(&self, f: &Foot, along: f64) -> Jet2 {
+    pub fn sole_point(&self, f: &Foot, along: f64) -> Jet2 {
         let (s, c) = self.frame();
         // n = (−sin, cos), u = (cos, sin)
         Jet2::new(
@@ -211,6 +211,16 @@ impl FootTrajectory {
             FootPhase::RestAfter => rest(self.end_x),
             _ => self.spline_state(tau, phase),
         }
+    }
+
+    /// Lipschitz bounds over stride times `[a, b]` for a sole point at
+    /// signed distance `along` from below the ankle: `(max |ḣ|, max |ḧ|)`
+    /// of its height `h = z_a − l_an cos θ + along·sin θ`.
+    pub fn height_bounds(&self, f: &Foot, along: f64, a: f64, b: f64) -> (f64, f64) {
+        let (z1, z2) = self.z.derivative_bounds(a, b);
+        let (q1, q2) = self.angle.derivative_bounds(a, b);
+        let r = f.ankle_height.hypot(along);
+        (z1 + r * q1, z2 + r * (q2 + q1 * q1))
     }
 
     /// Jumps in `(ẍ_a, z̈_a, θ̈_a)` at the stride's start and end: the

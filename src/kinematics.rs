@@ -9,13 +9,46 @@ use crate::jet::{Jet, Jet2};
 use crate::model::Robot;
 use std::f64::consts::{FRAC_PI_2, PI};
 
-/// One leg solved: link angles (CCW from +x) and centres of mass.
+/// A unit direction `(cos φ, sin φ)` carried as jets, so that angular
+/// velocity and acceleration follow without trigonometry:
+/// `φ̇ = c ṡ − s ċ`, `φ̈ = c s̈ − s c̈`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Direction {
+    pub cos: Jet,
+    pub sin: Jet,
+}
+
+impl Direction {
+    /// The angle `φ` (CCW from +x) with its exact derivatives.
+    #[inline]
+    pub fn angle(&self) -> Jet {
+        Jet::new(
+            self.sin.v.atan2(self.cos.v),
+            self.rate(),
+            self.acceleration(),
+        )
+    }
+
+    /// `φ̇` [rad/s]
+    #[inline]
+    pub fn rate(&self) -> f64 {
+        self.cos.v * self.sin.d - self.sin.v * self.cos.d
+    }
+
+    /// `φ̈` [rad/s²]
+    #[inline]
+    pub fn acceleration(&self) -> f64 {
+        self.cos.v * self.sin.dd - self.sin.v * self.cos.dd
+    }
+}
+
+/// One leg solved: link directions (CCW from +x) and centres of mass.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LegPose {
-    /// `φ_th`
-    pub thigh_angle: Jet,
-    /// `φ_sh`
-    pub shin_angle: Jet,
+    /// direction of `φ_th`, hip → knee
+    pub thigh: Direction,
+    /// direction of `φ_sh`, knee → ankle
+    pub shin: Direction,
     pub knee: Jet2,
     pub thigh_com: Jet2,
     pub shin_com: Jet2,
@@ -31,6 +64,9 @@ pub struct JointAngles {
 
 /// Places the knee forward of the hip–ankle line (MODEL.md §6).
 ///
+/// `φ_th = atan2(A−H) + acos((l_th² + ℓ² − l_sh²)/(2 l_th ℓ))` is computed
+/// as a rotation of the unit vector `(A−H)/ℓ` by that angle, so only two
+/// square roots and one division are needed (this is the planner's hot path).
 /// Fails with [`Error::Unreachable`] unless `|l_th − l_sh| < ℓ < l_th + l_sh`
 /// strictly; `time` and `leg` only label the error.
 #[inline]
@@ -55,21 +91,27 @@ pub fn leg_ik(
             max,
         });
     }
-    let l = l2.sqrt();
-    // Law of cosines for the angle between thigh and hip–ankle line.
-    let cos_a = (l2 + Jet::constant(lt * lt - ls * ls)) * (l * (2.0 * lt)).recip();
-    let thigh_angle = Jet::atan2(d.z, d.x) + cos_a.acos();
-    let (st, ct) = thigh_angle.sin_cos();
-    let knee = hip.along(lt, ct, st);
+    let inv_l = l2.sqrt().recip();
+    let (ex, ez) = (d.x * inv_l, d.z * inv_l);
+    // Law of cosines for the angle α between thigh and hip–ankle line.
+    let cos_a = (l2 + Jet::constant(lt * lt - ls * ls)) * inv_l * (0.5 / lt);
+    let sin_a = (Jet::constant(1.0) - cos_a * cos_a).sqrt();
+    let thigh = Direction {
+        cos: ex * cos_a - ez * sin_a,
+        sin: ex * sin_a + ez * cos_a,
+    };
+    let knee = hip.along(lt, thigh.cos, thigh.sin);
     let dk = ankle - knee;
-    let shin_angle = Jet::atan2(dk.z, dk.x);
-    let (ss, cs) = shin_angle.sin_cos();
+    let shin = Direction {
+        cos: dk.x * (1.0 / ls),
+        sin: dk.z * (1.0 / ls),
+    };
     Ok(LegPose {
-        thigh_angle,
-        shin_angle,
+        thigh,
+        shin,
         knee,
-        thigh_com: hip.along(robot.thigh.com_ratio * lt, ct, st),
-        shin_com: knee.along(robot.shin.com_ratio * ls, cs, ss),
+        thigh_com: hip.along(robot.thigh.com_ratio * lt, thigh.cos, thigh.sin),
+        shin_com: knee.along(robot.shin.com_ratio * ls, shin.cos, shin.sin),
     })
 }
 
@@ -87,10 +129,11 @@ pub fn wrap_angle(a: f64) -> f64 {
 /// ankle `θ_a − φ_sh − π/2`, values wrapped to (−π, π].
 pub fn joint_angles(leg: &LegPose, trunk_angle: f64, foot_angle: Jet) -> JointAngles {
     let wrap = |j: Jet| Jet::new(wrap_angle(j.v), j.d, j.dd);
+    let (thigh, shin) = (leg.thigh.angle(), leg.shin.angle());
     JointAngles {
-        hip: wrap(leg.thigh_angle + Jet::constant(PI - trunk_angle)),
-        knee: wrap(leg.thigh_angle - leg.shin_angle),
-        ankle: wrap(foot_angle - leg.shin_angle - Jet::constant(FRAC_PI_2)),
+        hip: wrap(thigh + Jet::constant(PI - trunk_angle)),
+        knee: wrap(thigh - shin),
+        ankle: wrap(foot_angle - shin - Jet::constant(FRAC_PI_2)),
     }
 }
 
@@ -115,9 +158,17 @@ mod tests {
         for i in 0..20 {
             let (hip, ankle) = path(i as f64 * 0.05);
             let p = leg_ik(&r, hip, ankle, Leg::Left, 0.0).unwrap();
-            let (s, c) = p.shin_angle.v.sin_cos();
-            let ax = p.knee.x.v + r.shin.length * c;
-            let az = p.knee.z.v + r.shin.length * s;
+            let ax = p.knee.x.v + r.shin.length * p.shin.cos.v;
+            let az = p.knee.z.v + r.shin.length * p.shin.sin.v;
+            // The thigh and shin really have their lengths, and the angle
+            // matches MODEL.md's atan2 + acos form.
+            let (kx, kz) = (p.knee.x.v - hip.x.v, p.knee.z.v - hip.z.v);
+            assert!(((kx * kx + kz * kz).sqrt() - r.thigh.length).abs() < 1e-12);
+            let (dx, dz) = (ankle.x.v - hip.x.v, ankle.z.v - hip.z.v);
+            let l = (dx * dx + dz * dz).sqrt();
+            let (lt, ls) = (r.thigh.length, r.shin.length);
+            let phi = dz.atan2(dx) + ((lt * lt + l * l - ls * ls) / (2.0 * lt * l)).acos();
+            assert!((wrap_angle(p.thigh.angle().v - phi)).abs() < 1e-12);
             assert!((ax - ankle.x.v).abs() < 1e-12 && (az - ankle.z.v).abs() < 1e-12);
             // Knee forward: the knee lies left of the hip→ankle direction
             // seen from the robot's right, i.e. flexion is positive.
@@ -138,8 +189,8 @@ mod tests {
             let p = pose(t);
             let (a, b) = (pose(t - h), pose(t + h));
             let pairs = [
-                (p.thigh_angle, a.thigh_angle.v, b.thigh_angle.v),
-                (p.shin_angle, a.shin_angle.v, b.shin_angle.v),
+                (p.thigh.angle(), a.thigh.angle().v, b.thigh.angle().v),
+                (p.shin.angle(), a.shin.angle().v, b.shin.angle().v),
                 (p.knee.x, a.knee.x.v, b.knee.x.v),
                 (p.shin_com.z, a.shin_com.z.v, b.shin_com.z.v),
             ];
@@ -158,8 +209,8 @@ mod tests {
                 );
             }
             // Accelerations from differences of the analytic velocity.
-            let fdd = (b.thigh_angle.d - a.thigh_angle.d) / (2.0 * h);
-            assert!((p.thigh_angle.dd - fdd).abs() <= 1e-6 * (1.0 + fdd.abs()));
+            let fdd = (b.thigh.rate() - a.thigh.rate()) / (2.0 * h);
+            assert!((p.thigh.acceleration() - fdd).abs() <= 1e-6 * (1.0 + fdd.abs()));
         }
     }
 

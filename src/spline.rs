@@ -152,6 +152,37 @@ impl Spline {
     }
 }
 
+impl Spline {
+    /// Bounds `(max |S'|, max |S''|)` over `[a, b]`, exact per segment
+    /// (`S'` is quadratic, `S''` linear); used to skip root-free stretches of
+    /// a bracketing grid without changing what it finds.
+    pub fn derivative_bounds(&self, a: f64, b: f64) -> (f64, f64) {
+        let (mut d1, mut d2) = (0.0f64, 0.0f64);
+        for j in 0..self.t.len() - 1 {
+            let lo = self.t[j].max(a);
+            let hi = self.t[j + 1].min(b);
+            if lo > hi {
+                continue;
+            }
+            let (m0, m1) = (self.m[j], self.m[j + 1]);
+            let mut candidates = vec![lo, hi];
+            if m0 != m1 {
+                // S'' = 0 where the slope has its extremum on this segment.
+                let t = self.t[j] + m0 * (self.t[j + 1] - self.t[j]) / (m0 - m1);
+                if t > lo && t < hi {
+                    candidates.push(t);
+                }
+            }
+            for t in candidates {
+                let e = self.eval_segment(j, t);
+                d1 = d1.max(e.d.abs());
+                d2 = d2.max(e.dd.abs());
+            }
+        }
+        (d1, d2)
+    }
+}
+
 /// Thomas algorithm; the clamped systems are diagonally dominant, so no
 /// pivoting is needed.
 fn solve_tridiagonal(sub: &[f64], diag: &[f64], sup: &[f64], mut rhs: Vec<f64>) -> Vec<f64> {
@@ -184,8 +215,9 @@ fn solve_dense(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
         for row in col + 1..n {
             let k = a[row][col] / a[col][col];
             if k != 0.0 {
-                for c in col..n {
-                    a[row][c] -= k * a[col][c];
+                let (upper, lower) = a.split_at_mut(row);
+                for (x, p) in lower[0][col..].iter_mut().zip(&upper[col][col..]) {
+                    *x -= k * p;
                 }
                 b[row] -= k * b[col];
             }
@@ -260,6 +292,20 @@ mod tests {
             let r = s.eval_segment(j, s.knots()[j]);
             assert!((l.d - r.d).abs() < 1e-9 && (l.dd - r.dd).abs() < 1e-9);
         }
+    }
+
+    #[test]
+    fn derivative_bounds_hold_on_a_dense_grid() {
+        let s = Spline::clamped(&T, &F, 0.0, 0.0);
+        let (d1, d2) = s.derivative_bounds(0.1, 0.95);
+        let (mut m1, mut m2) = (0.0f64, 0.0f64);
+        for i in 0..=8500 {
+            let e = s.eval(0.1 + i as f64 * 1e-4);
+            m1 = m1.max(e.d.abs());
+            m2 = m2.max(e.dd.abs());
+        }
+        assert!(m1 <= d1 + 1e-12 && d1 - m1 < 1e-6, "{m1} {d1}");
+        assert!(m2 <= d2 + 1e-12 && d2 - m2 < 1e-2, "{m2} {d2}");
     }
 
     #[test]
