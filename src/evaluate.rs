@@ -9,8 +9,8 @@
 use crate::error::{Error, Leg, Result};
 use crate::foot::{FootPhase, FootState, FootTrajectory, Side, KNOT_TOLERANCE};
 use crate::hip::HipTrajectory;
-use crate::jet::{Jet, Jet2};
-use crate::kinematics::{joint_angles, leg_ik, JointAngles, LegPose};
+use crate::jet::{Dual3, Jet, Jet2, Scalar};
+use crate::kinematics::{joint_angles, leg_ik, LegPose};
 use crate::model::{HipKnots, Model};
 use crate::report::{AccelerationJumps, InstantKind, MarginReport, Report, Series, Warning};
 use crate::zmp::{Region, ZmpSums};
@@ -293,7 +293,7 @@ impl Stage {
 
     /// Minimum and mean margin of `hip`: no allocation, for searches.
     pub fn margin(&self, hip: &HipTrajectory) -> Result<MarginSummary> {
-        self.run(hip, |_, _, _, _, _, _| {})
+        self.run(hip, |_, _, _, _, _| {})
     }
 
     /// The full report of `hip`, with the series on request.
@@ -303,9 +303,10 @@ impl Stage {
             s.t.reserve(self.model.samples + 1);
             s
         });
-        let summary = self.run(hip, |inst, hip_x, zmp, legs, joints, d| {
+        let trunk = self.model.gait.trunk_angle;
+        let summary = self.run(hip, |inst, hip_x, zmp, legs, d| {
             if let Some(s) = series.as_mut() {
-                push_sample(s, inst, hip_x, zmp, legs, joints, d);
+                push_sample(s, inst, hip_x, zmp, legs, trunk, d);
             }
         })?;
         let mut warnings = Vec::new();
@@ -333,59 +334,63 @@ impl Stage {
         })
     }
 
+    /// The ZMP at one instant for the hip jet `x_h` (any scalar: plain, or
+    /// carrying gradients for the optimiser), with both legs solved.
+    #[inline]
+    fn zmp_at<S: Scalar>(&self, inst: &Instant, x_h: Jet<S>) -> Result<(S, [LegPose<S>; 2])> {
+        let r = &self.model.robot;
+        let g = &self.model.gait;
+        let grav = r.gravity;
+        let h = Jet2::new(x_h, Jet::constant(g.hip_height));
+        let left = leg_ik(r, h, inst.feet[0].ankle.lift(), Leg::Left, inst.t)?;
+        let right = leg_ik(r, h, inst.feet[1].ankle.lift(), Leg::Right, inst.t)?;
+        let mut s = inst.feet_zmp.lift::<S>();
+        let (st, ct) = g.trunk_angle.sin_cos();
+        let reach = r.trunk.com_ratio * r.trunk.length;
+        let trunk = Jet2::new(
+            x_h + Jet::constant(reach * ct),
+            Jet::constant(g.hip_height + reach * st),
+        );
+        s.add(r.trunk.mass, r.trunk.inertia, &trunk, S::cst(0.0), grav);
+        for leg in [&left, &right] {
+            let (th, sh) = (&r.thigh, &r.shin);
+            s.add(
+                th.mass,
+                th.inertia,
+                &leg.thigh_com,
+                leg.thigh.acceleration(),
+                grav,
+            );
+            s.add(
+                sh.mass,
+                sh.inertia,
+                &leg.shin_com,
+                leg.shin.acceleration(),
+                grav,
+            );
+        }
+        // `den` is never NaN here: every input is finite and every pose reachable.
+        if s.den.value() <= 0.0 {
+            return Err(Error::Airborne {
+                time: inst.t,
+                vertical_force: s.den.value(),
+            });
+        }
+        Ok((s.x(), [left, right]))
+    }
+
     /// The per-instant loop; `visit` sees each sample's state.
     fn run(
         &self,
         hip: &HipTrajectory,
-        mut visit: impl FnMut(&Instant, f64, f64, &[LegPose; 2], &[JointAngles; 2], f64),
+        mut visit: impl FnMut(&Instant, f64, f64, &[LegPose; 2], f64),
     ) -> Result<MarginSummary> {
-        let r = &self.model.robot;
-        let g = &self.model.gait;
-        let grav = r.gravity;
-        let (st, ct) = g.trunk_angle.sin_cos();
-        let trunk_offset = (
-            r.trunk.com_ratio * r.trunk.length * ct,
-            r.trunk.com_ratio * r.trunk.length * st,
-        );
-        let z_h = Jet::constant(g.hip_height);
         let mut best: Option<(f64, f64, InstantKind)> = None;
         let mut sum = 0.0;
         let mut count = 0usize;
         for inst in &self.instants {
             let x_h = hip.eval(inst.t);
-            let h = Jet2::new(x_h, z_h);
-            let left = leg_ik(r, h, inst.feet[0].ankle, Leg::Left, inst.t)?;
-            let right = leg_ik(r, h, inst.feet[1].ankle, Leg::Right, inst.t)?;
-            let mut s = inst.feet_zmp;
-            let trunk = Jet2::new(
-                x_h + Jet::constant(trunk_offset.0),
-                Jet::constant(g.hip_height + trunk_offset.1),
-            );
-            s.add(r.trunk.mass, r.trunk.inertia, &trunk, 0.0, grav);
-            for leg in [&left, &right] {
-                s.add(
-                    r.thigh.mass,
-                    r.thigh.inertia,
-                    &leg.thigh_com,
-                    leg.thigh.acceleration(),
-                    grav,
-                );
-                s.add(
-                    r.shin.mass,
-                    r.shin.inertia,
-                    &leg.shin_com,
-                    leg.shin.acceleration(),
-                    grav,
-                );
-            }
-            // `den` is never NaN here: every input is finite and every pose reachable.
-            if s.den <= 0.0 {
-                return Err(Error::Airborne {
-                    time: inst.t,
-                    vertical_force: s.den,
-                });
-            }
-            let zmp = s.x();
+            let (zmp, legs) = self.zmp_at(inst, x_h)?;
             let d = inst.region.margin(zmp);
             if best.is_none_or(|(b, _, _)| d < b) {
                 best = Some((d, inst.t, inst.kind));
@@ -393,12 +398,7 @@ impl Stage {
             if inst.sample.is_some() {
                 sum += d;
                 count += 1;
-                let legs = [left, right];
-                let joints = [
-                    joint_angles(&left, g.trunk_angle, inst.feet[0].angle),
-                    joint_angles(&right, g.trunk_angle, inst.feet[1].angle),
-                ];
-                visit(inst, x_h.v, zmp, &legs, &joints, d);
+                visit(inst, x_h.v, zmp, &legs, d);
             }
         }
         let (min, min_time, min_kind) = best.expect("a period has at least two samples");
@@ -409,6 +409,59 @@ impl Stage {
             mean: sum / count as f64,
         })
     }
+
+    /// Step-local times of every evaluation instant, in order.
+    pub fn instant_times(&self) -> impl Iterator<Item = f64> + '_ {
+        self.instants.iter().map(|i| i.t)
+    }
+
+    /// The margin model of MODEL.md §9 at `hip`: per evaluation instant, the
+    /// gaps to the region's bounds and the exact gradient of `x_zmp` and of
+    /// both hip–ankle distances with respect to the hip's `(x_h, ẋ_h, ẍ_h)`
+    /// there (forward-mode duals through the leg chain).
+    pub fn linearise(&self, hip: &HipTrajectory) -> Result<Vec<Linearisation>> {
+        let z_h = self.model.gait.hip_height;
+        self.instants
+            .iter()
+            .map(|inst| {
+                let x = hip.eval(inst.t);
+                let seeded = Jet::new(
+                    Dual3::seed(x.v, 0),
+                    Dual3::seed(x.d, 1),
+                    Dual3::seed(x.dd, 2),
+                );
+                let (zmp, _) = self.zmp_at(inst, seeded)?;
+                let leg = |k: usize| {
+                    let a = &inst.feet[k].ankle;
+                    let (dx, dz) = (x.v - a.x.v, z_h - a.z.v);
+                    let l = dx.hypot(dz);
+                    (l, dx / l)
+                };
+                Ok(Linearisation {
+                    t: inst.t,
+                    lower: zmp.v - inst.region.min,
+                    upper: inst.region.max - zmp.v,
+                    zmp_gradient: zmp.g,
+                    legs: [leg(0), leg(1)],
+                })
+            })
+            .collect()
+    }
+}
+
+/// One row of the optimiser's linear margin model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Linearisation {
+    /// step-local time [s]
+    pub t: f64,
+    /// `x_zmp − x_min` [m]
+    pub lower: f64,
+    /// `x_max − x_zmp` [m]
+    pub upper: f64,
+    /// `∂x_zmp/∂(x_h, ẋ_h, ẍ_h)` [1, s, s²]
+    pub zmp_gradient: [f64; 3],
+    /// Per leg: hip–ankle distance `ℓ` [m] and `∂ℓ/∂x_h`.
+    pub legs: [(f64, f64); 2],
 }
 
 fn push_sample(
@@ -416,8 +469,8 @@ fn push_sample(
     inst: &Instant,
     hip_x: f64,
     zmp: f64,
-    _legs: &[LegPose; 2],
-    joints: &[JointAngles; 2],
+    legs: &[LegPose; 2],
+    trunk_angle: f64,
     d: f64,
 ) {
     s.t.push(inst.t);
@@ -431,7 +484,7 @@ fn push_sample(
         out.z.push(fs.ankle.z.v);
         out.angle.push(fs.angle.v);
     }
-    let [l, r] = joints;
+    let [l, r] = [0, 1].map(|k| joint_angles(&legs[k], trunk_angle, inst.feet[k].angle));
     for (series, pick) in [
         (&mut s.joints, (|j: Jet| j.v) as fn(Jet) -> f64),
         (&mut s.joint_velocities, |j: Jet| j.d),

@@ -4,32 +4,175 @@
 //! Every kinematic quantity of MODEL.md §6 is a smooth function of the spline
 //! outputs (each already a jet), so carrying `(f, ḟ, f̈)` through the
 //! arithmetic gives exact velocities and accelerations without finite
-//! differences.
+//! differences. The jet's entries are any [`Scalar`]: plain `f64`, or a
+//! [`Dual3`] that also carries exact derivatives with respect to the hip's
+//! `(x_h, ẋ_h, ẍ_h)`, which the optimiser needs for its ZMP Jacobian.
 
-use std::ops::{Add, Mul, Neg, Sub};
+use std::fmt::Debug;
+use std::ops::{Add, Div, Mul, Neg, Sub};
+
+/// The arithmetic a jet's entries need (the leg chain uses only these).
+pub trait Scalar:
+    Copy
+    + Debug
+    + PartialEq
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + Mul<f64, Output = Self>
+{
+    fn cst(v: f64) -> Self;
+    /// The plain value.
+    fn value(self) -> f64;
+    fn sqrt(self) -> Self;
+}
+
+impl Scalar for f64 {
+    #[inline]
+    fn cst(v: f64) -> Self {
+        v
+    }
+    #[inline]
+    fn value(self) -> f64 {
+        self
+    }
+    #[inline]
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
+    }
+}
+
+/// A value with its gradient with respect to three parameters (forward mode).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Dual3 {
+    pub v: f64,
+    pub g: [f64; 3],
+}
+
+impl Dual3 {
+    /// The `k`-th parameter itself, with value `v`.
+    pub fn seed(v: f64, k: usize) -> Dual3 {
+        let mut g = [0.0; 3];
+        g[k] = 1.0;
+        Dual3 { v, g }
+    }
+
+    #[inline]
+    fn map(self, v: f64, slope: f64) -> Dual3 {
+        Dual3 {
+            v,
+            g: self.g.map(|x| x * slope),
+        }
+    }
+}
+
+impl Add for Dual3 {
+    type Output = Dual3;
+    #[inline]
+    fn add(self, o: Dual3) -> Dual3 {
+        Dual3 {
+            v: self.v + o.v,
+            g: [self.g[0] + o.g[0], self.g[1] + o.g[1], self.g[2] + o.g[2]],
+        }
+    }
+}
+
+impl Sub for Dual3 {
+    type Output = Dual3;
+    #[inline]
+    fn sub(self, o: Dual3) -> Dual3 {
+        Dual3 {
+            v: self.v - o.v,
+            g: [self.g[0] - o.g[0], self.g[1] - o.g[1], self.g[2] - o.g[2]],
+        }
+    }
+}
+
+impl Neg for Dual3 {
+    type Output = Dual3;
+    #[inline]
+    fn neg(self) -> Dual3 {
+        self.map(-self.v, -1.0)
+    }
+}
+
+// Product and quotient rules are what these impls are for.
+#[allow(clippy::suspicious_arithmetic_impl)]
+impl Mul for Dual3 {
+    type Output = Dual3;
+    #[inline]
+    fn mul(self, o: Dual3) -> Dual3 {
+        let g = |k: usize| self.g[k] * o.v + self.v * o.g[k];
+        Dual3 {
+            v: self.v * o.v,
+            g: [g(0), g(1), g(2)],
+        }
+    }
+}
+
+impl Mul<f64> for Dual3 {
+    type Output = Dual3;
+    #[inline]
+    fn mul(self, k: f64) -> Dual3 {
+        self.map(self.v * k, k)
+    }
+}
+
+#[allow(clippy::suspicious_arithmetic_impl)]
+impl Div for Dual3 {
+    type Output = Dual3;
+    #[inline]
+    fn div(self, o: Dual3) -> Dual3 {
+        let q = self.v / o.v;
+        let g = |k: usize| (self.g[k] - q * o.g[k]) / o.v;
+        Dual3 {
+            v: q,
+            g: [g(0), g(1), g(2)],
+        }
+    }
+}
+
+impl Scalar for Dual3 {
+    #[inline]
+    fn cst(v: f64) -> Self {
+        Dual3 { v, g: [0.0; 3] }
+    }
+    #[inline]
+    fn value(self) -> f64 {
+        self.v
+    }
+    #[inline]
+    fn sqrt(self) -> Self {
+        let r = self.v.sqrt();
+        self.map(r, 0.5 / r)
+    }
+}
 
 /// `f(t)` with `ḟ(t)` and `f̈(t)`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Jet {
-    pub v: f64,
-    pub d: f64,
-    pub dd: f64,
+pub struct Jet<S = f64> {
+    pub v: S,
+    pub d: S,
+    pub dd: S,
 }
 
-impl Jet {
-    pub const fn new(v: f64, d: f64, dd: f64) -> Self {
+impl<S: Scalar> Jet<S> {
+    pub const fn new(v: S, d: S, dd: S) -> Self {
         Jet { v, d, dd }
     }
 
     /// A quantity that does not change with time.
-    pub const fn constant(v: f64) -> Self {
-        Jet { v, d: 0.0, dd: 0.0 }
+    #[inline]
+    pub fn constant(v: f64) -> Self {
+        Jet::new(S::cst(v), S::cst(0.0), S::cst(0.0))
     }
 
     /// Applies a scalar function with value `f0`, slope `f1` and curvature
     /// `f2` at `self.v`: `(f∘x)' = f1·ẋ`, `(f∘x)'' = f2·ẋ² + f1·ẍ`.
     #[inline]
-    fn chain(self, f0: f64, f1: f64, f2: f64) -> Jet {
+    fn chain(self, f0: S, f1: S, f2: S) -> Jet<S> {
         Jet {
             v: f0,
             d: f1 * self.d,
@@ -38,8 +181,29 @@ impl Jet {
     }
 
     #[inline]
-    pub fn scale(self, k: f64) -> Jet {
+    pub fn scale(self, k: f64) -> Jet<S> {
         Jet::new(self.v * k, self.d * k, self.dd * k)
+    }
+
+    #[inline]
+    pub fn sqrt(self) -> Jet<S> {
+        let r = self.v.sqrt();
+        let half = S::cst(0.5) / r;
+        self.chain(r, half, -(half / self.v) * 0.5)
+    }
+
+    #[inline]
+    pub fn recip(self) -> Jet<S> {
+        let r = S::cst(1.0) / self.v;
+        self.chain(r, -(r * r), r * r * r * 2.0)
+    }
+}
+
+impl Jet<f64> {
+    /// Lifts a plain jet into one whose entries carry (zero) gradients.
+    #[inline]
+    pub fn lift<S: Scalar>(self) -> Jet<S> {
+        Jet::new(S::cst(self.v), S::cst(self.d), S::cst(self.dd))
     }
 
     #[inline]
@@ -61,24 +225,12 @@ impl Jet {
         (self.chain(s, c, -s), self.chain(c, -s, -c))
     }
 
-    #[inline]
-    pub fn sqrt(self) -> Jet {
-        let r = self.v.sqrt();
-        self.chain(r, 0.5 / r, -0.25 / (r * self.v))
-    }
-
-    /// `acos x`, defined for `|x| < 1` (callers check reachability first).
+    /// `acos x`, defined for `|x| < 1`.
     #[inline]
     pub fn acos(self) -> Jet {
         let w = 1.0 - self.v * self.v;
         let s = w.sqrt();
         self.chain(self.v.acos(), -1.0 / s, -self.v / (w * s))
-    }
-
-    #[inline]
-    pub fn recip(self) -> Jet {
-        let r = 1.0 / self.v;
-        self.chain(r, -r * r, 2.0 * r * r * r)
     }
 
     /// `atan2(y, x)` of two jets (the angle of the vector `(x, y)`).
@@ -96,73 +248,80 @@ impl Jet {
     }
 }
 
-impl Add for Jet {
-    type Output = Jet;
+impl<S: Scalar> Add for Jet<S> {
+    type Output = Jet<S>;
     #[inline]
-    fn add(self, o: Jet) -> Jet {
+    fn add(self, o: Jet<S>) -> Jet<S> {
         Jet::new(self.v + o.v, self.d + o.d, self.dd + o.dd)
     }
 }
 
-impl Sub for Jet {
-    type Output = Jet;
+impl<S: Scalar> Sub for Jet<S> {
+    type Output = Jet<S>;
     #[inline]
-    fn sub(self, o: Jet) -> Jet {
+    fn sub(self, o: Jet<S>) -> Jet<S> {
         Jet::new(self.v - o.v, self.d - o.d, self.dd - o.dd)
     }
 }
 
-impl Neg for Jet {
-    type Output = Jet;
+impl<S: Scalar> Neg for Jet<S> {
+    type Output = Jet<S>;
     #[inline]
-    fn neg(self) -> Jet {
+    fn neg(self) -> Jet<S> {
         Jet::new(-self.v, -self.d, -self.dd)
     }
 }
 
-impl Mul for Jet {
-    type Output = Jet;
+impl<S: Scalar> Mul for Jet<S> {
+    type Output = Jet<S>;
     #[inline]
-    fn mul(self, o: Jet) -> Jet {
+    fn mul(self, o: Jet<S>) -> Jet<S> {
         Jet::new(
             self.v * o.v,
             self.d * o.v + self.v * o.d,
-            self.dd * o.v + 2.0 * self.d * o.d + self.v * o.dd,
+            self.dd * o.v + self.d * o.d * 2.0 + self.v * o.dd,
         )
     }
 }
 
-impl Mul<f64> for Jet {
-    type Output = Jet;
+impl<S: Scalar> Mul<f64> for Jet<S> {
+    type Output = Jet<S>;
     #[inline]
-    fn mul(self, k: f64) -> Jet {
+    fn mul(self, k: f64) -> Jet<S> {
         self.scale(k)
     }
 }
 
 /// A planar point whose coordinates are jets.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Jet2 {
-    pub x: Jet,
-    pub z: Jet,
+pub struct Jet2<S = f64> {
+    pub x: Jet<S>,
+    pub z: Jet<S>,
 }
 
-impl Jet2 {
-    pub const fn new(x: Jet, z: Jet) -> Self {
+impl<S: Scalar> Jet2<S> {
+    pub const fn new(x: Jet<S>, z: Jet<S>) -> Self {
         Jet2 { x, z }
     }
 
     /// `self + r·(cos φ, sin φ)`.
     #[inline]
-    pub fn along(self, r: f64, cos: Jet, sin: Jet) -> Jet2 {
+    pub fn along(self, r: f64, cos: Jet<S>, sin: Jet<S>) -> Jet2<S> {
         Jet2::new(self.x + cos * r, self.z + sin * r)
     }
 }
 
-impl Sub for Jet2 {
-    type Output = Jet2;
+impl Jet2<f64> {
     #[inline]
-    fn sub(self, o: Jet2) -> Jet2 {
+    pub fn lift<S: Scalar>(self) -> Jet2<S> {
+        Jet2::new(self.x.lift(), self.z.lift())
+    }
+}
+
+impl<S: Scalar> Sub for Jet2<S> {
+    type Output = Jet2<S>;
+    #[inline]
+    fn sub(self, o: Jet2<S>) -> Jet2<S> {
         Jet2::new(self.x - o.x, self.z - o.z)
     }
 }
@@ -203,5 +362,22 @@ mod tests {
         check(|t| (curve(t) + Jet::constant(1.0)).recip(), 0.4);
         check(|t| Jet::atan2(curve(t), t.cos() - Jet::constant(2.0)), 0.9);
         check(|t| curve(t) * t.cos() - t, 1.1);
+    }
+
+    #[test]
+    fn dual_gradients_match_finite_differences() {
+        // f(a, b, c) = sqrt(a² + b)·c / (1 + a)
+        let f = |x: [Dual3; 3]| (x[0] * x[0] + x[1]).sqrt() * x[2] / (Dual3::cst(1.0) + x[0]);
+        let p = [0.7, 0.4, -1.3];
+        let y = f([0, 1, 2].map(|k| Dual3::seed(p[k], k)));
+        for k in 0..3 {
+            let h = 1e-6;
+            let mut lo = p.map(Dual3::cst);
+            let mut hi = lo;
+            lo[k].v -= h;
+            hi[k].v += h;
+            let fd = (f(hi).v - f(lo).v) / (2.0 * h);
+            assert!((y.g[k] - fd).abs() < 1e-8, "{k}: {} vs {fd}", y.g[k]);
+        }
     }
 }

@@ -5,7 +5,7 @@
 //! every output carries its exact first and second time derivative.
 
 use crate::error::{Error, Leg};
-use crate::jet::{Jet, Jet2};
+use crate::jet::{Jet, Jet2, Scalar};
 use crate::model::Robot;
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -13,12 +13,26 @@ use std::f64::consts::{FRAC_PI_2, PI};
 /// velocity and acceleration follow without trigonometry:
 /// `φ̇ = c ṡ − s ċ`, `φ̈ = c s̈ − s c̈`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Direction {
-    pub cos: Jet,
-    pub sin: Jet,
+pub struct Direction<S = f64> {
+    pub cos: Jet<S>,
+    pub sin: Jet<S>,
 }
 
-impl Direction {
+impl<S: Scalar> Direction<S> {
+    /// `φ̇` [rad/s]
+    #[inline]
+    pub fn rate(&self) -> S {
+        self.cos.v * self.sin.d - self.sin.v * self.cos.d
+    }
+
+    /// `φ̈` [rad/s²]
+    #[inline]
+    pub fn acceleration(&self) -> S {
+        self.cos.v * self.sin.dd - self.sin.v * self.cos.dd
+    }
+}
+
+impl Direction<f64> {
     /// The angle `φ` (CCW from +x) with its exact derivatives.
     #[inline]
     pub fn angle(&self) -> Jet {
@@ -28,30 +42,18 @@ impl Direction {
             self.acceleration(),
         )
     }
-
-    /// `φ̇` [rad/s]
-    #[inline]
-    pub fn rate(&self) -> f64 {
-        self.cos.v * self.sin.d - self.sin.v * self.cos.d
-    }
-
-    /// `φ̈` [rad/s²]
-    #[inline]
-    pub fn acceleration(&self) -> f64 {
-        self.cos.v * self.sin.dd - self.sin.v * self.cos.dd
-    }
 }
 
 /// One leg solved: link directions (CCW from +x) and centres of mass.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LegPose {
+pub struct LegPose<S = f64> {
     /// direction of `φ_th`, hip → knee
-    pub thigh: Direction,
+    pub thigh: Direction<S>,
     /// direction of `φ_sh`, knee → ankle
-    pub shin: Direction,
-    pub knee: Jet2,
-    pub thigh_com: Jet2,
-    pub shin_com: Jet2,
+    pub shin: Direction<S>,
+    pub knee: Jet2<S>,
+    pub thigh_com: Jet2<S>,
+    pub shin_com: Jet2<S>,
 }
 
 /// Hip, knee and ankle joint angles (0 upright, knee flexion ≥ 0).
@@ -70,17 +72,17 @@ pub struct JointAngles {
 /// Fails with [`Error::Unreachable`] unless `|l_th − l_sh| < ℓ < l_th + l_sh`
 /// strictly; `time` and `leg` only label the error.
 #[inline]
-pub fn leg_ik(
+pub fn leg_ik<S: Scalar>(
     robot: &Robot,
-    hip: Jet2,
-    ankle: Jet2,
+    hip: Jet2<S>,
+    ankle: Jet2<S>,
     leg: Leg,
     time: f64,
-) -> Result<LegPose, Error> {
+) -> Result<LegPose<S>, Error> {
     let (lt, ls) = (robot.thigh.length, robot.shin.length);
     let d = ankle - hip;
     let l2 = d.x * d.x + d.z * d.z;
-    let dist = l2.v.sqrt();
+    let dist = l2.v.value().sqrt();
     let (min, max) = robot.reach();
     if !(dist > min && dist < max) {
         return Err(Error::Unreachable {
@@ -217,7 +219,7 @@ mod tests {
     #[test]
     fn unreachable_is_an_error_not_nan() {
         let r = Robot::default();
-        let hip = Jet2::new(Jet::constant(0.0), Jet::constant(0.75));
+        let hip: Jet2 = Jet2::new(Jet::constant(0.0), Jet::constant(0.75));
         let far = Jet2::new(Jet::constant(0.9), Jet::constant(0.1));
         let e = leg_ik(&r, hip, far, Leg::Left, 0.3).unwrap_err();
         assert_eq!(e.code(), "unreachable");

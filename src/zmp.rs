@@ -1,37 +1,40 @@
 //! Zero moment point of the 7-link model and the stable region (MODEL.md §7,
 //! the paper's eq. 1 with its sign and misprint corrected).
 
-use crate::jet::Jet2;
+use crate::jet::{Jet2, Scalar};
 
 /// Running sums of eq. 1: numerator `Σ m(z̈+g)x − Σ m ẍ z + Σ I φ̈` and
 /// denominator `Σ m(z̈+g)` (the vertical ground reaction).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct ZmpSums {
-    pub num: f64,
-    pub den: f64,
+pub struct ZmpSums<S = f64> {
+    pub num: S,
+    pub den: S,
 }
 
-impl ZmpSums {
+impl ZmpSums<f64> {
+    /// Lifts plain sums into sums whose entries carry (zero) gradients.
+    #[inline]
+    pub fn lift<S: Scalar>(self) -> ZmpSums<S> {
+        ZmpSums {
+            num: S::cst(self.num),
+            den: S::cst(self.den),
+        }
+    }
+}
+
+impl<S: Scalar> ZmpSums<S> {
     /// Adds one body: mass `m`, inertia `i` about its centre of mass, centre
     /// of mass `com` (jets) and angular acceleration `phi_dd` (CCW).
     #[inline]
-    pub fn add(&mut self, m: f64, i: f64, com: &Jet2, phi_dd: f64, g: f64) {
-        let w = m * (com.z.dd + g);
-        self.num += w * com.x.v - m * com.x.dd * com.z.v + i * phi_dd;
-        self.den += w;
-    }
-
-    #[inline]
-    pub fn merged(self, o: ZmpSums) -> ZmpSums {
-        ZmpSums {
-            num: self.num + o.num,
-            den: self.den + o.den,
-        }
+    pub fn add(&mut self, m: f64, i: f64, com: &Jet2<S>, phi_dd: S, g: f64) {
+        let w = (com.z.dd + S::cst(g)) * m;
+        self.num = self.num + w * com.x.v - com.x.dd * com.z.v * m + phi_dd * i;
+        self.den = self.den + w;
     }
 
     /// `x_zmp` [m]; meaningful only when `den > 0`.
     #[inline]
-    pub fn x(&self) -> f64 {
+    pub fn x(&self) -> S {
         self.num / self.den
     }
 }
