@@ -24,6 +24,7 @@ pub mod hip;
 pub mod jet;
 pub mod kinematics;
 pub mod model;
+pub mod optimise;
 pub mod report;
 pub mod search;
 pub mod spline;

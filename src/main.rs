@@ -38,6 +38,16 @@ enum Command {
         #[arg(long)]
         series: bool,
     },
+    /// Refine the hip knots with the Clarabel SQP: prints the API.md
+    /// optimise response.
+    Optimise {
+        /// Request JSON file, or `-` for standard input.
+        #[arg(long, short)]
+        input: String,
+        /// Include the time series of the result.
+        #[arg(long)]
+        series: bool,
+    },
 }
 
 fn read_input(path: &str) -> std::io::Result<Vec<u8>> {
@@ -74,7 +84,9 @@ fn respond<T: Serialize>(result: gaitplan::Result<T>) -> ExitCode {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let (input, series) = match &cli.command {
-        Command::Evaluate { input, series } | Command::Plan { input, series } => (input, *series),
+        Command::Evaluate { input, series }
+        | Command::Plan { input, series }
+        | Command::Optimise { input, series } => (input, *series),
     };
     let body = match read_input(input) {
         Ok(b) => b,
@@ -83,24 +95,31 @@ fn main() -> ExitCode {
             return ExitCode::from(1);
         }
     };
-    let output = api::OutputInput { series: Some(true) };
+    let with_series = |o: &mut Option<api::OutputInput>| {
+        if series {
+            o.get_or_insert_with(Default::default).series = Some(true);
+        }
+    };
     match cli.command {
-        Command::Evaluate { .. } => respond(
-            api::decode_json::<api::EvaluateRequest>(&body).and_then(|mut req| {
-                if series {
-                    req.output = Some(output);
-                }
+        Command::Evaluate { .. } => respond(api::decode_json(&body).and_then(
+            |mut req: api::EvaluateRequest| {
+                with_series(&mut req.output);
                 let (model, hip) = req.resolve()?;
                 gaitplan::evaluate(&model, hip, req.series())
-            }),
-        ),
-        Command::Plan { .. } => respond(api::decode_json::<api::PlanRequest>(&body).and_then(
-            |mut req| {
-                if series {
-                    req.output = Some(output);
-                }
+            },
+        )),
+        Command::Plan { .. } => respond(api::decode_json(&body).and_then(
+            |mut req: api::PlanRequest| {
+                with_series(&mut req.output);
                 let (model, grid) = req.resolve()?;
                 gaitplan::search::plan(&model, &grid, req.map(), req.series())
+            },
+        )),
+        Command::Optimise { .. } => respond(api::decode_json(&body).and_then(
+            |mut req: api::OptimiseRequest| {
+                with_series(&mut req.output);
+                let (model, options) = req.resolve()?;
+                gaitplan::optimise::optimise(&model, &options, req.series())
             },
         )),
     }

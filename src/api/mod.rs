@@ -194,6 +194,74 @@ pub fn plan_json(body: &[u8]) -> Result<crate::search::Plan> {
     crate::search::plan(&model, &grid, req.map(), req.series())
 }
 
+/// `POST /v1/optimise`.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct OptimiseRequest {
+    pub preset: Option<String>,
+    pub robot: Option<RobotInput>,
+    pub gait: Option<GaitInput>,
+    pub sampling: Option<SamplingInput>,
+    pub start: Option<HipInput>,
+    pub knots_per_phase: Option<u64>,
+    pub smoothness_weight: Option<f64>,
+    pub max_iterations: Option<u64>,
+    pub tolerance: Option<f64>,
+    pub output: Option<OutputInput>,
+}
+
+impl OptimiseRequest {
+    pub fn inputs(&self) -> Inputs<'_> {
+        Inputs {
+            preset: self.preset.as_deref(),
+            robot: self.robot.as_ref(),
+            gait: self.gait.as_ref(),
+            sampling: self.sampling.as_ref(),
+        }
+    }
+
+    pub fn series(&self) -> bool {
+        self.output.as_ref().and_then(|o| o.series).unwrap_or(false)
+    }
+
+    /// The validated model and optimiser options.
+    pub fn resolve(&self) -> Result<(Model, crate::optimise::Options)> {
+        let model = self.inputs().resolve()?;
+        let mut o = crate::optimise::Options::default();
+        let small = |v: u64, name: &str, max: usize| {
+            usize::try_from(v)
+                .ok()
+                .filter(|&v| v <= max)
+                .ok_or_else(|| Error::field(name, format!("must be at most {max}, got {v}")))
+        };
+        if let Some(m) = self.knots_per_phase {
+            o.knots_per_phase = small(m, "knots_per_phase", crate::optimise::MAX_KNOTS_PER_PHASE)?;
+        }
+        if let Some(m) = self.max_iterations {
+            o.max_iterations = small(m, "max_iterations", crate::optimise::MAX_ITERATIONS)?;
+        }
+        set(&mut o.smoothness_weight, self.smoothness_weight);
+        set(&mut o.tolerance, self.tolerance);
+        if let Some(s) = &self.start {
+            let need =
+                |v: Option<f64>, name: &str| v.ok_or_else(|| Error::field(name, "is required"));
+            o.start = Some(HipKnots {
+                x_sd: need(s.x_sd, "start.x_sd")?,
+                x_ed: need(s.x_ed, "start.x_ed")?,
+            });
+        }
+        o.validate()?;
+        Ok((model, o))
+    }
+}
+
+/// Runs an `optimise` request end to end.
+pub fn optimise_json(body: &[u8]) -> Result<crate::optimise::Optimised> {
+    let req: OptimiseRequest = decode_json(body)?;
+    let (model, options) = req.resolve()?;
+    crate::optimise::optimise(&model, &options, req.series())
+}
+
 fn set(slot: &mut f64, v: Option<f64>) {
     if let Some(v) = v {
         *slot = v;

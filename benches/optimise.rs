@@ -1,0 +1,37 @@
+//! `optimise` with 0, 1 and 2 extra knots per phase against the paper's
+//! grid search at 5 mm and 1 mm, on the paper case (Fig. 7).
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use gaitplan::optimise::{optimise, Options};
+use gaitplan::search::{plan, Grid};
+use gaitplan::{Model, Preset, Robot, Sampling};
+
+fn bench(c: &mut Criterion) {
+    let m = Model::new(
+        Robot::default(),
+        Preset::PaperFig7.gait(),
+        Sampling::default(),
+    )
+    .unwrap();
+    let mut g = c.benchmark_group("optimise_vs_grid");
+    g.sample_size(10);
+    for res in [0.005, 0.001] {
+        let grid = Grid::paper(&m, res);
+        g.bench_function(format!("plan/{}mm", res * 1000.0), |b| {
+            b.iter(|| plan(black_box(&m), &grid, false, false).unwrap())
+        });
+    }
+    for k in [0, 1, 2] {
+        let o = Options {
+            knots_per_phase: k,
+            ..Options::default()
+        };
+        g.bench_function(format!("optimise/m{k}"), |b| {
+            b.iter(|| optimise(black_box(&m), &o, false).unwrap())
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,430 @@
+//! `optimise`: beyond the paper's grid. A trust-region SQP over the hip knot
+//! values (MODEL.md §9), each step a convex QP solved by Clarabel over the
+//! ZMP margin linearised at every evaluation instant.
+//!
+//! At the current knots `p`, every instant `i` has gaps `a_i = x_zmp − x_min`
+//! and `b_i = x_max − x_zmp` and an exact gradient `J_i = ∂x_zmp,i/∂p`
+//! (forward-mode duals through the leg chain, times the spline basis). Each
+//! QP in `(δ, s)` maximises `s − (ρ/2)‖δ‖² − w·E(p+δ)` subject to
+//! `a_i + J_i δ ≥ s`, `b_i − J_i δ ≥ s`, `‖δ‖∞ ≤ Δ`, the search box of §5 on
+//! `x_sd` and `x_ed`, and every hip–ankle distance linearised below
+//! `(l_th + l_sh)(1 − κ)`. A step is kept when the re-evaluated objective
+//! improves by at least a tenth of the prediction; `Δ` grows on good
+//! agreement and shrinks otherwise.
+
+mod family;
+pub mod qp;
+
+pub use family::HipFamily;
+
+use crate::error::{Error, Result};
+use crate::evaluate::{Linearisation, Stage};
+use crate::model::{HipKnots, Model};
+use crate::report::{MarginReport, Series, Warning};
+use crate::search::{grid_search, Grid};
+use faer::Mat;
+use qp::Qp;
+use serde::Serialize;
+
+/// Reachability safety factor κ: legs stay below `(1 − κ)` of full stretch
+/// (0.08 mm on the default 0.8 m leg), so the knee never locks.
+pub const REACH_MARGIN: f64 = 1e-4;
+/// Proximal weight ρ on the step [1/m]: keeps each QP strictly convex.
+const PROXIMAL: f64 = 1e-4;
+/// Resolution of the default start's grid [m] (MODEL.md §9).
+pub const START_RESOLUTION: f64 = 0.01;
+const INITIAL_RADIUS: f64 = 0.005;
+const MAX_RADIUS: f64 = 0.05;
+const MIN_RADIUS: f64 = 1e-9;
+/// Accept a step when the actual gain is at least this share of the
+/// predicted one.
+const ACCEPT_RATIO: f64 = 0.1;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    /// `m`: extra knots per phase (0 is the paper's two-knot family).
+    pub knots_per_phase: usize,
+    /// `w` [s³/m] on `∫ẍ_h² dt`.
+    pub smoothness_weight: f64,
+    pub max_iterations: usize,
+    /// Stop when the predicted gain falls below this [m].
+    pub tolerance: f64,
+    /// Starting `(x_sd, x_ed)`; `None` for the 10 mm grid's best point.
+    pub start: Option<HipKnots>,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            knots_per_phase: 0,
+            smoothness_weight: 1e-4,
+            max_iterations: 50,
+            tolerance: 1e-7,
+            start: None,
+        }
+    }
+}
+
+/// Most extra knots per phase. API.md names 0–8; more are accepted because
+/// the flat-footed Fig. 8 gait needs about 16 per phase to beat ZMP preview
+/// control (README, *Optimiser*).
+pub const MAX_KNOTS_PER_PHASE: usize = 24;
+/// Most SQP iterations (API.md).
+pub const MAX_ITERATIONS: usize = 1000;
+
+impl Options {
+    pub fn validate(&self) -> Result<()> {
+        if self.knots_per_phase > MAX_KNOTS_PER_PHASE {
+            return Err(Error::field(
+                "knots_per_phase",
+                format!(
+                    "must be 0 to {MAX_KNOTS_PER_PHASE}, got {}",
+                    self.knots_per_phase
+                ),
+            ));
+        }
+        let w = self.smoothness_weight;
+        if !(w.is_finite() && w >= 0.0) {
+            return Err(Error::field(
+                "smoothness_weight",
+                format!("must be >= 0, got {w}"),
+            ));
+        }
+        if !(1..=MAX_ITERATIONS).contains(&self.max_iterations) {
+            return Err(Error::field(
+                "max_iterations",
+                format!("must be 1 to {MAX_ITERATIONS}, got {}", self.max_iterations),
+            ));
+        }
+        let t = self.tolerance;
+        if !(t.is_finite() && t > 0.0) {
+            return Err(Error::field("tolerance", format!("must be > 0, got {t}")));
+        }
+        if let Some(s) = self.start {
+            for (name, v) in [("start.x_sd", s.x_sd), ("start.x_ed", s.x_ed)] {
+                if !v.is_finite() {
+                    return Err(Error::field(
+                        name,
+                        format!("must be a finite number, got {v}"),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// The predicted gain fell below `tolerance`.
+    Converged,
+    MaxIterations,
+    /// The trust region shrank to nothing without progress.
+    Stalled,
+    /// The given start was unreachable or airborne; the optimiser restarted
+    /// from the nearest feasible point of the 10 mm grid.
+    InfeasibleStart,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Iteration {
+    /// Margin at the iterate after this step [m].
+    pub margin: f64,
+    /// Euclidean length of the step tried [m].
+    pub step: f64,
+    /// Trust radius after this step [m].
+    pub trust_radius: f64,
+    pub accepted: bool,
+    /// Clarabel's status for this QP.
+    pub solver_status: String,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Knot {
+    /// Step-local time [s].
+    pub t: f64,
+    /// `x_h − kD_s` [m].
+    pub x: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct OptimisedHip {
+    pub x_sd: f64,
+    pub x_ed: f64,
+    pub knots: Vec<Knot>,
+}
+
+/// The `optimise` response (API.md).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Optimised {
+    pub hip: OptimisedHip,
+    pub margin: MarginReport,
+    pub start_margin: f64,
+    pub iterations: Vec<Iteration>,
+    pub status: Status,
+    /// `√(∫ẍ_h² dt / T_c)` of the result [m/s²].
+    pub hip_rms_acceleration: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub series: Option<Series>,
+}
+
+/// What the SQP works with at one iterate.
+struct Point {
+    p: Vec<f64>,
+    margin: f64,
+    objective: f64,
+}
+
+struct Sqp<'a> {
+    stage: &'a Stage,
+    family: HipFamily,
+    options: Options,
+    boxes: ([f64; 2], [f64; 2]),
+    reach_limit: f64,
+}
+
+impl Sqp<'_> {
+    fn point(&self, p: Vec<f64>) -> Result<Point> {
+        let margin = self.stage.margin(&self.family.trajectory(&p))?.min;
+        let objective =
+            margin - self.options.smoothness_weight * self.family.acceleration_energy(&p);
+        Ok(Point {
+            p,
+            margin,
+            objective,
+        })
+    }
+
+    /// The QP at `x` with trust radius `radius`; returns the step, the
+    /// predicted objective gain and Clarabel's status.
+    fn step(&self, x: &Point, radius: f64) -> Result<(Vec<f64>, f64, String, bool)> {
+        let fam = &self.family;
+        let n = fam.len();
+        let lin = self.stage.linearise(&fam.trajectory(&x.p))?;
+        // J = Σ_order diag(∂x_zmp/∂order) · B_order, with faer.
+        let jac = Mat::from_fn(lin.len(), n, |i, k| {
+            let g = lin[i].zmp_gradient;
+            g[0] * fam.basis[0][(i, k)] + g[1] * fam.basis[1][(i, k)] + g[2] * fam.basis[2][(i, k)]
+        });
+        let l1 = |i: usize, m: &Mat<f64>| (0..n).map(|k| m[(i, k)].abs()).sum::<f64>();
+        // Rows that cannot bind inside the trust region are left out: the
+        // model's value is at most U, and a row whose gap stays above U over
+        // the whole box never binds.
+        let reach_bound = |i: usize| l1(i, &jac) * radius;
+        let upper_bound = lin
+            .iter()
+            .enumerate()
+            .map(|(i, r)| r.lower.min(r.upper) + reach_bound(i))
+            .fold(f64::INFINITY, f64::min);
+        let w = self.options.smoothness_weight;
+        let y = fam.periodic_part(&x.p);
+        let mut qp = Qp::new(n + 1);
+        for k in 0..n {
+            qp.p[k][k] = PROXIMAL;
+            for l in 0..n {
+                qp.p[k][l] += 2.0 * w * fam.energy[(k, l)];
+                qp.q[k] += 2.0 * w * fam.energy[(k, l)] * y[l];
+            }
+        }
+        qp.q[n] = -1.0;
+        let row = |i: usize, sign: f64| {
+            let mut a: Vec<f64> = (0..n).map(|k| sign * jac[(i, k)]).collect();
+            a.push(1.0);
+            a
+        };
+        for (i, r) in lin.iter().enumerate() {
+            if r.lower - reach_bound(i) <= upper_bound {
+                qp.row(row(i, -1.0), r.lower);
+            }
+            if r.upper - reach_bound(i) <= upper_bound {
+                qp.row(row(i, 1.0), r.upper);
+            }
+        }
+        self.reach_rows(&mut qp, &lin, radius);
+        let unit = |k: usize, sign: f64| {
+            let mut a = vec![0.0; n + 1];
+            a[k] = sign;
+            a
+        };
+        for k in 0..n {
+            qp.row(unit(k, 1.0), radius);
+            qp.row(unit(k, -1.0), radius);
+        }
+        for (k, [lo, hi]) in [(0, self.boxes.0), (fam.ed_index, self.boxes.1)] {
+            qp.row(unit(k, 1.0), hi - x.p[k]);
+            qp.row(unit(k, -1.0), x.p[k] - lo);
+        }
+        let sol = qp.solve();
+        if !sol.usable {
+            return Ok((vec![0.0; n], 0.0, sol.status, false));
+        }
+        let delta = sol.x[..n].to_vec();
+        let s = sol.x[n];
+        let trial: Vec<f64> = x.p.iter().zip(&delta).map(|(a, b)| a + b).collect();
+        let predicted = (s - w * fam.acceleration_energy(&trial)) - x.objective;
+        Ok((delta, predicted, sol.status, true))
+    }
+
+    /// `ℓ + (∂ℓ/∂x_h)·B₀δ ≤ (l_th + l_sh)(1 − κ)` for every leg and instant
+    /// that could reach the limit inside the trust region.
+    fn reach_rows(&self, qp: &mut Qp, lin: &[Linearisation], radius: f64) {
+        let fam = &self.family;
+        let n = fam.len();
+        for (i, r) in lin.iter().enumerate() {
+            let b0: f64 = (0..n).map(|k| fam.basis[0][(i, k)].abs()).sum();
+            for &(l, dl) in &r.legs {
+                if l + dl.abs() * b0 * radius >= self.reach_limit {
+                    let mut a: Vec<f64> = (0..n).map(|k| dl * fam.basis[0][(i, k)]).collect();
+                    a.push(0.0);
+                    qp.row(a, self.reach_limit - l);
+                }
+            }
+        }
+    }
+}
+
+/// The feasible point of `grid` nearest to `target`.
+fn nearest_feasible(map: &crate::search::MarginMap, target: HipKnots) -> Option<HipKnots> {
+    let mut best: Option<(f64, HipKnots)> = None;
+    for (i, &x_sd) in map.x_sd.iter().enumerate() {
+        for (j, &x_ed) in map.x_ed.iter().enumerate() {
+            if map.margin[i][j].is_some() {
+                let d = (x_sd - target.x_sd).hypot(x_ed - target.x_ed);
+                if best.is_none_or(|(b, _)| d < b) {
+                    best = Some((d, HipKnots { x_sd, x_ed }));
+                }
+            }
+        }
+    }
+    best.map(|b| b.1)
+}
+
+/// Runs the SQP from `options.start` (or the 10 mm grid's best point).
+pub fn optimise(model: &Model, options: &Options, with_series: bool) -> Result<Optimised> {
+    options.validate()?;
+    let stage = Stage::new(model);
+    let boxes = model.search_box();
+    let mut restored = None;
+    let start = match options.start {
+        Some(s) => {
+            // The box is a constraint: a start outside it is moved onto it.
+            let s = HipKnots {
+                x_sd: s.x_sd.clamp(boxes.0[0], boxes.0[1]),
+                x_ed: s.x_ed.clamp(boxes.1[0], boxes.1[1]),
+            };
+            let hip = crate::hip::HipTrajectory::two_knot(&model.gait, s);
+            match stage.margin(&hip) {
+                Ok(_) => s,
+                Err(e) => {
+                    let grid = grid_search(&stage, &Grid::paper(model, START_RESOLUTION))?;
+                    let near = nearest_feasible(&grid.map, s).ok_or(Error::NoFeasiblePoint {
+                        evaluated: grid.evaluated,
+                        infeasible: grid.infeasible,
+                    })?;
+                    restored = Some((s, near, e));
+                    near
+                }
+            }
+        }
+        None => grid_search(&stage, &Grid::paper(model, START_RESOLUTION))?.best,
+    };
+    let times: Vec<f64> = stage.instant_times().collect();
+    let family = HipFamily::new(&model.gait, options.knots_per_phase, &times);
+    let (lt, ls) = (model.robot.thigh.length, model.robot.shin.length);
+    let sqp = Sqp {
+        stage: &stage,
+        options: *options,
+        boxes,
+        reach_limit: (lt + ls) * (1.0 - REACH_MARGIN),
+        family,
+    };
+    let mut x = sqp.point(sqp.family.from_two_knot(start))?;
+    let start_margin = x.margin;
+    let mut radius = INITIAL_RADIUS;
+    let mut iterations = Vec::new();
+    let mut status = Status::MaxIterations;
+    while iterations.len() < options.max_iterations {
+        let (delta, predicted, solver_status, usable) = sqp.step(&x, radius)?;
+        let step = delta.iter().map(|d| d * d).sum::<f64>().sqrt();
+        let step_inf = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+        if usable && predicted < options.tolerance {
+            iterations.push(Iteration {
+                margin: x.margin,
+                step,
+                trust_radius: radius,
+                accepted: false,
+                solver_status,
+            });
+            status = Status::Converged;
+            break;
+        }
+        let trial = usable
+            .then(|| {
+                let p: Vec<f64> = x.p.iter().zip(&delta).map(|(a, b)| a + b).collect();
+                sqp.point(p).ok()
+            })
+            .flatten();
+        let ratio = trial.as_ref().map_or(f64::NEG_INFINITY, |t| {
+            (t.objective - x.objective) / predicted
+        });
+        let accepted = ratio >= ACCEPT_RATIO;
+        if ratio < 0.25 {
+            radius = 0.25
+                * if usable {
+                    step_inf.max(MIN_RADIUS)
+                } else {
+                    radius
+                };
+        } else if ratio > 0.75 && step_inf >= 0.99 * radius {
+            radius = (2.0 * radius).min(MAX_RADIUS);
+        }
+        if accepted {
+            x = trial.expect("accepted steps were evaluated");
+        }
+        iterations.push(Iteration {
+            margin: x.margin,
+            step,
+            trust_radius: radius,
+            accepted,
+            solver_status,
+        });
+        if radius < MIN_RADIUS {
+            status = Status::Stalled;
+            break;
+        }
+    }
+    let fam = &sqp.family;
+    let report = stage.evaluate(&fam.trajectory(&x.p), with_series)?;
+    let mut margin = report.margin;
+    if let Some((given, near, why)) = restored {
+        status = Status::InfeasibleStart;
+        margin.warnings.push(Warning {
+            code: "infeasible_start",
+            message: format!(
+                "start ({}, {}) is infeasible ({why}); restarted from the nearest feasible \
+                 10 mm grid point ({}, {})",
+                given.x_sd, given.x_ed, near.x_sd, near.x_ed
+            ),
+            time: None,
+        });
+    }
+    Ok(Optimised {
+        hip: OptimisedHip {
+            x_sd: x.p[0],
+            x_ed: x.p[fam.ed_index],
+            knots: fam
+                .times
+                .iter()
+                .zip(&x.p)
+                .map(|(&t, &x)| Knot { t, x })
+                .collect(),
+        },
+        margin,
+        start_margin,
+        iterations,
+        status,
+        hip_rms_acceleration: fam.rms_acceleration(&x.p),
+        series: report.series,
+    })
+}

@@ -1,0 +1,140 @@
+//! The one place that speaks Clarabel: dense QP data in, solution out.
+//!
+//! Problems here are small (a few dozen variables, a few hundred rows), so
+//! they are assembled densely and converted to Clarabel's CSC form once per
+//! solve. Every constraint is a row `a·x ≤ b` (Clarabel's nonnegative cone on
+//! the slack `b − a·x`).
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+
+/// `minimise ½ xᵀPx + qᵀx  subject to  a_r·x ≤ b_r`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Qp {
+    /// Symmetric `P`, dense, `n × n` (only its upper triangle is passed on).
+    pub p: Vec<Vec<f64>>,
+    pub q: Vec<f64>,
+    /// Rows `(a_r, b_r)`.
+    pub rows: Vec<(Vec<f64>, f64)>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct QpSolution {
+    pub x: Vec<f64>,
+    /// Clarabel's status, e.g. `"Solved"`.
+    pub status: String,
+    /// True when the solution can be used (`Solved` or `AlmostSolved`).
+    pub usable: bool,
+}
+
+impl Qp {
+    pub fn new(n: usize) -> Qp {
+        Qp {
+            p: vec![vec![0.0; n]; n],
+            q: vec![0.0; n],
+            rows: Vec::new(),
+        }
+    }
+
+    pub fn row(&mut self, a: Vec<f64>, b: f64) {
+        self.rows.push((a, b));
+    }
+
+    pub fn solve(&self) -> QpSolution {
+        let n = self.q.len();
+        let upper = csc(n, n, |r, c| if r <= c { self.p[r][c] } else { 0.0 });
+        let a = csc(self.rows.len(), n, |r, c| self.rows[r].0[c]);
+        let b: Vec<f64> = self.rows.iter().map(|r| r.1).collect();
+        let cones = [SupportedConeT::NonnegativeConeT(b.len())];
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .build()
+            .expect("static solver settings are valid");
+        let mut solver = match DefaultSolver::new(&upper, &self.q, &a, &b, &cones, settings) {
+            Ok(s) => s,
+            Err(e) => {
+                return QpSolution {
+                    x: vec![0.0; n],
+                    status: format!("SetupError({e})"),
+                    usable: false,
+                }
+            }
+        };
+        solver.solve();
+        let status = solver.solution.status;
+        QpSolution {
+            x: solver.solution.x.clone(),
+            status: format!("{status:?}"),
+            usable: matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved),
+        }
+    }
+}
+
+/// Column-compressed copy of the nonzeros of an `m × n` matrix given by entry.
+fn csc(m: usize, n: usize, at: impl Fn(usize, usize) -> f64) -> CscMatrix<f64> {
+    let mut colptr = Vec::with_capacity(n + 1);
+    let mut rowval = Vec::new();
+    let mut nzval = Vec::new();
+    colptr.push(0);
+    for c in 0..n {
+        for r in 0..m {
+            let v = at(r, c);
+            if v != 0.0 {
+                rowval.push(r);
+                nzval.push(v);
+            }
+        }
+        colptr.push(rowval.len());
+    }
+    CscMatrix::new(m, n, colptr, rowval, nzval)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn projection_onto_a_box_is_exact() {
+        // min ½‖x − c‖² s.t. x ≤ u: x = min(c, u).
+        let (c, u) = ([0.3, -1.0, 2.0], [1.0, -2.0, 1.5]);
+        let mut qp = Qp::new(3);
+        for k in 0..3 {
+            qp.p[k][k] = 1.0;
+            qp.q[k] = -c[k];
+            let mut a = vec![0.0; 3];
+            a[k] = 1.0;
+            qp.row(a, u[k]);
+        }
+        let s = qp.solve();
+        assert!(s.usable, "{}", s.status);
+        for k in 0..3 {
+            assert!((s.x[k] - c[k].min(u[k])).abs() < 1e-7, "{:?}", s.x);
+        }
+    }
+
+    #[test]
+    fn max_min_of_two_lines_in_a_box() {
+        // max s s.t. s ≤ 1 + 2δ, s ≤ 3 − δ, |δ| ≤ 5: δ = 2/3, s = 7/3.
+        let mut qp = Qp::new(2);
+        qp.q[1] = -1.0;
+        qp.row(vec![-2.0, 1.0], 1.0);
+        qp.row(vec![1.0, 1.0], 3.0);
+        qp.row(vec![1.0, 0.0], 5.0);
+        qp.row(vec![-1.0, 0.0], 5.0);
+        let s = qp.solve();
+        assert!(s.usable);
+        assert!((s.x[0] - 2.0 / 3.0).abs() < 1e-7 && (s.x[1] - 7.0 / 3.0).abs() < 1e-7);
+    }
+
+    #[test]
+    fn infeasible_problems_are_reported_not_used() {
+        let mut qp = Qp::new(1);
+        qp.row(vec![1.0], -1.0);
+        qp.row(vec![-1.0], -1.0);
+        let s = qp.solve();
+        assert!(!s.usable);
+        assert!(s.status.contains("Infeasible"), "{}", s.status);
+    }
+}
