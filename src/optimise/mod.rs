@@ -22,7 +22,7 @@ use crate::evaluate::{Linearisation, Stage};
 use crate::model::{HipKnots, Model};
 use crate::report::{MarginReport, Series, Warning};
 use crate::search::{grid_search, Grid};
-use faer::Mat;
+use faer::{Col, Mat, Scale};
 use qp::Qp;
 use serde::Serialize;
 
@@ -219,13 +219,15 @@ impl Sqp<'_> {
             .fold(f64::INFINITY, f64::min);
         let w = self.options.smoothness_weight;
         let y = fam.periodic_part(&x.p);
+        // ∇(wE) = 2wQy; the Hessian of the QP in δ is ρI + 2wQ.
+        let grad = &fam.energy * Col::from_fn(n, |k| y[k]) * Scale(2.0 * w);
         let mut qp = Qp::new(n + 1);
         for k in 0..n {
-            qp.p[k][k] = PROXIMAL;
+            qp.q[k] = grad[k];
             for l in 0..n {
-                qp.p[k][l] += 2.0 * w * fam.energy[(k, l)];
-                qp.q[k] += 2.0 * w * fam.energy[(k, l)] * y[l];
+                qp.p[k][l] = 2.0 * w * fam.energy[(k, l)];
             }
+            qp.p[k][k] += PROXIMAL;
         }
         qp.q[n] = -1.0;
         let row = |i: usize, sign: f64| {
