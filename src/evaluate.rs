@@ -62,6 +62,8 @@ pub struct Stage {
     pivot_error: f64,
     swing_clearance: Option<f64>,
     jumps: AccelerationJumps,
+    /// Trunk centre of mass relative to the hip in x, and its height [m].
+    trunk_com: (f64, f64),
 }
 
 /// The margin of one hip and where it is attained.
@@ -90,6 +92,11 @@ impl Stage {
             events: Vec::new(),
             pivot_error: 0.0,
             swing_clearance: None,
+            trunk_com: {
+                let (s, c) = g.trunk_angle.sin_cos();
+                let reach = model.robot.trunk.com_ratio * model.robot.trunk.length;
+                (reach * c, g.hip_height + reach * s)
+            },
         };
         let boundaries = [0.0, th, td, tc];
         for i in 0..=n {
@@ -345,11 +352,9 @@ impl Stage {
         let left = leg_ik(r, h, inst.feet[0].ankle.lift(), Leg::Left, inst.t)?;
         let right = leg_ik(r, h, inst.feet[1].ankle.lift(), Leg::Right, inst.t)?;
         let mut s = inst.feet_zmp.lift::<S>();
-        let (st, ct) = g.trunk_angle.sin_cos();
-        let reach = r.trunk.com_ratio * r.trunk.length;
         let trunk = Jet2::new(
-            x_h + Jet::constant(reach * ct),
-            Jet::constant(g.hip_height + reach * st),
+            x_h + Jet::constant(self.trunk_com.0),
+            Jet::constant(self.trunk_com.1),
         );
         s.add(r.trunk.mass, r.trunk.inertia, &trunk, S::cst(0.0), grav);
         for leg in [&left, &right] {

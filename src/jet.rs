@@ -192,6 +192,14 @@ impl<S: Scalar> Jet<S> {
         self.chain(r, half, -(half / self.v) * 0.5)
     }
 
+    /// `1/√x` with one square root and one division.
+    #[inline]
+    pub fn inv_sqrt(self) -> Jet<S> {
+        let r = S::cst(1.0) / self.v.sqrt();
+        let r3 = r * r * r;
+        self.chain(r, r3 * -0.5, r3 * r * r * 0.75)
+    }
+
     #[inline]
     pub fn recip(self) -> Jet<S> {
         let r = S::cst(1.0) / self.v;
@@ -360,6 +368,7 @@ mod tests {
         check(|t| (curve(t) + Jet::constant(2.0)).sqrt(), 0.7);
         check(|t| (curve(t) * 0.5).acos(), 0.2);
         check(|t| (curve(t) + Jet::constant(1.0)).recip(), 0.4);
+        check(|t| (curve(t) + Jet::constant(1.0)).inv_sqrt(), 0.4);
         check(|t| Jet::atan2(curve(t), t.cos() - Jet::constant(2.0)), 0.9);
         check(|t| curve(t) * t.cos() - t, 1.1);
     }

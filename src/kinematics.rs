@@ -93,7 +93,7 @@ pub fn leg_ik<S: Scalar>(
             max,
         });
     }
-    let inv_l = l2.sqrt().recip();
+    let inv_l = l2.inv_sqrt();
     let (ex, ez) = (d.x * inv_l, d.z * inv_l);
     // Law of cosines for the angle α between thigh and hip–ankle line.
     let cos_a = (l2 + Jet::constant(lt * lt - ls * ls)) * inv_l * (0.5 / lt);

@@ -91,7 +91,11 @@ impl HipFamily {
     /// The knot values of the two-knot hip (the same function, resampled).
     pub fn from_two_knot(&self, hip: HipKnots) -> Vec<f64> {
         let h = HipTrajectory::two_knot(&self.gait, hip);
-        self.times.iter().map(|&t| h.eval(t).v).collect()
+        let mut p: Vec<f64> = self.times.iter().map(|&t| h.eval(t).v).collect();
+        // The two shared knots keep their exact values.
+        p[0] = hip.x_sd;
+        p[self.ed_index] = hip.x_ed;
+        p
     }
 
     pub fn trajectory(&self, p: &[f64]) -> HipTrajectory {
