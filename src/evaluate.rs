@@ -17,6 +17,8 @@ use crate::zmp::{Region, ZmpSums};
 
 /// Bracketing grid for contact switches and swing minima [s] (MODEL.md §7).
 const ROOT_GRID: f64 = 1e-4;
+/// Magnitude below which a bracketing value counts as zero (no sign).
+const SIGN_FLOOR: f64 = 1e-12;
 /// Width to which those roots are refined [s].
 const ROOT_TOLERANCE: f64 = 1e-9;
 
@@ -60,6 +62,9 @@ pub struct Stage {
     instants: Vec<Instant>,
     events: Vec<f64>,
     pivot_error: f64,
+    pivot_slip: f64,
+    liftoff_velocity: [f64; 2],
+    touchdown_velocity: [f64; 2],
     swing_clearance: Option<f64>,
     jumps: AccelerationJumps,
     /// Trunk centre of mass relative to the hip in x, and its height [m].
@@ -91,6 +96,9 @@ impl Stage {
             instants: Vec::with_capacity(n + 12),
             events: Vec::new(),
             pivot_error: 0.0,
+            pivot_slip: 0.0,
+            liftoff_velocity: [0.0; 2],
+            touchdown_velocity: [0.0; 2],
             swing_clearance: None,
             trunk_com: {
                 let (s, c) = g.trunk_angle.sin_cos();
@@ -130,7 +138,8 @@ impl Stage {
             }
         }
         stage.add_contact_switches();
-        stage.pivot_error = stage.measure_pivot_error();
+        (stage.pivot_error, stage.pivot_slip) = stage.measure_pivot();
+        (stage.liftoff_velocity, stage.touchdown_velocity) = stage.measure_contact_velocities();
         stage.swing_clearance = stage.measure_swing_clearance();
         stage.instants.sort_by(|a, b| {
             let rank = |k: InstantKind| match k {
@@ -241,7 +250,9 @@ impl Stage {
                 let s = self.feet.spline_state(t + offset, phase);
                 s.sole_point(&f, along).z.v - eps
             };
-            let (lip, _) = self.feet.height_bounds(&f, along, a + offset, b + offset);
+            let (lip, _) = self
+                .feet
+                .height_bounds(along, a + offset, b + offset, phase);
             for t in sign_changes(&height, a, b, false, lip) {
                 found.push((t, foot, point));
             }
@@ -259,19 +270,36 @@ impl Stage {
         }
     }
 
-    fn measure_pivot_error(&self) -> f64 {
+    /// Largest |height| and |horizontal slip| of the pivot (toe in
+    /// toe-off, heel in heel strike) over the samples.
+    fn measure_pivot(&self) -> (f64, f64) {
         let f = &self.model.robot.foot;
-        let mut worst: f64 = 0.0;
+        let (toe_x, heel_x) = self.feet.pivots();
+        // Step-local x of each foot's pivots (the right foot is one step on).
+        let shift = [0.0, self.model.gait.step_length];
+        let (mut height, mut slip) = (0.0f64, 0.0f64);
         for i in self.instants.iter().filter(|i| i.sample.is_some()) {
-            for s in &i.feet {
-                match s.phase {
-                    FootPhase::ToeOff => worst = worst.max(s.toe(f).z.v.abs()),
-                    FootPhase::HeelStrike => worst = worst.max(s.heel(f).z.v.abs()),
-                    _ => {}
-                }
+            for (k, s) in i.feet.iter().enumerate() {
+                let (p, rest_x) = match s.phase {
+                    FootPhase::ToeOff => (s.toe(f), toe_x),
+                    FootPhase::HeelStrike => (s.heel(f), heel_x),
+                    _ => continue,
+                };
+                height = height.max(p.z.v.abs());
+                slip = slip.max((p.x.v - (rest_x - shift[k])).abs());
             }
         }
-        worst
+        (height, slip)
+    }
+
+    /// Velocity `(ẋ, ż)` of the swing foot's toe as it leaves the ground
+    /// (`T_d⁺`) and of its heel as it lands (`T_c⁻`) [m/s].
+    fn measure_contact_velocities(&self) -> ([f64; 2], [f64; 2]) {
+        let f = &self.model.robot.foot;
+        let g = &self.model.gait;
+        let lift = self.feet.spline_state(g.double_support, FootPhase::Swing).toe(f);
+        let land = self.feet.spline_state(g.step_period, FootPhase::Swing).heel(f);
+        ([lift.x.d, lift.z.d], [land.x.d, land.z.d])
     }
 
     /// Smallest heel or toe height of the swing foot at an interior local
@@ -289,7 +317,7 @@ impl Stage {
                     .sole_point(f, along)
                     .z
             };
-            let (_, lip) = self.feet.height_bounds(f, along, a, b);
+            let (_, lip) = self.feet.height_bounds(along, a, b, FootPhase::Swing);
             for t in sign_changes(&|t| height(t).d, a, b, true, lip) {
                 let h = height(t).v;
                 best = Some(best.map_or(h, |m: f64| m.min(h)));
@@ -331,6 +359,11 @@ impl Stage {
                 min_kind: summary.min_kind,
                 mean: summary.mean,
                 pivot_error: self.pivot_error,
+                pivot_slip: self.pivot_slip,
+                liftoff_velocity: self.liftoff_velocity,
+                touchdown_velocity: self.touchdown_velocity,
+                foot_model: self.model.gait.foot_model,
+                stride_ends: self.model.gait.stride_ends,
                 swing_clearance: self.swing_clearance,
                 events: self.events.clone(),
                 warnings,
@@ -540,7 +573,10 @@ fn sign_changes(
             i + 1
         };
         let f1 = f(at(j));
-        let crosses = (f0 < 0.0 && f1 > 0.0) || (!rising_only && f0 > 0.0 && f1 < 0.0);
+        // Values within rounding of zero have no sign: a height that starts
+        // flat (a foot leaving rest) is not a crossing.
+        let (neg, pos) = (f0 < -SIGN_FLOOR && f1 > SIGN_FLOOR, f0 > SIGN_FLOOR && f1 < -SIGN_FLOOR);
+        let crosses = neg || (!rising_only && pos);
         if crosses {
             // Every grid point before j has f0's sign: bracket [t_{j-1}, t_j].
             let (mut lo, mut hi) = (at(j - 1), at(j));

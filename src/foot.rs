@@ -9,7 +9,7 @@
 //! shifted back by `D_s` (MODEL.md §3).
 
 use crate::jet::{Jet, Jet2};
-use crate::model::{Foot, Gait, Robot};
+use crate::model::{Foot, FootModel, Gait, Robot, StrideEnds};
 use crate::spline::Spline;
 
 /// Times within 1e-9 s of a knot count as that knot (MODEL.md §7).
@@ -93,41 +93,54 @@ impl FootState {
 /// One stride of a foot: immutable, built once per gait.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FootTrajectory {
+    model: FootModel,
     angle: Spline,
+    /// Ankle splines: over the whole stride for the spline model, over the
+    /// swing `[T_d, T_c]` for the rolling model.
     x: Spline,
     z: Spline,
     /// Phase boundaries in stride time: `[T_h, T_d, T_c, T_c + T_d]`.
     bounds: [f64; 4],
+    foot: Foot,
     /// Ankle height at rest, `l_an`.
     rest_z: f64,
     /// Ankle x at the stride's end, `2·D_s`.
     end_x: f64,
+    /// Toe x during toe-off and heel x during heel strike (on the ground).
+    pivots: (f64, f64),
 }
 
 /// Ankle `(x, z)` of a foot rotated by `angle` about its toe at `toe_x` on
 /// the ground (MODEL.md §4, toe-off pivot).
 pub fn toe_pivot_ankle(f: &Foot, toe_x: f64, angle: f64) -> (f64, f64) {
-    let (s, c) = angle.sin_cos();
-    (
-        toe_x - f.toe_length * c - f.ankle_height * s,
-        f.ankle_height * c - f.toe_length * s,
-    )
+    let a = pivot_ankle(f, toe_x, f.toe_length, Jet::constant(angle));
+    (a.x.v, a.z.v)
 }
 
 /// Ankle `(x, z)` of a foot rotated by `angle` about its heel at `heel_x` on
 /// the ground (MODEL.md §4, heel-strike pivot).
 pub fn heel_pivot_ankle(f: &Foot, heel_x: f64, angle: f64) -> (f64, f64) {
+    let a = pivot_ankle(f, heel_x, -f.heel_length, Jet::constant(angle));
+    (a.x.v, a.z.v)
+}
+
+/// The ankle of a rigid foot at angle `θ` whose sole point at signed
+/// distance `along` (toe `+l_af`, heel `−l_ab`) rests on the ground at
+/// `pivot_x`: ankle = pivot + `l_an`·n − along·u, as jets.
+#[inline]
+fn pivot_ankle(f: &Foot, pivot_x: f64, along: f64, angle: Jet) -> Jet2 {
     let (s, c) = angle.sin_cos();
-    (
-        heel_x + f.heel_length * c - f.ankle_height * s,
-        f.ankle_height * c + f.heel_length * s,
+    Jet2::new(
+        Jet::constant(pivot_x) - s * f.ankle_height - c * along,
+        c * f.ankle_height - s * along,
     )
 }
 
 impl FootTrajectory {
-    /// The knots of MODEL.md §4 for `k = 0`.
+    /// The knots of MODEL.md §4 for `k = 0`, with the gait's foot model and
+    /// stride ends (docs/feet.md).
     pub fn new(robot: &Robot, gait: &Gait) -> FootTrajectory {
-        let f = &robot.foot;
+        let f = robot.foot;
         let g = gait;
         let (th, td, to, tc) = (
             g.heel_off_delay,
@@ -137,31 +150,62 @@ impl FootTrajectory {
         );
         let end = tc + td;
         let stride = 2.0 * g.step_length;
-        let (xb, zb) = toe_pivot_ankle(f, f.toe_length, g.toe_off_angle);
-        let (xf, zf) = heel_pivot_ankle(f, stride - f.heel_length, g.heel_strike_angle);
+        let pivots = (f.toe_length, stride - f.heel_length);
         let l_an = f.ankle_height;
-        let angle = Spline::clamped(
+        // Clamped (the paper) or at rest: zero slope, and zero curvature too.
+        let spline = |t: &[f64], v: &[f64]| match g.stride_ends {
+            StrideEnds::Clamped => Spline::clamped(t, v, 0.0, 0.0),
+            StrideEnds::Rest => Spline::clamped_c2(t, v, (0.0, 0.0), 0.0, 0.0),
+        };
+        let angle = spline(
             &[th, td, tc, end],
             &[0.0, g.toe_off_angle, g.heel_strike_angle, 0.0],
-            0.0,
-            0.0,
         );
-        let times = [th, td, to, tc, end];
-        let x = Spline::clamped(&times, &[0.0, xb, g.apex_x, xf, stride], 0.0, 0.0);
-        let z = Spline::clamped(&times, &[l_an, zb, l_an + g.apex_lift, zf, l_an], 0.0, 0.0);
+        let (x, z) = match g.foot_model {
+            FootModel::Spline => {
+                let (xb, zb) = toe_pivot_ankle(&f, pivots.0, g.toe_off_angle);
+                let (xf, zf) = heel_pivot_ankle(&f, pivots.1, g.heel_strike_angle);
+                let times = [th, td, to, tc, end];
+                (
+                    spline(&times, &[0.0, xb, g.apex_x, xf, stride]),
+                    spline(&times, &[l_an, zb, l_an + g.apex_lift, zf, l_an]),
+                )
+            }
+            FootModel::Rolling => {
+                // The swing joins both rolls in value, slope and curvature.
+                let off = pivot_ankle(&f, pivots.0, f.toe_length, angle.eval(td));
+                let on = pivot_ankle(&f, pivots.1, -f.heel_length, angle.eval(tc));
+                let times = [td, to, tc];
+                let join = |a: Jet, apex: f64, b: Jet| {
+                    Spline::clamped_c2(&times, &[a.v, apex, b.v], (a.d, b.d), a.dd, b.dd)
+                };
+                (
+                    join(off.x, g.apex_x, on.x),
+                    join(off.z, l_an + g.apex_lift, on.z),
+                )
+            }
+        };
         FootTrajectory {
+            model: g.foot_model,
             angle,
             x,
             z,
             bounds: [th, td, tc, end],
+            foot: f,
             rest_z: l_an,
             end_x: stride,
+            pivots,
         }
     }
 
     /// Phase boundaries in stride time: `[T_h, T_d, T_c, T_c + T_d]`.
     pub fn bounds(&self) -> [f64; 4] {
         self.bounds
+    }
+
+    /// Where the pivot rests: toe x in toe-off, heel x in heel strike.
+    pub fn pivots(&self) -> (f64, f64) {
+        self.pivots
     }
 
     /// The phase at stride time `tau`, on the given side of a boundary.
@@ -187,13 +231,23 @@ impl FootTrajectory {
         }
     }
 
-    /// The splines' state at `tau` (valid on the stride, used as its limits
-    /// at the ends).
+    /// The moving foot's state at `tau` as the given phase computes it (on
+    /// the stride; used as its one-sided limits at the phase ends).
     #[inline]
     pub fn spline_state(&self, tau: f64, phase: FootPhase) -> FootState {
+        let angle = self.angle.eval(tau);
+        let ankle = match (self.model, phase) {
+            (FootModel::Rolling, FootPhase::ToeOff) => {
+                pivot_ankle(&self.foot, self.pivots.0, self.foot.toe_length, angle)
+            }
+            (FootModel::Rolling, FootPhase::HeelStrike) => {
+                pivot_ankle(&self.foot, self.pivots.1, -self.foot.heel_length, angle)
+            }
+            _ => Jet2::new(self.x.eval(tau), self.z.eval(tau)),
+        };
         FootState {
-            ankle: Jet2::new(self.x.eval(tau), self.z.eval(tau)),
-            angle: self.angle.eval(tau),
+            ankle,
+            angle,
             phase,
         }
     }
@@ -213,21 +267,41 @@ impl FootTrajectory {
         }
     }
 
-    /// Lipschitz bounds over stride times `[a, b]` for a sole point at
-    /// signed distance `along` from below the ankle: `(max |ḣ|, max |ḧ|)`
-    /// of its height `h = z_a − l_an cos θ + along·sin θ`.
-    pub fn height_bounds(&self, f: &Foot, along: f64, a: f64, b: f64) -> (f64, f64) {
-        let (z1, z2) = self.z.derivative_bounds(a, b);
+    /// Lipschitz bounds over stride times `[a, b]` (inside one `phase`) for
+    /// a sole point at signed distance `along` from below the ankle:
+    /// `(max |ḣ|, max |ḧ|)` of its height `h = z_a − l_an cos θ + along·sin θ`.
+    pub fn height_bounds(&self, along: f64, a: f64, b: f64, phase: FootPhase) -> (f64, f64) {
         let (q1, q2) = self.angle.derivative_bounds(a, b);
-        let r = f.ankle_height.hypot(along);
-        (z1 + r * q1, z2 + r * (q2 + q1 * q1))
+        let pivot = match (self.model, phase) {
+            (FootModel::Rolling, FootPhase::ToeOff) => Some(self.foot.toe_length),
+            (FootModel::Rolling, FootPhase::HeelStrike) => Some(-self.foot.heel_length),
+            _ => None,
+        };
+        match pivot {
+            // On a rigid roll h = (along − pivot)·sin θ.
+            Some(p) => {
+                let k = (along - p).abs();
+                (k * q1, k * (q2 + q1 * q1))
+            }
+            None => {
+                let (z1, z2) = self.z.derivative_bounds(a, b);
+                let r = self.foot.ankle_height.hypot(along);
+                (z1 + r * q1, z2 + r * (q2 + q1 * q1))
+            }
+        }
     }
 
-    /// Jumps in `(ẍ_a, z̈_a, θ̈_a)` at the stride's start and end: the
-    /// clamped splines start and stop with non-zero acceleration.
+    /// Jumps in `(ẍ_a, z̈_a, θ̈_a)` at the stride's start and end (the foot
+    /// rests on the other side): non-zero for clamped ends, zero for rest.
     pub fn acceleration_jumps(&self) -> [[f64; 3]; 2] {
-        let at = |t: f64| [self.x.eval(t).dd, self.z.eval(t).dd, self.angle.eval(t).dd];
-        [at(self.bounds[0]), at(self.bounds[3])]
+        let at = |t: f64, phase| {
+            let s = self.spline_state(t, phase);
+            [s.ankle.x.dd, s.ankle.z.dd, s.angle.dd]
+        };
+        [
+            at(self.bounds[0], FootPhase::ToeOff),
+            at(self.bounds[3], FootPhase::HeelStrike),
+        ]
     }
 }
 

@@ -100,6 +100,30 @@ impl Robot {
     }
 }
 
+/// How the foot moves during its toe-off and heel-strike rolls.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FootModel {
+    /// The paper's: `x_a`, `z_a`, `θ_a` splined independently (MODEL.md §4);
+    /// the pivot sinks and slides a little between knots.
+    #[default]
+    Spline,
+    /// Rigid-foot rolls: the ankle follows `θ_a` about a pivot fixed on the
+    /// ground; only the swing is splined (docs/feet.md).
+    Rolling,
+}
+
+/// How each stride starts and ends.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StrideEnds {
+    /// The paper's clamped splines: zero velocity, non-zero acceleration.
+    #[default]
+    Clamped,
+    /// Zero velocity and zero acceleration: C² with the resting foot.
+    Rest,
+}
+
 /// Gait parameters of MODEL.md §3 (symbols in the comments).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Gait {
@@ -125,6 +149,8 @@ pub struct Gait {
     pub trunk_angle: f64,
     /// `T_h` [s]
     pub heel_off_delay: f64,
+    pub foot_model: FootModel,
+    pub stride_ends: StrideEnds,
 }
 
 impl Default for Gait {
@@ -142,6 +168,8 @@ impl Default for Gait {
             hip_height: 0.75,
             trunk_angle: FRAC_PI_2,
             heel_off_delay: 0.0,
+            foot_model: FootModel::Spline,
+            stride_ends: StrideEnds::Clamped,
         }
     }
 }

@@ -2,6 +2,7 @@
 //! step-local (relative to `kT_c`), x positions relative to the rear ankle
 //! `kD_s`, SI units throughout.
 
+use crate::model::{FootModel, StrideEnds};
 use serde::Serialize;
 
 /// The kind of evaluation instant (MODEL.md §7).
@@ -35,6 +36,14 @@ pub struct MarginReport {
     /// Largest |height| of the pivot (toe in toe-off, heel in heel strike)
     /// over the samples [m].
     pub pivot_error: f64,
+    /// Largest horizontal slide of the pivot over the samples [m].
+    pub pivot_slip: f64,
+    /// `(ẋ, ż)` of the swing toe as it leaves the ground (`T_d⁺`) [m/s].
+    pub liftoff_velocity: [f64; 2],
+    /// `(ẋ, ż)` of the swing heel as it lands (`T_c⁻`) [m/s].
+    pub touchdown_velocity: [f64; 2],
+    pub foot_model: FootModel,
+    pub stride_ends: StrideEnds,
     /// Smallest height of the swing foot's heel or toe at an interior local
     /// minimum [m]; `None` when there is none.
     pub swing_clearance: Option<f64>,

@@ -58,6 +58,55 @@ impl Spline {
         }
     }
 
+    /// A spline with prescribed slopes *and* curvatures at both ends: the
+    /// clamped spline through `(t, f)` plus one free knot at the middle of the
+    /// first and of the last segment, whose values are chosen so that
+    /// `S''(t_1) = curv_start` and `S''(t_n) = curv_end`. Needs `≥ 2` knots.
+    pub fn clamped_c2(
+        t: &[f64],
+        f: &[f64],
+        slopes: (f64, f64),
+        curv_start: f64,
+        curv_end: f64,
+    ) -> Spline {
+        let n = t.len();
+        let mut tt = Vec::with_capacity(n + 2);
+        tt.push(t[0]);
+        tt.push(0.5 * (t[0] + t[1]));
+        tt.extend_from_slice(&t[1..n - 1]);
+        if n > 2 {
+            tt.push(0.5 * (t[n - 2] + t[n - 1]));
+        } else {
+            // One segment: both free knots split it in three.
+            tt[1] = t[0] + (t[1] - t[0]) / 3.0;
+            tt.push(t[0] + 2.0 * (t[1] - t[0]) / 3.0);
+        }
+        tt.push(t[n - 1]);
+        let last = tt.len() - 1;
+        let build = |u: f64, v: f64| {
+            let mut ff = Vec::with_capacity(tt.len());
+            ff.push(f[0]);
+            ff.push(u);
+            ff.extend_from_slice(&f[1..n - 1]);
+            ff.push(v);
+            ff.push(f[n - 1]);
+            Spline::clamped(&tt, &ff, slopes.0, slopes.1)
+        };
+        // End curvatures are affine in the two free values: solve the 2×2.
+        let curv = |sp: &Spline| (sp.eval_segment(0, tt[0]).dd, sp.eval_segment(last - 1, tt[last]).dd);
+        let guess_u = f[0] + (f[1] - f[0]) * 0.5;
+        let guess_v = f[n - 1] + (f[n - 2] - f[n - 1]) * 0.5;
+        let c0 = curv(&build(guess_u, guess_v));
+        let cu = curv(&build(guess_u + 1.0, guess_v));
+        let cv = curv(&build(guess_u, guess_v + 1.0));
+        let (a, b, c, d) = (cu.0 - c0.0, cv.0 - c0.0, cu.1 - c0.1, cv.1 - c0.1);
+        let (r0, r1) = (curv_start - c0.0, curv_end - c0.1);
+        let det = a * d - b * c;
+        let du = (r0 * d - b * r1) / det;
+        let dv = (a * r1 - c * r0) / det;
+        build(guess_u + du, guess_v + dv)
+    }
+
     /// The periodic spline of period `period` through knots `t` (strictly
     /// increasing, all inside `[t_1, t_1 + period)`, at least two): C²
     /// everywhere, including across the period's end.
@@ -268,6 +317,19 @@ mod tests {
             assert!((j.v - p(x)).abs() < 1e-12);
             assert!((j.d - (6.0 * x - 6.0 * x * x)).abs() < 1e-11);
             assert!((j.dd - (6.0 - 12.0 * x)).abs() < 1e-10);
+        }
+    }
+
+    #[test]
+    fn clamped_c2_meets_slopes_and_curvatures() {
+        for (t, f) in [(&T[..], &F[..]), (&T[..2], &F[..2]), (&T[1..4], &F[1..4])] {
+            let s = Spline::clamped_c2(t, f, (0.3, -0.2), 1.5, -2.0);
+            for (&ti, &fi) in t.iter().zip(f) {
+                assert!((s.eval(ti).v - fi).abs() < 1e-12);
+            }
+            let (a, b) = (s.eval(t[0]), s.eval(*t.last().unwrap()));
+            assert!((a.d - 0.3).abs() < 1e-12 && (b.d + 0.2).abs() < 1e-12);
+            assert!((a.dd - 1.5).abs() < 1e-9 && (b.dd + 2.0).abs() < 1e-9, "{a:?} {b:?}");
         }
     }
 

@@ -6,7 +6,9 @@
 //! field by its request path. No planning happens here.
 
 use crate::error::{Error, Result};
-use crate::model::{Foot, Gait, HipKnots, Link, Model, Preset, Robot, Sampling};
+use crate::model::{
+    Foot, FootModel, Gait, HipKnots, Link, Model, Preset, Robot, Sampling, StrideEnds,
+};
 use crate::search::Grid;
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
@@ -55,6 +57,8 @@ pub struct GaitInput {
     pub hip_height: Option<f64>,
     pub trunk_angle: Option<f64>,
     pub heel_off_delay: Option<f64>,
+    pub foot_model: Option<FootModel>,
+    pub stride_ends: Option<StrideEnds>,
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
@@ -323,6 +327,8 @@ impl Inputs<'_> {
             set(&mut gait.hip_height, g.hip_height);
             set(&mut gait.trunk_angle, g.trunk_angle);
             set(&mut gait.heel_off_delay, g.heel_off_delay);
+            gait.foot_model = g.foot_model.unwrap_or(gait.foot_model);
+            gait.stride_ends = g.stride_ends.unwrap_or(gait.stride_ends);
             apex_time = g.apex_time;
         }
         gait.apex_time = apex_time.unwrap_or(0.5 * (gait.step_period + gait.double_support));
