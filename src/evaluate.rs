@@ -297,8 +297,14 @@ impl Stage {
     fn measure_contact_velocities(&self) -> ([f64; 2], [f64; 2]) {
         let f = &self.model.robot.foot;
         let g = &self.model.gait;
-        let lift = self.feet.spline_state(g.double_support, FootPhase::Swing).toe(f);
-        let land = self.feet.spline_state(g.step_period, FootPhase::Swing).heel(f);
+        let lift = self
+            .feet
+            .spline_state(g.double_support, FootPhase::Swing)
+            .toe(f);
+        let land = self
+            .feet
+            .spline_state(g.step_period, FootPhase::Swing)
+            .heel(f);
         ([lift.x.d, lift.z.d], [land.x.d, land.z.d])
     }
 
@@ -575,7 +581,10 @@ fn sign_changes(
         let f1 = f(at(j));
         // Values within rounding of zero have no sign: a height that starts
         // flat (a foot leaving rest) is not a crossing.
-        let (neg, pos) = (f0 < -SIGN_FLOOR && f1 > SIGN_FLOOR, f0 > SIGN_FLOOR && f1 < -SIGN_FLOOR);
+        let (neg, pos) = (
+            f0 < -SIGN_FLOOR && f1 > SIGN_FLOOR,
+            f0 > SIGN_FLOOR && f1 < -SIGN_FLOOR,
+        );
         let crosses = neg || (!rising_only && pos);
         if crosses {
             // Every grid point before j has f0's sign: bracket [t_{j-1}, t_j].

@@ -111,8 +111,7 @@ fn main() -> ExitCode {
         Command::Plan { .. } => respond(api::decode_json(&body).and_then(
             |mut req: api::PlanRequest| {
                 with_series(&mut req.output);
-                let (model, grid) = req.resolve()?;
-                gaitplan::search::plan(&model, &grid, req.map(), req.series())
+                req.run()
             },
         )),
         Command::Optimise { .. } => respond(api::decode_json(&body).and_then(

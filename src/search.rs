@@ -182,11 +182,29 @@ mod tests {
 /// search's counts.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Plan {
-    pub hip: HipKnots,
+    pub hip: PlanHip,
     pub margin: crate::report::MarginReport,
     pub search: SearchSummary,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub series: Option<crate::report::Series>,
+}
+
+/// The best hip knots, and the best heel-off delay when that was searched.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PlanHip {
+    pub x_sd: f64,
+    pub x_ed: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub heel_off_delay: Option<f64>,
+}
+
+impl PlanHip {
+    pub fn knots(&self) -> HipKnots {
+        HipKnots {
+            x_sd: self.x_sd,
+            x_ed: self.x_ed,
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -198,20 +216,116 @@ pub struct SearchSummary {
     pub map: Option<MarginMap>,
 }
 
+/// Most heel-off delays one search may try.
+pub const MAX_DELAYS: usize = 1000;
+
+/// The heel-off delays `[from, to, step]` of `search.heel_off_delay`, both
+/// ends included as for the grid axes.
+pub fn delay_axis(range: [f64; 3], model: &Model) -> Result<Vec<f64>> {
+    let [from, to, step] = range;
+    let field = "search.heel_off_delay";
+    if !(range.iter().all(|v| v.is_finite()) && step > 0.0 && from <= to) {
+        return Err(Error::field(
+            field,
+            format!("must be [from, to, step] with from <= to and step > 0, got {range:?}"),
+        ));
+    }
+    if (to - from) / step > MAX_DELAYS as f64 {
+        return Err(Error::field(
+            field,
+            format!("gives more than {MAX_DELAYS} delays"),
+        ));
+    }
+    let td = model.gait.double_support;
+    if from < 0.0 || to >= td {
+        return Err(Error::field(
+            field,
+            format!("delays must lie in [0, gait.double_support = {td}) s, got [{from}, {to}]"),
+        ));
+    }
+    Ok(axis([from, to], step))
+}
+
 /// Searches `grid`, then reports the best point as `evaluate` would.
 pub fn plan(model: &Model, grid: &Grid, with_map: bool, with_series: bool) -> Result<Plan> {
-    let stage = Stage::new(model);
-    let found = grid_search(&stage, grid)?;
-    let report = stage.evaluate(
-        &HipTrajectory::two_knot(&model.gait, found.best),
-        with_series,
-    )?;
+    plan_with_delays(model, grid, None, with_map, with_series)
+}
+
+/// [`plan`], searching the heel-off delay `T_h` over `delays` too (the
+/// foot trajectories change with it, so each delay gets its own stage). Ties
+/// go to the earliest delay; counts add up over all delays.
+pub fn plan_with_delays(
+    model: &Model,
+    grid: &Grid,
+    delays: Option<&[f64]>,
+    with_map: bool,
+    with_series: bool,
+) -> Result<Plan> {
+    let (xs, xe) = grid.axes()?;
+    let tries = delays.map_or(1, <[f64]>::len);
+    if xs.len() * xe.len() * tries > MAX_GRID_POINTS {
+        return Err(Error::field(
+            "search.resolution",
+            format!(
+                "{} grid points for each of {tries} heel-off delays exceed {MAX_GRID_POINTS}",
+                xs.len() * xe.len()
+            ),
+        ));
+    }
+    let models: Vec<Model> = match delays {
+        None => vec![*model],
+        Some(ds) => ds
+            .iter()
+            .map(|&d| {
+                let gait = crate::model::Gait {
+                    heel_off_delay: d,
+                    ..model.gait
+                };
+                Model::new(model.robot, gait, model.sampling)
+            })
+            .collect::<Result<_>>()?,
+    };
+    let (mut evaluated, mut infeasible) = (0, 0);
+    let mut best: Option<(SearchResult, Stage)> = None;
+    for m in &models {
+        let stage = Stage::new(m);
+        match grid_search(&stage, grid) {
+            Ok(found) => {
+                evaluated += found.evaluated;
+                infeasible += found.infeasible;
+                if best
+                    .as_ref()
+                    .is_none_or(|(b, _)| found.best_margin > b.best_margin)
+                {
+                    best = Some((found, stage));
+                }
+            }
+            Err(Error::NoFeasiblePoint {
+                evaluated: e,
+                infeasible: i,
+            }) => {
+                evaluated += e;
+                infeasible += i;
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    let (found, stage) = best.ok_or(Error::NoFeasiblePoint {
+        evaluated,
+        infeasible,
+    })?;
+    let gait = stage.model().gait;
+    let report = stage.evaluate(&HipTrajectory::two_knot(&gait, found.best), with_series)?;
     Ok(Plan {
-        hip: found.best,
+        hip: PlanHip {
+            x_sd: found.best.x_sd,
+            x_ed: found.best.x_ed,
+            heel_off_delay: delays.map(|_| gait.heel_off_delay),
+        },
         margin: report.margin,
         search: SearchSummary {
-            evaluated: found.evaluated,
-            infeasible: found.infeasible,
+            evaluated,
+            infeasible,
             resolution: grid.resolution,
             map: with_map.then_some(found.map),
         },

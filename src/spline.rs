@@ -93,7 +93,12 @@ impl Spline {
             Spline::clamped(&tt, &ff, slopes.0, slopes.1)
         };
         // End curvatures are affine in the two free values: solve the 2×2.
-        let curv = |sp: &Spline| (sp.eval_segment(0, tt[0]).dd, sp.eval_segment(last - 1, tt[last]).dd);
+        let curv = |sp: &Spline| {
+            (
+                sp.eval_segment(0, tt[0]).dd,
+                sp.eval_segment(last - 1, tt[last]).dd,
+            )
+        };
         let guess_u = f[0] + (f[1] - f[0]) * 0.5;
         let guess_v = f[n - 1] + (f[n - 2] - f[n - 1]) * 0.5;
         let c0 = curv(&build(guess_u, guess_v));
@@ -329,7 +334,10 @@ mod tests {
             }
             let (a, b) = (s.eval(t[0]), s.eval(*t.last().unwrap()));
             assert!((a.d - 0.3).abs() < 1e-12 && (b.d + 0.2).abs() < 1e-12);
-            assert!((a.dd - 1.5).abs() < 1e-9 && (b.dd + 2.0).abs() < 1e-9, "{a:?} {b:?}");
+            assert!(
+                (a.dd - 1.5).abs() < 1e-9 && (b.dd + 2.0).abs() < 1e-9,
+                "{a:?} {b:?}"
+            );
         }
     }
 

@@ -140,6 +140,8 @@ pub struct SearchInput {
     pub x_sd: Option<[f64; 2]>,
     pub x_ed: Option<[f64; 2]>,
     pub map: Option<bool>,
+    /// `[from, to, step]` [s]: search `gait.heel_off_delay` too.
+    pub heel_off_delay: Option<[f64; 3]>,
 }
 
 /// `POST /v1/plan`.
@@ -175,6 +177,22 @@ impl PlanRequest {
         self.search.as_ref().and_then(|s| s.map).unwrap_or(false)
     }
 
+    /// The heel-off delays to search, if asked for.
+    pub fn delays(&self, model: &Model) -> Result<Option<Vec<f64>>> {
+        self.search
+            .as_ref()
+            .and_then(|s| s.heel_off_delay)
+            .map(|r| crate::search::delay_axis(r, model))
+            .transpose()
+    }
+
+    /// Runs the search this request asks for.
+    pub fn run(&self) -> Result<crate::search::Plan> {
+        let (model, grid) = self.resolve()?;
+        let delays = self.delays(&model)?;
+        crate::search::plan_with_delays(&model, &grid, delays.as_deref(), self.map(), self.series())
+    }
+
     /// The validated model and grid (ranges default to the paper's box).
     pub fn resolve(&self) -> Result<(Model, Grid)> {
         let model = self.inputs().resolve()?;
@@ -193,9 +211,7 @@ impl PlanRequest {
 
 /// Runs a `plan` request end to end.
 pub fn plan_json(body: &[u8]) -> Result<crate::search::Plan> {
-    let req: PlanRequest = decode_json(body)?;
-    let (model, grid) = req.resolve()?;
-    crate::search::plan(&model, &grid, req.map(), req.series())
+    decode_json::<PlanRequest>(body)?.run()
 }
 
 /// `POST /v1/optimise`.
@@ -343,25 +359,21 @@ impl Inputs<'_> {
 
 /// Decodes a JSON request body: syntax errors (and numbers no double can
 /// hold) are `invalid_json`; a wrong type, missing or unknown field is
-/// `invalid_field` with its path.
+/// `invalid_field` with its path. Parsing into a `Value` first keeps the two
+/// apart: serde_json reports some type errors (an integer where an enum name
+/// belongs) as syntax errors when deserialising directly.
 pub fn decode_json<T: DeserializeOwned>(body: &[u8]) -> Result<T> {
-    let de = &mut serde_json::Deserializer::from_slice(body);
-    match serde_path_to_error::deserialize::<_, T>(de) {
-        Ok(v) => Ok(v),
-        Err(e) => {
-            let path = e.path().to_string();
-            let inner = e.into_inner();
-            match inner.classify() {
-                serde_json::error::Category::Data => Err(Error::field(
-                    if path == "." { String::new() } else { path },
-                    inner.to_string(),
-                )),
-                _ => Err(Error::InvalidJson {
-                    message: inner.to_string(),
-                }),
-            }
-        }
-    }
+    let value: serde_json::Value =
+        serde_json::from_slice(body).map_err(|e| Error::InvalidJson {
+            message: e.to_string(),
+        })?;
+    serde_path_to_error::deserialize::<_, T>(value).map_err(|e| {
+        let path = e.path().to_string();
+        Error::field(
+            if path == "." { String::new() } else { path },
+            e.into_inner().to_string(),
+        )
+    })
 }
 
 /// API.md's error body: `{"error": {"code", "message", "field"}}`.
