@@ -187,9 +187,10 @@ impl<S: Scalar> Jet<S> {
 
     #[inline]
     pub fn sqrt(self) -> Jet<S> {
+        // One square root and one division: 1/u = (1/√u)².
         let r = self.v.sqrt();
-        let half = S::cst(0.5) / r;
-        self.chain(r, half, -(half / self.v) * 0.5)
+        let inv = S::cst(1.0) / r;
+        self.chain(r, inv * 0.5, inv * inv * inv * -0.25)
     }
 
     /// `1/√x` with one square root and one division.

@@ -82,13 +82,14 @@ pub fn leg_ik<S: Scalar>(
     let (lt, ls) = (robot.thigh.length, robot.shin.length);
     let d = ankle - hip;
     let l2 = d.x * d.x + d.z * d.z;
-    let dist = l2.v.value().sqrt();
     let (min, max) = robot.reach();
-    if !(dist > min && dist < max) {
+    // Compared squared: no square root on the hot path.
+    let l2v = l2.v.value();
+    if !(l2v > min * min && l2v < max * max) {
         return Err(Error::Unreachable {
             leg,
             time,
-            distance: dist,
+            distance: l2v.sqrt(),
             min,
             max,
         });
