@@ -11,7 +11,7 @@ use crate::foot::{FootPhase, FootState, FootTrajectory, Side, KNOT_TOLERANCE};
 use crate::hip::HipTrajectory;
 use crate::jet::{Jet, Jet2};
 use crate::kinematics::{joint_angles, leg_ik, JointAngles, LegPose};
-use crate::model::{HipKnots, Model};
+use crate::model::{Foot, HipKnots, Model};
 use crate::report::{AccelerationJumps, InstantKind, MarginReport, Report, Series, Warning};
 use crate::zmp::{Region, ZmpSums};
 
@@ -22,7 +22,7 @@ const ROOT_TOLERANCE: f64 = 1e-9;
 
 /// A heel or a toe.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Point {
+pub enum Point {
     Heel,
     Toe,
 }
@@ -172,28 +172,8 @@ impl Stage {
         let eps = self.model.sampling.contact_tolerance;
         let mut region = Region::EMPTY;
         for (k, s) in feet.iter().enumerate() {
-            let heel = s.heel(f);
-            let toe = s.toe(f);
-            let counts = |p: Point, z: f64| leaving != Some((k, p)) && z <= eps;
-            match s.phase {
-                FootPhase::RestBefore | FootPhase::RestAfter => {
-                    region.include(heel.x.v);
-                    region.include(toe.x.v);
-                }
-                FootPhase::ToeOff => {
-                    region.include(toe.x.v);
-                    if counts(Point::Heel, heel.z.v) {
-                        region.include(heel.x.v);
-                    }
-                }
-                FootPhase::HeelStrike => {
-                    region.include(heel.x.v);
-                    if counts(Point::Toe, toe.z.v) {
-                        region.include(toe.x.v);
-                    }
-                }
-                FootPhase::Swing => {}
-            }
+            let own = leaving.filter(|&(i, _)| i == k).map(|(_, p)| p);
+            region.merge(contact_region(f, eps, s, own));
         }
         region
     }
@@ -313,6 +293,8 @@ impl Stage {
                 acceleration_jumps: self.jumps,
             },
             series,
+            actuators: None,
+            walk: None,
         })
     }
 
@@ -428,11 +410,41 @@ fn push_sample(
     }
 }
 
+/// The x span of one foot's contact points (MODEL.md §7), `Region::EMPTY`
+/// for a swinging foot; `leaving` is a point crossing `ε` at this instant,
+/// which does not count.
+pub fn contact_region(f: &Foot, eps: f64, s: &FootState, leaving: Option<Point>) -> Region {
+    let heel = s.heel(f);
+    let toe = s.toe(f);
+    let counts = |p: Point, z: f64| leaving != Some(p) && z <= eps;
+    let mut region = Region::EMPTY;
+    match s.phase {
+        FootPhase::RestBefore | FootPhase::RestAfter => {
+            region.include(heel.x.v);
+            region.include(toe.x.v);
+        }
+        FootPhase::ToeOff => {
+            region.include(toe.x.v);
+            if counts(Point::Heel, heel.z.v) {
+                region.include(heel.x.v);
+            }
+        }
+        FootPhase::HeelStrike => {
+            region.include(heel.x.v);
+            if counts(Point::Toe, toe.z.v) {
+                region.include(toe.x.v);
+            }
+        }
+        FootPhase::Swing => {}
+    }
+    region
+}
+
 /// Roots of `f` on `[a, b]` where it strictly changes sign between points of
 /// the fixed [`ROOT_GRID`], refined by bisection to [`ROOT_TOLERANCE`]. With
 /// `rising_only`, only − to + changes count (local minima of a height when
 /// `f` is its slope).
-fn sign_changes(f: &impl Fn(f64) -> f64, a: f64, b: f64, rising_only: bool) -> Vec<f64> {
+pub(crate) fn sign_changes(f: &impl Fn(f64) -> f64, a: f64, b: f64, rising_only: bool) -> Vec<f64> {
     let mut roots = Vec::new();
     let steps = ((b - a) / ROOT_GRID).ceil() as usize;
     let at = |i: usize| {
@@ -471,7 +483,10 @@ fn sign_changes(f: &impl Fn(f64) -> f64, a: f64, b: f64, rising_only: bool) -> V
 pub fn evaluate(model: &Model, hip: HipKnots, with_series: bool) -> Result<Report> {
     validate_hip(hip)?;
     let stage = Stage::new(model);
-    stage.evaluate(&HipTrajectory::two_knot(&model.gait, hip), with_series)
+    let hip = HipTrajectory::two_knot(&model.gait, hip);
+    let mut report = stage.evaluate(&hip, with_series)?;
+    report.actuators = Some(crate::dynamics::steady_actuators(model, &hip, with_series)?);
+    Ok(report)
 }
 
 /// Hip knots must be finite; any finite value is allowed (API.md).

@@ -17,6 +17,7 @@
 //! the hip; [`evaluate::evaluate`] returns a [`report::Report`].
 
 pub mod api;
+pub mod dynamics;
 pub mod error;
 pub mod evaluate;
 pub mod foot;
@@ -27,6 +28,7 @@ pub mod model;
 pub mod report;
 pub mod search;
 pub mod spline;
+pub mod walk;
 pub mod zmp;
 
 pub use error::{Error, Result};

@@ -90,8 +90,7 @@ fn main() -> ExitCode {
                 if series {
                     req.output = Some(output);
                 }
-                let (model, hip) = req.resolve()?;
-                gaitplan::evaluate(&model, hip, req.series())
+                req.run()
             }),
         ),
         Command::Plan { .. } => respond(api::decode_json::<api::PlanRequest>(&body).and_then(
@@ -99,8 +98,7 @@ fn main() -> ExitCode {
                 if series {
                     req.output = Some(output);
                 }
-                let (model, grid) = req.resolve()?;
-                gaitplan::search::plan(&model, &grid, req.map(), req.series())
+                req.run()
             },
         )),
     }

@@ -96,4 +96,10 @@ pub struct Report {
     pub margin: MarginReport,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub series: Option<Series>,
+    /// Peak joint torques and velocities over the steady period.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub actuators: Option<crate::dynamics::Actuators>,
+    /// The whole walk, when `steps` was asked for.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub walk: Option<crate::walk::WalkReport>,
 }

@@ -187,6 +187,11 @@ pub struct Plan {
     pub search: SearchSummary,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub series: Option<crate::report::Series>,
+    /// Peak joint torques and velocities over the best point's period.
+    pub actuators: crate::dynamics::Actuators,
+    /// The whole walk at the best point, when `steps` was asked for.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub walk: Option<crate::walk::WalkReport>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -202,10 +207,9 @@ pub struct SearchSummary {
 pub fn plan(model: &Model, grid: &Grid, with_map: bool, with_series: bool) -> Result<Plan> {
     let stage = Stage::new(model);
     let found = grid_search(&stage, grid)?;
-    let report = stage.evaluate(
-        &HipTrajectory::two_knot(&model.gait, found.best),
-        with_series,
-    )?;
+    let hip = HipTrajectory::two_knot(&model.gait, found.best);
+    let report = stage.evaluate(&hip, with_series)?;
+    let actuators = crate::dynamics::steady_actuators(model, &hip, with_series)?;
     Ok(Plan {
         hip: found.best,
         margin: report.margin,
@@ -216,5 +220,7 @@ pub fn plan(model: &Model, grid: &Grid, with_map: bool, with_series: bool) -> Re
             map: with_map.then_some(found.map),
         },
         series: report.series,
+        actuators,
+        walk: None,
     })
 }

@@ -55,6 +55,13 @@ impl Region {
         self.max = self.max.max(x);
     }
 
+    /// The smallest interval holding both (the union of contact sets).
+    #[inline]
+    pub fn merge(&mut self, o: Region) {
+        self.min = self.min.min(o.min);
+        self.max = self.max.max(o.max);
+    }
+
     /// Signed distance of `x` to the nearer bound: negative outside.
     #[inline]
     pub fn margin(&self, x: f64) -> f64 {

@@ -96,6 +96,8 @@ pub struct EvaluateRequest {
     pub sampling: Option<SamplingInput>,
     pub hip: Option<HipInput>,
     pub output: Option<OutputInput>,
+    /// Also plan a whole walk of this many steady steps (API.md `steps`).
+    pub steps: Option<i64>,
 }
 
 impl EvaluateRequest {
@@ -127,6 +129,33 @@ impl EvaluateRequest {
         crate::evaluate::validate_hip(knots)?;
         Ok((model, knots))
     }
+
+    /// Resolves, evaluates, and plans the walk when `steps` is given.
+    pub fn run(&self) -> Result<crate::report::Report> {
+        let (model, hip) = self.resolve()?;
+        let steps = resolve_steps(self.steps)?;
+        let mut report = crate::evaluate::evaluate(&model, hip, self.series())?;
+        if let Some(n) = steps {
+            report.walk = Some(walk_at(&model, hip, n, self.series())?);
+        }
+        Ok(report)
+    }
+}
+
+/// `steps`, checked (API.md: 1 to 1000).
+fn resolve_steps(steps: Option<i64>) -> Result<Option<usize>> {
+    steps.map(crate::walk::validate_steps).transpose()
+}
+
+/// The whole walk with the two-knot hip `hip`.
+fn walk_at(
+    model: &Model,
+    hip: HipKnots,
+    steps: usize,
+    series: bool,
+) -> Result<crate::walk::WalkReport> {
+    let steady = crate::hip::HipTrajectory::two_knot(&model.gait, hip);
+    crate::walk::Walk::new(model, &steady, steps).evaluate(series)
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
@@ -148,6 +177,8 @@ pub struct PlanRequest {
     pub sampling: Option<SamplingInput>,
     pub search: Option<SearchInput>,
     pub output: Option<OutputInput>,
+    /// Also plan a whole walk at the best point (API.md `steps`).
+    pub steps: Option<i64>,
 }
 
 /// Default grid resolution of `plan` [m] (MODEL.md §8).
@@ -185,13 +216,23 @@ impl PlanRequest {
         grid.axes()?;
         Ok((model, grid))
     }
+
+    /// Resolves, searches, and plans the walk at the best point when
+    /// `steps` is given.
+    pub fn run(&self) -> Result<crate::search::Plan> {
+        let (model, grid) = self.resolve()?;
+        let steps = resolve_steps(self.steps)?;
+        let mut plan = crate::search::plan(&model, &grid, self.map(), self.series())?;
+        if let Some(n) = steps {
+            plan.walk = Some(walk_at(&model, plan.hip, n, self.series())?);
+        }
+        Ok(plan)
+    }
 }
 
 /// Runs a `plan` request end to end.
 pub fn plan_json(body: &[u8]) -> Result<crate::search::Plan> {
-    let req: PlanRequest = decode_json(body)?;
-    let (model, grid) = req.resolve()?;
-    crate::search::plan(&model, &grid, req.map(), req.series())
+    decode_json::<PlanRequest>(body)?.run()
 }
 
 fn set(slot: &mut f64, v: Option<f64>) {
@@ -317,7 +358,5 @@ impl From<&Error> for ErrorBody {
 
 /// Runs an `evaluate` request end to end (decode → resolve → evaluate).
 pub fn evaluate_json(body: &[u8]) -> Result<crate::report::Report> {
-    let req: EvaluateRequest = decode_json(body)?;
-    let (model, hip) = req.resolve()?;
-    crate::evaluate::evaluate(&model, hip, req.series())
+    decode_json::<EvaluateRequest>(body)?.run()
 }

@@ -1,0 +1,456 @@
+//! Planar inverse dynamics: the joint torques that the planned motion needs
+//! (the paper's Fig. 9), by Newton–Euler from each foot up to the hip.
+//!
+//! The whole robot's ground reaction follows from its motion alone: force
+//! `F = Σ m_i (a_i − g)` acting at the ZMP with no moment about it (MODEL.md
+//! §7; that is what eq. 1 means). In single support the stance foot carries
+//! all of it, so the torques are exactly determined. In double support the
+//! split is a modelling choice; the rule used here (see [`split_reaction`])
+//! sends the reaction to the foot the ZMP stands on, and shares it linearly
+//! while the ZMP crosses the gap between the two contact regions, each share
+//! acting at its foot's edge facing the other foot, so that the two shares
+//! still add up to the whole reaction at the ZMP. Where the ZMP leaves the
+//! stable region (negative margin) the torques are those the motion would
+//! need if the ground could hold the reaction there.
+//!
+//! Torque signs follow the joint angles of MODEL.md §6, so that the power
+//! delivered is `τ·q̇`: hip and ankle positive CCW on the distal link, knee
+//! positive in flexion.
+
+use crate::error::{Error, Leg, Result};
+use crate::evaluate::contact_region;
+use crate::foot::{FootState, FootTrajectory, Side};
+use crate::hip::HipTrajectory;
+use crate::jet::{Jet, Jet2};
+use crate::kinematics::{joint_angles, leg_ik, JointAngles, LegPose};
+use crate::model::Model;
+use crate::report::JointSeries;
+use crate::zmp::{Region, ZmpSums};
+use serde::Serialize;
+
+/// 2-D cross product `r × f` (the y moment, CCW positive).
+#[inline]
+fn cross(r: (f64, f64), f: (f64, f64)) -> f64 {
+    r.0 * f.1 - r.1 * f.0
+}
+
+/// `a − b` of two points' values.
+#[inline]
+fn rel(a: &Jet2, b: &Jet2) -> (f64, f64) {
+    (a.x.v - b.x.v, a.z.v - b.z.v)
+}
+
+/// The whole robot at one instant: every link's centre of mass and angle as
+/// jets (MODEL.md §6), built from the hip and the two feet.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Body {
+    pub time: f64,
+    /// Hip joint.
+    pub hip: Jet2,
+    pub trunk_com: Jet2,
+    /// Left, right.
+    pub legs: [LegPose; 2],
+    /// Left, right.
+    pub feet: [FootState; 2],
+    pub joints: [JointAngles; 2],
+}
+
+impl Body {
+    /// Solves both legs; fails with `unreachable` like the margin does.
+    pub fn new(model: &Model, hip_x: Jet, feet: [FootState; 2], time: f64) -> Result<Body> {
+        let r = &model.robot;
+        let g = &model.gait;
+        let hip = Jet2::new(hip_x, Jet::constant(g.hip_height));
+        let legs = [
+            leg_ik(r, hip, feet[0].ankle, Leg::Left, time)?,
+            leg_ik(r, hip, feet[1].ankle, Leg::Right, time)?,
+        ];
+        let (st, ct) = g.trunk_angle.sin_cos();
+        let up = r.trunk.com_ratio * r.trunk.length;
+        let trunk_com = Jet2::new(
+            hip_x + Jet::constant(up * ct),
+            Jet::constant(g.hip_height + up * st),
+        );
+        let joints = [
+            joint_angles(&legs[0], g.trunk_angle, feet[0].angle),
+            joint_angles(&legs[1], g.trunk_angle, feet[1].angle),
+        ];
+        Ok(Body {
+            time,
+            hip,
+            trunk_com,
+            legs,
+            feet,
+            joints,
+        })
+    }
+
+    /// Every link as (mass, inertia, centre of mass, angle): trunk, then
+    /// thigh, shin, foot of the left leg, then of the right.
+    pub fn links(&self, model: &Model) -> [(f64, f64, Jet2, Jet); 7] {
+        let r = &model.robot;
+        let trunk = (
+            r.trunk.mass,
+            r.trunk.inertia,
+            self.trunk_com,
+            Jet::constant(model.gait.trunk_angle),
+        );
+        let leg = |k: usize| {
+            let l = &self.legs[k];
+            [
+                (r.thigh.mass, r.thigh.inertia, l.thigh_com, l.thigh_angle),
+                (r.shin.mass, r.shin.inertia, l.shin_com, l.shin_angle),
+                (
+                    r.foot.mass,
+                    r.foot.inertia,
+                    self.feet[k].com(&r.foot),
+                    self.feet[k].angle,
+                ),
+            ]
+        };
+        let [a, b, c] = leg(0);
+        let [d, e, f] = leg(1);
+        [trunk, a, b, c, d, e, f]
+    }
+
+    /// Eq. 1's sums over all seven links.
+    pub fn zmp_sums(&self, model: &Model) -> ZmpSums {
+        let g = model.robot.gravity;
+        let mut s = ZmpSums::default();
+        for (m, i, com, angle) in self.links(model) {
+            s.add(m, i, &com, angle.dd, g);
+        }
+        s
+    }
+
+    /// The ZMP, or `airborne` when the vertical reaction is not positive.
+    pub fn zmp(&self, model: &Model) -> Result<f64> {
+        let s = self.zmp_sums(model);
+        if s.den > 0.0 {
+            Ok(s.x())
+        } else {
+            Err(Error::Airborne {
+                time: self.time,
+                vertical_force: s.den,
+            })
+        }
+    }
+
+    /// Total ground reaction force `Σ m_i (a_i − g)` [N].
+    pub fn reaction_force(&self, model: &Model) -> (f64, f64) {
+        let g = model.robot.gravity;
+        self.links(model)
+            .iter()
+            .fold((0.0, 0.0), |(fx, fz), (m, _, c, _)| {
+                (fx + m * c.x.dd, fz + m * (c.z.dd + g))
+            })
+    }
+}
+
+/// The ground's force on one foot [N], acting at `(x, 0)` with no moment.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Contact {
+    pub force: (f64, f64),
+    pub x: f64,
+}
+
+/// Shares the whole reaction `force` at the ZMP `zmp` between the feet,
+/// given each foot's contact region (`Region::EMPTY` for a foot in the air).
+///
+/// - One foot on the ground: it takes everything, at the ZMP.
+/// - Two: with `[a₀, b₀]` the rear and `[a₁, b₁]` the front region, the
+///   front share is `w = (x_zmp − b₀)/(a₁ − b₀)` clamped to [0, 1] while
+///   the regions are apart (`b₀ < a₁`); the rear share `1 − w` acts at `b₀`
+///   and the front share at `a₁`, except that a foot taking everything takes
+///   it at the ZMP. When the regions overlap (feet side by side), `w` ramps
+///   over the overlap, `w = (x_zmp − a₁)/(b₀ − a₁)`, and both act at the ZMP.
+///
+/// Either way `Σ w_k x_k = x_zmp`: the shares never change the total
+/// reaction or its moment, only how it is carried. No foot on the ground
+/// (impossible in this gait) gives two zero contacts.
+pub fn split_reaction(force: (f64, f64), zmp: f64, regions: [Region; 2]) -> [Contact; 2] {
+    let on = |r: &Region| r.min <= r.max;
+    let all = |x: f64| Contact { force, x };
+    let none = Contact {
+        force: (0.0, 0.0),
+        x: zmp,
+    };
+    match (on(&regions[0]), on(&regions[1])) {
+        (false, false) => [none, none],
+        (true, false) => [all(zmp), none],
+        (false, true) => [none, all(zmp)],
+        (true, true) => {
+            let (rear, front) =
+                if regions[0].min + regions[0].max <= regions[1].min + regions[1].max {
+                    (0, 1)
+                } else {
+                    (1, 0)
+                };
+            let (b0, a1) = (regions[rear].max, regions[front].min);
+            let share = |w: f64| (force.0 * w, force.1 * w);
+            let mut out = [none; 2];
+            if b0 < a1 {
+                let w = ((zmp - b0) / (a1 - b0)).clamp(0.0, 1.0);
+                if w <= 0.0 {
+                    out[rear] = all(zmp);
+                } else if w >= 1.0 {
+                    out[front] = all(zmp);
+                } else {
+                    out[rear] = Contact {
+                        force: share(1.0 - w),
+                        x: b0,
+                    };
+                    out[front] = Contact {
+                        force: share(w),
+                        x: a1,
+                    };
+                }
+            } else {
+                let w = if b0 > a1 {
+                    ((zmp - a1) / (b0 - a1)).clamp(0.0, 1.0)
+                } else {
+                    0.5
+                };
+                out[rear] = Contact {
+                    force: share(1.0 - w),
+                    x: zmp,
+                };
+                out[front] = Contact {
+                    force: share(w),
+                    x: zmp,
+                };
+            }
+            out
+        }
+    }
+}
+
+/// Joint torques of one leg [N·m], signed like the joint angles.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LegTorques {
+    pub hip: f64,
+    pub knee: f64,
+    pub ankle: f64,
+}
+
+/// Joint forces and torques of one leg as the parent link exerts them on the
+/// child (CCW torques), from foot to hip.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LegWrenches {
+    /// Shin on foot at the ankle.
+    pub ankle: ((f64, f64), f64),
+    /// Thigh on shin at the knee.
+    pub knee: ((f64, f64), f64),
+    /// Trunk on thigh at the hip.
+    pub hip: ((f64, f64), f64),
+}
+
+impl LegWrenches {
+    /// As joint torques: the knee angle grows when the shin turns CW
+    /// relative to the thigh, so its torque is the negated CCW one.
+    pub fn torques(&self) -> LegTorques {
+        LegTorques {
+            hip: self.hip.1,
+            knee: -self.knee.1,
+            ankle: self.ankle.1,
+        }
+    }
+}
+
+/// Newton–Euler for one link: the force and CCW torque its parent must exert
+/// at `joint`, given its own motion and the loads `(force, point)` and pure
+/// torque `torque` that act on it from elsewhere.
+fn link_wrench(
+    mass: f64,
+    inertia: f64,
+    com: &Jet2,
+    angle: &Jet,
+    g: f64,
+    joint: &Jet2,
+    loads: &[((f64, f64), (f64, f64))],
+    torque: f64,
+) -> ((f64, f64), f64) {
+    let mut f = (mass * com.x.dd, mass * (com.z.dd + g));
+    let mut moment = inertia * angle.dd - torque;
+    for &(load, at) in loads {
+        f = (f.0 - load.0, f.1 - load.1);
+        moment -= cross((at.0 - com.x.v, at.1 - com.z.v), load);
+    }
+    moment -= cross(rel(joint, com), f);
+    (f, moment)
+}
+
+/// Newton–Euler up one leg: foot (with its ground contact), shin, thigh.
+pub fn leg_wrenches(model: &Model, body: &Body, k: usize, contact: Contact) -> LegWrenches {
+    let r = &model.robot;
+    let g = r.gravity;
+    let leg = &body.legs[k];
+    let foot = &body.feet[k];
+    let ankle_pt = foot.ankle;
+    let ground = [(contact.force, (contact.x, 0.0))];
+    let (fa, ta) = link_wrench(
+        r.foot.mass,
+        r.foot.inertia,
+        &foot.com(&r.foot),
+        &foot.angle,
+        g,
+        &ankle_pt,
+        &ground,
+        0.0,
+    );
+    let at = |p: &Jet2| (p.x.v, p.z.v);
+    // The foot pushes back on the shin with −f_A, −τ_A at the ankle.
+    let (fk, tk) = link_wrench(
+        r.shin.mass,
+        r.shin.inertia,
+        &leg.shin_com,
+        &leg.shin_angle,
+        g,
+        &leg.knee,
+        &[((-fa.0, -fa.1), at(&ankle_pt))],
+        -ta,
+    );
+    let (fh, th) = link_wrench(
+        r.thigh.mass,
+        r.thigh.inertia,
+        &leg.thigh_com,
+        &leg.thigh_angle,
+        g,
+        &body.hip,
+        &[((-fk.0, -fk.1), at(&leg.knee))],
+        -tk,
+    );
+    LegWrenches {
+        ankle: (fa, ta),
+        knee: (fk, tk),
+        hip: (fh, th),
+    }
+}
+
+/// The ground contacts of both feet at this instant (MODEL.md §7 contact
+/// sets at a sample, split by [`split_reaction`]).
+pub fn contacts(model: &Model, body: &Body) -> Result<[Contact; 2]> {
+    let f = &model.robot.foot;
+    let eps = model.sampling.contact_tolerance;
+    let regions = [
+        contact_region(f, eps, &body.feet[0], None),
+        contact_region(f, eps, &body.feet[1], None),
+    ];
+    Ok(split_reaction(
+        body.reaction_force(model),
+        body.zmp(model)?,
+        regions,
+    ))
+}
+
+/// Joint torques of both legs [N·m] (left, right).
+pub fn joint_torques(model: &Model, body: &Body) -> Result<[LegTorques; 2]> {
+    let c = contacts(model, body)?;
+    Ok([
+        leg_wrenches(model, body, 0, c[0]).torques(),
+        leg_wrenches(model, body, 1, c[1]).torques(),
+    ])
+}
+
+/// One value per joint (API.md joint names).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct JointPeaks {
+    pub left_hip: f64,
+    pub left_knee: f64,
+    pub left_ankle: f64,
+    pub right_hip: f64,
+    pub right_knee: f64,
+    pub right_ankle: f64,
+}
+
+impl JointPeaks {
+    fn raise(&mut self, v: [f64; 6]) {
+        let s = [
+            &mut self.left_hip,
+            &mut self.left_knee,
+            &mut self.left_ankle,
+            &mut self.right_hip,
+            &mut self.right_knee,
+            &mut self.right_ankle,
+        ];
+        for (slot, x) in s.into_iter().zip(v) {
+            *slot = slot.max(x.abs());
+        }
+    }
+}
+
+/// Joint torques and angular velocities at the samples.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct ActuatorSeries {
+    pub t: Vec<f64>,
+    /// N·m
+    pub torque: JointSeries,
+    /// rad/s
+    pub velocity: JointSeries,
+}
+
+/// What the actuators must deliver (the paper's Fig. 9).
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Actuators {
+    /// Largest |torque| per joint over the samples [N·m].
+    pub peak_torque: JointPeaks,
+    /// Largest |angular velocity| per joint over the samples [rad/s].
+    pub peak_velocity: JointPeaks,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub series: Option<ActuatorSeries>,
+}
+
+impl Actuators {
+    /// Adds one sample at time `t`.
+    pub fn record(&mut self, t: f64, body: &Body, torques: &[LegTorques; 2]) {
+        let [l, r] = torques;
+        let tau = [l.hip, l.knee, l.ankle, r.hip, r.knee, r.ankle];
+        let [jl, jr] = &body.joints;
+        let vel = [
+            jl.hip.d, jl.knee.d, jl.ankle.d, jr.hip.d, jr.knee.d, jr.ankle.d,
+        ];
+        self.peak_torque.raise(tau);
+        self.peak_velocity.raise(vel);
+        if let Some(s) = self.series.as_mut() {
+            s.t.push(t);
+            for (js, v) in [(&mut s.torque, tau), (&mut s.velocity, vel)] {
+                js.left_hip.push(v[0]);
+                js.left_knee.push(v[1]);
+                js.left_ankle.push(v[2]);
+                js.right_hip.push(v[3]);
+                js.right_knee.push(v[4]);
+                js.right_ankle.push(v[5]);
+            }
+        }
+    }
+}
+
+/// Both feet of the steady step `k = 0` at step-local `t` (MODEL.md §3).
+pub fn steady_feet(model: &Model, feet: &FootTrajectory, t: f64, side: Side) -> [FootState; 2] {
+    let left = feet.state(t, side);
+    let mut right = feet.state(t + model.gait.step_period, side);
+    right.ankle.x = right.ankle.x - Jet::constant(model.gait.step_length);
+    [left, right]
+}
+
+/// Torques and velocities over the `N + 1` samples of one steady period,
+/// with MODEL.md §7's sides (the last sample is `T_c` from the left).
+pub fn steady_actuators(
+    model: &Model,
+    hip: &HipTrajectory,
+    with_series: bool,
+) -> Result<Actuators> {
+    let feet = FootTrajectory::new(&model.robot, &model.gait);
+    let n = model.samples;
+    let mut out = Actuators {
+        series: with_series.then(ActuatorSeries::default),
+        ..Actuators::default()
+    };
+    for i in 0..=n {
+        let t = model.gait.step_period * i as f64 / n as f64;
+        let side = if i == n { Side::Left } else { Side::Right };
+        let body = Body::new(model, hip.eval(t), steady_feet(model, &feet, t, side), t)?;
+        out.record(t, &body, &joint_torques(model, &body)?);
+    }
+    Ok(out)
+}

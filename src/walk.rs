@@ -1,0 +1,673 @@
+//! Whole walks from rest to rest (MODEL.md §5, API.md *Whole walks*): a
+//! starting phase, `N` steady steps that are exactly the steady gait of the
+//! core shifted in time and x, and an ending phase.
+//!
+//! The construction (equations in `docs/walk.md`): both feet start flat side
+//! by side at `x = 0`. Walk step `j` occupies `[jT_c, (j+1)T_c]`; its rear
+//! foot (left for even `j`) makes stride `j`, starting at `jT_c` like every
+//! stride of MODEL.md §4. Stride 0 is a half stride (`0 → D_s`), strides
+//! `1..=N+1` are the steady strides (`(j−1)D_s → (j+1)D_s`), stride `N+2` is
+//! a half stride again, bringing the feet side by side at `(N+2)D_s`; the
+//! walk ends when that foot is flat, at `t_e = (N+3)T_c + T_d`. Steps
+//! `2..=N+1` see only steady strides, so with the steady hip there they are
+//! the core's steady period exactly.
+//!
+//! The hip is the steady one on `[2T_c, (N+2)T_c]`. Before and after it is
+//! a C² piecewise cubic on three segments whose breakpoints are the feet's
+//! phase boundaries (`0, T_c, T_c + T_d, 2T_c` and `(N+2)T_c, (N+2)T_c +
+//! T_d, (N+3)T_c, t_e`): at rest it stands above the middle of the soles
+//! with zero velocity and zero acceleration, and at the junction it takes
+//! the steady hip's value, velocity and acceleration. Six end conditions and
+//! six continuity conditions fix its twelve coefficients, so the whole hip
+//! is C² from standing to standing.
+
+use crate::dynamics::{joint_torques, ActuatorSeries, Actuators, Body};
+use crate::error::Result;
+use crate::evaluate::{contact_region, sign_changes, Point};
+use crate::foot::{FootPhase, FootState, FootTrajectory, Side, KNOT_TOLERANCE};
+use crate::hip::HipTrajectory;
+use crate::jet::{Jet, Jet2};
+use crate::model::{Gait, Model};
+use crate::report::{InstantKind, Series, Warning};
+use crate::spline::solve_dense;
+use crate::zmp::Region;
+use serde::Serialize;
+
+/// Most steady steps a walk may have (API.md `steps`).
+pub const MAX_STEPS: usize = 1000;
+
+/// A C² piecewise cubic `Σ c_p (t − t_i)^p` on three segments.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Piecewise {
+    t: [f64; 4],
+    c: [[f64; 4]; 3],
+}
+
+impl Piecewise {
+    /// The C² cubic on the three segments of `t` with value, slope and
+    /// curvature `start` at `t_0` and `end` at `t_3`: 12 coefficients, 6 end
+    /// conditions and 3 continuity conditions at each of the 2 inner knots.
+    pub fn fit(t: [f64; 4], start: [f64; 3], end: [f64; 3]) -> Self {
+        const N: usize = 12;
+        // Derivative `order` of segment `i` at local offset `s`.
+        let row = |i: usize, order: usize, s: f64| {
+            let mut r = vec![0.0; N];
+            let d = [
+                [1.0, s, s * s, s * s * s],
+                [0.0, 1.0, 2.0 * s, 3.0 * s * s],
+                [0.0, 0.0, 2.0, 6.0 * s],
+            ][order];
+            r[4 * i..4 * i + 4].copy_from_slice(&d);
+            r
+        };
+        let mut a = Vec::with_capacity(N);
+        let mut b = Vec::with_capacity(N);
+        for (order, &v) in start.iter().enumerate() {
+            a.push(row(0, order, 0.0));
+            b.push(v);
+        }
+        for i in 1..3 {
+            for order in 0..3 {
+                let mut r = row(i - 1, order, t[i] - t[i - 1]);
+                for (x, y) in r.iter_mut().zip(row(i, order, 0.0)) {
+                    *x -= y;
+                }
+                a.push(r);
+                b.push(0.0);
+            }
+        }
+        for (order, &v) in end.iter().enumerate() {
+            a.push(row(2, order, t[3] - t[2]));
+            b.push(v);
+        }
+        let x = solve_dense(a, b);
+        let seg = |i: usize| [x[4 * i], x[4 * i + 1], x[4 * i + 2], x[4 * i + 3]];
+        Piecewise {
+            t,
+            c: [seg(0), seg(1), seg(2)],
+        }
+    }
+
+    /// Breakpoints.
+    pub fn knots(&self) -> [f64; 4] {
+        self.t
+    }
+
+    /// Value, slope and curvature of segment `i` at `t`.
+    #[inline]
+    pub fn eval_segment(&self, i: usize, t: f64) -> Jet {
+        let [a, b, c, d] = self.c[i];
+        let s = t - self.t[i];
+        Jet::new(
+            a + s * (b + s * (c + s * d)),
+            b + s * (2.0 * c + 3.0 * s * d),
+            2.0 * c + 6.0 * s * d,
+        )
+    }
+
+    #[inline]
+    pub fn eval(&self, t: f64) -> Jet {
+        let i = self.t[1..3].partition_point(|&k| k <= t);
+        self.eval_segment(i, t)
+    }
+}
+
+/// Which part of a walk an instant belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Phase {
+    Start,
+    Steady,
+    End,
+}
+
+/// A planned walk: steady hip and feet plus the two transitions.
+#[derive(Debug, Clone)]
+pub struct Walk {
+    model: Model,
+    steps: usize,
+    steady: HipTrajectory,
+    start: Piecewise,
+    end: Piecewise,
+    full: FootTrajectory,
+    half: FootTrajectory,
+}
+
+/// The hip's x at rest above feet side by side at `x_foot`: the middle of
+/// the soles, `x_foot + (l_af − l_ab)/2`.
+fn rest_hip(model: &Model, x_foot: f64) -> f64 {
+    let f = &model.robot.foot;
+    x_foot + 0.5 * (f.toe_length - f.heel_length)
+}
+
+impl Walk {
+    /// `steps` steady steps (1..=1000, checked by the caller) with the
+    /// steady hip `steady`.
+    pub fn new(model: &Model, steady: &HipTrajectory, steps: usize) -> Walk {
+        let g = &model.gait;
+        let (tc, td, d) = (g.step_period, g.double_support, g.step_length);
+        let n = steps as f64;
+        // Walk time t is core time t − T_c: walk step j is core step j − 1.
+        let core = |t: f64| steady.eval(t - tc);
+        let j = core(2.0 * tc);
+        let start = Piecewise::fit(
+            [0.0, tc, tc + td, 2.0 * tc],
+            [rest_hip(model, 0.0), 0.0, 0.0],
+            [j.v, j.d, j.dd],
+        );
+        let (a, b) = ((n + 2.0) * tc, (n + 3.0) * tc);
+        let j = core(a);
+        let end = Piecewise::fit(
+            [a, a + td, b, b + td],
+            [j.v, j.d, j.dd],
+            [rest_hip(model, (n + 2.0) * d), 0.0, 0.0],
+        );
+        let half = FootTrajectory::new(
+            &model.robot,
+            &Gait {
+                step_length: 0.5 * d,
+                apex_x: 0.5 * g.apex_x,
+                ..*g
+            },
+        );
+        Walk {
+            model: *model,
+            steps,
+            steady: steady.clone(),
+            start,
+            end,
+            full: FootTrajectory::new(&model.robot, g),
+            half,
+        }
+    }
+
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// `t_e = (N+3)T_c + T_d` [s].
+    pub fn duration(&self) -> f64 {
+        let g = &self.model.gait;
+        (self.steps as f64 + 3.0) * g.step_period + g.double_support
+    }
+
+    /// `[from, to]` of the start, steady and end phases [s].
+    pub fn phases(&self) -> [(Phase, f64, f64); 3] {
+        let tc = self.model.gait.step_period;
+        let a = 2.0 * tc;
+        let b = (self.steps as f64 + 2.0) * tc;
+        [
+            (Phase::Start, 0.0, a),
+            (Phase::Steady, a, b),
+            (Phase::End, b, self.duration()),
+        ]
+    }
+
+    /// The phase of an instant at `t` on `side` of any boundary.
+    pub fn phase_of(&self, t: f64, side: Side) -> Phase {
+        let [_, (_, a, b), _] = self.phases();
+        let before =
+            |x: f64| t < x - KNOT_TOLERANCE || (t <= x + KNOT_TOLERANCE && side == Side::Left);
+        if before(a) {
+            Phase::Start
+        } else if before(b) {
+            Phase::Steady
+        } else {
+            Phase::End
+        }
+    }
+
+    /// Hip x with velocity and acceleration at walk time `t`.
+    pub fn hip(&self, t: f64) -> Jet {
+        let [_, (_, a, b), _] = self.phases();
+        if t <= a {
+            self.start.eval(t)
+        } else if t < b {
+            self.steady.eval(t - self.model.gait.step_period)
+        } else {
+            self.end.eval(t)
+        }
+    }
+
+    /// The two transition pieces (start, end).
+    pub fn transitions(&self) -> (&Piecewise, &Piecewise) {
+        (&self.start, &self.end)
+    }
+
+    /// Stride `j`: its trajectory and start x, or `None` when there is none.
+    fn stride(&self, j: i64) -> Option<(&FootTrajectory, f64)> {
+        let d = self.model.gait.step_length;
+        let last = self.steps as i64 + 2;
+        match j {
+            0 => Some((&self.half, 0.0)),
+            j if j >= 1 && j < last => Some((&self.full, (j - 1) as f64 * d)),
+            j if j == last => Some((&self.half, (j - 1) as f64 * d)),
+            _ => None,
+        }
+    }
+
+    /// The state of the foot that makes stride `j`, `tau` after `jT_c`; a
+    /// missing stride stands flat where that foot is: `0` before the walk,
+    /// `(N+2)D_s` after it.
+    fn stride_state(&self, j: i64, tau: f64, side: Side) -> FootState {
+        match self.stride(j) {
+            Some((traj, x0)) => {
+                let mut s = traj.state(tau, side);
+                s.ankle.x = s.ankle.x + Jet::constant(x0);
+                s
+            }
+            None => {
+                let x = if j < 0 {
+                    0.0
+                } else {
+                    (self.steps as f64 + 2.0) * self.model.gait.step_length
+                };
+                FootState {
+                    ankle: Jet2::new(
+                        Jet::constant(x),
+                        Jet::constant(self.model.robot.foot.ankle_height),
+                    ),
+                    angle: Jet::constant(0.0),
+                    phase: if j < 0 {
+                        FootPhase::RestAfter
+                    } else {
+                        FootPhase::RestBefore
+                    },
+                }
+            }
+        }
+    }
+
+    /// The step holding `t` on `side` (boundaries within 1e-9 s snap).
+    fn step_at(&self, t: f64, side: Side) -> i64 {
+        let tc = self.model.gait.step_period;
+        let x = t / tc;
+        let r = x.round();
+        let j = if (x - r).abs() * tc <= KNOT_TOLERANCE {
+            match side {
+                Side::Right => r,
+                Side::Left => r - 1.0,
+            }
+        } else {
+            x.floor()
+        };
+        (j as i64).clamp(0, self.steps as i64 + 3)
+    }
+
+    /// Left and right foot at walk time `t`, absolute x.
+    pub fn feet(&self, t: f64, side: Side) -> [FootState; 2] {
+        let tc = self.model.gait.step_period;
+        let j = self.step_at(t, side);
+        let rear = self.stride_state(j, t - j as f64 * tc, side);
+        let front = self.stride_state(j - 1, t - (j - 1) as f64 * tc, side);
+        if j % 2 == 0 {
+            [rear, front]
+        } else {
+            [front, rear]
+        }
+    }
+
+    /// Contact-switch instants of stride `j`'s foot (MODEL.md §7): the heel
+    /// leaving in the toe-off roll and the toe landing in the heel-strike
+    /// roll, as absolute times with the point that switches.
+    fn contact_switches(&self, j: i64, per_kind: &[(Vec<f64>, Vec<f64>); 2]) -> Vec<(f64, Point)> {
+        let Some((traj, _)) = self.stride(j) else {
+            return Vec::new();
+        };
+        let kind = usize::from(std::ptr::eq(traj, &self.half));
+        let t0 = j as f64 * self.model.gait.step_period;
+        let (heel, toe) = &per_kind[kind];
+        heel.iter()
+            .map(|&t| (t0 + t, Point::Heel))
+            .chain(toe.iter().map(|&t| (t0 + t, Point::Toe)))
+            .collect()
+    }
+}
+
+/// Stride-local contact switches of one stride kind: (heel in toe-off, toe in
+/// heel strike).
+fn stride_switches(model: &Model, traj: &FootTrajectory) -> (Vec<f64>, Vec<f64>) {
+    let g = &model.gait;
+    let f = &model.robot.foot;
+    let eps = model.sampling.contact_tolerance;
+    let heel = |t: f64| traj.state(t, Side::Right).heel(f).z.v - eps;
+    let toe = |t: f64| traj.state(t, Side::Right).toe(f).z.v - eps;
+    (
+        sign_changes(&heel, g.heel_off_delay, g.double_support, false),
+        sign_changes(&toe, g.step_period, g.step_period + g.double_support, false),
+    )
+}
+
+/// Smallest heel or toe height at an interior local minimum of one stride's
+/// swing, as in the steady report.
+fn stride_clearance(model: &Model, traj: &FootTrajectory) -> Option<f64> {
+    let g = &model.gait;
+    let f = &model.robot.foot;
+    let mut best: Option<f64> = None;
+    for point in [Point::Heel, Point::Toe] {
+        let jet = |t: f64| {
+            let s = traj.spline_state(t, FootPhase::Swing);
+            match point {
+                Point::Heel => s.heel(f).z,
+                Point::Toe => s.toe(f).z,
+            }
+        };
+        for t in sign_changes(&|t| jet(t).d, g.double_support, g.step_period, true) {
+            let h = jet(t).v;
+            best = Some(best.map_or(h, |b: f64| b.min(h)));
+        }
+    }
+    best
+}
+
+/// The margin of one phase of a walk (fields as in the steady report, times
+/// absolute [s], x absolute [m]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PhaseMargin {
+    /// `[from, to]` of the phase [s].
+    pub from: f64,
+    pub to: f64,
+    pub min: f64,
+    pub min_time: f64,
+    pub min_kind: InstantKind,
+    /// Mean of `d` over the samples in the phase [m].
+    pub mean: f64,
+    pub pivot_error: f64,
+    pub swing_clearance: Option<f64>,
+    pub events: Vec<f64>,
+    pub warnings: Vec<Warning>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct WalkMargins {
+    pub start: PhaseMargin,
+    pub steady: PhaseMargin,
+    pub end: PhaseMargin,
+    pub whole: PhaseMargin,
+}
+
+/// API.md's `walk` object.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct WalkReport {
+    pub steps: usize,
+    /// `t_e` [s].
+    pub duration: f64,
+    pub margin: WalkMargins,
+    /// Peak joint torques and velocities over the whole walk.
+    pub actuators: Actuators,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub series: Option<Series>,
+}
+
+/// One evaluation instant of a walk.
+#[derive(Debug, Clone, Copy)]
+struct Instant {
+    t: f64,
+    side: Side,
+    kind: InstantKind,
+    sample: bool,
+    leaving: Option<(usize, Point)>,
+}
+
+fn rank(k: InstantKind) -> u8 {
+    match k {
+        InstantKind::PhaseBoundaryLeft => 0,
+        InstantKind::ContactSwitch => 1,
+        _ => 2,
+    }
+}
+
+impl Walk {
+    /// Samples every `dt` from 0 to `t_e` (plus `t_e` itself), every phase
+    /// boundary of every stride from both sides (0 only from the right,
+    /// `t_e` only from the left) and every contact switch.
+    fn instants(&self) -> Vec<Instant> {
+        let g = &self.model.gait;
+        let (tc, td, th) = (g.step_period, g.double_support, g.heel_off_delay);
+        let te = self.duration();
+        let dt = tc / self.model.samples as f64;
+        // The boundaries of step j, computed the same way wherever used so
+        // that equal instants compare equal.
+        let of_step = |j: usize| {
+            let t0 = j as f64 * tc;
+            [t0, t0 + th, t0 + td]
+        };
+        let snap = |t: f64| {
+            let j = (t / tc).floor().max(0.0) as usize;
+            [of_step(j.saturating_sub(1)), of_step(j), of_step(j + 1)]
+                .into_iter()
+                .flatten()
+                .find(|&b| (t - b).abs() <= KNOT_TOLERANCE)
+        };
+        let mut out = Vec::new();
+        let mut on_bounds = std::collections::HashSet::new();
+        let m = (te / dt + 1e-6).floor() as usize;
+        for i in 0..=m {
+            let t = tc * i as f64 / self.model.samples as f64;
+            let last = (te - t).abs() <= KNOT_TOLERANCE;
+            let side = if last { Side::Left } else { Side::Right };
+            let (t, kind) = match snap(t) {
+                Some(b) if last => (b, InstantKind::PhaseBoundaryLeft),
+                Some(b) => (b, InstantKind::PhaseBoundaryRight),
+                None => (t, InstantKind::Sample),
+            };
+            on_bounds.insert((t.to_bits(), side == Side::Left));
+            out.push(Instant {
+                t,
+                side,
+                kind,
+                sample: true,
+                leaving: None,
+            });
+        }
+        if out.last().is_some_and(|i| i.side == Side::Right) {
+            out.push(Instant {
+                t: te,
+                side: Side::Left,
+                kind: InstantKind::PhaseBoundaryLeft,
+                sample: true,
+                leaving: None,
+            });
+        }
+        for j in 0..=self.steps + 3 {
+            for (n, b) in of_step(j).into_iter().enumerate() {
+                // T_h = 0 makes the heel-off boundary the step start.
+                if (n == 1 && th <= 0.0) || b > te + KNOT_TOLERANCE {
+                    continue;
+                }
+                for side in [Side::Left, Side::Right] {
+                    let outside = (side == Side::Left && b <= 0.0)
+                        || (side == Side::Right && b >= te - KNOT_TOLERANCE);
+                    if !outside && on_bounds.insert((b.to_bits(), side == Side::Left)) {
+                        out.push(Instant {
+                            t: b,
+                            side,
+                            kind: match side {
+                                Side::Left => InstantKind::PhaseBoundaryLeft,
+                                Side::Right => InstantKind::PhaseBoundaryRight,
+                            },
+                            sample: false,
+                            leaving: None,
+                        });
+                    }
+                }
+            }
+        }
+        let per_kind = [
+            stride_switches(&self.model, &self.full),
+            stride_switches(&self.model, &self.half),
+        ];
+        for j in 0..=self.steps as i64 + 2 {
+            for (t, point) in self.contact_switches(j, &per_kind) {
+                out.push(Instant {
+                    t,
+                    side: Side::Right,
+                    kind: InstantKind::ContactSwitch,
+                    sample: false,
+                    leaving: Some(((j % 2) as usize, point)),
+                });
+            }
+        }
+        out.sort_by(|a, b| a.t.total_cmp(&b.t).then(rank(a.kind).cmp(&rank(b.kind))));
+        out
+    }
+
+    /// Margins per phase and over the whole walk, the actuators' peaks, and
+    /// the series on request (samples only, absolute time and x).
+    pub fn evaluate(&self, with_series: bool) -> Result<WalkReport> {
+        let model = &self.model;
+        let f = &model.robot.foot;
+        let eps = model.sampling.contact_tolerance;
+        let instants = self.instants();
+        let mut series = with_series.then(Series::default);
+        let mut actuators = Actuators {
+            series: with_series.then(ActuatorSeries::default),
+            ..Actuators::default()
+        };
+        // (instant, phase, d) for every instant; pivot errors per phase.
+        let mut scored = Vec::with_capacity(instants.len());
+        let mut pivot = [0.0f64; 3];
+        for inst in &instants {
+            let feet = self.feet(inst.t, inst.side);
+            let body = Body::new(model, self.hip(inst.t), feet, inst.t)?;
+            let zmp = body.zmp(model)?;
+            let mut region = Region::EMPTY;
+            for (k, s) in feet.iter().enumerate() {
+                let own = inst.leaving.filter(|&(i, _)| i == k).map(|(_, p)| p);
+                region.merge(contact_region(f, eps, s, own));
+            }
+            let d = region.margin(zmp);
+            let phase = self.phase_of(inst.t, inst.side);
+            scored.push((inst, phase, d));
+            if inst.sample {
+                let p = &mut pivot[phase as usize];
+                for s in &feet {
+                    match s.phase {
+                        FootPhase::ToeOff => *p = p.max(s.toe(f).z.v.abs()),
+                        FootPhase::HeelStrike => *p = p.max(s.heel(f).z.v.abs()),
+                        _ => {}
+                    }
+                }
+                actuators.record(inst.t, &body, &joint_torques(model, &body)?);
+                if let Some(s) = series.as_mut() {
+                    push_sample(s, inst.t, &body, zmp, region, d);
+                }
+            }
+        }
+        let clearance = [
+            stride_clearance(model, &self.half),
+            stride_clearance(model, &self.full),
+        ];
+        let phases = self.phases();
+        let report = |which: Option<Phase>| {
+            let inside = |p: Phase| which.is_none_or(|w| w == p);
+            let mine: Vec<_> = scored.iter().filter(|(_, p, _)| inside(*p)).collect();
+            let min = mine.iter().map(|s| s.2).fold(f64::INFINITY, f64::min);
+            // The earliest instant attaining the minimum up to rounding: the
+            // steady steps repeat one period with times shifted by j·T_c.
+            let at = mine
+                .iter()
+                .find(|s| s.2 <= min + 1e-12)
+                .expect("every phase has instants");
+            let samples: Vec<f64> = mine.iter().filter(|s| s.0.sample).map(|s| s.2).collect();
+            let (from, to) = match which {
+                Some(w) => {
+                    let (_, a, b) = phases[w as usize];
+                    (a, b)
+                }
+                None => (0.0, self.duration()),
+            };
+            // Stride j swings inside step j: steps 0, 1 start, N+2 end.
+            let swing = match which {
+                Some(Phase::Start) => clearance[0].into_iter().chain(clearance[1]).collect(),
+                Some(Phase::Steady) => clearance[1].into_iter().collect(),
+                Some(Phase::End) => clearance[0].into_iter().collect(),
+                None => clearance.iter().flatten().copied().collect::<Vec<_>>(),
+            }
+            .into_iter()
+            .fold(None, |b: Option<f64>, h| Some(b.map_or(h, |b| b.min(h))));
+            let mut warnings = Vec::new();
+            if let Some(c) = swing.filter(|&c| c < 0.0) {
+                warnings.push(Warning {
+                    code: "swing_collision",
+                    message: format!("the swing foot goes {:.4} m below the ground", -c),
+                    time: None,
+                });
+            }
+            PhaseMargin {
+                from,
+                to,
+                min,
+                min_time: at.0.t,
+                min_kind: at.0.kind,
+                mean: samples.iter().sum::<f64>() / samples.len() as f64,
+                pivot_error: match which {
+                    Some(w) => pivot[w as usize],
+                    None => pivot.iter().copied().fold(0.0, f64::max),
+                },
+                swing_clearance: swing,
+                events: mine
+                    .iter()
+                    .filter(|s| s.0.kind == InstantKind::ContactSwitch)
+                    .map(|s| s.0.t)
+                    .collect(),
+                warnings,
+            }
+        };
+        Ok(WalkReport {
+            steps: self.steps,
+            duration: self.duration(),
+            margin: WalkMargins {
+                start: report(Some(Phase::Start)),
+                steady: report(Some(Phase::Steady)),
+                end: report(Some(Phase::End)),
+                whole: report(None),
+            },
+            actuators,
+            series,
+        })
+    }
+}
+
+fn push_sample(s: &mut Series, t: f64, body: &Body, zmp: f64, region: Region, d: f64) {
+    s.t.push(t);
+    s.zmp_x.push(zmp);
+    s.region_min.push(region.min);
+    s.region_max.push(region.max);
+    s.margin.push(d);
+    s.hip_x.push(body.hip.x.v);
+    for (fs, out) in body.feet.iter().zip([&mut s.left, &mut s.right]) {
+        out.x.push(fs.ankle.x.v);
+        out.z.push(fs.ankle.z.v);
+        out.angle.push(fs.angle.v);
+    }
+    let [l, r] = &body.joints;
+    for (series, pick) in [
+        (&mut s.joints, (|j: Jet| j.v) as fn(Jet) -> f64),
+        (&mut s.joint_velocities, |j: Jet| j.d),
+        (&mut s.joint_accelerations, |j: Jet| j.dd),
+    ] {
+        series.left_hip.push(pick(l.hip));
+        series.left_knee.push(pick(l.knee));
+        series.left_ankle.push(pick(l.ankle));
+        series.right_hip.push(pick(r.hip));
+        series.right_knee.push(pick(r.knee));
+        series.right_ankle.push(pick(r.ankle));
+    }
+}
+
+/// Checks API.md's bound on `steps`.
+pub fn validate_steps(steps: i64) -> Result<usize> {
+    if (1..=MAX_STEPS as i64).contains(&steps) {
+        Ok(steps as usize)
+    } else {
+        Err(crate::error::Error::field(
+            "steps",
+            format!("must be an integer in [1, {MAX_STEPS}], got {steps}"),
+        ))
+    }
+}
