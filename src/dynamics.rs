@@ -257,27 +257,32 @@ impl LegWrenches {
     }
 }
 
-/// Newton–Euler for one link: the force and CCW torque its parent must exert
-/// at `joint`, given its own motion and the loads `(force, point)` and pure
-/// torque `torque` that act on it from elsewhere.
-fn link_wrench(
+/// A point load on a link: force [N] and where it acts.
+type Load = ((f64, f64), (f64, f64));
+
+/// One link's inertia and motion.
+struct Link<'a> {
     mass: f64,
     inertia: f64,
-    com: &Jet2,
-    angle: &Jet,
-    g: f64,
-    joint: &Jet2,
-    loads: &[((f64, f64), (f64, f64))],
-    torque: f64,
-) -> ((f64, f64), f64) {
-    let mut f = (mass * com.x.dd, mass * (com.z.dd + g));
-    let mut moment = inertia * angle.dd - torque;
-    for &(load, at) in loads {
-        f = (f.0 - load.0, f.1 - load.1);
-        moment -= cross((at.0 - com.x.v, at.1 - com.z.v), load);
+    com: &'a Jet2,
+    angle: &'a Jet,
+}
+
+impl Link<'_> {
+    /// Newton–Euler: the force and CCW torque the parent must exert at
+    /// `joint`, given the link's motion, the point `loads` and the pure
+    /// `torque` that act on it from elsewhere.
+    fn wrench(&self, g: f64, joint: &Jet2, loads: &[Load], torque: f64) -> ((f64, f64), f64) {
+        let (m, c) = (self.mass, self.com);
+        let mut f = (m * c.x.dd, m * (c.z.dd + g));
+        let mut moment = self.inertia * self.angle.dd - torque;
+        for &(load, at) in loads {
+            f = (f.0 - load.0, f.1 - load.1);
+            moment -= cross((at.0 - c.x.v, at.1 - c.z.v), load);
+        }
+        moment -= cross(rel(joint, c), f);
+        (f, moment)
     }
-    moment -= cross(rel(joint, com), f);
-    (f, moment)
 }
 
 /// Newton–Euler up one leg: foot (with its ground contact), shin, thigh.
@@ -286,40 +291,31 @@ pub fn leg_wrenches(model: &Model, body: &Body, k: usize, contact: Contact) -> L
     let g = r.gravity;
     let leg = &body.legs[k];
     let foot = &body.feet[k];
-    let ankle_pt = foot.ankle;
-    let ground = [(contact.force, (contact.x, 0.0))];
-    let (fa, ta) = link_wrench(
-        r.foot.mass,
-        r.foot.inertia,
-        &foot.com(&r.foot),
-        &foot.angle,
-        g,
-        &ankle_pt,
-        &ground,
-        0.0,
-    );
+    let ankle = foot.ankle;
+    let foot_com = foot.com(&r.foot);
+    let (fa, ta) = Link {
+        mass: r.foot.mass,
+        inertia: r.foot.inertia,
+        com: &foot_com,
+        angle: &foot.angle,
+    }
+    .wrench(g, &ankle, &[(contact.force, (contact.x, 0.0))], 0.0);
     let at = |p: &Jet2| (p.x.v, p.z.v);
     // The foot pushes back on the shin with −f_A, −τ_A at the ankle.
-    let (fk, tk) = link_wrench(
-        r.shin.mass,
-        r.shin.inertia,
-        &leg.shin_com,
-        &leg.shin_angle,
-        g,
-        &leg.knee,
-        &[((-fa.0, -fa.1), at(&ankle_pt))],
-        -ta,
-    );
-    let (fh, th) = link_wrench(
-        r.thigh.mass,
-        r.thigh.inertia,
-        &leg.thigh_com,
-        &leg.thigh_angle,
-        g,
-        &body.hip,
-        &[((-fk.0, -fk.1), at(&leg.knee))],
-        -tk,
-    );
+    let (fk, tk) = Link {
+        mass: r.shin.mass,
+        inertia: r.shin.inertia,
+        com: &leg.shin_com,
+        angle: &leg.shin_angle,
+    }
+    .wrench(g, &leg.knee, &[((-fa.0, -fa.1), at(&ankle))], -ta);
+    let (fh, th) = Link {
+        mass: r.thigh.mass,
+        inertia: r.thigh.inertia,
+        com: &leg.thigh_com,
+        angle: &leg.thigh_angle,
+    }
+    .wrench(g, &body.hip, &[((-fk.0, -fk.1), at(&leg.knee))], -tk);
     LegWrenches {
         ankle: (fa, ta),
         knee: (fk, tk),

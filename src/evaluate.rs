@@ -343,7 +343,7 @@ impl Stage {
                     grav,
                 );
             }
-            if !(s.den > 0.0) {
+            if s.den.is_nan() || s.den <= 0.0 {
                 return Err(Error::Airborne {
                     time: inst.t,
                     vertical_force: s.den,

@@ -184,8 +184,9 @@ pub(crate) fn solve_dense(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
         for row in col + 1..n {
             let k = a[row][col] / a[col][col];
             if k != 0.0 {
-                for c in col..n {
-                    a[row][c] -= k * a[col][c];
+                let (top, rest) = a.split_at_mut(row);
+                for (x, p) in rest[0][col..].iter_mut().zip(&top[col][col..]) {
+                    *x -= k * p;
                 }
                 b[row] -= k * b[col];
             }

@@ -1,0 +1,102 @@
+//! The paper's grid search (eq. 17, MODEL.md §8) checked against direct
+//! evaluations on a coarse grid, so it stays fast in debug builds.
+
+use gaitplan::hip::HipTrajectory;
+use gaitplan::search::{grid_search, plan, Grid};
+use gaitplan::{evaluate, HipKnots, Model, Preset, Robot, Sampling, Stage};
+
+fn model(preset: Preset) -> Model {
+    Model::new(Robot::default(), preset.gait(), Sampling::default()).unwrap()
+}
+
+#[test]
+fn best_point_is_the_direct_evaluation_and_no_point_beats_it() {
+    for preset in [Preset::PaperFig7, Preset::PaperFig8] {
+        let m = model(preset);
+        let grid = Grid::paper(&m, 0.02);
+        let stage = Stage::new(&m);
+        let found = grid_search(&stage, &grid).unwrap();
+        let direct = evaluate(&m, found.best, false).unwrap();
+        assert_eq!(found.best_margin, direct.margin.min);
+        let map = &found.map;
+        assert_eq!(map.x_sd.len(), 14); // 0..0.24 by 0.02, then 0.25
+        assert_eq!(map.x_ed.len(), 14);
+        let mut infeasible = 0;
+        for (i, row) in map.margin.iter().enumerate() {
+            assert_eq!(row.len(), map.x_ed.len());
+            for (j, cell) in row.iter().enumerate() {
+                let hip = HipKnots {
+                    x_sd: map.x_sd[i],
+                    x_ed: map.x_ed[j],
+                };
+                match cell {
+                    Some(v) => {
+                        assert!(*v <= found.best_margin, "{hip:?}: {v} beats the best");
+                        // Each map entry is the margin a direct evaluation gives.
+                        if (i + j) % 5 == 0 {
+                            assert_eq!(*v, evaluate(&m, hip, false).unwrap().margin.min);
+                        }
+                    }
+                    None => {
+                        infeasible += 1;
+                        let e = evaluate(&m, hip, false).unwrap_err();
+                        assert!(matches!(e.code(), "unreachable" | "airborne"));
+                    }
+                }
+            }
+        }
+        assert_eq!(found.evaluated, 14 * 14);
+        assert_eq!(found.infeasible, infeasible);
+        // Ties go to the first point in (x_sd, x_ed) order.
+        let first = map
+            .margin
+            .iter()
+            .enumerate()
+            .flat_map(|(i, r)| r.iter().enumerate().map(move |(j, v)| (i, j, *v)))
+            .find(|&(_, _, v)| v == Some(found.best_margin))
+            .unwrap();
+        assert_eq!(
+            (map.x_sd[first.0], map.x_ed[first.1]),
+            (found.best.x_sd, found.best.x_ed)
+        );
+    }
+}
+
+#[test]
+fn unreachable_box_is_no_feasible_point_not_a_panic() {
+    let m = model(Preset::PaperFig7);
+    let grid = Grid {
+        resolution: 0.05,
+        x_sd: [1.5, 1.7],
+        x_ed: [1.5, 1.7],
+    };
+    let e = plan(&m, &grid, true, false).unwrap_err();
+    assert_eq!(e.code(), "no_feasible_point");
+    assert_eq!(e.field_name(), None);
+    // Through the JSON door too, with the counts in the message.
+    let body = br#"{"search": {"resolution": 0.05, "x_sd": [1.5, 1.7], "x_ed": [1.5, 1.7]}}"#;
+    let e = gaitplan::api::plan_json(body).unwrap_err();
+    assert_eq!(e.code(), "no_feasible_point");
+    assert!(e.to_string().contains("all 25 of 25"), "{e}");
+}
+
+#[test]
+fn plan_reports_the_best_point_with_actuators_and_walk() {
+    let body =
+        br#"{"preset": "paper-fig8", "search": {"resolution": 0.02, "map": true}, "steps": 2}"#;
+    let p = gaitplan::api::plan_json(body).unwrap();
+    let m = model(Preset::PaperFig8);
+    let direct = evaluate(&m, p.hip, false).unwrap();
+    assert_eq!(p.margin, direct.margin);
+    assert_eq!(Some(&p.actuators), direct.actuators.as_ref());
+    let map = p.search.map.as_ref().unwrap();
+    assert_eq!(p.search.evaluated, map.x_sd.len() * map.x_ed.len());
+    let walk = p.walk.as_ref().unwrap();
+    assert_eq!(walk.steps, 2);
+    assert!((walk.margin.steady.min - p.margin.min).abs() < 1e-12);
+    // The walk's peaks cover its steady steps, so they are at least the
+    // steady period's.
+    let steady = HipTrajectory::two_knot(&m.gait, p.hip);
+    let a = gaitplan::dynamics::steady_actuators(&m, &steady, false).unwrap();
+    assert!(walk.actuators.peak_torque.left_knee >= a.peak_torque.left_knee - 1e-9);
+}
