@@ -25,6 +25,7 @@ pub mod hip;
 pub mod jet;
 pub mod kinematics;
 pub mod model;
+pub mod plot;
 pub mod report;
 pub mod search;
 pub mod spline;

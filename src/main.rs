@@ -4,6 +4,7 @@ use clap::{Parser, Subcommand};
 use gaitplan::api::{self, ErrorBody};
 use serde::Serialize;
 use std::io::Read;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -32,11 +33,23 @@ enum Command {
     /// plan response.
     Plan {
         /// Request JSON file, or `-` for standard input.
-        #[arg(long, short)]
-        input: String,
+        #[arg(
+            long,
+            short,
+            required_unless_present = "preset",
+            conflicts_with = "preset"
+        )]
+        input: Option<String>,
+        /// Plan a preset of API.md with every other input at its default
+        /// (`paper-fig7`, `paper-fig8`), instead of reading a request.
+        #[arg(long)]
+        preset: Option<String>,
         /// Include the time series of the best point.
         #[arg(long)]
         series: bool,
+        /// Also write the SVG figures (paper Fig. 6-9, margin map) here.
+        #[arg(long)]
+        plots: Option<PathBuf>,
     },
 }
 
@@ -71,35 +84,71 @@ fn respond<T: Serialize>(result: gaitplan::Result<T>) -> ExitCode {
     }
 }
 
+fn read_body(input: &str) -> Result<Vec<u8>, ExitCode> {
+    read_input(input).map_err(|e| {
+        eprintln!("gaitplan: cannot read {input}: {e}");
+        ExitCode::from(1)
+    })
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let (input, series) = match &cli.command {
-        Command::Evaluate { input, series } | Command::Plan { input, series } => (input, *series),
-    };
-    let body = match read_input(input) {
-        Ok(b) => b,
-        Err(e) => {
-            eprintln!("gaitplan: cannot read {input}: {e}");
-            return ExitCode::from(1);
-        }
-    };
     let output = api::OutputInput { series: Some(true) };
     match cli.command {
-        Command::Evaluate { .. } => respond(
-            api::decode_json::<api::EvaluateRequest>(&body).and_then(|mut req| {
+        Command::Evaluate { input, series } => {
+            let body = match read_body(&input) {
+                Ok(b) => b,
+                Err(code) => return code,
+            };
+            respond(
+                api::decode_json::<api::EvaluateRequest>(&body).and_then(|mut req| {
+                    if series {
+                        req.output = Some(output);
+                    }
+                    req.run()
+                }),
+            )
+        }
+        Command::Plan {
+            input,
+            preset,
+            series,
+            plots,
+        } => {
+            let request = match (input, preset) {
+                (Some(input), _) => match read_body(&input) {
+                    Ok(b) => api::decode_json::<api::PlanRequest>(&b),
+                    Err(code) => return code,
+                },
+                (None, preset) => Ok(api::PlanRequest {
+                    preset,
+                    ..api::PlanRequest::default()
+                }),
+            };
+            let request = request.map(|mut req| {
                 if series {
                     req.output = Some(output);
                 }
-                req.run()
-            }),
-        ),
-        Command::Plan { .. } => respond(api::decode_json::<api::PlanRequest>(&body).and_then(
-            |mut req| {
-                if series {
-                    req.output = Some(output);
+                req
+            });
+            let code = respond(request.as_ref().map_err(Clone::clone).and_then(|r| r.run()));
+            match (plots, request) {
+                (Some(dir), Ok(req)) if code == ExitCode::SUCCESS => {
+                    match gaitplan::plot::write_figures(&req, &dir) {
+                        Ok(files) => {
+                            for f in files {
+                                eprintln!("gaitplan: wrote {}", f.display());
+                            }
+                            code
+                        }
+                        Err(e) => {
+                            eprintln!("gaitplan: {e}");
+                            ExitCode::from(1)
+                        }
+                    }
                 }
-                req.run()
-            },
-        )),
+                _ => code,
+            }
+        }
     }
 }

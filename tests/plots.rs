@@ -1,0 +1,157 @@
+//! The figures: every file is written, parses as SVG (XML with an `svg`
+//! root) and carries its axis labels and legend entries as text. A coarse
+//! grid keeps the planning behind them fast.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("gaitplan-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// All text of an SVG file, after checking that it is well-formed SVG.
+fn svg_text(path: &Path) -> String {
+    let raw = std::fs::read_to_string(path).unwrap();
+    let doc = roxmltree::Document::parse(&raw)
+        .unwrap_or_else(|e| panic!("{} is not XML: {e}", path.display()));
+    assert_eq!(doc.root_element().tag_name().name(), "svg");
+    doc.descendants()
+        .filter(|n| n.is_text())
+        .filter_map(|n| n.text())
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+const EXPECTED: [(&str, &[&str]); 7] = [
+    (
+        "fig6a_foot_angles.svg",
+        &[
+            "time t [s]",
+            "foot angle θ_a [rad]",
+            "left foot",
+            "right foot",
+            "steady",
+        ],
+    ),
+    (
+        "fig6b_foot_heights.svg",
+        &["time t [s]", "ankle height z_a [m]", "left ankle"],
+    ),
+    (
+        "fig6c_foot_hip_x.svg",
+        &["time t [s]", "x [m]", "hip", "right ankle"],
+    ),
+    (
+        "fig6d_zmp_hip_frame.svg",
+        &[
+            "time in the step t − kT_c [s]",
+            "x relative to the hip [m]",
+            "ZMP x_zmp − x_h",
+            "min d =",
+        ],
+    ),
+    (
+        "fig7_walk_sticks.svg",
+        &["x [m]", "z [m]", "left leg", "right leg"],
+    ),
+    (
+        "margin_map.svg",
+        &[
+            "x_sd: hip ahead",
+            "x_ed: hip ahead",
+            "margin d [mm]",
+            "optimum (",
+        ],
+    ),
+    (
+        "fig9_knee.svg",
+        &[
+            "knee torque τ [N·m]",
+            "knee angular velocity [rad/s]",
+            "paper-fig7: peak",
+            "paper-fig8: peak",
+        ],
+    ),
+];
+
+fn check_dir(dir: &Path) {
+    for (name, labels) in EXPECTED {
+        let path = dir.join(name);
+        assert!(path.is_file(), "{} was not written", path.display());
+        let text = svg_text(&path);
+        for label in labels {
+            assert!(text.contains(label), "{name} lacks {label:?}");
+        }
+    }
+}
+
+#[test]
+fn write_figures_produces_every_figure_with_its_labels() {
+    let dir = scratch("lib");
+    let req: gaitplan::api::PlanRequest = gaitplan::api::decode_json(
+        br#"{"preset": "paper-fig7", "search": {"resolution": 0.025}, "steps": 1}"#,
+    )
+    .unwrap();
+    let files = gaitplan::plot::write_figures(&req, &dir).unwrap();
+    assert_eq!(files.len(), EXPECTED.len());
+    check_dir(&dir);
+    // The ZMP figure names where the minimum is and why.
+    let zmp = svg_text(&dir.join("fig6d_zmp_hip_frame.svg"));
+    let kinds = [
+        "sample",
+        "contact_switch",
+        "phase_boundary_left",
+        "phase_boundary_right",
+    ];
+    assert!(
+        kinds
+            .iter()
+            .any(|k| zmp.contains(&format!("min_kind \"{k}\""))),
+        "{zmp}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn cli_plan_writes_the_plots_and_prints_the_plan() {
+    let dir = scratch("cli");
+    std::fs::create_dir_all(&dir).unwrap();
+    let request = dir.join("request.json");
+    std::fs::write(
+        &request,
+        r#"{"preset": "paper-fig8", "search": {"resolution": 0.025}}"#,
+    )
+    .unwrap();
+    let figures = dir.join("figures");
+    let out = Command::new(env!("CARGO_BIN_EXE_gaitplan"))
+        .args(["plan", "--input"])
+        .arg(&request)
+        .arg("--plots")
+        .arg(&figures)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let plan: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(plan["margin"]["min"].is_number());
+    assert!(plan["actuators"]["peak_torque"]["left_knee"].is_number());
+    check_dir(&figures);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn cli_rejects_an_unknown_preset_with_the_api_error() {
+    let out = Command::new(env!("CARGO_BIN_EXE_gaitplan"))
+        .args(["plan", "--preset", "paper-fig99"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let body: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(body["error"]["code"], "invalid_field");
+    assert_eq!(body["error"]["field"], "preset");
+}
