@@ -107,8 +107,8 @@ struct Band {
     color: RGBColor,
 }
 
-/// One time-series panel: lines over optional bands, a legend, labelled axes.
-/// Returns the chart's y range so callers can annotate.
+/// One time-series panel: lines over optional shaded bands, marked points
+/// with a note, a legend and labelled axes.
 fn line_panel(
     area: &Area,
     title: &str,

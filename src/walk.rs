@@ -181,10 +181,6 @@ impl Walk {
         }
     }
 
-    pub fn model(&self) -> &Model {
-        &self.model
-    }
-
     pub fn steps(&self) -> usize {
         self.steps
     }
@@ -221,10 +217,16 @@ impl Walk {
         }
     }
 
-    /// Hip x with velocity and acceleration at walk time `t`.
+    /// Hip x with velocity and acceleration at walk time `t`; before and
+    /// after the walk the robot stands still.
     pub fn hip(&self, t: f64) -> Jet {
         let [_, (_, a, b), _] = self.phases();
-        if t <= a {
+        let te = self.duration();
+        if t < 0.0 {
+            Jet::constant(self.start.eval(0.0).v)
+        } else if t > te {
+            Jet::constant(self.end.eval(te).v)
+        } else if t <= a {
             self.start.eval(t)
         } else if t < b {
             self.steady.eval(t - self.model.gait.step_period)

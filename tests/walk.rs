@@ -91,6 +91,11 @@ fn walk_starts_and_ends_at_rest_with_feet_flat_side_by_side() {
         }
     }
     // Just outside the walk the robot stands still.
+    for t in [-0.5, te + 0.5] {
+        let hip = w.hip(t);
+        assert_eq!((hip.d, hip.dd), (0.0, 0.0));
+        close(hip.v, w.hip(t.clamp(0.0, te)).v, 1e-12, "hip stays put");
+    }
     for foot in w.feet(te + 0.5, Side::Right) {
         assert!(matches!(
             foot.phase,
