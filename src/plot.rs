@@ -23,6 +23,10 @@ use std::path::{Path, PathBuf};
 /// Steady steps of the walk drawn when the request asks for none.
 pub const DEFAULT_PLOT_STEPS: i64 = 2;
 
+/// Most steady steps drawn: longer walks only repeat the steady step and
+/// would crowd the stick figures into an unreadable strip.
+pub const MAX_PLOT_STEPS: usize = 6;
+
 /// Interval between two stick figures of the walk strip [s].
 const STICK_INTERVAL: f64 = 0.3;
 
@@ -161,8 +165,15 @@ fn line_panel(
             chart.draw_series(LineSeries::new(l.points.iter().copied(), style))
         }
         .map_err(draw_err)?;
+        let dashed = l.dashed;
         drawn.label(l.label.clone()).legend(move |(x, y)| {
-            PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(2))
+            let style = color.stroke_width(2);
+            let pts = vec![(x, y), (x + 24, y)];
+            if dashed {
+                DashedPathElement::new(pts, 6, 4, style).into_dyn()
+            } else {
+                PathElement::new(pts, style).into_dyn()
+            }
         });
     }
     for (x, y, text) in marks {
@@ -598,11 +609,11 @@ fn knee_figure(path: &Path, both: &[(&str, Model, Plan); 2]) -> Result<(), PlotE
                         .left_knee
                         .max(plan.actuators.peak_velocity.right_knee)
                 };
-                let unit = if torque { "N·m" } else { "rad/s" };
+                let (unit, digits) = if torque { ("N·m", 1) } else { ("rad/s", 2) };
                 let (x, y): (Vec<f64>, Vec<f64>) = pts.into_iter().unzip();
                 let l = Line::new(
                     format!(
-                        "{name}: peak {peak:.1} {unit}, margin {:.1} mm",
+                        "{name}: peak {peak:.digits$} {unit}, margin {:.2} mm",
                         plan.margin.min * 1e3
                     ),
                     &x,
@@ -704,7 +715,8 @@ pub fn write_figures(req: &PlanRequest, dir: &Path) -> Result<Vec<PathBuf>, Plot
     let main_req = with_outputs(req, true);
     let (model, _) = main_req.resolve()?;
     let plan = main_req.run()?;
-    let steps = crate::walk::validate_steps(req.steps.unwrap_or(DEFAULT_PLOT_STEPS))?;
+    let steps =
+        crate::walk::validate_steps(req.steps.unwrap_or(DEFAULT_PLOT_STEPS))?.min(MAX_PLOT_STEPS);
     let steady = HipTrajectory::two_knot(&model.gait, plan.hip);
     let walk = Walk::new(&model, &steady, steps);
     let report = walk.evaluate(true)?;

@@ -257,3 +257,30 @@ fn steps_are_validated_and_reported() {
     // The steady numbers are those of the plain evaluation.
     close(w.margin.steady.min, r.margin.min, 1e-12, "steady");
 }
+
+#[test]
+fn walk_margins_do_not_depend_on_dt() {
+    // As for the steady period (MODEL.md §7), contact switches and one-sided
+    // phase limits carry the minimum, so a coarse dt that does not even
+    // divide T_d (t_e is then appended as the last sample) finds the same
+    // margins; only the means, which are over samples, change.
+    let margins = |dt: f64| {
+        let m = Model::new(
+            Robot::default(),
+            Preset::PaperFig7.gait(),
+            Sampling {
+                dt,
+                ..Sampling::default()
+            },
+        )
+        .unwrap();
+        let r = walk(&m, 2).evaluate(false).unwrap().margin;
+        [r.start, r.steady, r.end, r.whole]
+    };
+    for (fine, coarse) in margins(0.005).iter().zip(margins(0.3)) {
+        close(fine.min, coarse.min, 1e-12, "margin");
+        close(fine.min_time, coarse.min_time, 1e-12, "time");
+        assert_eq!(fine.min_kind, coarse.min_kind);
+        assert_eq!(fine.events, coarse.events);
+    }
+}
