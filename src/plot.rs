@@ -651,10 +651,10 @@ fn knee_figure(path: &Path, both: &[(&str, Model, Plan); 2]) -> Result<(), PlotE
     root.present().map_err(draw_err)
 }
 
-/// The time-series figures (a)–(c) over the whole walk.
+/// The time-series figures (a)–(c) and the ZMP over the whole walk.
 fn walk_figures(dir: &Path, walk: &Walk, s: &Series) -> Result<Vec<PathBuf>, PlotError> {
     let bands = phase_bands(walk);
-    let specs: [(&str, &str, &str, Vec<Line>); 3] = [
+    let specs: [(&str, &str, &str, Vec<Line>); 4] = [
         (
             "fig6a_foot_angles.svg",
             "(a) Foot angles over the walk",
@@ -681,6 +681,16 @@ fn walk_figures(dir: &Path, walk: &Walk, s: &Series) -> Result<Vec<PathBuf>, Plo
                 Line::new("left ankle", &s.t, &s.left.x, LEFT),
                 Line::new("right ankle", &s.t, &s.right.x, RIGHT).dashed(),
                 Line::new("hip", &s.t, &s.hip_x, HIP),
+            ],
+        ),
+        (
+            "walk_zmp.svg",
+            "ZMP and stable region over the walk",
+            "x [m]",
+            vec![
+                Line::new("ZMP x_zmp", &s.t, &s.zmp_x, RIGHT),
+                Line::new("stable region x_min", &s.t, &s.region_min, LEFT).dashed(),
+                Line::new("stable region x_max", &s.t, &s.region_max, HIP).dashed(),
             ],
         ),
     ];

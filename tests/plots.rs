@@ -24,7 +24,7 @@ fn svg_text(path: &Path) -> String {
         .join("\n")
 }
 
-const EXPECTED: [(&str, &[&str]); 7] = [
+const EXPECTED: [(&str, &[&str]); 8] = [
     (
         "fig6a_foot_angles.svg",
         &[
@@ -42,6 +42,16 @@ const EXPECTED: [(&str, &[&str]); 7] = [
     (
         "fig6c_foot_hip_x.svg",
         &["time t [s]", "x [m]", "hip", "right ankle"],
+    ),
+    (
+        "walk_zmp.svg",
+        &[
+            "time t [s]",
+            "x [m]",
+            "ZMP x_zmp",
+            "stable region x_max",
+            "end",
+        ],
     ),
     (
         "fig6d_zmp_hip_frame.svg",
