@@ -11,7 +11,7 @@ use crate::foot::{FootPhase, FootState, FootTrajectory, Side, KNOT_TOLERANCE};
 use crate::hip::HipTrajectory;
 use crate::jet::{Dual3, Jet, Jet2, Scalar};
 use crate::kinematics::{joint_angles, leg_ik, LegPose};
-use crate::model::{HipKnots, Model};
+use crate::model::{Foot, HipKnots, Model};
 use crate::report::{AccelerationJumps, InstantKind, MarginReport, Report, Series, Warning};
 use crate::zmp::{Region, ZmpSums};
 
@@ -24,7 +24,7 @@ const ROOT_TOLERANCE: f64 = 1e-9;
 
 /// A heel or a toe.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Point {
+pub enum Point {
     Heel,
     Toe,
 }
@@ -140,7 +140,7 @@ impl Stage {
         stage.add_contact_switches();
         (stage.pivot_error, stage.pivot_slip) = stage.measure_pivot();
         (stage.liftoff_velocity, stage.touchdown_velocity) = stage.measure_contact_velocities();
-        stage.swing_clearance = stage.measure_swing_clearance();
+        stage.swing_clearance = stride_clearance(&stage.feet, &model.robot.foot);
         stage.instants.sort_by(|a, b| {
             let rank = |k: InstantKind| match k {
                 InstantKind::PhaseBoundaryLeft => 0,
@@ -198,28 +198,8 @@ impl Stage {
         let eps = self.model.sampling.contact_tolerance;
         let mut region = Region::EMPTY;
         for (k, s) in feet.iter().enumerate() {
-            let heel = s.heel(f);
-            let toe = s.toe(f);
-            let counts = |p: Point, z: f64| leaving != Some((k, p)) && z <= eps;
-            match s.phase {
-                FootPhase::RestBefore | FootPhase::RestAfter => {
-                    region.include(heel.x.v);
-                    region.include(toe.x.v);
-                }
-                FootPhase::ToeOff => {
-                    region.include(toe.x.v);
-                    if counts(Point::Heel, heel.z.v) {
-                        region.include(heel.x.v);
-                    }
-                }
-                FootPhase::HeelStrike => {
-                    region.include(heel.x.v);
-                    if counts(Point::Toe, toe.z.v) {
-                        region.include(toe.x.v);
-                    }
-                }
-                FootPhase::Swing => {}
-            }
+            let own = leaving.filter(|&(i, _)| i == k).map(|(_, p)| p);
+            region.merge(contact_region(f, eps, s, own));
         }
         region
     }
@@ -227,36 +207,16 @@ impl Stage {
     /// Sign changes of `h − ε` of the rear heel over the toe-off roll and of
     /// the front toe over the heel-strike roll.
     fn add_contact_switches(&mut self) {
-        let g = self.model.gait;
         let f = self.model.robot.foot;
         let eps = self.model.sampling.contact_tolerance;
-        let tc = g.step_period;
-        // (foot, point, roll in step-local time, stride-time offset)
-        let rolls = [
-            (
-                0usize,
-                Point::Heel,
-                FootPhase::ToeOff,
-                g.heel_off_delay,
-                0.0,
-            ),
-            (1usize, Point::Toe, FootPhase::HeelStrike, 0.0, tc),
-        ];
-        let b = g.double_support;
-        let mut found = Vec::new();
-        for (foot, point, phase, a, offset) in rolls {
-            let along = point.along(&f);
-            let height = |t: f64| {
-                let s = self.feet.spline_state(t + offset, phase);
-                s.sole_point(&f, along).z.v - eps
-            };
-            let (lip, _) = self
-                .feet
-                .height_bounds(along, a + offset, b + offset, phase);
-            for t in sign_changes(&height, a, b, false, lip) {
-                found.push((t, foot, point));
-            }
-        }
+        let tc = self.model.gait.step_period;
+        let (heel, toe) = stride_switches(&self.feet, &f, eps);
+        // The rear (left) foot is at stride time t, the front one at t + T_c.
+        let mut found: Vec<(f64, usize, Point)> = heel
+            .into_iter()
+            .map(|t| (t, 0, Point::Heel))
+            .chain(toe.into_iter().map(|t| (t - tc, 1, Point::Toe)))
+            .collect();
         found.sort_by(|x, y| x.0.total_cmp(&y.0));
         for (t, foot, point) in found {
             self.events.push(t);
@@ -308,30 +268,6 @@ impl Stage {
         ([lift.x.d, lift.z.d], [land.x.d, land.z.d])
     }
 
-    /// Smallest heel or toe height of the swing foot at an interior local
-    /// minimum on `(T_d, T_c)`.
-    fn measure_swing_clearance(&self) -> Option<f64> {
-        let g = &self.model.gait;
-        let f = &self.model.robot.foot;
-        let (a, b) = (g.double_support, g.step_period);
-        let mut best: Option<f64> = None;
-        for point in [Point::Heel, Point::Toe] {
-            let along = point.along(f);
-            let height = |t: f64| {
-                self.feet
-                    .spline_state(t, FootPhase::Swing)
-                    .sole_point(f, along)
-                    .z
-            };
-            let (_, lip) = self.feet.height_bounds(along, a, b, FootPhase::Swing);
-            for t in sign_changes(&|t| height(t).d, a, b, true, lip) {
-                let h = height(t).v;
-                best = Some(best.map_or(h, |m: f64| m.min(h)));
-            }
-        }
-        best
-    }
-
     /// Minimum and mean margin of `hip`: no allocation, for searches.
     pub fn margin(&self, hip: &HipTrajectory) -> Result<MarginSummary> {
         self.run(hip, |_, _, _, _, _| {})
@@ -377,6 +313,8 @@ impl Stage {
                 acceleration_jumps: self.jumps,
             },
             series,
+            actuators: None,
+            walk: None,
         })
     }
 
@@ -543,6 +481,74 @@ fn push_sample(
     }
 }
 
+/// Contact switches of one stride in stride time (MODEL.md §7): where the
+/// heel crosses `ε` during toe-off and where the toe crosses it during heel
+/// strike, bracketed on the fixed grid of each roll.
+pub fn stride_switches(traj: &FootTrajectory, f: &Foot, eps: f64) -> (Vec<f64>, Vec<f64>) {
+    let [th, td, tc, end] = traj.bounds();
+    let roll = |point: Point, phase: FootPhase, a: f64, b: f64| {
+        let along = point.along(f);
+        let height = |t: f64| traj.spline_state(t, phase).sole_point(f, along).z.v - eps;
+        let (lip, _) = traj.height_bounds(along, a, b, phase);
+        sign_changes(&height, a, b, false, lip)
+    };
+    (
+        roll(Point::Heel, FootPhase::ToeOff, th, td),
+        roll(Point::Toe, FootPhase::HeelStrike, tc, end),
+    )
+}
+
+/// Smallest heel or toe height of a stride's swing foot at an interior local
+/// minimum on `(T_d, T_c)` (MODEL.md §7); `None` when there is none.
+pub fn stride_clearance(traj: &FootTrajectory, f: &Foot) -> Option<f64> {
+    let [_, a, b, _] = traj.bounds();
+    let mut best: Option<f64> = None;
+    for point in [Point::Heel, Point::Toe] {
+        let along = point.along(f);
+        let height = |t: f64| {
+            traj.spline_state(t, FootPhase::Swing)
+                .sole_point(f, along)
+                .z
+        };
+        let (_, lip) = traj.height_bounds(along, a, b, FootPhase::Swing);
+        for t in sign_changes(&|t| height(t).d, a, b, true, lip) {
+            let h = height(t).v;
+            best = Some(best.map_or(h, |m: f64| m.min(h)));
+        }
+    }
+    best
+}
+
+/// The x span of one foot's contact points (MODEL.md §7), `Region::EMPTY`
+/// for a swinging foot; `leaving` is a point crossing `ε` at this instant,
+/// which does not count.
+pub fn contact_region(f: &Foot, eps: f64, s: &FootState, leaving: Option<Point>) -> Region {
+    let heel = s.heel(f);
+    let toe = s.toe(f);
+    let counts = |p: Point, z: f64| leaving != Some(p) && z <= eps;
+    let mut region = Region::EMPTY;
+    match s.phase {
+        FootPhase::RestBefore | FootPhase::RestAfter => {
+            region.include(heel.x.v);
+            region.include(toe.x.v);
+        }
+        FootPhase::ToeOff => {
+            region.include(toe.x.v);
+            if counts(Point::Heel, heel.z.v) {
+                region.include(heel.x.v);
+            }
+        }
+        FootPhase::HeelStrike => {
+            region.include(heel.x.v);
+            if counts(Point::Toe, toe.z.v) {
+                region.include(toe.x.v);
+            }
+        }
+        FootPhase::Swing => {}
+    }
+    region
+}
+
 /// Roots of `f` on `[a, b]` where it strictly changes sign between
 /// consecutive points of the fixed [`ROOT_GRID`] (MODEL.md §7), refined by
 /// bisection to [`ROOT_TOLERANCE`]. With `rising_only`, only − to + changes
@@ -610,7 +616,10 @@ fn sign_changes(
 pub fn evaluate(model: &Model, hip: HipKnots, with_series: bool) -> Result<Report> {
     validate_hip(hip)?;
     let stage = Stage::new(model);
-    stage.evaluate(&HipTrajectory::two_knot(&model.gait, hip), with_series)
+    let hip = HipTrajectory::two_knot(&model.gait, hip);
+    let mut report = stage.evaluate(&hip, with_series)?;
+    report.actuators = Some(crate::dynamics::steady_actuators(model, &hip, with_series)?);
+    Ok(report)
 }
 
 /// Hip knots must be finite; any finite value is allowed (API.md).

@@ -17,6 +17,7 @@
 //! the hip; [`evaluate::evaluate`] returns a [`report::Report`].
 
 pub mod api;
+pub mod dynamics;
 pub mod error;
 pub mod evaluate;
 pub mod foot;
@@ -25,9 +26,11 @@ pub mod jet;
 pub mod kinematics;
 pub mod model;
 pub mod optimise;
+pub mod plot;
 pub mod report;
 pub mod search;
 pub mod spline;
+pub mod walk;
 pub mod zmp;
 
 pub use error::{Error, Result};

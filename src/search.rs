@@ -187,6 +187,11 @@ pub struct Plan {
     pub search: SearchSummary,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub series: Option<crate::report::Series>,
+    /// Peak joint torques and velocities over the best point's period.
+    pub actuators: crate::dynamics::Actuators,
+    /// The whole walk at the best point, when `steps` was asked for.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub walk: Option<crate::walk::WalkReport>,
 }
 
 /// The best hip knots, and the best heel-off delay when that was searched.
@@ -315,7 +320,9 @@ pub fn plan_with_delays(
         infeasible,
     })?;
     let gait = stage.model().gait;
-    let report = stage.evaluate(&HipTrajectory::two_knot(&gait, found.best), with_series)?;
+    let hip = HipTrajectory::two_knot(&gait, found.best);
+    let report = stage.evaluate(&hip, with_series)?;
+    let actuators = crate::dynamics::steady_actuators(stage.model(), &hip, with_series)?;
     Ok(Plan {
         hip: PlanHip {
             x_sd: found.best.x_sd,
@@ -330,5 +337,7 @@ pub fn plan_with_delays(
             map: with_map.then_some(found.map),
         },
         series: report.series,
+        actuators,
+        walk: None,
     })
 }

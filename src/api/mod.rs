@@ -100,6 +100,8 @@ pub struct EvaluateRequest {
     pub sampling: Option<SamplingInput>,
     pub hip: Option<HipInput>,
     pub output: Option<OutputInput>,
+    /// Also plan a whole walk of this many steady steps (API.md `steps`).
+    pub steps: Option<i64>,
 }
 
 impl EvaluateRequest {
@@ -131,6 +133,33 @@ impl EvaluateRequest {
         crate::evaluate::validate_hip(knots)?;
         Ok((model, knots))
     }
+
+    /// Resolves, evaluates, and plans the walk when `steps` is given.
+    pub fn run(&self) -> Result<crate::report::Report> {
+        let (model, hip) = self.resolve()?;
+        let steps = resolve_steps(self.steps)?;
+        let mut report = crate::evaluate::evaluate(&model, hip, self.series())?;
+        if let Some(n) = steps {
+            let hip = crate::hip::HipTrajectory::two_knot(&model.gait, hip);
+            report.walk = Some(walk_at(&model, &hip, n, self.series())?);
+        }
+        Ok(report)
+    }
+}
+
+/// `steps`, checked (API.md: 1 to 1000).
+fn resolve_steps(steps: Option<i64>) -> Result<Option<usize>> {
+    steps.map(crate::walk::validate_steps).transpose()
+}
+
+/// The whole walk around the steady hip `hip`.
+fn walk_at(
+    model: &Model,
+    hip: &crate::hip::HipTrajectory,
+    steps: usize,
+    series: bool,
+) -> Result<crate::walk::WalkReport> {
+    crate::walk::Walk::new(model, hip, steps).evaluate(series)
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
@@ -154,6 +183,8 @@ pub struct PlanRequest {
     pub sampling: Option<SamplingInput>,
     pub search: Option<SearchInput>,
     pub output: Option<OutputInput>,
+    /// Also plan a whole walk at the best point (API.md `steps`).
+    pub steps: Option<i64>,
 }
 
 /// Default grid resolution of `plan` [m] (MODEL.md §8).
@@ -186,13 +217,6 @@ impl PlanRequest {
             .transpose()
     }
 
-    /// Runs the search this request asks for.
-    pub fn run(&self) -> Result<crate::search::Plan> {
-        let (model, grid) = self.resolve()?;
-        let delays = self.delays(&model)?;
-        crate::search::plan_with_delays(&model, &grid, delays.as_deref(), self.map(), self.series())
-    }
-
     /// The validated model and grid (ranges default to the paper's box).
     pub fn resolve(&self) -> Result<(Model, Grid)> {
         let model = self.inputs().resolve()?;
@@ -206,6 +230,32 @@ impl PlanRequest {
         }
         grid.axes()?;
         Ok((model, grid))
+    }
+
+    /// Resolves, searches, and plans the walk at the best point when
+    /// `steps` is given.
+    pub fn run(&self) -> Result<crate::search::Plan> {
+        let (model, grid) = self.resolve()?;
+        let delays = self.delays(&model)?;
+        let steps = resolve_steps(self.steps)?;
+        let mut plan = crate::search::plan_with_delays(
+            &model,
+            &grid,
+            delays.as_deref(),
+            self.map(),
+            self.series(),
+        )?;
+        if let Some(n) = steps {
+            // The walk uses the best heel-off delay when that was searched.
+            let gait = Gait {
+                heel_off_delay: plan.hip.heel_off_delay.unwrap_or(model.gait.heel_off_delay),
+                ..model.gait
+            };
+            let model = Model::new(model.robot, gait, model.sampling)?;
+            let hip = crate::hip::HipTrajectory::two_knot(&model.gait, plan.hip.knots());
+            plan.walk = Some(walk_at(&model, &hip, n, self.series())?);
+        }
+        Ok(plan)
     }
 }
 
@@ -228,6 +278,8 @@ pub struct OptimiseRequest {
     pub max_iterations: Option<u64>,
     pub tolerance: Option<f64>,
     pub output: Option<OutputInput>,
+    /// Also plan a whole walk around the optimised hip (API.md `steps`).
+    pub steps: Option<i64>,
 }
 
 impl OptimiseRequest {
@@ -273,13 +325,24 @@ impl OptimiseRequest {
         o.validate()?;
         Ok((model, o))
     }
+
+    /// Resolves, optimises, and plans the walk when `steps` is given.
+    pub fn run(&self) -> Result<crate::optimise::Optimised> {
+        let (model, options) = self.resolve()?;
+        let steps = resolve_steps(self.steps)?;
+        let mut out = crate::optimise::optimise(&model, &options, self.series())?;
+        if let Some(n) = steps {
+            let (t, x): (Vec<f64>, Vec<f64>) = out.hip.knots.iter().map(|k| (k.t, k.x)).unzip();
+            let hip = crate::hip::HipTrajectory::through(&model.gait, &t, &x);
+            out.walk = Some(walk_at(&model, &hip, n, self.series())?);
+        }
+        Ok(out)
+    }
 }
 
 /// Runs an `optimise` request end to end.
 pub fn optimise_json(body: &[u8]) -> Result<crate::optimise::Optimised> {
-    let req: OptimiseRequest = decode_json(body)?;
-    let (model, options) = req.resolve()?;
-    crate::optimise::optimise(&model, &options, req.series())
+    decode_json::<OptimiseRequest>(body)?.run()
 }
 
 fn set(slot: &mut f64, v: Option<f64>) {
@@ -403,7 +466,5 @@ impl From<&Error> for ErrorBody {
 
 /// Runs an `evaluate` request end to end (decode → resolve → evaluate).
 pub fn evaluate_json(body: &[u8]) -> Result<crate::report::Report> {
-    let req: EvaluateRequest = decode_json(body)?;
-    let (model, hip) = req.resolve()?;
-    crate::evaluate::evaluate(&model, hip, req.series())
+    decode_json::<EvaluateRequest>(body)?.run()
 }

@@ -165,8 +165,13 @@ pub struct Optimised {
     pub status: Status,
     /// `√(∫ẍ_h² dt / T_c)` of the result [m/s²].
     pub hip_rms_acceleration: f64,
+    /// Peak joint torques and velocities over the result's period.
+    pub actuators: crate::dynamics::Actuators,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub series: Option<Series>,
+    /// The whole walk, when `steps` was asked for.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub walk: Option<crate::walk::WalkReport>,
 }
 
 /// What the SQP works with at one iterate.
@@ -397,7 +402,9 @@ pub fn optimise(model: &Model, options: &Options, with_series: bool) -> Result<O
         }
     }
     let fam = &sqp.family;
-    let report = stage.evaluate(&fam.trajectory(&x.p), with_series)?;
+    let hip = fam.trajectory(&x.p);
+    let report = stage.evaluate(&hip, with_series)?;
+    let actuators = crate::dynamics::steady_actuators(model, &hip, with_series)?;
     let mut margin = report.margin;
     if let Some((given, near, why)) = restored {
         status = Status::InfeasibleStart;
@@ -427,6 +434,8 @@ pub fn optimise(model: &Model, options: &Options, with_series: bool) -> Result<O
         iterations,
         status,
         hip_rms_acceleration: fam.rms_acceleration(&x.p),
+        actuators,
         series: report.series,
+        walk: None,
     })
 }
