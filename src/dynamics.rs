@@ -52,7 +52,7 @@ pub struct Body {
     pub legs: [LegPose; 2],
     /// Left, right.
     pub feet: [FootState; 2],
-    pub joints: [JointAngles; 2],
+    trunk_angle: f64,
 }
 
 impl Body {
@@ -71,40 +71,56 @@ impl Body {
             hip_x + Jet::constant(up * ct),
             Jet::constant(g.hip_height + up * st),
         );
-        let joints = [
-            joint_angles(&legs[0], g.trunk_angle, feet[0].angle),
-            joint_angles(&legs[1], g.trunk_angle, feet[1].angle),
-        ];
         Ok(Body {
             time,
             hip,
             trunk_com,
             legs,
             feet,
-            joints,
+            trunk_angle: g.trunk_angle,
         })
     }
 
-    /// Every link as (mass, inertia, centre of mass, angle): trunk, then
-    /// thigh, shin, foot of the left leg, then of the right.
-    pub fn links(&self, model: &Model) -> [(f64, f64, Jet2, Jet); 7] {
+    /// Joint angles with their rates, left and right (MODEL.md §6).
+    pub fn joints(&self) -> [JointAngles; 2] {
+        [0, 1].map(|k| joint_angles(&self.legs[k], self.trunk_angle, self.feet[k].angle))
+    }
+
+    /// Joint angular velocities `[hip, knee, ankle]`, left and right
+    /// [rad/s], from the link rates alone (no angle needs computing).
+    pub fn joint_rates(&self) -> [[f64; 3]; 2] {
+        [0, 1].map(|k| {
+            let (th, sh) = (self.legs[k].thigh.rate(), self.legs[k].shin.rate());
+            [th, th - sh, self.feet[k].angle.d - sh]
+        })
+    }
+
+    /// Every link as (mass, inertia, centre of mass, angular acceleration
+    /// [rad/s²]): trunk, then thigh, shin, foot of the left leg, then of the
+    /// right.
+    pub fn links(&self, model: &Model) -> [(f64, f64, Jet2, f64); 7] {
         let r = &model.robot;
-        let trunk = (
-            r.trunk.mass,
-            r.trunk.inertia,
-            self.trunk_com,
-            Jet::constant(model.gait.trunk_angle),
-        );
+        let trunk = (r.trunk.mass, r.trunk.inertia, self.trunk_com, 0.0);
         let leg = |k: usize| {
             let l = &self.legs[k];
             [
-                (r.thigh.mass, r.thigh.inertia, l.thigh_com, l.thigh.angle()),
-                (r.shin.mass, r.shin.inertia, l.shin_com, l.shin.angle()),
+                (
+                    r.thigh.mass,
+                    r.thigh.inertia,
+                    l.thigh_com,
+                    l.thigh.acceleration(),
+                ),
+                (
+                    r.shin.mass,
+                    r.shin.inertia,
+                    l.shin_com,
+                    l.shin.acceleration(),
+                ),
                 (
                     r.foot.mass,
                     r.foot.inertia,
                     self.feet[k].com(&r.foot),
-                    self.feet[k].angle,
+                    self.feet[k].angle.dd,
                 ),
             ]
         };
@@ -117,8 +133,8 @@ impl Body {
     pub fn zmp_sums(&self, model: &Model) -> ZmpSums {
         let g = model.robot.gravity;
         let mut s = ZmpSums::default();
-        for (m, i, com, angle) in self.links(model) {
-            s.add(m, i, &com, angle.dd, g);
+        for (m, i, com, phi_dd) in self.links(model) {
+            s.add(m, i, &com, phi_dd, g);
         }
         s
     }
@@ -265,7 +281,8 @@ struct Link<'a> {
     mass: f64,
     inertia: f64,
     com: &'a Jet2,
-    angle: &'a Jet,
+    /// `φ̈` [rad/s²]
+    angular_acceleration: f64,
 }
 
 impl Link<'_> {
@@ -275,7 +292,7 @@ impl Link<'_> {
     fn wrench(&self, g: f64, joint: &Jet2, loads: &[Load], torque: f64) -> ((f64, f64), f64) {
         let (m, c) = (self.mass, self.com);
         let mut f = (m * c.x.dd, m * (c.z.dd + g));
-        let mut moment = self.inertia * self.angle.dd - torque;
+        let mut moment = self.inertia * self.angular_acceleration - torque;
         for &(load, at) in loads {
             f = (f.0 - load.0, f.1 - load.1);
             moment -= cross((at.0 - c.x.v, at.1 - c.z.v), load);
@@ -297,7 +314,7 @@ pub fn leg_wrenches(model: &Model, body: &Body, k: usize, contact: Contact) -> L
         mass: r.foot.mass,
         inertia: r.foot.inertia,
         com: &foot_com,
-        angle: &foot.angle,
+        angular_acceleration: foot.angle.dd,
     }
     .wrench(g, &ankle, &[(contact.force, (contact.x, 0.0))], 0.0);
     let at = |p: &Jet2| (p.x.v, p.z.v);
@@ -306,14 +323,14 @@ pub fn leg_wrenches(model: &Model, body: &Body, k: usize, contact: Contact) -> L
         mass: r.shin.mass,
         inertia: r.shin.inertia,
         com: &leg.shin_com,
-        angle: &leg.shin.angle(),
+        angular_acceleration: leg.shin.acceleration(),
     }
     .wrench(g, &leg.knee, &[((-fa.0, -fa.1), at(&ankle))], -ta);
     let (fh, th) = Link {
         mass: r.thigh.mass,
         inertia: r.thigh.inertia,
         com: &leg.thigh_com,
-        angle: &leg.thigh.angle(),
+        angular_acceleration: leg.thigh.acceleration(),
     }
     .wrench(g, &body.hip, &[((-fk.0, -fk.1), at(&leg.knee))], -tk);
     LegWrenches {
@@ -401,10 +418,8 @@ impl Actuators {
     pub fn record(&mut self, t: f64, body: &Body, torques: &[LegTorques; 2]) {
         let [l, r] = torques;
         let tau = [l.hip, l.knee, l.ankle, r.hip, r.knee, r.ankle];
-        let [jl, jr] = &body.joints;
-        let vel = [
-            jl.hip.d, jl.knee.d, jl.ankle.d, jr.hip.d, jr.knee.d, jr.ankle.d,
-        ];
+        let [jl, jr] = body.joint_rates();
+        let vel = [jl[0], jl[1], jl[2], jr[0], jr[1], jr[2]];
         self.peak_torque.raise(tau);
         self.peak_velocity.raise(vel);
         if let Some(s) = self.series.as_mut() {

@@ -619,7 +619,7 @@ fn push_sample(s: &mut Series, t: f64, body: &Body, zmp: f64, region: Region, d:
         out.z.push(fs.ankle.z.v);
         out.angle.push(fs.angle.v);
     }
-    let [l, r] = &body.joints;
+    let [l, r] = body.joints();
     for (series, pick) in [
         (&mut s.joints, (|j: Jet| j.v) as fn(Jet) -> f64),
         (&mut s.joint_velocities, |j: Jet| j.d),

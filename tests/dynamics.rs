@@ -26,13 +26,13 @@ fn still(x: f64, z: f64, angle: f64, phase: FootPhase) -> FootState {
 
 /// `Σ_i (c_i − p) × m_i (a_i − g) + I_i φ̈_i` over the given links: the
 /// moment about `p` that the rest of the world must apply to them.
-fn needed_moment(links: &[(f64, f64, Jet2, Jet)], p: (f64, f64), g: f64) -> f64 {
+fn needed_moment(links: &[(f64, f64, Jet2, f64)], p: (f64, f64), g: f64) -> f64 {
     links
         .iter()
         .map(|(m, i, c, a)| {
             let r = (c.x.v - p.0, c.z.v - p.1);
             let f = (m * c.x.dd, m * (c.z.dd + g));
-            r.0 * f.1 - r.1 * f.0 + i * a.dd
+            r.0 * f.1 - r.1 * f.0 + i * a
         })
         .sum()
 }
