@@ -20,12 +20,16 @@ pub mod api;
 pub mod error;
 pub mod evaluate;
 pub mod foot;
+pub mod grpc;
 pub mod hip;
+pub mod http;
 pub mod jet;
 pub mod kinematics;
+pub mod metrics;
 pub mod model;
 pub mod report;
 pub mod search;
+pub mod server;
 pub mod spline;
 pub mod zmp;
 

@@ -38,6 +38,8 @@ enum Command {
         #[arg(long)]
         series: bool,
     },
+    /// Serve the API over HTTP and gRPC until SIGTERM or SIGINT (docs/service.md).
+    Serve(gaitplan::server::Config),
 }
 
 fn read_input(path: &str) -> std::io::Result<Vec<u8>> {
@@ -71,10 +73,56 @@ fn respond<T: Serialize>(result: gaitplan::Result<T>) -> ExitCode {
     }
 }
 
+/// Logs to stderr, as text or one JSON object per line.
+fn init_tracing(config: &gaitplan::server::Config) -> Result<(), String> {
+    let filter =
+        tracing_subscriber::EnvFilter::try_new(&config.log).map_err(|e| format!("--log: {e}"))?;
+    let logs = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr);
+    if config.json_logs {
+        logs.json()
+            .with_current_span(true)
+            .with_span_list(false)
+            .init();
+    } else {
+        logs.init();
+    }
+    Ok(())
+}
+
+fn serve(config: gaitplan::server::Config) -> ExitCode {
+    if let Err(e) = init_tracing(&config) {
+        eprintln!("gaitplan: {e}");
+        return ExitCode::from(2);
+    }
+    let runtime = match tokio::runtime::Runtime::new() {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("gaitplan: cannot start the runtime: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let result = runtime.block_on(gaitplan::server::run(
+        config,
+        gaitplan::server::shutdown_signal(),
+    ));
+    // Computations abandoned at the drain timeout must not hold the exit.
+    runtime.shutdown_background();
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            tracing::error!(error = %e, "server failed");
+            ExitCode::FAILURE
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let (input, series) = match &cli.command {
         Command::Evaluate { input, series } | Command::Plan { input, series } => (input, *series),
+        Command::Serve(config) => return serve(config.clone()),
     };
     let body = match read_input(input) {
         Ok(b) => b,
@@ -103,5 +151,6 @@ fn main() -> ExitCode {
                 gaitplan::search::plan(&model, &grid, req.map(), req.series())
             },
         )),
+        Command::Serve(_) => unreachable!("served above"),
     }
 }

@@ -10,7 +10,12 @@ use crate::model::{Foot, Gait, HipKnots, Link, Model, Preset, Robot, Sampling};
 use crate::search::Grid;
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
-#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+pub mod call;
+pub mod failure;
+pub mod proto;
+pub mod schema;
+
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LinkInput {
     pub length: Option<f64>,
@@ -19,7 +24,7 @@ pub struct LinkInput {
     pub com_ratio: Option<f64>,
 }
 
-#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FootInput {
     pub mass: Option<f64>,
@@ -31,7 +36,7 @@ pub struct FootInput {
     pub com_below: Option<f64>,
 }
 
-#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RobotInput {
     pub trunk: Option<LinkInput>,
@@ -41,7 +46,7 @@ pub struct RobotInput {
     pub gravity: Option<f64>,
 }
 
-#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GaitInput {
     pub step_length: Option<f64>,
@@ -57,21 +62,21 @@ pub struct GaitInput {
     pub heel_off_delay: Option<f64>,
 }
 
-#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SamplingInput {
     pub dt: Option<f64>,
     pub contact_tolerance: Option<f64>,
 }
 
-#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct HipInput {
     pub x_sd: Option<f64>,
     pub x_ed: Option<f64>,
 }
 
-#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct OutputInput {
     pub series: Option<bool>,
@@ -87,7 +92,7 @@ pub struct Inputs<'a> {
 }
 
 /// `POST /v1/evaluate`.
-#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct EvaluateRequest {
     pub preset: Option<String>,
@@ -129,7 +134,7 @@ impl EvaluateRequest {
     }
 }
 
-#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SearchInput {
     pub resolution: Option<f64>,
@@ -139,7 +144,7 @@ pub struct SearchInput {
 }
 
 /// `POST /v1/plan`.
-#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PlanRequest {
     pub preset: Option<String>,
@@ -291,12 +296,12 @@ pub fn decode_json<T: DeserializeOwned>(body: &[u8]) -> Result<T> {
 }
 
 /// API.md's error body: `{"error": {"code", "message", "field"}}`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct ErrorBody {
     pub error: ErrorDetail,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct ErrorDetail {
     pub code: String,
     pub message: String,

@@ -1,0 +1,85 @@
+//! The calls the service offers, described once for both transports.
+//!
+//! A [`Call`] is a request DTO that can be decoded from JSON or protobuf,
+//! run on the planner and encoded back in either form. HTTP, NDJSON and gRPC
+//! handlers are generic over it, so a new call (`optimise`, API.md) is one
+//! protobuf message pair, one `impl Call` and one handler per transport.
+
+use super::proto::pb;
+use super::{EvaluateRequest, PlanRequest};
+use crate::error::{Error, Result};
+use crate::report::Report;
+use crate::search::Plan;
+use serde::{de::DeserializeOwned, Serialize};
+
+pub trait Call: DeserializeOwned + Send + 'static {
+    /// The call's name in API.md, `/v1/batch?op=` and the metrics.
+    const OP: &'static str;
+    type Proto: prost::Message + Default + Send + 'static;
+    type Output: Serialize + Send + 'static;
+    type ProtoOutput: prost::Message + Default + Send + 'static + for<'a> From<&'a Self::Output>;
+
+    /// The DTO of a protobuf request: the same fields, validated alike.
+    fn from_proto(msg: Self::Proto) -> Result<Self>;
+    /// Runs the planner (CPU-bound: call it on a blocking thread).
+    fn run(&self) -> Result<Self::Output>;
+    /// How many hip trajectories the call evaluated, for `/metrics`.
+    fn evaluations(result: &Result<Self::Output>) -> u64;
+}
+
+impl Call for EvaluateRequest {
+    const OP: &'static str = "evaluate";
+    type Proto = pb::EvaluateRequest;
+    type Output = Report;
+    type ProtoOutput = pb::EvaluateResponse;
+
+    fn from_proto(msg: pb::EvaluateRequest) -> Result<Self> {
+        Ok(msg.into())
+    }
+
+    fn run(&self) -> Result<Report> {
+        let (model, hip) = self.resolve()?;
+        crate::evaluate::evaluate(&model, hip, self.series())
+    }
+
+    fn evaluations(result: &Result<Report>) -> u64 {
+        match result {
+            Ok(_) | Err(Error::Unreachable { .. } | Error::Airborne { .. }) => 1,
+            Err(
+                Error::InvalidJson { .. }
+                | Error::InvalidField { .. }
+                | Error::NoFeasiblePoint { .. },
+            ) => 0,
+        }
+    }
+}
+
+impl Call for PlanRequest {
+    const OP: &'static str = "plan";
+    type Proto = pb::PlanRequest;
+    type Output = Plan;
+    type ProtoOutput = pb::PlanResponse;
+
+    fn from_proto(msg: pb::PlanRequest) -> Result<Self> {
+        msg.try_into()
+    }
+
+    fn run(&self) -> Result<Plan> {
+        let (model, grid) = self.resolve()?;
+        crate::search::plan(&model, &grid, self.map(), self.series())
+    }
+
+    /// Every grid point, plus the best point's full report.
+    fn evaluations(result: &Result<Plan>) -> u64 {
+        match result {
+            Ok(plan) => plan.search.evaluated as u64 + 1,
+            Err(Error::NoFeasiblePoint { evaluated, .. }) => *evaluated as u64,
+            Err(
+                Error::InvalidJson { .. }
+                | Error::InvalidField { .. }
+                | Error::Unreachable { .. }
+                | Error::Airborne { .. },
+            ) => 0,
+        }
+    }
+}

@@ -1,0 +1,453 @@
+//! The HTTP transport (axum): the API.md routes, content negotiation
+//! between JSON and protobuf, NDJSON batches, probes, metrics and the
+//! OpenAPI document.
+//!
+//! Handlers are three lines — decode, run the planner on the blocking pool
+//! (`Shared::call`), encode — and every failure becomes a status in
+//! [`status`], one arm per case.
+
+use crate::api::call::Call;
+use crate::api::failure::Failure;
+use crate::api::{self, ErrorBody, EvaluateRequest, PlanRequest};
+use crate::error::Error;
+use crate::server::Shared;
+use axum::body::{Body, Bytes};
+use axum::extract::rejection::{BytesRejection, FailedToBufferBody};
+use axum::extract::{DefaultBodyLimit, FromRequest, MatchedPath, RawQuery, Request, State};
+use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
+use axum::middleware::Next;
+use axum::response::{IntoResponse, Response};
+use axum::{Extension, Router};
+use rayon::prelude::*;
+use std::sync::Arc;
+use std::time::Instant;
+use tower::ServiceBuilder;
+use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
+use tower_http::trace::{DefaultOnResponse, TraceLayer};
+use tracing::Level;
+use utoipa::OpenApi;
+use utoipa_axum::{router::OpenApiRouter, routes};
+
+const JSON: &str = "application/json";
+const PROTOBUF: &str = "application/x-protobuf";
+const NDJSON: &str = "application/x-ndjson";
+
+/// The HTTP status of a failure: API.md's table, one arm per case.
+pub fn status(f: &Failure) -> StatusCode {
+    match f {
+        Failure::Planner(e) => match e {
+            Error::InvalidJson { .. } => StatusCode::BAD_REQUEST,
+            Error::InvalidField { .. }
+            | Error::Unreachable { .. }
+            | Error::Airborne { .. }
+            | Error::NoFeasiblePoint { .. } => StatusCode::UNPROCESSABLE_ENTITY,
+        },
+        Failure::InvalidProtobuf(_) | Failure::UnsupportedMediaType(_) => StatusCode::BAD_REQUEST,
+        Failure::TooLarge { .. } => StatusCode::PAYLOAD_TOO_LARGE,
+        Failure::Overloaded { .. } => StatusCode::TOO_MANY_REQUESTS,
+        Failure::Unavailable => StatusCode::SERVICE_UNAVAILABLE,
+        Failure::DeadlineExceeded { .. } => StatusCode::GATEWAY_TIMEOUT,
+        Failure::NotFound { .. } => StatusCode::NOT_FOUND,
+        Failure::MethodNotAllowed => StatusCode::METHOD_NOT_ALLOWED,
+        Failure::Internal => StatusCode::INTERNAL_SERVER_ERROR,
+    }
+}
+
+/// Every error answers with API.md's JSON body, whatever was asked for.
+impl IntoResponse for Failure {
+    fn into_response(self) -> Response {
+        let mut response = (status(&self), axum::Json(ErrorBody::from(&self))).into_response();
+        if matches!(self, Failure::Overloaded { .. } | Failure::Unavailable) {
+            response
+                .headers_mut()
+                .insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
+        }
+        response
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Format {
+    Json,
+    Protobuf,
+}
+
+/// The media type without parameters, lower-cased.
+fn essence(v: &str) -> String {
+    v.split(';')
+        .next()
+        .unwrap_or("")
+        .trim()
+        .to_ascii_lowercase()
+}
+
+/// The request's encoding from `Content-Type` (none means JSON).
+fn request_format(headers: &HeaderMap) -> Result<Format, Failure> {
+    let Some(v) = headers.get(header::CONTENT_TYPE) else {
+        return Ok(Format::Json);
+    };
+    match essence(v.to_str().unwrap_or("")).as_str() {
+        JSON => Ok(Format::Json),
+        PROTOBUF => Ok(Format::Protobuf),
+        other => Err(Failure::UnsupportedMediaType(format!(
+            "Content-Type {other:?} is not supported; use {JSON} or {PROTOBUF}"
+        ))),
+    }
+}
+
+/// The response's encoding from `Accept`: protobuf or JSON when named,
+/// else (absent, `*/*`, `application/*`) the request's own encoding.
+fn response_format(headers: &HeaderMap, request: Format) -> Result<Format, Failure> {
+    let accept: Vec<String> = headers
+        .get_all(header::ACCEPT)
+        .iter()
+        .flat_map(|v| v.to_str().unwrap_or("").split(','))
+        .map(essence)
+        .filter(|s| !s.is_empty())
+        .collect();
+    if accept.is_empty() || accept.iter().any(|a| a == "*/*" || a == "application/*") {
+        return Ok(request);
+    }
+    if accept.iter().any(|a| a == PROTOBUF) {
+        Ok(Format::Protobuf)
+    } else if accept.iter().any(|a| a == JSON) {
+        Ok(Format::Json)
+    } else {
+        Err(Failure::UnsupportedMediaType(format!(
+            "Accept {:?} names no supported type; use {JSON} or {PROTOBUF}",
+            accept.join(", ")
+        )))
+    }
+}
+
+fn body_failure(e: BytesRejection, format: Format, limit: usize) -> Failure {
+    if matches!(
+        e,
+        BytesRejection::FailedToBufferBody(FailedToBufferBody::LengthLimitError(_))
+    ) {
+        return Failure::TooLarge { limit };
+    }
+    let message = format!("cannot read the request body: {e}");
+    match format {
+        Format::Json => Failure::Planner(Error::InvalidJson { message }),
+        Format::Protobuf => Failure::InvalidProtobuf(message),
+    }
+}
+
+/// A request body with the encodings of the request and of its answer.
+pub struct Negotiated {
+    body: Bytes,
+    request: Format,
+    response: Format,
+}
+
+impl FromRequest<Arc<Shared>> for Negotiated {
+    type Rejection = Failure;
+
+    async fn from_request(req: Request, state: &Arc<Shared>) -> Result<Self, Failure> {
+        let request = request_format(req.headers())?;
+        let response = response_format(req.headers(), request)?;
+        let body = Bytes::from_request(req, state)
+            .await
+            .map_err(|e| body_failure(e, request, state.body_limit))?;
+        Ok(Negotiated {
+            body,
+            request,
+            response,
+        })
+    }
+}
+
+impl Negotiated {
+    fn decode<C: Call>(&self) -> Result<C, Failure> {
+        match self.request {
+            Format::Json => Ok(api::decode_json(&self.body)?),
+            Format::Protobuf => {
+                let msg = <C::Proto as prost::Message>::decode(&self.body[..])
+                    .map_err(|e| Failure::InvalidProtobuf(e.to_string()))?;
+                Ok(C::from_proto(msg)?)
+            }
+        }
+    }
+
+    fn encode<C: Call>(&self, out: &C::Output) -> Response {
+        match self.response {
+            Format::Json => axum::Json(out).into_response(),
+            Format::Protobuf => (
+                [(header::CONTENT_TYPE, PROTOBUF)],
+                prost::Message::encode_to_vec(&C::ProtoOutput::from(out)),
+            )
+                .into_response(),
+        }
+    }
+}
+
+/// Evaluate one given hip trajectory (API.md `evaluate`).
+#[utoipa::path(
+    post, path = "/v1/evaluate", tag = "planner",
+    request_body(
+        description = "JSON, or protobuf `gaitplan.v1.EvaluateRequest` with Content-Type application/x-protobuf",
+        content((EvaluateRequest = "application/json"), ("application/x-protobuf"))
+    ),
+    responses(
+        (status = 200, description = "The margin report (protobuf `gaitplan.v1.EvaluateResponse` with Accept: application/x-protobuf)",
+         content((api::schema::EvaluateResponse = "application/json"), ("application/x-protobuf"))),
+        (status = "4XX", description = "Bad input or a refused call (API.md *Errors*)", body = ErrorBody),
+        (status = "5XX", description = "Shutting down (503) or past the deadline (504)", body = ErrorBody),
+    )
+)]
+async fn evaluate(State(s): State<Arc<Shared>>, body: Negotiated) -> Result<Response, Failure> {
+    let req: EvaluateRequest = body.decode()?;
+    let out = s.call(req, s.deadline).await?;
+    Ok(body.encode::<EvaluateRequest>(&out))
+}
+
+/// The paper's grid search of the hip knots (API.md `plan`).
+#[utoipa::path(
+    post, path = "/v1/plan", tag = "planner",
+    request_body(
+        description = "JSON, or protobuf `gaitplan.v1.PlanRequest` with Content-Type application/x-protobuf",
+        content((PlanRequest = "application/json"), ("application/x-protobuf"))
+    ),
+    responses(
+        (status = 200, description = "The best grid point and its report (protobuf `gaitplan.v1.PlanResponse` with Accept: application/x-protobuf)",
+         content((api::schema::PlanResponse = "application/json"), ("application/x-protobuf"))),
+        (status = "4XX", description = "Bad input or a refused call (API.md *Errors*)", body = ErrorBody),
+        (status = "5XX", description = "Shutting down (503) or past the deadline (504)", body = ErrorBody),
+    )
+)]
+async fn plan(State(s): State<Arc<Shared>>, body: Negotiated) -> Result<Response, Failure> {
+    let req: PlanRequest = body.decode()?;
+    let out = s.call(req, s.deadline).await?;
+    Ok(body.encode::<PlanRequest>(&out))
+}
+
+/// One NDJSON line answered: the response, or `{"error": …}`.
+fn answer_line<C: Call>(line: &[u8]) -> (Vec<u8>, u64) {
+    let result = api::decode_json::<C>(line).and_then(|req| req.run());
+    let evaluations = C::evaluations(&result);
+    let text = match result {
+        Ok(out) => serde_json::to_vec(&out),
+        Err(e) => serde_json::to_vec(&ErrorBody::from(&e)),
+    };
+    (text.expect("responses serialise"), evaluations)
+}
+
+/// Answers every non-blank line, in order, in parallel.
+fn answer_lines<C: Call>(body: &[u8]) -> (Vec<u8>, u64) {
+    let lines: Vec<&[u8]> = body
+        .split(|&b| b == b'\n')
+        .filter(|l| !l.trim_ascii().is_empty())
+        .collect();
+    let answers: Vec<(Vec<u8>, u64)> = lines.par_iter().map(|l| answer_line::<C>(l)).collect();
+    let mut out = Vec::new();
+    let mut evaluations = 0;
+    for (text, n) in answers {
+        out.extend_from_slice(&text);
+        out.push(b'\n');
+        evaluations += n;
+    }
+    (out, evaluations)
+}
+
+/// The `op` of `/v1/batch?op=` (default `evaluate`).
+fn batch_op(query: Option<&str>) -> Result<&'static str, Failure> {
+    let mut op = EvaluateRequest::OP;
+    for pair in query.unwrap_or("").split('&').filter(|p| !p.is_empty()) {
+        let (key, value) = pair.split_once('=').unwrap_or((pair, ""));
+        if key == "op" {
+            op = match value {
+                v if v == EvaluateRequest::OP => EvaluateRequest::OP,
+                v if v == PlanRequest::OP => PlanRequest::OP,
+                other => {
+                    return Err(Error::field(
+                        "op",
+                        format!("unknown op {other:?}; use \"evaluate\" or \"plan\""),
+                    )
+                    .into())
+                }
+            };
+        }
+    }
+    Ok(op)
+}
+
+/// NDJSON: one request per line, one response or `{"error": …}` line per
+/// request, in order; a bad line does not fail the others.
+#[utoipa::path(
+    post, path = "/v1/batch", tag = "planner",
+    params(("op" = Option<String>, Query, description = "`evaluate` (default) or `plan`")),
+    request_body(description = "One JSON request per line", content(("application/x-ndjson"))),
+    responses(
+        (status = 200, description = "One JSON response or `{\"error\": …}` per request line, in order", content(("application/x-ndjson"))),
+        (status = "4XX", description = "Unknown op, unsupported Content-Type, too large or overloaded", body = ErrorBody),
+        (status = "5XX", description = "Shutting down (503) or past the deadline (504)", body = ErrorBody),
+    )
+)]
+async fn batch(
+    State(s): State<Arc<Shared>>,
+    RawQuery(query): RawQuery,
+    headers: HeaderMap,
+    body: Result<Bytes, BytesRejection>,
+) -> Result<Response, Failure> {
+    let op = batch_op(query.as_deref())?;
+    if let Some(v) = headers.get(header::CONTENT_TYPE) {
+        let ct = essence(v.to_str().unwrap_or(""));
+        if ![NDJSON, "application/jsonl", JSON, "text/plain"].contains(&ct.as_str()) {
+            return Err(Failure::UnsupportedMediaType(format!(
+                "Content-Type {ct:?} is not supported by /v1/batch; send {NDJSON} (protobuf batches are gRPC streams)"
+            )));
+        }
+    }
+    let body = body.map_err(|e| body_failure(e, Format::Json, s.body_limit))?;
+    let metrics = s.metrics.clone();
+    let out = s
+        .run_blocking(s.deadline, move || {
+            let (out, n) = if op == PlanRequest::OP {
+                answer_lines::<PlanRequest>(&body)
+            } else {
+                answer_lines::<EvaluateRequest>(&body)
+            };
+            metrics.evaluations(op, n);
+            out
+        })
+        .await?;
+    Ok(([(header::CONTENT_TYPE, NDJSON)], out).into_response())
+}
+
+/// Liveness: the process answers.
+#[utoipa::path(get, path = "/healthz", tag = "operations",
+    responses((status = 200, description = "Alive", body = String, content_type = "text/plain")))]
+async fn healthz() -> &'static str {
+    "ok\n"
+}
+
+/// Readiness: 503 `unavailable` once the server is draining.
+#[utoipa::path(get, path = "/readyz", tag = "operations",
+    responses(
+        (status = 200, description = "Ready to take calls", body = String, content_type = "text/plain"),
+        (status = 503, description = "Shutting down", body = ErrorBody),
+    ))]
+async fn readyz(State(s): State<Arc<Shared>>) -> Result<&'static str, Failure> {
+    if s.draining() {
+        Err(Failure::Unavailable)
+    } else {
+        Ok("ready\n")
+    }
+}
+
+/// Prometheus text exposition.
+#[utoipa::path(get, path = "/metrics", tag = "operations",
+    responses((status = 200, description = "Prometheus text format 0.0.4", body = String, content_type = "text/plain")))]
+async fn metrics(State(s): State<Arc<Shared>>) -> Response {
+    (
+        [(
+            header::CONTENT_TYPE,
+            "text/plain; version=0.0.4; charset=utf-8",
+        )],
+        s.metrics.render(),
+    )
+        .into_response()
+}
+
+/// This document.
+#[utoipa::path(get, path = "/openapi.json", tag = "operations",
+    responses((status = 200, description = "OpenAPI 3 document of this service", content_type = "application/json")))]
+async fn openapi(Extension(doc): Extension<Arc<str>>) -> Response {
+    ([(header::CONTENT_TYPE, JSON)], doc.to_string()).into_response()
+}
+
+async fn not_found(req: Request) -> Failure {
+    Failure::NotFound {
+        path: req.uri().path().to_string(),
+    }
+}
+
+async fn method_not_allowed() -> Failure {
+    Failure::MethodNotAllowed
+}
+
+#[derive(OpenApi)]
+#[openapi(
+    info(
+        title = "gaitplan",
+        description = "Walking patterns for biped robots (Huang et al.): ZMP stability margins, grid search of the hip knots. The contract is API.md; the gRPC service gaitplan.v1.Planner carries the same messages."
+    ),
+    components(schemas(ErrorBody))
+)]
+struct ApiDoc;
+
+/// Counts every HTTP request by route and status (`/metrics`).
+async fn track(State(s): State<Arc<Shared>>, req: Request, next: Next) -> Response {
+    let endpoint = req
+        .extensions()
+        .get::<MatchedPath>()
+        .map_or("unmatched", MatchedPath::as_str)
+        .to_string();
+    let _in_flight = s.metrics.in_flight("http");
+    let start = Instant::now();
+    let response = next.run(req).await;
+    s.metrics.observe(
+        "http",
+        &endpoint,
+        response.status().as_str(),
+        start.elapsed(),
+    );
+    response
+}
+
+/// The span every log line of a request is written in: its request id
+/// (the client's `x-request-id`, or a fresh UUID), method and path.
+pub(crate) fn request_span(req: &axum::http::Request<Body>) -> tracing::Span {
+    let id = req
+        .headers()
+        .get("x-request-id")
+        .and_then(|v| v.to_str().ok())
+        .unwrap_or("");
+    tracing::info_span!("request", id, method = %req.method(), path = %req.uri().path())
+}
+
+/// Gives every request an `x-request-id` (echoed in the response) and a
+/// span carrying it.
+pub(crate) fn with_request_ids(router: Router, log_responses: bool) -> Router {
+    let trace = TraceLayer::new_for_http()
+        .make_span_with(request_span)
+        .on_response(DefaultOnResponse::new().level(if log_responses {
+            Level::INFO
+        } else {
+            Level::DEBUG
+        }));
+    router.layer(
+        ServiceBuilder::new()
+            .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
+            .layer(trace)
+            .layer(PropagateRequestIdLayer::x_request_id()),
+    )
+}
+
+/// The HTTP listener's router and its OpenAPI document.
+pub fn router_and_openapi(shared: Arc<Shared>) -> (Router, utoipa::openapi::OpenApi) {
+    let (router, doc) = OpenApiRouter::with_openapi(ApiDoc::openapi())
+        .routes(routes!(evaluate))
+        .routes(routes!(plan))
+        .routes(routes!(batch))
+        .routes(routes!(healthz))
+        .routes(routes!(readyz))
+        .routes(routes!(metrics))
+        .routes(routes!(openapi))
+        .split_for_parts();
+    let json: Arc<str> = doc.to_json().expect("the document serialises").into();
+    let router = router
+        .fallback(not_found)
+        .method_not_allowed_fallback(method_not_allowed)
+        .layer(axum::middleware::from_fn_with_state(shared.clone(), track))
+        .layer(Extension(json))
+        .layer(DefaultBodyLimit::max(shared.body_limit))
+        .with_state(shared);
+    (with_request_ids(router, true), doc)
+}
+
+/// The HTTP listener's router.
+pub fn router(shared: Arc<Shared>) -> Router {
+    router_and_openapi(shared).0
+}

@@ -1,0 +1,295 @@
+//! `gaitplan serve`: the HTTP and gRPC listeners in one process, the limits
+//! every call runs under, and graceful shutdown.
+//!
+//! Planning is CPU-bound, so every call runs on tokio's blocking pool,
+//! never on the async workers, and at most `concurrency` calls run at once:
+//! one more is shed at once (429 / RESOURCE_EXHAUSTED) rather than queued
+//! without bound. A call that outlives its deadline is answered 504 /
+//! DEADLINE_EXCEEDED; its computation cannot be interrupted and keeps its
+//! slot until it ends, so the limit always counts the CPU actually in use.
+//!
+//! On shutdown the server marks itself draining (`/readyz` and new calls
+//! answer 503 / UNAVAILABLE, gRPC health NOT_SERVING), optionally keeps
+//! listening for `shutdown_delay` so load balancers notice, then stops
+//! accepting and lets in-flight requests finish within `drain_timeout`.
+
+use crate::api::call::Call;
+use crate::api::failure::Failure;
+use crate::metrics::Metrics;
+use std::future::{Future, IntoFuture};
+use std::io;
+use std::net::SocketAddr;
+use std::num::NonZeroUsize;
+use std::sync::Arc;
+use std::time::Duration;
+use tokio::net::TcpListener;
+use tokio::sync::{watch, Semaphore};
+use tonic_health::server::HealthReporter;
+use tonic_health::ServingStatus;
+
+/// Configuration of `gaitplan serve`; every flag has an environment variable.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Config {
+    /// HTTP listen address (port 0 picks a free port; the chosen address is logged).
+    #[arg(long = "http", env = "GAITPLAN_HTTP", default_value = "127.0.0.1:8080")]
+    pub http: String,
+    /// gRPC listen address (port 0 picks a free port; the chosen address is logged).
+    #[arg(
+        long = "grpc",
+        env = "GAITPLAN_GRPC",
+        default_value = "127.0.0.1:50051"
+    )]
+    pub grpc: String,
+    /// Most planner calls running at once; more are refused with 429 /
+    /// RESOURCE_EXHAUSTED [default: twice the number of CPUs].
+    #[arg(long, env = "GAITPLAN_CONCURRENCY")]
+    pub concurrency: Option<NonZeroUsize>,
+    /// Largest request body (HTTP) or message (gRPC) in bytes; larger ones
+    /// are refused with 413 / RESOURCE_EXHAUSTED.
+    #[arg(long, env = "GAITPLAN_BODY_LIMIT", default_value_t = 1 << 20)]
+    pub body_limit: usize,
+    /// Longest a call may run before it is answered 504 / DEADLINE_EXCEEDED
+    /// (a gRPC client's shorter `grpc-timeout` wins), e.g. `30s`, `500ms`.
+    #[arg(long, env = "GAITPLAN_REQUEST_DEADLINE", default_value = "30s", value_parser = humantime::parse_duration)]
+    pub request_deadline: Duration,
+    /// After SIGTERM/SIGINT, how long in-flight requests may take to finish
+    /// before the server exits anyway.
+    #[arg(long, env = "GAITPLAN_DRAIN_TIMEOUT", default_value = "20s", value_parser = humantime::parse_duration)]
+    pub drain_timeout: Duration,
+    /// After SIGTERM/SIGINT, how long to keep accepting (answering 503) before
+    /// closing the listeners, so that load balancers see `/readyz` fail.
+    #[arg(long, env = "GAITPLAN_SHUTDOWN_DELAY", default_value = "0s", value_parser = humantime::parse_duration)]
+    pub shutdown_delay: Duration,
+    /// Log one JSON object per line instead of text.
+    #[arg(long, env = "GAITPLAN_JSON_LOGS")]
+    pub json_logs: bool,
+    /// Which logs to write, in `tracing` filter syntax (`info`, `gaitplan=debug,tower_http=info`).
+    #[arg(long, env = "GAITPLAN_LOG", default_value = "info")]
+    pub log: String,
+}
+
+impl Config {
+    /// The defaults of `gaitplan serve` with both ports picked by the system.
+    pub fn ephemeral() -> Config {
+        Config {
+            http: "127.0.0.1:0".into(),
+            grpc: "127.0.0.1:0".into(),
+            concurrency: None,
+            body_limit: 1 << 20,
+            request_deadline: Duration::from_secs(30),
+            drain_timeout: Duration::from_secs(20),
+            shutdown_delay: Duration::ZERO,
+            json_logs: false,
+            log: "info".into(),
+        }
+    }
+}
+
+/// What every handler of both transports shares.
+pub struct Shared {
+    pub metrics: Metrics,
+    slots: Arc<Semaphore>,
+    concurrency: usize,
+    pub body_limit: usize,
+    pub deadline: Duration,
+    draining: watch::Sender<bool>,
+    health: HealthReporter,
+}
+
+impl Shared {
+    pub fn draining(&self) -> bool {
+        *self.draining.borrow()
+    }
+
+    /// Changes to `true` when the server starts draining.
+    pub fn drain_signal(&self) -> watch::Receiver<bool> {
+        self.draining.subscribe()
+    }
+
+    /// The handle that sets what `grpc.health.v1` answers.
+    pub(crate) fn health(&self) -> &HealthReporter {
+        &self.health
+    }
+
+    async fn begin_drain(&self) {
+        self.draining.send_replace(true);
+        self.health
+            .set_service_status("", ServingStatus::NotServing)
+            .await;
+        self.health
+            .set_not_serving::<crate::grpc::PlannerServer>()
+            .await;
+    }
+
+    /// Runs `work` on the blocking pool in a free slot, within `deadline`.
+    pub async fn run_blocking<T: Send + 'static>(
+        &self,
+        deadline: Duration,
+        work: impl FnOnce() -> T + Send + 'static,
+    ) -> Result<T, Failure> {
+        if self.draining() {
+            return Err(Failure::Unavailable);
+        }
+        let slot = self
+            .slots
+            .clone()
+            .try_acquire_owned()
+            .map_err(|_| Failure::Overloaded {
+                limit: self.concurrency,
+            })?;
+        let task = tokio::task::spawn_blocking(move || {
+            let _slot = slot;
+            work()
+        });
+        match tokio::time::timeout(deadline, task).await {
+            Err(_) => Err(Failure::DeadlineExceeded { deadline }),
+            Ok(Err(join)) => {
+                tracing::error!(error = %join, "planner task failed");
+                Err(Failure::Internal)
+            }
+            Ok(Ok(v)) => Ok(v),
+        }
+    }
+
+    /// Runs one call, counting its evaluations.
+    pub async fn call<C: Call>(&self, req: C, deadline: Duration) -> Result<C::Output, Failure> {
+        let metrics = self.metrics.clone();
+        let result = self
+            .run_blocking(deadline, move || {
+                let result = req.run();
+                metrics.evaluations(C::OP, C::evaluations(&result));
+                result
+            })
+            .await?;
+        result.map_err(Failure::Planner)
+    }
+}
+
+/// Both listeners, bound and ready to serve.
+pub struct Server {
+    http: TcpListener,
+    grpc: TcpListener,
+    shared: Arc<Shared>,
+    drain_timeout: Duration,
+    shutdown_delay: Duration,
+}
+
+impl Server {
+    /// Binds both listeners (so their addresses are known before serving).
+    pub async fn bind(config: Config) -> io::Result<Server> {
+        let http = TcpListener::bind(&config.http).await?;
+        let grpc = TcpListener::bind(&config.grpc).await?;
+        let concurrency = config.concurrency.map_or_else(
+            || 2 * std::thread::available_parallelism().map_or(1, NonZeroUsize::get),
+            NonZeroUsize::get,
+        );
+        let health = HealthReporter::new();
+        let shared = Arc::new(Shared {
+            metrics: Metrics::new(),
+            slots: Arc::new(Semaphore::new(concurrency)),
+            concurrency,
+            body_limit: config.body_limit,
+            deadline: config.request_deadline,
+            draining: watch::Sender::new(false),
+            health,
+        });
+        let server = Server {
+            http,
+            grpc,
+            shared,
+            drain_timeout: config.drain_timeout,
+            shutdown_delay: config.shutdown_delay,
+        };
+        tracing::info!(
+            http = %server.http_addr()?,
+            grpc = %server.grpc_addr()?,
+            concurrency,
+            body_limit = config.body_limit,
+            request_deadline = %humantime::format_duration(config.request_deadline),
+            "gaitplan listening"
+        );
+        Ok(server)
+    }
+
+    pub fn http_addr(&self) -> io::Result<SocketAddr> {
+        self.http.local_addr()
+    }
+
+    pub fn grpc_addr(&self) -> io::Result<SocketAddr> {
+        self.grpc.local_addr()
+    }
+
+    /// Serves until `shutdown` completes, then drains (see the module docs).
+    pub async fn run(self, shutdown: impl Future<Output = ()>) -> io::Result<()> {
+        let shared = self.shared;
+        let http_app = crate::http::router(shared.clone());
+        let grpc_app = crate::grpc::router(shared.clone()).await;
+        let (stop, stopped) = watch::channel(false);
+        let until = |mut rx: watch::Receiver<bool>| async move {
+            // An error means the sender is gone: stop then too.
+            let _ = rx.wait_for(|&s| s).await;
+        };
+        let http = axum::serve(self.http, http_app).with_graceful_shutdown(until(stopped.clone()));
+        let grpc = axum::serve(self.grpc, grpc_app).with_graceful_shutdown(until(stopped));
+        let servers = async { tokio::try_join!(http.into_future(), grpc.into_future()) };
+        tokio::pin!(servers);
+        tokio::select! {
+            r = &mut servers => return r.map(|_| ()),
+            () = shutdown => {}
+        }
+        tracing::info!(
+            in_flight = shared.metrics.in_flight_total(),
+            "shutdown requested: draining"
+        );
+        shared.begin_drain().await;
+        tokio::select! {
+            r = &mut servers => return r.map(|_| ()),
+            () = tokio::time::sleep(self.shutdown_delay) => {}
+        }
+        stop.send_replace(true);
+        match tokio::time::timeout(self.drain_timeout, servers).await {
+            Ok(r) => {
+                r?;
+                tracing::info!("drained; stopped");
+            }
+            Err(_) => tracing::warn!(
+                in_flight = shared.metrics.in_flight_total(),
+                "drain timeout elapsed; abandoning the requests still in flight"
+            ),
+        }
+        Ok(())
+    }
+}
+
+/// Binds and serves until `shutdown` completes.
+pub async fn run(config: Config, shutdown: impl Future<Output = ()>) -> io::Result<()> {
+    Server::bind(config).await?.run(shutdown).await
+}
+
+/// Completes on SIGTERM or SIGINT (Ctrl-C).
+pub async fn shutdown_signal() {
+    let interrupt = async {
+        if let Err(e) = tokio::signal::ctrl_c().await {
+            tracing::error!(error = %e, "cannot listen for SIGINT");
+            std::future::pending::<()>().await;
+        }
+    };
+    #[cfg(unix)]
+    let terminate = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(e) => {
+                tracing::error!(error = %e, "cannot listen for SIGTERM");
+                std::future::pending::<()>().await;
+            }
+        }
+    };
+    #[cfg(not(unix))]
+    let terminate = std::future::pending::<()>();
+    tokio::select! {
+        () = interrupt => tracing::info!("SIGINT received"),
+        () = terminate => tracing::info!("SIGTERM received"),
+    }
+}
