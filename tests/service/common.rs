@@ -1,0 +1,277 @@
+//! A real server on 127.0.0.1:0 per test, real clients, and the library's
+//! own answers to compare with.
+
+use gaitplan::api::proto::pb;
+use gaitplan::server::{Config, Server};
+use prost::Message;
+use prost_reflect::{DescriptorPool, DynamicMessage, SerializeOptions};
+use serde_json::Value;
+use std::net::SocketAddr;
+use std::time::Duration;
+use tokio::sync::oneshot;
+use tokio::task::JoinHandle;
+use tonic::transport::Channel;
+
+pub const PROTOBUF: &str = "application/x-protobuf";
+
+/// The CHECKS.md case (a), with its series.
+pub const CHECK_A: &str = include_str!("../data/check_a.json");
+
+/// A plan that keeps a planner slot busy for about a second.
+pub fn slow_plan() -> String {
+    let resolution = if cfg!(debug_assertions) {
+        0.004
+    } else {
+        0.0015
+    };
+    format!(r#"{{"search": {{"resolution": {resolution}}}}}"#)
+}
+
+pub struct Running {
+    pub http: SocketAddr,
+    pub grpc: SocketAddr,
+    stop: Option<oneshot::Sender<()>>,
+    done: JoinHandle<std::io::Result<()>>,
+}
+
+pub async fn start(config: Config) -> Running {
+    let server = Server::bind(config).await.expect("binds on loopback");
+    let http = server.http_addr().unwrap();
+    let grpc = server.grpc_addr().unwrap();
+    let (stop, stopped) = oneshot::channel::<()>();
+    let done = tokio::spawn(server.run(async {
+        let _ = stopped.await;
+    }));
+    Running {
+        http,
+        grpc,
+        stop: Some(stop),
+        done,
+    }
+}
+
+pub async fn start_default() -> Running {
+    start(Config::ephemeral()).await
+}
+
+impl Running {
+    pub fn url(&self, path: &str) -> String {
+        format!("http://{}{path}", self.http)
+    }
+
+    pub async fn channel(&self) -> Channel {
+        Channel::from_shared(format!("http://{}", self.grpc))
+            .unwrap()
+            .connect()
+            .await
+            .expect("gRPC connects")
+    }
+
+    pub async fn planner(&self) -> pb::planner_client::PlannerClient<Channel> {
+        pb::planner_client::PlannerClient::new(self.channel().await)
+    }
+
+    /// Asks the server to shut down (as SIGTERM would).
+    pub fn signal(&mut self) {
+        if let Some(stop) = self.stop.take() {
+            let _ = stop.send(());
+        }
+    }
+
+    /// Signals shutdown and waits (at most 30 s) for `run` to return.
+    pub async fn stop(mut self) -> std::io::Result<()> {
+        self.signal();
+        tokio::time::timeout(Duration::from_secs(30), self.done)
+            .await
+            .expect("the server stops")
+            .expect("the server task does not panic")
+    }
+
+    /// The current value of one sample line of `/metrics` (0 when absent).
+    pub async fn metric(&self, client: &reqwest::Client, series: &str) -> f64 {
+        let text = client
+            .get(self.url("/metrics"))
+            .send()
+            .await
+            .unwrap()
+            .text()
+            .await
+            .unwrap();
+        text.lines()
+            .find_map(|l| l.strip_prefix(series)?.trim().parse().ok())
+            .unwrap_or(0.0)
+    }
+
+    /// Waits (at most 10 s) until `n` HTTP requests are in flight, counting
+    /// the `/metrics` request that asks.
+    pub async fn wait_in_flight(&self, client: &reqwest::Client, n: f64) {
+        for _ in 0..200 {
+            let series = r#"gaitplan_requests_in_flight{transport="http"}"#;
+            if self.metric(client, series).await >= n {
+                return;
+            }
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+        panic!("{n} requests never were in flight");
+    }
+}
+
+pub fn http_client() -> reqwest::Client {
+    reqwest::Client::builder()
+        .timeout(Duration::from_secs(60))
+        .build()
+        .unwrap()
+}
+
+pub fn pool() -> DescriptorPool {
+    DescriptorPool::decode(pb::FILE_DESCRIPTOR_SET).expect("descriptor set decodes")
+}
+
+/// A JSON request as protobuf bytes, converted by the descriptors alone
+/// (proto3's JSON mapping), independently of the server's conversions.
+pub fn json_to_protobuf(json: &str, message: &str) -> Vec<u8> {
+    let desc = pool().get_message_by_name(message).expect("message exists");
+    let mut de = serde_json::Deserializer::from_str(json);
+    DynamicMessage::deserialize(desc, &mut de)
+        .expect("JSON maps onto the message")
+        .encode_to_vec()
+}
+
+pub fn to_typed<M: Message + Default>(json: &str, message: &str) -> M {
+    M::decode(&json_to_protobuf(json, message)[..]).unwrap()
+}
+
+/// A protobuf answer as JSON with the proto field names, by the
+/// descriptors alone.
+pub fn protobuf_to_json(bytes: &[u8], message: &str) -> Value {
+    let desc = pool().get_message_by_name(message).expect("message exists");
+    let msg = DynamicMessage::decode(desc, bytes).expect("answer decodes");
+    let options = SerializeOptions::new()
+        .use_proto_field_name(true)
+        .skip_default_fields(false)
+        .stringify_64_bit_integers(false);
+    msg.serialize_with_options(serde_json::value::Serializer, &options)
+        .unwrap()
+}
+
+/// The library's JSON as protobuf's JSON mapping shows it: no nulls (an
+/// unset optional is absent) and map rows as `{"values": [{"value": m}]}`.
+pub fn as_protobuf_json(v: &Value) -> Value {
+    match v {
+        Value::Object(m) => Value::Object(
+            m.iter()
+                .filter(|(_, v)| !v.is_null())
+                .map(|(k, v)| {
+                    let v = match (k.as_str(), v) {
+                        ("margin", Value::Array(rows)) if rows.iter().all(Value::is_array) => {
+                            Value::Array(rows.iter().map(map_row).collect())
+                        }
+                        _ => as_protobuf_json(v),
+                    };
+                    (k.clone(), v)
+                })
+                .collect(),
+        ),
+        Value::Array(a) => Value::Array(a.iter().map(as_protobuf_json).collect()),
+        other => other.clone(),
+    }
+}
+
+fn map_row(row: &Value) -> Value {
+    let values = row
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| match m {
+            Value::Null => serde_json::json!({}),
+            m => serde_json::json!({ "value": m }),
+        })
+        .collect();
+    serde_json::json!({ "values": Value::Array(values) })
+}
+
+/// Asserts equal JSON with every number equal to the bit.
+pub fn assert_same(got: &Value, want: &Value, path: &str) {
+    match (got, want) {
+        (Value::Object(g), Value::Object(w)) => {
+            let mut gk: Vec<_> = g.keys().collect();
+            let mut wk: Vec<_> = w.keys().collect();
+            gk.sort();
+            wk.sort();
+            assert_eq!(gk, wk, "keys at {path}");
+            for (k, v) in w {
+                assert_same(&g[k], v, &format!("{path}.{k}"));
+            }
+        }
+        (Value::Array(g), Value::Array(w)) => {
+            assert_eq!(g.len(), w.len(), "length at {path}");
+            for (i, (g, w)) in g.iter().zip(w).enumerate() {
+                assert_same(g, w, &format!("{path}[{i}]"));
+            }
+        }
+        (Value::Number(g), Value::Number(w)) => match (g.as_u64(), w.as_u64()) {
+            (Some(g), Some(w)) => assert_eq!(g, w, "at {path}"),
+            _ => assert_eq!(
+                g.as_f64().unwrap().to_bits(),
+                w.as_f64().unwrap().to_bits(),
+                "at {path}: {g} vs {w}"
+            ),
+        },
+        _ => assert_eq!(got, want, "at {path}"),
+    }
+}
+
+/// The library's own evaluate answer to `json`.
+pub fn library_evaluate(json: &str) -> Value {
+    serde_json::to_value(gaitplan::api::evaluate_json(json.as_bytes()).unwrap()).unwrap()
+}
+
+/// The library's evaluate answer as the CLI and server print it.
+pub fn library_evaluate_bytes(json: &str) -> Vec<u8> {
+    serde_json::to_vec(&gaitplan::api::evaluate_json(json.as_bytes()).unwrap()).unwrap()
+}
+
+pub fn library_plan_bytes(json: &str) -> Vec<u8> {
+    serde_json::to_vec(&gaitplan::api::plan_json(json.as_bytes()).unwrap()).unwrap()
+}
+
+/// Byte equality that reports where, not both whole bodies.
+pub fn assert_bytes(got: &[u8], want: &[u8], what: &str) {
+    if got != want {
+        let at = got.iter().zip(want).take_while(|(a, b)| a == b).count();
+        let show = |b: &[u8]| {
+            String::from_utf8_lossy(&b[at.saturating_sub(40)..(at + 40).min(b.len())]).into_owned()
+        };
+        panic!(
+            "{what}: {} vs {} bytes, first difference at {at}: {:?} vs {:?}",
+            got.len(),
+            want.len(),
+            show(got),
+            show(want)
+        );
+    }
+}
+
+/// The library's own plan answer to `json`.
+pub fn library_plan(json: &str) -> Value {
+    serde_json::to_value(gaitplan::api::plan_json(json.as_bytes()).unwrap()).unwrap()
+}
+
+/// The library's error body for `json` sent to `evaluate`.
+pub fn library_evaluate_error(json: &str) -> Value {
+    let e = gaitplan::api::evaluate_json(json.as_bytes()).unwrap_err();
+    serde_json::to_value(gaitplan::api::ErrorBody::from(&e)).unwrap()
+}
+
+pub fn library_plan_error(json: &str) -> Value {
+    let e = gaitplan::api::plan_json(json.as_bytes()).unwrap_err();
+    serde_json::to_value(gaitplan::api::ErrorBody::from(&e)).unwrap()
+}
+
+/// The `gaitplan-error-code` metadata of a gRPC status.
+pub fn error_code(s: &tonic::Status) -> &str {
+    s.metadata()
+        .get("gaitplan-error-code")
+        .and_then(|v| v.to_str().ok())
+        .unwrap_or_default()
+}

@@ -1,0 +1,9 @@
+//! Integration tests of `gaitplan serve`: real servers on loopback
+//! ephemeral ports, real HTTP and gRPC clients, one module per concern.
+
+mod common;
+mod grpc;
+mod http;
+mod limits;
+mod openapi;
+mod shutdown;
