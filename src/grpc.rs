@@ -21,6 +21,7 @@ use tokio::sync::mpsc;
 use tokio_stream::wrappers::ReceiverStream;
 use tonic::metadata::{MetadataMap, MetadataValue};
 use tonic::{Code, Status, Streaming};
+use tracing::Instrument;
 
 /// The generated server over our [`Planner`].
 pub type PlannerServer = pb::planner_server::PlannerServer<Planner>;
@@ -217,12 +218,13 @@ impl Planner {
     ) -> Result<tonic::Response<BatchStream<C::Item>>, Status> {
         let start = Instant::now();
         let shared = self.shared.clone();
+        let endpoint = format!("{PLANNER_PATH}{method}");
         let client = client_timeout(request.metadata());
         let ends = client.map(|t| tokio::time::Instant::now() + t);
         let mut input = request.into_inner();
         let (tx, rx) = mpsc::channel(2);
         let mut drain = shared.drain_signal();
-        tokio::spawn(async move {
+        let task = async move {
             let _in_flight = shared.metrics.in_flight("grpc");
             let expired = async {
                 match ends {
@@ -231,7 +233,10 @@ impl Planner {
                 }
             };
             tokio::pin!(expired);
-            for index in 0u32.. {
+            let mut code = Code::Ok;
+            // Indices past u32::MAX (days of streaming) repeat the last one.
+            let mut index = 0u32;
+            loop {
                 let next = tokio::select! {
                     m = input.message() => m,
                     () = &mut expired => Err(status(&Failure::DeadlineExceeded {
@@ -244,6 +249,7 @@ impl Planner {
                     Ok(None) => break,
                     Err(s) => {
                         let s = decode_failure(&s, shared.body_limit).map_or(s, |f| status(&f));
+                        code = s.code();
                         let _ = tx.send(Err(s)).await;
                         break;
                     }
@@ -260,16 +266,14 @@ impl Planner {
                 .await
                 .map_err(|f: Failure| pb::Error::from(&ErrorBody::from(&f)));
                 if tx.send(Ok(C::item(index, result))).await.is_err() {
-                    break; // the client went away
+                    code = Code::Cancelled; // the client went away
+                    break;
                 }
+                index = index.saturating_add(1);
             }
-        });
-        finished(
-            &self.shared,
-            &format!("{PLANNER_PATH}{method}"),
-            Code::Ok,
-            start,
-        );
+            finished(&shared, &endpoint, code, start);
+        };
+        tokio::spawn(task.instrument(tracing::Span::current()));
         Ok(tonic::Response::new(Box::pin(ReceiverStream::new(rx))))
     }
 }
