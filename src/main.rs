@@ -79,7 +79,8 @@ fn init_tracing(config: &gaitplan::server::Config) -> Result<(), String> {
         tracing_subscriber::EnvFilter::try_new(&config.log).map_err(|e| format!("--log: {e}"))?;
     let logs = tracing_subscriber::fmt()
         .with_env_filter(filter)
-        .with_writer(std::io::stderr);
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()));
     if config.json_logs {
         logs.json()
             .with_current_span(true)

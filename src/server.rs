@@ -60,8 +60,8 @@ pub struct Config {
     /// closing the listeners, so that load balancers see `/readyz` fail.
     #[arg(long, env = "GAITPLAN_SHUTDOWN_DELAY", default_value = "0s", value_parser = humantime::parse_duration)]
     pub shutdown_delay: Duration,
-    /// Log one JSON object per line instead of text.
-    #[arg(long, env = "GAITPLAN_JSON_LOGS")]
+    /// Log one JSON object per line instead of text (env: true/false, 1/0, yes/no, on/off).
+    #[arg(long, env = "GAITPLAN_JSON_LOGS", action = clap::ArgAction::SetTrue, value_parser = clap::builder::BoolishValueParser::new())]
     pub json_logs: bool,
     /// Which logs to write, in `tracing` filter syntax (`info`, `gaitplan=debug,tower_http=info`).
     #[arg(long, env = "GAITPLAN_LOG", default_value = "info")]
