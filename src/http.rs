@@ -10,10 +10,11 @@ use crate::api::call::Call;
 use crate::api::failure::Failure;
 use crate::api::{self, ErrorBody, EvaluateRequest, PlanRequest};
 use crate::error::Error;
+use crate::metrics::Metrics;
 use crate::server::Shared;
 use axum::body::{Body, Bytes};
 use axum::extract::rejection::{BytesRejection, FailedToBufferBody};
-use axum::extract::{DefaultBodyLimit, FromRequest, MatchedPath, RawQuery, Request, State};
+use axum::extract::{DefaultBodyLimit, FromRequest, MatchedPath, Request, State};
 use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
@@ -250,26 +251,80 @@ fn answer_lines<C: Call>(body: &[u8]) -> (Vec<u8>, u64) {
     (out, evaluations)
 }
 
-/// The `op` of `/v1/batch?op=` (default `evaluate`).
-fn batch_op(query: Option<&str>) -> Result<&'static str, Failure> {
-    let mut op = EvaluateRequest::OP;
-    for pair in query.unwrap_or("").split('&').filter(|p| !p.is_empty()) {
-        let (key, value) = pair.split_once('=').unwrap_or((pair, ""));
-        if key == "op" {
-            op = match value {
-                v if v == EvaluateRequest::OP => EvaluateRequest::OP,
-                v if v == PlanRequest::OP => PlanRequest::OP,
-                other => {
-                    return Err(Error::field(
-                        "op",
-                        format!("unknown op {other:?}; use \"evaluate\" or \"plan\""),
-                    )
-                    .into())
-                }
-            };
+/// What a `/v1/batch` line is a request for.
+#[derive(Debug, Clone, Copy)]
+enum BatchOp {
+    Evaluate,
+    Plan,
+}
+
+impl BatchOp {
+    /// `?op=` (default `evaluate`).
+    fn from_query(query: Option<&str>) -> Result<BatchOp, Failure> {
+        let mut op = BatchOp::Evaluate;
+        for pair in query.unwrap_or("").split('&').filter(|p| !p.is_empty()) {
+            let (key, value) = pair.split_once('=').unwrap_or((pair, ""));
+            if key == "op" {
+                op = match value {
+                    v if v == EvaluateRequest::OP => BatchOp::Evaluate,
+                    v if v == PlanRequest::OP => BatchOp::Plan,
+                    other => {
+                        return Err(Error::field(
+                            "op",
+                            format!("unknown op {other:?}; use \"evaluate\" or \"plan\""),
+                        )
+                        .into())
+                    }
+                };
+            }
         }
+        Ok(op)
     }
-    Ok(op)
+}
+
+/// An NDJSON batch: its op and its lines.
+pub struct Batch {
+    op: BatchOp,
+    body: Bytes,
+}
+
+impl FromRequest<Arc<Shared>> for Batch {
+    type Rejection = Failure;
+
+    async fn from_request(req: Request, state: &Arc<Shared>) -> Result<Self, Failure> {
+        let op = BatchOp::from_query(req.uri().query())?;
+        if let Some(v) = req.headers().get(header::CONTENT_TYPE) {
+            let ct = essence(v.to_str().unwrap_or(""));
+            if ![NDJSON, "application/jsonl", JSON, "text/plain"].contains(&ct.as_str()) {
+                return Err(Failure::UnsupportedMediaType(format!(
+                    "Content-Type {ct:?} is not supported by /v1/batch; send {NDJSON} \
+                     (protobuf batches are gRPC streams)"
+                )));
+            }
+        }
+        let body = Bytes::from_request(req, state)
+            .await
+            .map_err(|e| body_failure(e, Format::Json, state.body_limit))?;
+        Ok(Batch { op, body })
+    }
+}
+
+impl Batch {
+    /// Answers every line (CPU-bound), counting the evaluations.
+    fn answer(&self, metrics: &Metrics) -> Vec<u8> {
+        let (out, n, op) = match self.op {
+            BatchOp::Evaluate => {
+                let (out, n) = answer_lines::<EvaluateRequest>(&self.body);
+                (out, n, EvaluateRequest::OP)
+            }
+            BatchOp::Plan => {
+                let (out, n) = answer_lines::<PlanRequest>(&self.body);
+                (out, n, PlanRequest::OP)
+            }
+        };
+        metrics.evaluations(op, n);
+        out
+    }
 }
 
 /// NDJSON: one request per line, one response or `{"error": …}` line per
@@ -284,33 +339,10 @@ fn batch_op(query: Option<&str>) -> Result<&'static str, Failure> {
         (status = "5XX", description = "Shutting down (503) or past the deadline (504)", body = ErrorBody),
     )
 )]
-async fn batch(
-    State(s): State<Arc<Shared>>,
-    RawQuery(query): RawQuery,
-    headers: HeaderMap,
-    body: Result<Bytes, BytesRejection>,
-) -> Result<Response, Failure> {
-    let op = batch_op(query.as_deref())?;
-    if let Some(v) = headers.get(header::CONTENT_TYPE) {
-        let ct = essence(v.to_str().unwrap_or(""));
-        if ![NDJSON, "application/jsonl", JSON, "text/plain"].contains(&ct.as_str()) {
-            return Err(Failure::UnsupportedMediaType(format!(
-                "Content-Type {ct:?} is not supported by /v1/batch; send {NDJSON} (protobuf batches are gRPC streams)"
-            )));
-        }
-    }
-    let body = body.map_err(|e| body_failure(e, Format::Json, s.body_limit))?;
+async fn batch(State(s): State<Arc<Shared>>, batch: Batch) -> Result<Response, Failure> {
     let metrics = s.metrics.clone();
     let out = s
-        .run_blocking(s.deadline, move || {
-            let (out, n) = if op == PlanRequest::OP {
-                answer_lines::<PlanRequest>(&body)
-            } else {
-                answer_lines::<EvaluateRequest>(&body)
-            };
-            metrics.evaluations(op, n);
-            out
-        })
+        .run_blocking(s.deadline, move || batch.answer(&metrics))
         .await?;
     Ok(([(header::CONTENT_TYPE, NDJSON)], out).into_response())
 }
@@ -425,8 +457,8 @@ pub(crate) fn with_request_ids(router: Router, log_responses: bool) -> Router {
     )
 }
 
-/// The HTTP listener's router and its OpenAPI document.
-pub fn router_and_openapi(shared: Arc<Shared>) -> (Router, utoipa::openapi::OpenApi) {
+/// The HTTP listener's router, `/openapi.json` included.
+pub fn router(shared: Arc<Shared>) -> Router {
     let (router, doc) = OpenApiRouter::with_openapi(ApiDoc::openapi())
         .routes(routes!(evaluate))
         .routes(routes!(plan))
@@ -436,18 +468,13 @@ pub fn router_and_openapi(shared: Arc<Shared>) -> (Router, utoipa::openapi::Open
         .routes(routes!(metrics))
         .routes(routes!(openapi))
         .split_for_parts();
-    let json: Arc<str> = doc.to_json().expect("the document serialises").into();
+    let doc: Arc<str> = doc.to_json().expect("the document serialises").into();
     let router = router
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)
         .layer(axum::middleware::from_fn_with_state(shared.clone(), track))
-        .layer(Extension(json))
+        .layer(Extension(doc))
         .layer(DefaultBodyLimit::max(shared.body_limit))
         .with_state(shared);
-    (with_request_ids(router, true), doc)
-}
-
-/// The HTTP listener's router.
-pub fn router(shared: Arc<Shared>) -> Router {
-    router_and_openapi(shared).0
+    with_request_ids(router, true)
 }

@@ -28,7 +28,7 @@ use tonic_health::server::HealthReporter;
 use tonic_health::ServingStatus;
 
 /// Configuration of `gaitplan serve`; every flag has an environment variable.
-#[derive(Debug, Clone, clap::Args)]
+#[derive(Debug, Clone, PartialEq, clap::Args)]
 pub struct Config {
     /// HTTP listen address (port 0 picks a free port; the chosen address is logged).
     #[arg(long = "http", env = "GAITPLAN_HTTP", default_value = "127.0.0.1:8080")]
@@ -291,5 +291,29 @@ pub async fn shutdown_signal() {
     tokio::select! {
         () = interrupt => tracing::info!("SIGINT received"),
         () = terminate => tracing::info!("SIGTERM received"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        config: Config,
+    }
+
+    /// The tests' servers run what `gaitplan serve` runs, ports aside.
+    #[test]
+    fn ephemeral_is_the_cli_defaults_on_port_0() {
+        for (name, _) in std::env::vars() {
+            if name.starts_with("GAITPLAN_") {
+                std::env::remove_var(name);
+            }
+        }
+        let cli = Cli::parse_from(["serve", "--http", "127.0.0.1:0", "--grpc", "127.0.0.1:0"]);
+        assert_eq!(cli.config, Config::ephemeral());
     }
 }
