@@ -15,6 +15,9 @@
 //! The library is pure computation: [`model::Model`] is the validated,
 //! immutable input; [`evaluate::Stage`] precomputes what does not depend on
 //! the hip; [`evaluate::evaluate`] returns a [`report::Report`].
+//!
+//! `gaitplan serve` puts it on the network ([`server`]: HTTP in [`http`],
+//! gRPC in [`grpc`], wire types in [`api`]); `docs/service.md` shows how.
 
 pub mod api;
 pub mod error;
