@@ -366,7 +366,7 @@ pub fn joint_torques(model: &Model, body: &Body) -> Result<[LegTorques; 2]> {
 }
 
 /// One value per joint (API.md joint names).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, utoipa::ToSchema)]
 pub struct JointPeaks {
     pub left_hip: f64,
     pub left_knee: f64,
@@ -393,7 +393,7 @@ impl JointPeaks {
 }
 
 /// Joint torques and angular velocities at the samples.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct ActuatorSeries {
     pub t: Vec<f64>,
     /// N·m
@@ -403,7 +403,7 @@ pub struct ActuatorSeries {
 }
 
 /// What the actuators must deliver (the paper's Fig. 9).
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Actuators {
     /// Largest |torque| per joint over the samples [N·m].
     pub peak_torque: JointPeaks,

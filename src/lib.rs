@@ -15,20 +15,27 @@
 //! The library is pure computation: [`model::Model`] is the validated,
 //! immutable input; [`evaluate::Stage`] precomputes what does not depend on
 //! the hip; [`evaluate::evaluate`] returns a [`report::Report`].
+//!
+//! `gaitplan serve` puts it on the network ([`server`]: HTTP in [`http`],
+//! gRPC in [`grpc`], wire types in [`api`]); `docs/service.md` shows how.
 
 pub mod api;
 pub mod dynamics;
 pub mod error;
 pub mod evaluate;
 pub mod foot;
+pub mod grpc;
 pub mod hip;
+pub mod http;
 pub mod jet;
 pub mod kinematics;
+pub mod metrics;
 pub mod model;
 pub mod optimise;
 pub mod plot;
 pub mod report;
 pub mod search;
+pub mod server;
 pub mod spline;
 pub mod walk;
 pub mod zmp;

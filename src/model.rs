@@ -101,7 +101,9 @@ impl Robot {
 }
 
 /// How the foot moves during its toe-off and heel-strike rolls.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, serde::Deserialize, utoipa::ToSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum FootModel {
     /// The paper's: `x_a`, `z_a`, `θ_a` splined independently (MODEL.md §4);
@@ -114,7 +116,9 @@ pub enum FootModel {
 }
 
 /// How each stride starts and ends.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, serde::Deserialize, utoipa::ToSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum StrideEnds {
     /// The paper's clamped splines: zero velocity, non-zero acceleration.
@@ -227,7 +231,7 @@ impl Preset {
 
 /// The hip knots of the paper's two-knot family (MODEL.md §5), both measured
 /// forward from the rear ankle `kD_s`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct HipKnots {
     /// hip x at the start of double support [m]
     pub x_sd: f64,

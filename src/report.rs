@@ -6,7 +6,7 @@ use crate::model::{FootModel, StrideEnds};
 use serde::Serialize;
 
 /// The kind of evaluation instant (MODEL.md §7).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum InstantKind {
     Sample,
@@ -15,7 +15,7 @@ pub enum InstantKind {
     PhaseBoundaryRight,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Warning {
     pub code: &'static str,
     pub message: String,
@@ -24,7 +24,7 @@ pub struct Warning {
 }
 
 /// The stability report of one steady period.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct MarginReport {
     /// Stability margin [m]: the smallest `d(t)` over all evaluation instants.
     pub min: f64,
@@ -58,20 +58,20 @@ pub struct MarginReport {
     pub acceleration_jumps: AccelerationJumps,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct AccelerationJumps {
     pub start: [f64; 3],
     pub end: [f64; 3],
 }
 
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct FootSeries {
     pub x: Vec<f64>,
     pub z: Vec<f64>,
     pub angle: Vec<f64>,
 }
 
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct JointSeries {
     pub left_hip: Vec<f64>,
     pub left_knee: Vec<f64>,
@@ -82,7 +82,7 @@ pub struct JointSeries {
 }
 
 /// Time series over the `N + 1` samples (API.md `series`).
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Series {
     pub t: Vec<f64>,
     pub zmp_x: Vec<f64>,
@@ -100,7 +100,7 @@ pub struct Series {
     pub joint_accelerations: JointSeries,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Report {
     pub margin: MarginReport,
     #[serde(skip_serializing_if = "Option::is_none")]

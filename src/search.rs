@@ -94,7 +94,7 @@ pub fn axis([lo, hi]: [f64; 2], r: f64) -> Vec<f64> {
 }
 
 /// The margin at every grid point (`None` where unreachable or airborne).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct MarginMap {
     pub x_sd: Vec<f64>,
     pub x_ed: Vec<f64>,
@@ -180,7 +180,7 @@ mod tests {
 
 /// The `plan` response (API.md): the best point, its full report and the
 /// search's counts.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Plan {
     pub hip: PlanHip,
     pub margin: crate::report::MarginReport,
@@ -195,7 +195,7 @@ pub struct Plan {
 }
 
 /// The best hip knots, and the best heel-off delay when that was searched.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct PlanHip {
     pub x_sd: f64,
     pub x_ed: f64,
@@ -212,7 +212,7 @@ impl PlanHip {
     }
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct SearchSummary {
     pub evaluated: usize,
     pub infeasible: usize,

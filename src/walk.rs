@@ -332,7 +332,7 @@ impl Walk {
 
 /// The margin of one phase of a walk (fields as in the steady report, times
 /// absolute [s], x absolute [m]).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct PhaseMargin {
     /// `[from, to]` of the phase [s].
     pub from: f64,
@@ -348,7 +348,7 @@ pub struct PhaseMargin {
     pub warnings: Vec<Warning>,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct WalkMargins {
     pub start: PhaseMargin,
     pub steady: PhaseMargin,
@@ -357,7 +357,7 @@ pub struct WalkMargins {
 }
 
 /// API.md's `walk` object.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct WalkReport {
     pub steps: usize,
     /// `t_e` [s].

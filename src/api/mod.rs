@@ -12,7 +12,11 @@ use crate::model::{
 use crate::search::Grid;
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
-#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+pub mod call;
+pub mod failure;
+pub mod proto;
+
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LinkInput {
     pub length: Option<f64>,
@@ -21,7 +25,7 @@ pub struct LinkInput {
     pub com_ratio: Option<f64>,
 }
 
-#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FootInput {
     pub mass: Option<f64>,
@@ -33,7 +37,7 @@ pub struct FootInput {
     pub com_below: Option<f64>,
 }
 
-#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RobotInput {
     pub trunk: Option<LinkInput>,
@@ -43,7 +47,7 @@ pub struct RobotInput {
     pub gravity: Option<f64>,
 }
 
-#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GaitInput {
     pub step_length: Option<f64>,
@@ -61,21 +65,21 @@ pub struct GaitInput {
     pub stride_ends: Option<StrideEnds>,
 }
 
-#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SamplingInput {
     pub dt: Option<f64>,
     pub contact_tolerance: Option<f64>,
 }
 
-#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct HipInput {
     pub x_sd: Option<f64>,
     pub x_ed: Option<f64>,
 }
 
-#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct OutputInput {
     pub series: Option<bool>,
@@ -91,7 +95,7 @@ pub struct Inputs<'a> {
 }
 
 /// `POST /v1/evaluate`.
-#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct EvaluateRequest {
     pub preset: Option<String>,
@@ -162,7 +166,7 @@ fn walk_at(
     crate::walk::Walk::new(model, hip, steps).evaluate(series)
 }
 
-#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SearchInput {
     pub resolution: Option<f64>,
@@ -174,7 +178,7 @@ pub struct SearchInput {
 }
 
 /// `POST /v1/plan`.
-#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PlanRequest {
     pub preset: Option<String>,
@@ -265,7 +269,7 @@ pub fn plan_json(body: &[u8]) -> Result<crate::search::Plan> {
 }
 
 /// `POST /v1/optimise`.
-#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct OptimiseRequest {
     pub preset: Option<String>,
@@ -440,12 +444,12 @@ pub fn decode_json<T: DeserializeOwned>(body: &[u8]) -> Result<T> {
 }
 
 /// API.md's error body: `{"error": {"code", "message", "field"}}`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct ErrorBody {
     pub error: ErrorDetail,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct ErrorDetail {
     pub code: String,
     pub message: String,

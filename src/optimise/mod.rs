@@ -114,7 +114,7 @@ impl Options {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Status {
     /// The predicted gain fell below `tolerance`.
@@ -127,7 +127,7 @@ pub enum Status {
     InfeasibleStart,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Iteration {
     /// Margin at the iterate after this step [m].
     pub margin: f64,
@@ -140,7 +140,7 @@ pub struct Iteration {
     pub solver_status: String,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Knot {
     /// Step-local time [s].
     pub t: f64,
@@ -148,7 +148,7 @@ pub struct Knot {
     pub x: f64,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct OptimisedHip {
     pub x_sd: f64,
     pub x_ed: f64,
@@ -156,7 +156,7 @@ pub struct OptimisedHip {
 }
 
 /// The `optimise` response (API.md).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Optimised {
     pub hip: OptimisedHip,
     pub margin: MarginReport,
