@@ -11,7 +11,7 @@ use crate::api::failure::Failure;
 use crate::api::{self, ErrorBody, EvaluateRequest, PlanRequest};
 use crate::error::Error;
 use crate::metrics::Metrics;
-use crate::server::Shared;
+use crate::server::{Cancelled, Shared};
 use axum::body::{Body, Bytes};
 use axum::extract::rejection::{BytesRejection, FailedToBufferBody};
 use axum::extract::{DefaultBodyLimit, FromRequest, MatchedPath, Request, State};
@@ -234,13 +234,23 @@ fn answer_line<C: Call>(line: &[u8]) -> (Vec<u8>, u64) {
     (text.expect("responses serialise"), evaluations)
 }
 
-/// Answers every non-blank line, in order, in parallel.
-fn answer_lines<C: Call>(body: &[u8]) -> (Vec<u8>, u64) {
+/// Answers every non-blank line, in order, in parallel; once cancelled,
+/// the lines not yet started are skipped (nobody reads the answer).
+fn answer_lines<C: Call>(body: &[u8], cancelled: &Cancelled) -> (Vec<u8>, u64) {
     let lines: Vec<&[u8]> = body
         .split(|&b| b == b'\n')
         .filter(|l| !l.trim_ascii().is_empty())
         .collect();
-    let answers: Vec<(Vec<u8>, u64)> = lines.par_iter().map(|l| answer_line::<C>(l)).collect();
+    let answers: Vec<(Vec<u8>, u64)> = lines
+        .par_iter()
+        .map(|l| {
+            if cancelled.is_set() {
+                (Vec::new(), 0)
+            } else {
+                answer_line::<C>(l)
+            }
+        })
+        .collect();
     let mut out = Vec::new();
     let mut evaluations = 0;
     for (text, n) in answers {
@@ -311,14 +321,14 @@ impl FromRequest<Arc<Shared>> for Batch {
 
 impl Batch {
     /// Answers every line (CPU-bound), counting the evaluations.
-    fn answer(&self, metrics: &Metrics) -> Vec<u8> {
+    fn answer(&self, metrics: &Metrics, cancelled: &Cancelled) -> Vec<u8> {
         let (out, n, op) = match self.op {
             BatchOp::Evaluate => {
-                let (out, n) = answer_lines::<EvaluateRequest>(&self.body);
+                let (out, n) = answer_lines::<EvaluateRequest>(&self.body, cancelled);
                 (out, n, EvaluateRequest::OP)
             }
             BatchOp::Plan => {
-                let (out, n) = answer_lines::<PlanRequest>(&self.body);
+                let (out, n) = answer_lines::<PlanRequest>(&self.body, cancelled);
                 (out, n, PlanRequest::OP)
             }
         };
@@ -342,7 +352,9 @@ impl Batch {
 async fn batch(State(s): State<Arc<Shared>>, batch: Batch) -> Result<Response, Failure> {
     let metrics = s.metrics.clone();
     let out = s
-        .run_blocking(s.deadline, move || batch.answer(&metrics))
+        .run_blocking(s.deadline, move |cancelled| {
+            batch.answer(&metrics, cancelled)
+        })
         .await?;
     Ok(([(header::CONTENT_TYPE, NDJSON)], out).into_response())
 }

@@ -20,6 +20,7 @@ use std::future::{Future, IntoFuture};
 use std::io;
 use std::net::SocketAddr;
 use std::num::NonZeroUsize;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 use tokio::net::TcpListener;
@@ -85,6 +86,27 @@ impl Config {
     }
 }
 
+/// Set once nobody waits for a computation any more (its deadline passed
+/// or its client went away), so that work made of many items, such as a
+/// batch, can stop between items.
+#[derive(Debug, Clone, Default)]
+pub struct Cancelled(Arc<AtomicBool>);
+
+impl Cancelled {
+    pub fn is_set(&self) -> bool {
+        self.0.load(Ordering::Relaxed)
+    }
+}
+
+/// Sets the flag when the waiting future is dropped, however it ends.
+struct CancelOnDrop(Cancelled);
+
+impl Drop for CancelOnDrop {
+    fn drop(&mut self) {
+        self.0 .0.store(true, Ordering::Relaxed);
+    }
+}
+
 /// What every handler of both transports shares.
 pub struct Shared {
     pub metrics: Metrics,
@@ -121,11 +143,12 @@ impl Shared {
             .await;
     }
 
-    /// Runs `work` on the blocking pool in a free slot, within `deadline`.
+    /// Runs `work` on the blocking pool in a free slot, within `deadline`;
+    /// `work` may watch [`Cancelled`] to stop early once nobody waits.
     pub async fn run_blocking<T: Send + 'static>(
         &self,
         deadline: Duration,
-        work: impl FnOnce() -> T + Send + 'static,
+        work: impl FnOnce(&Cancelled) -> T + Send + 'static,
     ) -> Result<T, Failure> {
         if self.draining() {
             return Err(Failure::Unavailable);
@@ -137,9 +160,11 @@ impl Shared {
             .map_err(|_| Failure::Overloaded {
                 limit: self.concurrency,
             })?;
+        let cancelled = Cancelled::default();
+        let _cancel = CancelOnDrop(cancelled.clone());
         let task = tokio::task::spawn_blocking(move || {
             let _slot = slot;
-            work()
+            work(&cancelled)
         });
         match tokio::time::timeout(deadline, task).await {
             Err(_) => Err(Failure::DeadlineExceeded { deadline }),
@@ -155,7 +180,7 @@ impl Shared {
     pub async fn call<C: Call>(&self, req: C, deadline: Duration) -> Result<C::Output, Failure> {
         let metrics = self.metrics.clone();
         let result = self
-            .run_blocking(deadline, move || {
+            .run_blocking(deadline, move |_| {
                 let result = req.run();
                 metrics.evaluations(C::OP, C::evaluations(&result));
                 result

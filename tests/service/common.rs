@@ -89,6 +89,11 @@ impl Running {
 
     /// The current value of one sample line of `/metrics` (0 when absent).
     pub async fn metric(&self, client: &reqwest::Client, series: &str) -> f64 {
+        self.sample(client, series).await.unwrap_or(0.0)
+    }
+
+    /// The value of one sample line of `/metrics`, if it is there.
+    pub async fn sample(&self, client: &reqwest::Client, series: &str) -> Option<f64> {
         let text = client
             .get(self.url("/metrics"))
             .send()
@@ -99,7 +104,6 @@ impl Running {
             .unwrap();
         text.lines()
             .find_map(|l| l.strip_prefix(series)?.trim().parse().ok())
-            .unwrap_or(0.0)
     }
 
     /// Waits (at most 10 s) until `n` HTTP requests are in flight, counting

@@ -88,6 +88,44 @@ async fn calls_past_their_deadline_are_answered_504() {
     );
 }
 
+/// A batch past its deadline stops computing between lines instead of
+/// finishing work nobody will read.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_expired_batch_stops_between_lines() {
+    let mut config = Config::ephemeral();
+    config.request_deadline = Duration::from_millis(150);
+    let s = start(config).await;
+    let c = http_client();
+    let line = r#"{"search": {"resolution": 0.01}}"#;
+    let per_line = library_plan(line)["search"]["evaluated"].as_f64().unwrap() + 1.0;
+    let lines = 40.0;
+    let body = format!("{line}\n").repeat(lines as usize);
+    let r = c
+        .post(s.url("/v1/batch?op=plan"))
+        .body(body)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 504);
+    // The batch counts its evaluations when it stops; all its lines may
+    // have been skipped if it started after the deadline.
+    let series = r#"gaitplan_planner_evaluations_total{op="plan"}"#;
+    let mut evaluated = None;
+    for _ in 0..300 {
+        evaluated = s.sample(&c, series).await;
+        if evaluated.is_some() {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    let evaluated = evaluated.expect("the batch stops and counts its work");
+    assert!(
+        evaluated < lines / 2.0 * per_line,
+        "{evaluated} of {} evaluations",
+        lines * per_line
+    );
+}
+
 /// The server answers an expired `grpc-timeout` itself with
 /// DEADLINE_EXCEEDED. Sent by hand over HTTP/2: tonic's client would give
 /// up first, at the same instant, with a local CANCELLED.
