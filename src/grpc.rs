@@ -55,9 +55,9 @@ pub fn status(f: &Failure) -> Status {
     Status::with_metadata(code, f.to_string(), metadata)
 }
 
-/// The failure behind a status tonic produced while decoding a request:
-/// its codec reports an oversized message as OUT_OF_RANGE and a malformed
-/// one as INTERNAL, which the Planner itself never answers.
+/// The failure behind a status tonic's codec produced while decoding a
+/// request (never one of ours): it reports an oversized message as
+/// OUT_OF_RANGE and a malformed one as INTERNAL.
 fn decode_failure(status: &Status, limit: usize) -> Option<Failure> {
     match status.code() {
         Code::OutOfRange => Some(Failure::TooLarge { limit }),
