@@ -10,6 +10,7 @@ use super::{
     RobotInput, SamplingInput, SearchInput,
 };
 use crate::error::{Error, Result};
+use crate::model::HipKnots;
 use crate::report::{
     AccelerationJumps, FootSeries, JointSeries, MarginReport, Report, Series, Warning,
 };
@@ -167,88 +168,132 @@ fn serde_name<T: serde::Serialize>(v: &T) -> Option<String> {
     }
 }
 
+// The response conversions destructure their source completely, so that a
+// field added to a report fails to compile here until protobuf carries it.
+
 impl From<&Warning> for pb::Warning {
     fn from(w: &Warning) -> Self {
+        let Warning {
+            code,
+            message,
+            time,
+        } = w;
         pb::Warning {
-            code: Some(w.code.to_string()),
-            message: Some(w.message.clone()),
-            time: w.time,
+            code: Some(code.to_string()),
+            message: Some(message.clone()),
+            time: *time,
         }
     }
 }
 
 impl From<&AccelerationJumps> for pb::AccelerationJumps {
     fn from(j: &AccelerationJumps) -> Self {
+        let AccelerationJumps { start, end } = j;
         pb::AccelerationJumps {
-            start: j.start.to_vec(),
-            end: j.end.to_vec(),
+            start: start.to_vec(),
+            end: end.to_vec(),
         }
     }
 }
 
 impl From<&MarginReport> for pb::MarginReport {
     fn from(m: &MarginReport) -> Self {
+        let MarginReport {
+            min,
+            min_time,
+            min_kind,
+            mean,
+            pivot_error,
+            swing_clearance,
+            events,
+            warnings,
+            heel_off_delay,
+            acceleration_jumps,
+        } = m;
         pb::MarginReport {
-            min: Some(m.min),
-            min_time: Some(m.min_time),
-            min_kind: serde_name(&m.min_kind),
-            mean: Some(m.mean),
-            pivot_error: Some(m.pivot_error),
-            swing_clearance: m.swing_clearance,
-            events: m.events.clone(),
-            warnings: m.warnings.iter().map(Into::into).collect(),
-            heel_off_delay: Some(m.heel_off_delay),
-            acceleration_jumps: Some((&m.acceleration_jumps).into()),
+            min: Some(*min),
+            min_time: Some(*min_time),
+            min_kind: serde_name(min_kind),
+            mean: Some(*mean),
+            pivot_error: Some(*pivot_error),
+            swing_clearance: *swing_clearance,
+            events: events.clone(),
+            warnings: warnings.iter().map(Into::into).collect(),
+            heel_off_delay: Some(*heel_off_delay),
+            acceleration_jumps: Some(acceleration_jumps.into()),
         }
     }
 }
 
 impl From<&FootSeries> for pb::FootSeries {
     fn from(f: &FootSeries) -> Self {
+        let FootSeries { x, z, angle } = f;
         pb::FootSeries {
-            x: f.x.clone(),
-            z: f.z.clone(),
-            angle: f.angle.clone(),
+            x: x.clone(),
+            z: z.clone(),
+            angle: angle.clone(),
         }
     }
 }
 
 impl From<&JointSeries> for pb::JointSeries {
     fn from(j: &JointSeries) -> Self {
+        let JointSeries {
+            left_hip,
+            left_knee,
+            left_ankle,
+            right_hip,
+            right_knee,
+            right_ankle,
+        } = j;
         pb::JointSeries {
-            left_hip: j.left_hip.clone(),
-            left_knee: j.left_knee.clone(),
-            left_ankle: j.left_ankle.clone(),
-            right_hip: j.right_hip.clone(),
-            right_knee: j.right_knee.clone(),
-            right_ankle: j.right_ankle.clone(),
+            left_hip: left_hip.clone(),
+            left_knee: left_knee.clone(),
+            left_ankle: left_ankle.clone(),
+            right_hip: right_hip.clone(),
+            right_knee: right_knee.clone(),
+            right_ankle: right_ankle.clone(),
         }
     }
 }
 
 impl From<&Series> for pb::Series {
     fn from(s: &Series) -> Self {
+        let Series {
+            t,
+            zmp_x,
+            region_min,
+            region_max,
+            margin,
+            hip_x,
+            left,
+            right,
+            joints,
+            joint_velocities,
+            joint_accelerations,
+        } = s;
         pb::Series {
-            t: s.t.clone(),
-            zmp_x: s.zmp_x.clone(),
-            region_min: s.region_min.clone(),
-            region_max: s.region_max.clone(),
-            margin: s.margin.clone(),
-            hip_x: s.hip_x.clone(),
-            left: Some((&s.left).into()),
-            right: Some((&s.right).into()),
-            joints: Some((&s.joints).into()),
-            joint_velocities: Some((&s.joint_velocities).into()),
-            joint_accelerations: Some((&s.joint_accelerations).into()),
+            t: t.clone(),
+            zmp_x: zmp_x.clone(),
+            region_min: region_min.clone(),
+            region_max: region_max.clone(),
+            margin: margin.clone(),
+            hip_x: hip_x.clone(),
+            left: Some(left.into()),
+            right: Some(right.into()),
+            joints: Some(joints.into()),
+            joint_velocities: Some(joint_velocities.into()),
+            joint_accelerations: Some(joint_accelerations.into()),
         }
     }
 }
 
 impl From<&Report> for pb::EvaluateResponse {
     fn from(r: &Report) -> Self {
+        let Report { margin, series } = r;
         pb::EvaluateResponse {
-            margin: Some((&r.margin).into()),
-            series: r.series.as_ref().map(Into::into),
+            margin: Some(margin.into()),
+            series: series.as_ref().map(Into::into),
         }
     }
 }
@@ -260,11 +305,11 @@ fn count(n: usize) -> Option<u32> {
 
 impl From<&MarginMap> for pb::MarginMap {
     fn from(m: &MarginMap) -> Self {
+        let MarginMap { x_sd, x_ed, margin } = m;
         pb::MarginMap {
-            x_sd: m.x_sd.clone(),
-            x_ed: m.x_ed.clone(),
-            margin: m
-                .margin
+            x_sd: x_sd.clone(),
+            x_ed: x_ed.clone(),
+            margin: margin
                 .iter()
                 .map(|row| pb::MarginMapRow {
                     values: row
@@ -279,25 +324,38 @@ impl From<&MarginMap> for pb::MarginMap {
 
 impl From<&SearchSummary> for pb::SearchSummary {
     fn from(s: &SearchSummary) -> Self {
+        let SearchSummary {
+            evaluated,
+            infeasible,
+            resolution,
+            map,
+        } = s;
         pb::SearchSummary {
-            evaluated: count(s.evaluated),
-            infeasible: count(s.infeasible),
-            resolution: Some(s.resolution),
-            map: s.map.as_ref().map(Into::into),
+            evaluated: count(*evaluated),
+            infeasible: count(*infeasible),
+            resolution: Some(*resolution),
+            map: map.as_ref().map(Into::into),
         }
     }
 }
 
 impl From<&Plan> for pb::PlanResponse {
     fn from(p: &Plan) -> Self {
+        let Plan {
+            hip,
+            margin,
+            search,
+            series,
+        } = p;
+        let HipKnots { x_sd, x_ed } = hip;
         pb::PlanResponse {
             hip: Some(pb::Hip {
-                x_sd: Some(p.hip.x_sd),
-                x_ed: Some(p.hip.x_ed),
+                x_sd: Some(*x_sd),
+                x_ed: Some(*x_ed),
             }),
-            margin: Some((&p.margin).into()),
-            search: Some((&p.search).into()),
-            series: p.series.as_ref().map(Into::into),
+            margin: Some(margin.into()),
+            search: Some(search.into()),
+            series: series.as_ref().map(Into::into),
         }
     }
 }
