@@ -21,6 +21,7 @@ pub struct Metrics {
     duration: HistogramVec,
     in_flight: IntGaugeVec,
     evaluations: IntCounterVec,
+    cancelled: IntCounterVec,
 }
 
 /// Decrements the in-flight gauge when the request ends, however it ends.
@@ -62,12 +63,21 @@ impl Metrics {
             &["op"],
         )
         .expect("valid metric");
+        let cancelled = IntCounterVec::new(
+            Opts::new(
+                "gaitplan_planner_cancelled_total",
+                "Computations that saw their client leave or their deadline pass",
+            ),
+            &["op"],
+        )
+        .expect("valid metric");
         let registry = Registry::new();
         for m in [
             Box::new(requests.clone()) as Box<dyn prometheus::core::Collector>,
             Box::new(duration.clone()),
             Box::new(in_flight.clone()),
             Box::new(evaluations.clone()),
+            Box::new(cancelled.clone()),
         ] {
             registry.register(m).expect("metric names are unique");
         }
@@ -77,6 +87,7 @@ impl Metrics {
             duration,
             in_flight,
             evaluations,
+            cancelled,
         }
     }
 
@@ -106,6 +117,11 @@ impl Metrics {
 
     pub fn evaluations(&self, op: &str, n: u64) {
         self.evaluations.with_label_values(&[op]).inc_by(n);
+    }
+
+    /// Counts one computation abandoned by its client (or its deadline).
+    pub fn cancelled(&self, op: &str) {
+        self.cancelled.with_label_values(&[op]).inc();
     }
 
     /// The Prometheus text exposition format.

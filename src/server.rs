@@ -181,8 +181,11 @@ impl Shared {
     pub async fn call<C: Call>(&self, req: C, deadline: Duration) -> Result<C::Output, Failure> {
         let metrics = self.metrics.clone();
         let result = self
-            .run_blocking(deadline, move |_| {
-                let result = req.run();
+            .run_blocking(deadline, move |cancelled| {
+                let result = req.run_until(&|| cancelled.is_set());
+                if cancelled.is_set() {
+                    metrics.cancelled(C::OP);
+                }
                 metrics.evaluations(C::OP, C::evaluations(&result));
                 result
             })

@@ -24,6 +24,12 @@ pub trait Call: DeserializeOwned + Send + 'static {
     fn from_proto(msg: Self::Proto) -> Result<Self>;
     /// Runs the planner (CPU-bound: call it on a blocking thread).
     fn run(&self) -> Result<Self::Output>;
+    /// [`Call::run`] for calls long enough to be worth stopping: `stop`
+    /// says nobody waits for the answer any more.
+    fn run_until(&self, stop: &dyn Fn() -> bool) -> Result<Self::Output> {
+        let _ = stop;
+        self.run()
+    }
     /// How many hip trajectories the call evaluated, for `/metrics`.
     fn evaluations(result: &Result<Self::Output>) -> u64;
 }
@@ -95,6 +101,10 @@ impl Call for OptimiseRequest {
 
     fn run(&self) -> Result<Optimised> {
         OptimiseRequest::run(self)
+    }
+
+    fn run_until(&self, stop: &dyn Fn() -> bool) -> Result<Optimised> {
+        OptimiseRequest::run_until(self, stop)
     }
 
     /// Every iterate tried and the report of the result (the start grid's

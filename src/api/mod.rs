@@ -332,9 +332,14 @@ impl OptimiseRequest {
 
     /// Resolves, optimises, and plans the walk when `steps` is given.
     pub fn run(&self) -> Result<crate::optimise::Optimised> {
+        self.run_until(&|| false)
+    }
+
+    /// [`Self::run`], stopping the SQP early once `stop` returns true.
+    pub fn run_until(&self, stop: &dyn Fn() -> bool) -> Result<crate::optimise::Optimised> {
         let (model, options) = self.resolve()?;
         let steps = resolve_steps(self.steps)?;
-        let mut out = crate::optimise::optimise(&model, &options, self.series())?;
+        let mut out = crate::optimise::optimise_until(&model, &options, self.series(), stop)?;
         if let Some(n) = steps {
             let (t, x): (Vec<f64>, Vec<f64>) = out.hip.knots.iter().map(|k| (k.t, k.x)).unzip();
             let hip = crate::hip::HipTrajectory::through(&model.gait, &t, &x);

@@ -125,6 +125,9 @@ pub enum Status {
     /// The given start was unreachable or airborne; the optimiser restarted
     /// from the nearest feasible point of the 10 mm grid.
     InfeasibleStart,
+    /// Stopped early because nobody waits for the answer any more (the
+    /// service's client went away or its deadline passed).
+    Cancelled,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
@@ -309,6 +312,17 @@ fn nearest_feasible(map: &crate::search::MarginMap, target: HipKnots) -> Option<
 
 /// Runs the SQP from `options.start` (or the 10 mm grid's best point).
 pub fn optimise(model: &Model, options: &Options, with_series: bool) -> Result<Optimised> {
+    optimise_until(model, options, with_series, &|| false)
+}
+
+/// [`optimise`], checking `stop` before every iteration: once it returns
+/// true the best point so far is reported with [`Status::Cancelled`].
+pub fn optimise_until(
+    model: &Model,
+    options: &Options,
+    with_series: bool,
+    stop: &dyn Fn() -> bool,
+) -> Result<Optimised> {
     options.validate()?;
     let stage = Stage::new(model);
     let boxes = model.search_box();
@@ -352,6 +366,10 @@ pub fn optimise(model: &Model, options: &Options, with_series: bool) -> Result<O
     let mut iterations = Vec::new();
     let mut status = Status::MaxIterations;
     while iterations.len() < options.max_iterations {
+        if stop() {
+            status = Status::Cancelled;
+            break;
+        }
         let (delta, predicted, solver_status, usable) = sqp.step(&x, radius)?;
         let step = delta.iter().map(|d| d * d).sum::<f64>().sqrt();
         let step_inf = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
@@ -407,7 +425,9 @@ pub fn optimise(model: &Model, options: &Options, with_series: bool) -> Result<O
     let actuators = crate::dynamics::steady_actuators(model, &hip, with_series)?;
     let mut margin = report.margin;
     if let Some((given, near, why)) = restored {
-        status = Status::InfeasibleStart;
+        if status != Status::Cancelled {
+            status = Status::InfeasibleStart;
+        }
         margin.warnings.push(Warning {
             code: "infeasible_start",
             message: format!(

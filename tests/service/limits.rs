@@ -4,18 +4,9 @@
 use crate::common::*;
 use gaitplan::api::proto::pb;
 use gaitplan::server::Config;
-use serde_json::Value;
 use std::num::NonZeroUsize;
 use std::time::Duration;
 use tonic::Code;
-
-async fn error_of(r: reqwest::Response) -> (u16, Value) {
-    let status = r.status().as_u16();
-    (
-        status,
-        serde_json::from_slice(&r.bytes().await.unwrap()).unwrap(),
-    )
-}
 
 /// With one slot, a second call while a slow plan runs is shed at once
 /// (429 / RESOURCE_EXHAUSTED), and the slow plan still succeeds.

@@ -6,4 +6,5 @@ mod grpc;
 mod http;
 mod limits;
 mod openapi;
+mod optimise;
 mod shutdown;

@@ -1,0 +1,110 @@
+//! `optimise` over both transports: the library's answer to the bit, in
+//! JSON, protobuf and gRPC; a long optimisation stops when its client goes.
+
+use crate::common::*;
+use serde_json::Value;
+use std::time::Duration;
+
+const OPTIMISE: &str = r#"{"preset": "paper-fig8", "knots_per_phase": 1, "steps": 1}"#;
+
+fn library_optimise(json: &str) -> Value {
+    serde_json::to_value(gaitplan::api::optimise_json(json.as_bytes()).unwrap()).unwrap()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn optimise_is_the_library_answer_over_every_encoding() {
+    let s = start_default().await;
+    let c = http_client();
+    let want = library_optimise(OPTIMISE);
+    assert_eq!(want["status"], "converged");
+    assert!(want["walk"]["margin"]["whole"]["min"].is_number());
+
+    let r = c
+        .post(s.url("/v1/optimise"))
+        .header("content-type", "application/json")
+        .body(OPTIMISE)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    let got: Value = serde_json::from_slice(&r.bytes().await.unwrap()).unwrap();
+    assert_same(&got, &want, "json");
+
+    let r = c
+        .post(s.url("/v1/optimise"))
+        .header("content-type", PROTOBUF)
+        .header("accept", PROTOBUF)
+        .body(json_to_protobuf(OPTIMISE, "gaitplan.v1.OptimiseRequest"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    let body = r.bytes().await.unwrap();
+    let got = protobuf_to_json(&body, "gaitplan.v1.OptimiseResponse");
+    assert_same(&got, &as_protobuf_json(&want), "protobuf");
+
+    let reply = s
+        .planner()
+        .await
+        .optimise(to_typed::<gaitplan::api::proto::pb::OptimiseRequest>(
+            OPTIMISE,
+            "gaitplan.v1.OptimiseRequest",
+        ))
+        .await
+        .unwrap()
+        .into_inner();
+    let got = protobuf_to_json(
+        &prost::Message::encode_to_vec(&reply),
+        "gaitplan.v1.OptimiseResponse",
+    );
+    assert_same(&got, &as_protobuf_json(&want), "grpc");
+
+    // Bad options name their field over both transports.
+    let r = c
+        .post(s.url("/v1/optimise"))
+        .header("content-type", "application/json")
+        .body(r#"{"knots_per_phase": 99}"#)
+        .send()
+        .await
+        .unwrap();
+    let (status, e) = error_of(r).await;
+    assert_eq!(
+        (status, e["error"]["field"].as_str()),
+        (422, Some("knots_per_phase"))
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_abandoned_optimisation_stops_and_frees_its_slot() {
+    let mut config = gaitplan::server::Config::ephemeral();
+    config.concurrency = std::num::NonZeroUsize::new(1);
+    let s = start(config).await;
+    let c = http_client();
+    // Many knots, a tolerance it cannot reach: seconds of work if left alone.
+    let long = r#"{"preset": "paper-fig8", "knots_per_phase": 24, "max_iterations": 1000,
+                   "tolerance": 1e-300, "smoothness_weight": 0}"#;
+    let quick = reqwest::Client::builder()
+        .timeout(Duration::from_millis(400))
+        .build()
+        .unwrap();
+    let gone = quick.post(s.url("/v1/optimise")).body(long).send().await;
+    assert!(gone.is_err(), "the client gave up first");
+    // The slot frees once the SQP notices, between two iterations.
+    let series = r#"gaitplan_planner_cancelled_total{op="optimise"}"#;
+    let mut seen = 0.0;
+    for _ in 0..100 {
+        seen = s.metric(&c, series).await;
+        if seen >= 1.0 {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    assert_eq!(seen, 1.0);
+    let r = c
+        .post(s.url("/v1/evaluate"))
+        .body(r#"{"hip": {"x_sd": 0.12, "x_ed": 0.33}}"#)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+}
