@@ -17,6 +17,7 @@
 use crate::api::call::Call;
 use crate::api::failure::Failure;
 use crate::metrics::Metrics;
+use axum::serve::ListenerExt;
 use std::future::{Future, IntoFuture};
 use std::io;
 use std::net::SocketAddr;
@@ -258,8 +259,17 @@ impl Server {
             // An error means the sender is gone: stop then too.
             let _ = rx.wait_for(|&s| s).await;
         };
-        let http = axum::serve(self.http, http_app).with_graceful_shutdown(until(stopped.clone()));
-        let grpc = axum::serve(self.grpc, grpc_app).with_graceful_shutdown(until(stopped));
+        // Small request/response pairs must not wait for Nagle's algorithm
+        // (with delayed ACKs it added ~40 ms to every gRPC call).
+        let nodelay = |tcp: &mut tokio::net::TcpStream| {
+            if let Err(e) = tcp.set_nodelay(true) {
+                tracing::warn!(error = %e, "cannot set TCP_NODELAY");
+            }
+        };
+        let http = axum::serve(self.http.tap_io(nodelay), http_app)
+            .with_graceful_shutdown(until(stopped.clone()));
+        let grpc =
+            axum::serve(self.grpc.tap_io(nodelay), grpc_app).with_graceful_shutdown(until(stopped));
         let servers = async { tokio::try_join!(http.into_future(), grpc.into_future()) };
         tokio::pin!(servers);
         tokio::select! {
