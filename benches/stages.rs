@@ -10,7 +10,12 @@ use gaitplan::{evaluate, HipKnots, Model, Preset, Robot, Sampling};
 use prost::Message;
 
 fn bench(c: &mut Criterion) {
-    let m = Model::new(Robot::default(), Preset::PaperFig7.gait(), Sampling::default()).unwrap();
+    let m = Model::new(
+        Robot::default(),
+        Preset::PaperFig7.gait(),
+        Sampling::default(),
+    )
+    .unwrap();
     let hip = HipKnots {
         x_sd: 0.17,
         x_ed: 0.30,

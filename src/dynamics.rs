@@ -451,16 +451,22 @@ pub fn steady_actuators(
     hip: &HipTrajectory,
     with_series: bool,
 ) -> Result<Actuators> {
-    let feet = FootTrajectory::new(&model.robot, &model.gait);
-    let n = model.samples;
+    stage_actuators(&crate::evaluate::Stage::new(model), hip, with_series)
+}
+
+/// [`steady_actuators`] on a prepared stage, reusing its feet at the samples.
+pub fn stage_actuators(
+    stage: &crate::evaluate::Stage,
+    hip: &HipTrajectory,
+    with_series: bool,
+) -> Result<Actuators> {
+    let model = stage.model();
     let mut out = Actuators {
         series: with_series.then(ActuatorSeries::default),
         ..Actuators::default()
     };
-    for i in 0..=n {
-        let t = model.gait.step_period * i as f64 / n as f64;
-        let side = if i == n { Side::Left } else { Side::Right };
-        let body = Body::new(model, hip.eval(t), steady_feet(model, &feet, t, side), t)?;
+    for (t, feet) in stage.samples() {
+        let body = Body::new(model, hip.eval(t), feet, t)?;
         out.record(t, &body, &joint_torques(model, &body)?);
     }
     Ok(out)

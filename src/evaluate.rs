@@ -392,6 +392,14 @@ impl Stage {
         })
     }
 
+    /// The `N + 1` samples in order: step-local time and both feet.
+    pub fn samples(&self) -> impl Iterator<Item = (f64, [FootState; 2])> + '_ {
+        self.instants
+            .iter()
+            .filter(|i| i.sample.is_some())
+            .map(|i| (i.t, i.feet))
+    }
+
     /// Step-local times of every evaluation instant, in order.
     pub fn instant_times(&self) -> impl Iterator<Item = f64> + '_ {
         self.instants.iter().map(|i| i.t)
@@ -618,7 +626,7 @@ pub fn evaluate(model: &Model, hip: HipKnots, with_series: bool) -> Result<Repor
     let stage = Stage::new(model);
     let hip = HipTrajectory::two_knot(&model.gait, hip);
     let mut report = stage.evaluate(&hip, with_series)?;
-    report.actuators = Some(crate::dynamics::steady_actuators(model, &hip, with_series)?);
+    report.actuators = Some(crate::dynamics::stage_actuators(&stage, &hip, with_series)?);
     Ok(report)
 }
 
