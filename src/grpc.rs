@@ -27,7 +27,7 @@ use tracing::Instrument;
 pub type PlannerServer = pb::planner_server::PlannerServer<Planner>;
 
 /// Path prefix of the Planner's methods.
-const PLANNER_PATH: &str = "/gaitplan.v1.Planner/";
+pub(crate) const PLANNER_PATH: &str = "/gaitplan.v1.Planner/";
 
 /// The gRPC status of a failure: API.md's table, one arm per case.
 pub fn status(f: &Failure) -> Status {
@@ -44,6 +44,7 @@ pub fn status(f: &Failure) -> Status {
         Failure::DeadlineExceeded { .. } => Code::DeadlineExceeded,
         Failure::NotFound { .. } | Failure::MethodNotAllowed => Code::Unimplemented,
         Failure::Internal => Code::Internal,
+        Failure::Unauthorized => Code::Unauthenticated,
     };
     let mut metadata = MetadataMap::new();
     metadata.insert("gaitplan-error-code", MetadataValue::from_static(f.code()));
@@ -345,6 +346,20 @@ pub async fn router(shared: Arc<Shared>) -> axum::Router {
         .add_service(v1)
         .add_service(v1alpha)
         .into_axum_router()
-        .layer(axum::middleware::from_fn_with_state(shared, decode_errors));
+        .layer(axum::middleware::from_fn_with_state(
+            shared.clone(),
+            decode_errors,
+        ));
+    #[cfg(feature = "fault-injection")]
+    let routes = routes.layer(axum::middleware::from_fn_with_state(
+        shared.clone(),
+        crate::faults::inject,
+    ));
+    let routes = routes
+        .layer(axum::middleware::from_fn_with_state(
+            shared,
+            crate::auth::grpc,
+        ))
+        .layer(crate::faults::grpc_layer());
     crate::http::with_request_ids(routes, false)
 }

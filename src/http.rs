@@ -51,6 +51,7 @@ pub fn status(f: &Failure) -> StatusCode {
         Failure::NotFound { .. } => StatusCode::NOT_FOUND,
         Failure::MethodNotAllowed => StatusCode::METHOD_NOT_ALLOWED,
         Failure::Internal => StatusCode::INTERNAL_SERVER_ERROR,
+        Failure::Unauthorized => StatusCode::UNAUTHORIZED,
     }
 }
 
@@ -512,7 +513,18 @@ pub fn router(shared: Arc<Shared>) -> Router {
     let doc: Arc<str> = doc.to_json().expect("the document serialises").into();
     let router = router
         .fallback(not_found)
-        .method_not_allowed_fallback(method_not_allowed)
+        .method_not_allowed_fallback(method_not_allowed);
+    #[cfg(feature = "fault-injection")]
+    let router = router.layer(axum::middleware::from_fn_with_state(
+        shared.clone(),
+        crate::faults::inject,
+    ));
+    let router = router
+        .layer(axum::middleware::from_fn_with_state(
+            shared.clone(),
+            crate::auth::http,
+        ))
+        .layer(crate::faults::http_layer())
         .layer(axum::middleware::from_fn_with_state(shared.clone(), track))
         .layer(Extension(doc))
         .layer(DefaultBodyLimit::max(shared.body_limit))

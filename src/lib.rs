@@ -20,9 +20,11 @@
 //! gRPC in [`grpc`], wire types in [`api`]); `docs/service.md` shows how.
 
 pub mod api;
+pub mod auth;
 pub mod dynamics;
 pub mod error;
 pub mod evaluate;
+pub mod faults;
 pub mod foot;
 pub mod grpc;
 pub mod hip;

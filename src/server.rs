@@ -16,6 +16,7 @@
 
 use crate::api::call::Call;
 use crate::api::failure::Failure;
+use crate::auth::Tokens;
 use crate::metrics::Metrics;
 use std::future::{Future, IntoFuture};
 use std::io;
@@ -68,6 +69,18 @@ pub struct Config {
     /// Which logs to write, in `tracing` filter syntax (`info`, `gaitplan=debug,tower_http=info`).
     #[arg(long, env = "GAITPLAN_LOG", default_value = "info")]
     pub log: String,
+    /// File of bearer tokens, one per line (blank lines and `#` comments
+    /// skipped): with tokens configured, calls to /v1/* and
+    /// gaitplan.v1.Planner need `Authorization: Bearer <token>`.
+    #[arg(long, env = "GAITPLAN_AUTH_TOKENS_FILE")]
+    pub auth_tokens_file: Option<std::path::PathBuf>,
+    /// Bearer tokens, comma separated (prefer the environment variable: a
+    /// command line is visible to every user of the machine).
+    #[arg(long, env = "GAITPLAN_AUTH_TOKENS", hide_env_values = true)]
+    pub auth_tokens: Option<String>,
+    /// With tokens configured, require one for /metrics too (env: true/false).
+    #[arg(long, env = "GAITPLAN_AUTH_METRICS", action = clap::ArgAction::SetTrue, value_parser = clap::builder::BoolishValueParser::new())]
+    pub auth_metrics: bool,
 }
 
 impl Config {
@@ -83,6 +96,9 @@ impl Config {
             shutdown_delay: Duration::ZERO,
             json_logs: false,
             log: "info".into(),
+            auth_tokens_file: None,
+            auth_tokens: None,
+            auth_metrics: false,
         }
     }
 }
@@ -117,6 +133,10 @@ pub struct Shared {
     pub deadline: Duration,
     draining: watch::Sender<bool>,
     health: HealthReporter,
+    /// Bearer tokens; empty means authentication is off (`auth.rs`).
+    pub(crate) tokens: Tokens,
+    /// Whether `/metrics` needs a token too.
+    pub(crate) auth_metrics: bool,
 }
 
 impl Shared {
@@ -206,6 +226,10 @@ pub struct Server {
 impl Server {
     /// Binds both listeners (so their addresses are known before serving).
     pub async fn bind(config: Config) -> io::Result<Server> {
+        let tokens = Tokens::load(
+            config.auth_tokens_file.as_deref(),
+            config.auth_tokens.as_deref(),
+        )?;
         let http = TcpListener::bind(&config.http).await?;
         let grpc = TcpListener::bind(&config.grpc).await?;
         let concurrency = config.concurrency.map_or_else(
@@ -221,6 +245,8 @@ impl Server {
             deadline: config.request_deadline,
             draining: watch::Sender::new(false),
             health,
+            tokens,
+            auth_metrics: config.auth_metrics,
         });
         let server = Server {
             http,
@@ -235,8 +261,22 @@ impl Server {
             concurrency,
             body_limit = config.body_limit,
             request_deadline = %humantime::format_duration(config.request_deadline),
+            auth_tokens = server.shared.tokens.len(),
             "gaitplan listening"
         );
+        let exposed = [server.http_addr()?, server.grpc_addr()?]
+            .into_iter()
+            .filter(|a| !a.ip().is_loopback())
+            .map(|a| a.to_string())
+            .collect::<Vec<_>>();
+        if !exposed.is_empty() && !server.shared.tokens.enabled() {
+            tracing::warn!(
+                addresses = %exposed.join(", "),
+                "listening beyond loopback WITHOUT authentication: anyone who can reach \
+                 these addresses can call the planner; set GAITPLAN_AUTH_TOKENS_FILE or \
+                 GAITPLAN_AUTH_TOKENS"
+            );
+        }
         Ok(server)
     }
 

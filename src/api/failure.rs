@@ -31,6 +31,8 @@ pub enum Failure {
     MethodNotAllowed,
     /// A broken invariant in the server; the detail is logged, not sent.
     Internal,
+    /// Authentication is on and the call carries no valid bearer token.
+    Unauthorized,
 }
 
 impl Failure {
@@ -47,6 +49,7 @@ impl Failure {
             Failure::NotFound { .. } => "not_found",
             Failure::MethodNotAllowed => "method_not_allowed",
             Failure::Internal => "internal",
+            Failure::Unauthorized => "unauthorized",
         }
     }
 
@@ -82,6 +85,9 @@ impl fmt::Display for Failure {
             Failure::NotFound { path } => write!(f, "no route {path}"),
             Failure::MethodNotAllowed => f.write_str("method not allowed on this route"),
             Failure::Internal => f.write_str("internal error"),
+            Failure::Unauthorized => {
+                f.write_str("a valid bearer token is required (Authorization: Bearer <token>)")
+            }
         }
     }
 }

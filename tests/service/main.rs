@@ -1,7 +1,9 @@
 //! Integration tests of `gaitplan serve`: real servers on loopback
 //! ephemeral ports, real HTTP and gRPC clients, one module per concern.
 
+mod auth;
 mod common;
+mod faults;
 mod grpc;
 mod http;
 mod limits;
