@@ -5,6 +5,7 @@ mod auth;
 mod common;
 mod faults;
 mod grpc;
+mod hostile;
 mod http;
 mod limits;
 mod openapi;
