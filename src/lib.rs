@@ -20,6 +20,7 @@
 //! gRPC in [`grpc`], wire types in [`api`]); `docs/service.md` shows how.
 
 pub mod api;
+pub mod batch;
 pub mod dynamics;
 pub mod error;
 pub mod evaluate;
@@ -33,6 +34,7 @@ pub mod metrics;
 pub mod model;
 pub mod optimise;
 pub mod plot;
+pub mod probe;
 pub mod report;
 pub mod search;
 pub mod server;

@@ -63,6 +63,13 @@ enum Command {
     },
     /// Serve the API over HTTP and gRPC until SIGTERM or SIGINT (docs/service.md).
     Serve(gaitplan::server::Config),
+    /// Answer an NDJSON sweep offline, one response or error line per request
+    /// line, in order; `--shard I --shards N` answers the I-th of N slices
+    /// (deploy/README.md).
+    Batch(gaitplan::batch::Args),
+    /// Ask a local `gaitplan serve` for `/readyz`: exit 0 when ready (a
+    /// container health check without curl).
+    Probe(gaitplan::probe::Args),
 }
 
 fn read_input(path: &str) -> std::io::Result<Vec<u8>> {
@@ -149,11 +156,47 @@ fn serve(config: gaitplan::server::Config) -> ExitCode {
     }
 }
 
+/// Exit 0 once every line is answered (bad lines included), 2 on a usage
+/// error, 1 when the input cannot be read or the output written.
+fn batch(args: &gaitplan::batch::Args) -> ExitCode {
+    match gaitplan::batch::run(args) {
+        Ok(s) => {
+            eprintln!(
+                "gaitplan: batch shard {}/{}: requests {}..{} of {}: {} answered, {} errors",
+                args.shard,
+                args.shards,
+                s.range.start,
+                s.range.end,
+                s.total,
+                s.range.len() - s.errors,
+                s.errors
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e @ gaitplan::batch::Failure::Usage(_)) => {
+            eprintln!("gaitplan: {e}");
+            ExitCode::from(2)
+        }
+        Err(e) => {
+            eprintln!("gaitplan: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let output = api::OutputInput { series: Some(true) };
     match cli.command {
         Command::Serve(config) => serve(config),
+        Command::Batch(args) => batch(&args),
+        Command::Probe(args) => match gaitplan::probe::probe(&args) {
+            Ok(_) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("gaitplan: probe: {e}");
+                ExitCode::FAILURE
+            }
+        },
         Command::Evaluate { input, series } => {
             let body = match read_body(&input) {
                 Ok(b) => b,
