@@ -11,8 +11,10 @@
 # gRPC Evaluate and health check (examples/grpc_probe.rs), the image's own
 # HEALTHCHECK, then stops it with SIGTERM and removes container and image.
 #
-# Needs podman and runc (.ci/run installs them). Host networking: ports 8080
-# and 50051 must be free.
+# Needs podman, runc and iproute2 (.ci/run installs them). The container
+# runs in a network namespace of its own (made here with `ip netns`, with
+# only loopback), so it listens on the image's own ports 8080 and 50051
+# whatever the host runs; the clients run in that namespace too.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -20,6 +22,8 @@ export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$PWD/target}
 tag="localhost/gaitplan-ci:$$"
 name="gaitplan-ci-$$"
 work=$(mktemp -d)
+netns="gaitplan-ci-$$"
+in_ns=(ip netns exec "$netns")
 podman=(timeout 120 podman --runtime runc --cgroup-manager cgroupfs)
 
 cleanup() {
@@ -30,6 +34,7 @@ cleanup() {
   fi
   "${podman[@]}" rm -f -t 0 "$name" >/dev/null 2>&1 || true
   "${podman[@]}" rmi -f "$tag" >/dev/null 2>&1 || true
+  ip netns del "$netns" 2>/dev/null || true
   rm -rf "$work"
   exit $status
 }
@@ -38,14 +43,20 @@ trap 'exit 130' INT TERM
 
 fail() { echo "container-check: FAIL: $*" >&2; exit 1; }
 
-for tool in podman runc curl ldd; do
-  command -v "$tool" >/dev/null || fail "$tool is not installed (.ci/run installs podman and runc)"
+missing=()
+for pkg in podman runc iproute2 curl; do
+  dpkg-query -W -f '${Status}' "$pkg" 2>/dev/null | grep -q 'install ok installed' || missing+=("$pkg")
 done
-for port in 8080 50051; do
-  if (exec 3<>"/dev/tcp/127.0.0.1/$port") 2>/dev/null; then
-    fail "port $port is in use on this host; the image listens there (host networking)"
-  fi
+if ((${#missing[@]})); then
+  echo "-- apt-get install ${missing[*]}"
+  timeout 300 apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive timeout 600 apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+for tool in podman runc curl ldd ip python3; do
+  command -v "$tool" >/dev/null || fail "$tool is not installed (.ci/run installs podman, runc and iproute2)"
 done
+ip netns add "$netns"
+"${in_ns[@]}" ip link set lo up
 
 echo "-- release binary and gRPC client"
 cargo build --release --locked --bin gaitplan --example grpc_probe
@@ -66,18 +77,18 @@ cat "$work/Containerfile"
 user=$("${podman[@]}" image inspect --format '{{.Config.User}}' "$tag")
 [[ -n $user && ${user%%:*} != 0 && ${user%%:*} != root ]] || fail "image user is '$user', not a non-root user"
 
-echo "-- run (user $user, read-only root filesystem)"
-"${podman[@]}" run -d --name "$name" --network host --read-only \
+echo "-- run (user $user, read-only root filesystem, network namespace $netns)"
+"${podman[@]}" run -d --name "$name" --network "ns:/run/netns/$netns" --read-only \
   --cap-drop ALL --security-opt no-new-privileges \
   --ulimit nofile=1024:1024 --ulimit nproc=1024:1024 "$tag" >/dev/null
 
 deadline=$((SECONDS + 30))
-until curl -fsS --max-time 2 http://127.0.0.1:8080/readyz >/dev/null 2>&1; do
+until "${in_ns[@]}" curl -fsS --max-time 2 http://127.0.0.1:8080/readyz >/dev/null 2>&1; do
   [[ $("${podman[@]}" inspect --format '{{.State.Running}}' "$name") == true ]] || fail "the container exited"
   ((SECONDS < deadline)) || fail "/readyz did not answer 200 within 30 s"
   sleep 0.5
 done
-ready=$(curl -fsS --max-time 5 http://127.0.0.1:8080/readyz)
+ready=$("${in_ns[@]}" curl -fsS --max-time 5 http://127.0.0.1:8080/readyz)
 [[ $ready == ready ]] || fail "/readyz answered '$ready'"
 echo "/readyz: $ready"
 
@@ -90,7 +101,7 @@ if touch_out=$("${podman[@]}" exec "$name" /usr/local/bin/gaitplan batch --input
 fi
 echo "root filesystem read-only: $touch_out"
 
-answer=$(curl -fsS --max-time 30 -H 'Content-Type: application/json' \
+answer=$("${in_ns[@]}" curl -fsS --max-time 30 -H 'Content-Type: application/json' \
   -d '{"hip": {"x_sd": 0.12, "x_ed": 0.33}}' http://127.0.0.1:8080/v1/evaluate)
 library=$(printf '%s' '{"hip": {"x_sd": 0.12, "x_ed": 0.33}}' | "$binary" evaluate --input - )
 python3 - "$answer" "$library" <<'PY' || fail "HTTP evaluate differs from the CLI's answer"
@@ -100,7 +111,7 @@ assert http["margin"] == cli["margin"], (http["margin"], cli["margin"])
 print("HTTP evaluate margin.min =", http["margin"]["min"], "(as the CLI)")
 PY
 
-"$CARGO_TARGET_DIR/release/examples/grpc_probe" http://127.0.0.1:50051 || fail "gRPC call"
+"${in_ns[@]}" "$CARGO_TARGET_DIR/release/examples/grpc_probe" http://127.0.0.1:50051 || fail "gRPC call"
 
 "${podman[@]}" healthcheck run "$name" || fail "the image's HEALTHCHECK reports unhealthy"
 echo "HEALTHCHECK: healthy"
