@@ -67,9 +67,13 @@ async fn probe(target: String) -> Result<String, String> {
     .margin
     .min;
     if got.to_bits() != expected.to_bits() {
-        return Err(format!("margin.min {got} over gRPC, {expected} from the library"));
+        return Err(format!(
+            "margin.min {got} over gRPC, {expected} from the library"
+        ));
     }
-    Ok(format!("health SERVING; Evaluate margin.min = {got} (as the library)"))
+    Ok(format!(
+        "health SERVING; Evaluate margin.min = {got} (as the library)"
+    ))
 }
 
 fn main() -> ExitCode {

@@ -65,7 +65,10 @@ pub fn requests(input: &[u8]) -> Vec<Line<'_>> {
         .into_iter()
         .enumerate()
         .filter(|(_, l)| !l.trim_ascii().is_empty())
-        .map(|(i, text)| Line { number: i + 1, text })
+        .map(|(i, text)| Line {
+            number: i + 1,
+            text,
+        })
         .collect()
 }
 

@@ -71,7 +71,10 @@ mod tests {
 
     #[test]
     fn unspecified_addresses_are_asked_on_loopback() {
-        assert_eq!(target("0.0.0.0:8080").unwrap(), "127.0.0.1:8080".parse().unwrap());
+        assert_eq!(
+            target("0.0.0.0:8080").unwrap(),
+            "127.0.0.1:8080".parse().unwrap()
+        );
         assert_eq!(target("[::]:81").unwrap(), "[::1]:81".parse().unwrap());
         assert_eq!(target("10.1.2.3:9").unwrap(), "10.1.2.3:9".parse().unwrap());
     }

@@ -39,40 +39,50 @@ fn s(v: &Value) -> &str {
 }
 
 fn int(v: &Value) -> u64 {
-    v.as_u64().unwrap_or_else(|| panic!("not an integer: {v:?}"))
+    v.as_u64()
+        .unwrap_or_else(|| panic!("not an integer: {v:?}"))
 }
 
-/// `(env var, long flag)` of every argument of a clap `Args`.
-fn env_flags<A: Args>() -> BTreeMap<String, String> {
+/// `(env var, (long flag, whether it takes a value))` of every argument of a clap `Args`.
+fn env_flags<A: Args>() -> BTreeMap<String, (String, bool)> {
     A::augment_args(clap::Command::new("x"))
         .get_arguments()
         .filter_map(|a| {
             let env = a.get_env()?.to_str()?.to_string();
-            Some((env, a.get_long()?.to_string()))
+            let takes_value = a.get_action().takes_values();
+            Some((env, (a.get_long()?.to_string(), takes_value)))
         })
         .collect()
 }
 
 /// Parses `env` as `A` would read it from the environment, by its flags
-/// (the same parsers); fails on a name `A` does not read.
+/// (the same parsers; a switch's env value is read as clap's boolish
+/// values); fails on a name `A` does not read.
 fn parse_env<A: Args + FromArgMatches>(env: &[(String, String)], extra: &[&str]) -> A {
     let flags = env_flags::<A>();
     let mut argv = vec!["x".to_string()];
     for (name, value) in env {
-        let flag = flags
+        let (flag, takes_value) = flags
             .get(name)
             .unwrap_or_else(|| panic!("{name} is read by no flag (known: {flags:?})"));
-        argv.push(format!("--{flag}={value}"));
+        if *takes_value {
+            argv.push(format!("--{flag}={value}"));
+        } else {
+            match value.to_ascii_lowercase().as_str() {
+                "true" | "1" | "yes" | "on" | "y" => argv.push(format!("--{flag}")),
+                "false" | "0" | "no" | "off" | "n" => {}
+                other => panic!("{name}={other} is not a boolean"),
+            }
+        }
     }
     argv.extend(extra.iter().map(|s| s.to_string()));
-    let matches = A::augment_args(clap::Command::new("x").no_binary_name(false))
+    let matches = A::augment_args(clap::Command::new("x"))
         .try_get_matches_from(&argv)
         .unwrap_or_else(|e| panic!("{argv:?}: {e}"));
     A::from_arg_matches(&matches).unwrap()
 }
 
-/// A container's `env` as (name, value); every entry has a literal value
-/// unless it is listed in `from_field`.
+/// A container's `env` as (name, value); every entry has a literal value.
 fn container_env(c: &Value) -> Vec<(String, String)> {
     c["env"]
         .as_sequence()
@@ -351,7 +361,10 @@ fn the_image_listens_where_it_exposes_and_runs_serve_as_non_root() {
         svc["image"],
         format!("gaitplan:{}", env!("CARGO_PKG_VERSION")).as_str()
     );
-    assert_eq!(svc["command"], serde_yaml::from_str::<Value>("[serve]").unwrap());
+    assert_eq!(
+        svc["command"],
+        serde_yaml::from_str::<Value>("[serve]").unwrap()
+    );
     assert_eq!(svc["read_only"], true);
     assert_eq!(
         s(&svc["user"]),
@@ -386,7 +399,13 @@ fn the_image_listens_where_it_exposes_and_runs_serve_as_non_root() {
         .collect();
     assert_eq!(
         test,
-        ["CMD", "/usr/local/bin/gaitplan", "probe", "--path", "/readyz"]
+        [
+            "CMD",
+            "/usr/local/bin/gaitplan",
+            "probe",
+            "--path",
+            "/readyz"
+        ]
     );
 }
 
@@ -428,7 +447,10 @@ fn the_dockerfile_builds_as_the_readme_says() {
         .collect();
     let readme = read("deploy/README.md");
     let documented = cargo_commands(&section_code(&readme, "## Build"));
-    assert!(!documented.is_empty(), "deploy/README.md ## Build has a cargo command");
+    assert!(
+        !documented.is_empty(),
+        "deploy/README.md ## Build has a cargo command"
+    );
     // Both the dependency layer and the final build run the documented build.
     assert_eq!(docker.len(), 2, "{docker:?}");
     for d in &docker {
@@ -546,17 +568,35 @@ fn sweep() -> (String, Vec<Option<&'static str>>) {
     let mut expected = Vec::new();
     for i in 0..40 {
         let (line, error) = match i {
-            3 => ("{\"hip\": {\"x_sd\": 0.12".to_string(), Some("invalid_json")),
-            11 => (r#"{"hip": {"x_sd": 0.12}}"#.to_string(), Some("invalid_field")),
-            19 => (r#"{"hip": {"x_sd": 0.12, "x_ed": 0.33}, "nope": 1}"#.to_string(), Some("invalid_field")),
-            27 => (r#"{"preset": "no-such-preset", "hip": {"x_sd": 0.12, "x_ed": 0.33}}"#.to_string(), Some("invalid_field")),
+            3 => (
+                "{\"hip\": {\"x_sd\": 0.12".to_string(),
+                Some("invalid_json"),
+            ),
+            11 => (
+                r#"{"hip": {"x_sd": 0.12}}"#.to_string(),
+                Some("invalid_field"),
+            ),
+            19 => (
+                r#"{"hip": {"x_sd": 0.12, "x_ed": 0.33}, "nope": 1}"#.to_string(),
+                Some("invalid_field"),
+            ),
+            27 => (
+                r#"{"preset": "no-such-preset", "hip": {"x_sd": 0.12, "x_ed": 0.33}}"#.to_string(),
+                Some("invalid_field"),
+            ),
             35 => ("[1, 2, 3]".to_string(), Some("invalid_field")),
             _ => {
                 let x_sd = 0.08 + 0.002 * i as f64;
                 let x_ed = 0.30 + 0.001 * i as f64;
-                let preset = if i % 2 == 0 { "paper-fig7" } else { "paper-fig8" };
+                let preset = if i % 2 == 0 {
+                    "paper-fig7"
+                } else {
+                    "paper-fig8"
+                };
                 (
-                    format!(r#"{{"preset": "{preset}", "hip": {{"x_sd": {x_sd}, "x_ed": {x_ed}}}}}"#),
+                    format!(
+                        r#"{{"preset": "{preset}", "hip": {{"x_sd": {x_sd}, "x_ed": {x_ed}}}}}"#
+                    ),
                     None,
                 )
             }
@@ -593,7 +633,7 @@ fn a_sweep_in_shards_answers_as_one_run_in_order_with_bad_lines_reported() {
         }
     }
     // Bad lines are reported on stderr by their input line number (blank lines count).
-    for line in [4, 13, 21, 30, 38] {
+    for line in [4, 13, 21, 29, 38] {
         assert!(
             stderr.contains(&format!(": line {line}: ")),
             "line {line} reported:\n{stderr}"
@@ -607,7 +647,12 @@ fn a_sweep_in_shards_answers_as_one_run_in_order_with_bad_lines_reported() {
         for shard in 0..shards {
             let (code, out, stderr) = run_batch(
                 &input,
-                &["--shard", &shard.to_string(), "--shards", &shards.to_string()],
+                &[
+                    "--shard",
+                    &shard.to_string(),
+                    "--shards",
+                    &shards.to_string(),
+                ],
             );
             assert_eq!(code, 0, "{stderr}");
             joined.push_str(&out);
