@@ -9,7 +9,8 @@
 # in tests/deploy.rs compares them).
 
 # ---- builder: the release binary and the files it needs at run time
-FROM rust:1.88-bookworm AS builder
+# The toolchain this is tested with (the locked crates need at least 1.89).
+FROM rust:1.95-bookworm AS builder
 WORKDIR /src
 
 # Dependency layer: only the manifests, the build script and the protobuf
