@@ -21,6 +21,7 @@
 
 pub mod api;
 pub mod auth;
+pub mod batch;
 pub mod dynamics;
 pub mod error;
 pub mod evaluate;
@@ -35,6 +36,7 @@ pub mod metrics;
 pub mod model;
 pub mod optimise;
 pub mod plot;
+pub mod probe;
 pub mod report;
 pub mod search;
 pub mod server;
