@@ -12,7 +12,9 @@ use crate::hip::HipTrajectory;
 use crate::jet::{Dual3, Jet, Jet2, Scalar};
 use crate::kinematics::{joint_angles, leg_ik, LegPose};
 use crate::model::{Foot, HipKnots, Model};
-use crate::report::{AccelerationJumps, InstantKind, MarginReport, Report, Series, Warning};
+use crate::report::{
+    AccelerationJumps, InstantKind, MarginReport, Report, Sample, Series, Warning,
+};
 use crate::zmp::{Region, ZmpSums};
 
 /// Bracketing grid for contact switches and swing minima [s] (MODEL.md §7).
@@ -463,30 +465,15 @@ fn push_sample(
     trunk_angle: f64,
     d: f64,
 ) {
-    s.t.push(inst.t);
-    s.zmp_x.push(zmp);
-    s.region_min.push(inst.region.min);
-    s.region_max.push(inst.region.max);
-    s.margin.push(d);
-    s.hip_x.push(hip_x);
-    for (fs, out) in inst.feet.iter().zip([&mut s.left, &mut s.right]) {
-        out.x.push(fs.ankle.x.v);
-        out.z.push(fs.ankle.z.v);
-        out.angle.push(fs.angle.v);
-    }
-    let [l, r] = [0, 1].map(|k| joint_angles(&legs[k], trunk_angle, inst.feet[k].angle));
-    for (series, pick) in [
-        (&mut s.joints, (|j: Jet| j.v) as fn(Jet) -> f64),
-        (&mut s.joint_velocities, |j: Jet| j.d),
-        (&mut s.joint_accelerations, |j: Jet| j.dd),
-    ] {
-        series.left_hip.push(pick(l.hip));
-        series.left_knee.push(pick(l.knee));
-        series.left_ankle.push(pick(l.ankle));
-        series.right_hip.push(pick(r.hip));
-        series.right_knee.push(pick(r.knee));
-        series.right_ankle.push(pick(r.ankle));
-    }
+    s.push(Sample {
+        t: inst.t,
+        hip_x,
+        zmp,
+        region: inst.region,
+        margin: d,
+        feet: &inst.feet,
+        joints: [0, 1].map(|k| joint_angles(&legs[k], trunk_angle, inst.feet[k].angle)),
+    });
 }
 
 /// Contact switches of one stride in stride time (MODEL.md §7): where the

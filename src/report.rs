@@ -2,7 +2,11 @@
 //! step-local (relative to `kT_c`), x positions relative to the rear ankle
 //! `kD_s`, SI units throughout.
 
+use crate::foot::FootState;
+use crate::jet::Jet;
+use crate::kinematics::JointAngles;
 use crate::model::{FootModel, StrideEnds};
+use crate::zmp::Region;
 use serde::Serialize;
 
 /// The kind of evaluation instant (MODEL.md §7).
@@ -98,6 +102,48 @@ pub struct Series {
     pub joint_velocities: JointSeries,
     /// Joint angular accelerations [rad/s²].
     pub joint_accelerations: JointSeries,
+}
+
+/// One sample of a series, as the steady evaluation and the walk see it.
+pub struct Sample<'a> {
+    pub t: f64,
+    pub hip_x: f64,
+    pub zmp: f64,
+    pub region: Region,
+    pub margin: f64,
+    pub feet: &'a [FootState; 2],
+    /// Left, right.
+    pub joints: [JointAngles; 2],
+}
+
+impl Series {
+    /// Appends one sample to every array.
+    pub fn push(&mut self, p: Sample<'_>) {
+        self.t.push(p.t);
+        self.zmp_x.push(p.zmp);
+        self.region_min.push(p.region.min);
+        self.region_max.push(p.region.max);
+        self.margin.push(p.margin);
+        self.hip_x.push(p.hip_x);
+        for (fs, out) in p.feet.iter().zip([&mut self.left, &mut self.right]) {
+            out.x.push(fs.ankle.x.v);
+            out.z.push(fs.ankle.z.v);
+            out.angle.push(fs.angle.v);
+        }
+        let [l, r] = p.joints;
+        for (series, pick) in [
+            (&mut self.joints, (|j: Jet| j.v) as fn(Jet) -> f64),
+            (&mut self.joint_velocities, |j: Jet| j.d),
+            (&mut self.joint_accelerations, |j: Jet| j.dd),
+        ] {
+            series.left_hip.push(pick(l.hip));
+            series.left_knee.push(pick(l.knee));
+            series.left_ankle.push(pick(l.ankle));
+            series.right_hip.push(pick(r.hip));
+            series.right_knee.push(pick(r.knee));
+            series.right_ankle.push(pick(r.ankle));
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]

@@ -28,7 +28,7 @@ use crate::foot::{FootPhase, FootState, FootTrajectory, Side, KNOT_TOLERANCE};
 use crate::hip::HipTrajectory;
 use crate::jet::{Jet, Jet2};
 use crate::model::{Gait, Model};
-use crate::report::{InstantKind, Series, Warning};
+use crate::report::{InstantKind, Sample, Series, Warning};
 use crate::spline::solve_dense;
 use crate::zmp::Region;
 use serde::Serialize;
@@ -528,7 +528,15 @@ impl Walk {
                 }
                 actuators.record(inst.t, &body, &joint_torques(model, &body)?);
                 if let Some(s) = series.as_mut() {
-                    push_sample(s, inst.t, &body, zmp, region, d);
+                    s.push(Sample {
+                        t: inst.t,
+                        hip_x: body.hip.x.v,
+                        zmp,
+                        region,
+                        margin: d,
+                        feet: &body.feet,
+                        joints: body.joints(),
+                    });
                 }
             }
         }
@@ -604,33 +612,6 @@ impl Walk {
             actuators,
             series,
         })
-    }
-}
-
-fn push_sample(s: &mut Series, t: f64, body: &Body, zmp: f64, region: Region, d: f64) {
-    s.t.push(t);
-    s.zmp_x.push(zmp);
-    s.region_min.push(region.min);
-    s.region_max.push(region.max);
-    s.margin.push(d);
-    s.hip_x.push(body.hip.x.v);
-    for (fs, out) in body.feet.iter().zip([&mut s.left, &mut s.right]) {
-        out.x.push(fs.ankle.x.v);
-        out.z.push(fs.ankle.z.v);
-        out.angle.push(fs.angle.v);
-    }
-    let [l, r] = body.joints();
-    for (series, pick) in [
-        (&mut s.joints, (|j: Jet| j.v) as fn(Jet) -> f64),
-        (&mut s.joint_velocities, |j: Jet| j.d),
-        (&mut s.joint_accelerations, |j: Jet| j.dd),
-    ] {
-        series.left_hip.push(pick(l.hip));
-        series.left_knee.push(pick(l.knee));
-        series.left_ankle.push(pick(l.ankle));
-        series.right_hip.push(pick(r.hip));
-        series.right_knee.push(pick(r.knee));
-        series.right_ankle.push(pick(r.ankle));
     }
 }
 

@@ -94,6 +94,28 @@ pub struct Inputs<'a> {
     pub sampling: Option<&'a SamplingInput>,
 }
 
+/// The shared inputs and the `output.series` switch of a request type.
+macro_rules! shared_inputs {
+    ($($request:ty),*) => {$(
+        impl $request {
+            pub fn inputs(&self) -> Inputs<'_> {
+                Inputs {
+                    preset: self.preset.as_deref(),
+                    robot: self.robot.as_ref(),
+                    gait: self.gait.as_ref(),
+                    sampling: self.sampling.as_ref(),
+                }
+            }
+
+            pub fn series(&self) -> bool {
+                self.output.as_ref().and_then(|o| o.series).unwrap_or(false)
+            }
+        }
+    )*};
+}
+
+shared_inputs!(EvaluateRequest, PlanRequest, OptimiseRequest);
+
 /// `POST /v1/evaluate`.
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -109,19 +131,6 @@ pub struct EvaluateRequest {
 }
 
 impl EvaluateRequest {
-    pub fn inputs(&self) -> Inputs<'_> {
-        Inputs {
-            preset: self.preset.as_deref(),
-            robot: self.robot.as_ref(),
-            gait: self.gait.as_ref(),
-            sampling: self.sampling.as_ref(),
-        }
-    }
-
-    pub fn series(&self) -> bool {
-        self.output.as_ref().and_then(|o| o.series).unwrap_or(false)
-    }
-
     /// The validated model and hip knots of this request.
     pub fn resolve(&self) -> Result<(Model, HipKnots)> {
         let model = self.inputs().resolve()?;
@@ -195,19 +204,6 @@ pub struct PlanRequest {
 pub const DEFAULT_RESOLUTION: f64 = 0.005;
 
 impl PlanRequest {
-    pub fn inputs(&self) -> Inputs<'_> {
-        Inputs {
-            preset: self.preset.as_deref(),
-            robot: self.robot.as_ref(),
-            gait: self.gait.as_ref(),
-            sampling: self.sampling.as_ref(),
-        }
-    }
-
-    pub fn series(&self) -> bool {
-        self.output.as_ref().and_then(|o| o.series).unwrap_or(false)
-    }
-
     pub fn map(&self) -> bool {
         self.search.as_ref().and_then(|s| s.map).unwrap_or(false)
     }
@@ -287,19 +283,6 @@ pub struct OptimiseRequest {
 }
 
 impl OptimiseRequest {
-    pub fn inputs(&self) -> Inputs<'_> {
-        Inputs {
-            preset: self.preset.as_deref(),
-            robot: self.robot.as_ref(),
-            gait: self.gait.as_ref(),
-            sampling: self.sampling.as_ref(),
-        }
-    }
-
-    pub fn series(&self) -> bool {
-        self.output.as_ref().and_then(|o| o.series).unwrap_or(false)
-    }
-
     /// The validated model and optimiser options.
     pub fn resolve(&self) -> Result<(Model, crate::optimise::Options)> {
         let model = self.inputs().resolve()?;
