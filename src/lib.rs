@@ -41,6 +41,7 @@ pub mod report;
 pub mod search;
 pub mod server;
 pub mod spline;
+pub mod tls;
 pub mod walk;
 pub mod zmp;
 

@@ -1,6 +1,8 @@
 //! `gaitplan probe`: asks a running `gaitplan serve` on this host for a
 //! probe path and exits 0 on `200 OK`, for container health checks in an
 //! image with no shell and no curl (`deploy/Dockerfile`'s HEALTHCHECK).
+//! With `GAITPLAN_TLS_CERT` set, as for the server beside it, it asks over
+//! TLS and trusts exactly that certificate.
 
 use std::io::{Read, Write};
 use std::net::{IpAddr, Ipv4Addr, Ipv6Addr, SocketAddr, TcpStream, ToSocketAddrs};
@@ -19,6 +21,9 @@ pub struct Args {
     /// Longest the whole probe may take, e.g. `2s`.
     #[arg(long, default_value = "2s", value_parser = humantime::parse_duration)]
     pub timeout: Duration,
+    /// The server's certificate (`gaitplan serve --tls-cert`): ask over TLS.
+    #[arg(long, env = "GAITPLAN_TLS_CERT")]
+    pub tls_cert: Option<std::path::PathBuf>,
 }
 
 /// Where to connect to reach a server listening on `listen`.
@@ -40,15 +45,34 @@ pub fn target(listen: &str) -> Result<SocketAddr, String> {
 /// GETs `path` over HTTP/1.0 and returns the status line.
 pub fn probe(args: &Args) -> Result<String, String> {
     let addr = target(&args.http)?;
-    let mut stream = TcpStream::connect_timeout(&addr, args.timeout)
+    let stream = TcpStream::connect_timeout(&addr, args.timeout)
         .map_err(|e| format!("cannot connect to {addr}: {e}"))?;
     let io = |e: std::io::Error| format!("{addr}: {e}");
     stream.set_read_timeout(Some(args.timeout)).map_err(io)?;
     stream.set_write_timeout(Some(args.timeout)).map_err(io)?;
+    match &args.tls_cert {
+        None => exchange(stream, addr, &args.path),
+        Some(cert) => {
+            let config = crate::tls::pinned_client(cert).map_err(|e| e.to_string())?;
+            let name = rustls::pki_types::ServerName::IpAddress(addr.ip().into());
+            let connection = rustls::ClientConnection::new(std::sync::Arc::new(config), name)
+                .map_err(|e| format!("{addr}: {e}"))?;
+            exchange(
+                rustls::StreamOwned::new(connection, stream),
+                addr,
+                &args.path,
+            )
+        }
+    }
+}
+
+/// One request and its status line over `stream`.
+fn exchange(mut stream: impl Read + Write, addr: SocketAddr, path: &str) -> Result<String, String> {
+    let io = |e: std::io::Error| format!("{addr}: {e}");
     write!(
         stream,
         "GET {} HTTP/1.0\r\nHost: {addr}\r\nUser-Agent: gaitplan-probe\r\n\r\n",
-        args.path
+        path
     )
     .map_err(io)?;
     let mut response = Vec::new();
@@ -61,7 +85,7 @@ pub fn probe(args: &Args) -> Result<String, String> {
     if status.split_whitespace().nth(1) == Some("200") {
         Ok(status)
     } else {
-        Err(format!("{addr}{}: {status:?}", args.path))
+        Err(format!("{addr}{path}: {status:?}"))
     }
 }
 

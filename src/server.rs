@@ -82,6 +82,13 @@ pub struct Config {
     /// With tokens configured, require one for /metrics too (env: true/false).
     #[arg(long, env = "GAITPLAN_AUTH_METRICS", action = clap::ArgAction::SetTrue, value_parser = clap::builder::BoolishValueParser::new())]
     pub auth_metrics: bool,
+    /// PEM certificate chain (leaf first): with it and `--tls-key`, both
+    /// listeners speak TLS only (HTTPS and gRPC over TLS).
+    #[arg(long, env = "GAITPLAN_TLS_CERT", requires = "tls_key")]
+    pub tls_cert: Option<std::path::PathBuf>,
+    /// PEM private key (PKCS#8, PKCS#1 or SEC1) of `--tls-cert`.
+    #[arg(long, env = "GAITPLAN_TLS_KEY", requires = "tls_cert")]
+    pub tls_key: Option<std::path::PathBuf>,
 }
 
 impl Config {
@@ -100,6 +107,8 @@ impl Config {
             auth_tokens_file: None,
             auth_tokens: None,
             auth_metrics: false,
+            tls_cert: None,
+            tls_key: None,
         }
     }
 }
@@ -219,6 +228,7 @@ impl Shared {
 pub struct Server {
     http: TcpListener,
     grpc: TcpListener,
+    tls: Option<Arc<rustls::ServerConfig>>,
     shared: Arc<Shared>,
     drain_timeout: Duration,
     shutdown_delay: Duration,
@@ -231,6 +241,15 @@ impl Server {
             config.auth_tokens_file.as_deref(),
             config.auth_tokens.as_deref(),
         )?;
+        let tls =
+            match (&config.tls_cert, &config.tls_key) {
+                (Some(cert), Some(key)) => Some(crate::tls::server_config(cert, key)?),
+                (None, None) => None,
+                _ => return Err(io::Error::new(
+                    io::ErrorKind::InvalidInput,
+                    "TLS needs both a certificate (GAITPLAN_TLS_CERT) and a key (GAITPLAN_TLS_KEY)",
+                )),
+            };
         let http = TcpListener::bind(&config.http).await?;
         let grpc = TcpListener::bind(&config.grpc).await?;
         let concurrency = config.concurrency.map_or_else(
@@ -252,6 +271,7 @@ impl Server {
         let server = Server {
             http,
             grpc,
+            tls,
             shared,
             drain_timeout: config.drain_timeout,
             shutdown_delay: config.shutdown_delay,
@@ -263,6 +283,7 @@ impl Server {
             body_limit = config.body_limit,
             request_deadline = %humantime::format_duration(config.request_deadline),
             auth_tokens = server.shared.tokens.len(),
+            tls = server.tls.is_some(),
             "gaitplan listening"
         );
         let exposed = [server.http_addr()?, server.grpc_addr()?]
@@ -299,18 +320,14 @@ impl Server {
             // An error means the sender is gone: stop then too.
             let _ = rx.wait_for(|&s| s).await;
         };
-        // Small request/response pairs must not wait for Nagle's algorithm
-        // (with delayed ACKs it added ~40 ms to every gRPC call).
-        let nodelay = |tcp: &mut tokio::net::TcpStream| {
-            if let Err(e) = tcp.set_nodelay(true) {
-                tracing::warn!(error = %e, "cannot set TCP_NODELAY");
-            }
-        };
-        let http = axum::serve(self.http.tap_io(nodelay), http_app)
-            .with_graceful_shutdown(until(stopped.clone()));
-        let grpc =
-            axum::serve(self.grpc.tap_io(nodelay), grpc_app).with_graceful_shutdown(until(stopped));
-        let servers = async { tokio::try_join!(http.into_future(), grpc.into_future()) };
+        let http = serve(
+            self.http,
+            self.tls.clone(),
+            http_app,
+            until(stopped.clone()),
+        )?;
+        let grpc = serve(self.grpc, self.tls, grpc_app, until(stopped))?;
+        let servers = async { tokio::try_join!(http, grpc) };
         tokio::pin!(servers);
         tokio::select! {
             r = &mut servers => return r.map(|_| ()),
@@ -339,6 +356,37 @@ impl Server {
         Ok(())
     }
 }
+
+/// Small request/response pairs must not wait for Nagle's algorithm (with
+/// delayed ACKs it added ~40 ms to every gRPC call).
+fn nodelay(tcp: &mut tokio::net::TcpStream) {
+    if let Err(e) = tcp.set_nodelay(true) {
+        tracing::warn!(error = %e, "cannot set TCP_NODELAY");
+    }
+}
+
+/// Serves `app` on `tcp`, through TLS when configured, until `stop`.
+fn serve(
+    tcp: TcpListener,
+    tls: Option<Arc<rustls::ServerConfig>>,
+    app: axum::Router,
+    stop: impl Future<Output = ()> + Send + 'static,
+) -> io::Result<BoxFuture<io::Result<()>>> {
+    Ok(match tls {
+        None => Box::pin(
+            axum::serve(tcp.tap_io(nodelay), app)
+                .with_graceful_shutdown(stop)
+                .into_future(),
+        ),
+        Some(config) => Box::pin(
+            axum::serve(crate::tls::TlsListener::new(tcp, config, nodelay)?, app)
+                .with_graceful_shutdown(stop)
+                .into_future(),
+        ),
+    })
+}
+
+type BoxFuture<T> = std::pin::Pin<Box<dyn Future<Output = T> + Send>>;
 
 /// Binds and serves until `shutdown` completes.
 pub async fn run(config: Config, shutdown: impl Future<Output = ()>) -> io::Result<()> {

@@ -11,3 +11,4 @@ mod limits;
 mod openapi;
 mod optimise;
 mod shutdown;
+mod tls;
