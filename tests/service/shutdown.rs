@@ -1,13 +1,17 @@
 //! Graceful shutdown: in-flight requests finish, draining answers 503 /
-//! UNAVAILABLE, and the built binary exits 0 on SIGTERM.
+//! UNAVAILABLE, and the built binary exits 0 on SIGTERM, also in the middle
+//! of a storm of HTTP and gRPC calls.
 
 use crate::common::*;
 use gaitplan::api::proto::pb;
 use gaitplan::server::Config;
 use serde_json::Value;
+use std::error::Error as _;
 use std::io::BufRead;
 use std::process::{Child, Command, Stdio};
-use std::time::Duration;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use tonic::transport::Channel;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn an_in_flight_request_finishes_during_shutdown() {
@@ -86,46 +90,110 @@ impl Drop for Reap {
     }
 }
 
+/// The built binary serving on ephemeral ports with JSON logs.
+struct Binary {
+    child: Reap,
+    logs: std::sync::mpsc::Receiver<Value>,
+    http: String,
+    grpc: String,
+}
+
+impl Binary {
+    fn start(extra: &[&str]) -> Binary {
+        let mut child = Reap(
+            Command::new(env!("CARGO_BIN_EXE_gaitplan"))
+                .args([
+                    "serve",
+                    "--http",
+                    "127.0.0.1:0",
+                    "--grpc",
+                    "127.0.0.1:0",
+                    "--json-logs",
+                ])
+                .args(extra)
+                .env_remove("GAITPLAN_HTTP")
+                .env_remove("GAITPLAN_GRPC")
+                .stdin(Stdio::null())
+                .stdout(Stdio::null())
+                .stderr(Stdio::piped())
+                .spawn()
+                .expect("the binary starts"),
+        );
+        let (tx, logs) = std::sync::mpsc::channel::<Value>();
+        let stderr = child.0.stderr.take().unwrap();
+        std::thread::spawn(move || {
+            for line in std::io::BufReader::new(stderr)
+                .lines()
+                .map_while(Result::ok)
+            {
+                let v: Value = serde_json::from_str(&line).expect("every log line is JSON");
+                if tx.send(v).is_err() {
+                    break;
+                }
+            }
+        });
+        let listening = logs
+            .recv_timeout(Duration::from_secs(30))
+            .expect("a first log line");
+        assert_eq!(listening["fields"]["message"], "gaitplan listening");
+        let addr = |name: &str| listening["fields"][name].as_str().unwrap().to_string();
+        let (http, grpc) = (addr("http"), addr("grpc"));
+        assert_ne!(http, "127.0.0.1:0", "the chosen port is logged");
+        Binary {
+            child,
+            logs,
+            http,
+            grpc,
+        }
+    }
+
+    /// Waits (at most 10 s) until `/metrics` shows `n` HTTP requests in
+    /// flight, counting its own.
+    async fn wait_in_flight(&self, c: &reqwest::Client, n: u32) {
+        let line = format!(r#"gaitplan_requests_in_flight{{transport="http"}} {n}"#);
+        for _ in 0..200 {
+            let text = c
+                .get(format!("http://{}/metrics", self.http))
+                .send()
+                .await
+                .unwrap()
+                .text()
+                .await
+                .unwrap();
+            if text.contains(&line) {
+                return;
+            }
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+        panic!("{n} requests never were in flight");
+    }
+
+    fn sigterm(&self) {
+        let kill = Command::new("kill")
+            .args(["-TERM", &self.child.0.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(kill.success());
+    }
+
+    /// Waits (at most 30 s) for the process to exit; its status and every
+    /// log line it wrote.
+    async fn exit(mut self) -> (std::process::ExitStatus, Vec<Value>) {
+        for _ in 0..300 {
+            if let Some(status) = self.child.0.try_wait().unwrap() {
+                // The reader ends at the pipe's end of file.
+                return (status, self.logs.iter().collect());
+            }
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+        panic!("the server does not exit");
+    }
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_binary_drains_and_exits_0_on_sigterm() {
-    let mut child = Reap(
-        Command::new(env!("CARGO_BIN_EXE_gaitplan"))
-            .args([
-                "serve",
-                "--http",
-                "127.0.0.1:0",
-                "--grpc",
-                "127.0.0.1:0",
-                "--json-logs",
-            ])
-            .env_remove("GAITPLAN_HTTP")
-            .env_remove("GAITPLAN_GRPC")
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("the binary starts"),
-    );
-    let (tx, rx) = std::sync::mpsc::channel::<Value>();
-    let stderr = child.0.stderr.take().unwrap();
-    std::thread::spawn(move || {
-        for line in std::io::BufReader::new(stderr)
-            .lines()
-            .map_while(Result::ok)
-        {
-            let v: Value = serde_json::from_str(&line).expect("every log line is JSON");
-            if tx.send(v).is_err() {
-                break;
-            }
-        }
-    });
-    let listening = rx
-        .recv_timeout(Duration::from_secs(30))
-        .expect("a first log line");
-    assert_eq!(listening["fields"]["message"], "gaitplan listening");
-    let http = listening["fields"]["http"].as_str().unwrap().to_string();
-    assert_ne!(http, "127.0.0.1:0", "the chosen port is logged");
-
+    let server = Binary::start(&[]);
+    let http = server.http.clone();
     let c = http_client();
     let url = format!("http://{http}/v1/plan");
     let slow = tokio::spawn(
@@ -134,39 +202,14 @@ async fn the_binary_drains_and_exits_0_on_sigterm() {
             .body(slow_plan())
             .send(),
     );
-    for _ in 0..200 {
-        let text = c
-            .get(format!("http://{http}/metrics"))
-            .send()
-            .await
-            .unwrap()
-            .text()
-            .await
-            .unwrap();
-        if text.contains(r#"gaitplan_requests_in_flight{transport="http"} 2"#) {
-            break;
-        }
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
-    let kill = Command::new("kill")
-        .args(["-TERM", &child.0.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(kill.success());
+    server.wait_in_flight(&c, 2).await;
+    server.sigterm();
     let r = slow.await.unwrap().expect("the in-flight plan is answered");
     assert_eq!(r.status(), 200);
     assert_eq!(r.headers()["x-request-id"], "sigterm-test");
 
-    let mut exit = None;
-    for _ in 0..300 {
-        if let Some(status) = child.0.try_wait().unwrap() {
-            exit = Some(status);
-            break;
-        }
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    }
-    assert!(exit.expect("the server exits").success());
-    let logs: Vec<Value> = rx.try_iter().collect();
+    let (exit, logs) = server.exit().await;
+    assert!(exit.success());
     let finished = logs
         .iter()
         .find(|l| l["span"]["id"] == "sigterm-test" && l["fields"]["status"] == 200)
@@ -175,4 +218,223 @@ async fn the_binary_drains_and_exits_0_on_sigterm() {
     assert!(logs
         .iter()
         .any(|l| l["fields"]["message"] == "drained; stopped"));
+}
+
+/// How one call of the storm ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Ended {
+    /// 200 / OK with the library's own answer.
+    Served,
+    /// 429 / RESOURCE_EXHAUSTED.
+    Shed,
+    /// 503 / UNAVAILABLE from a draining server.
+    Draining,
+    /// No answer: the connection was refused or closed.
+    Refused,
+}
+
+#[derive(Debug)]
+struct Call {
+    sent: Instant,
+    took: Duration,
+    ended: Ended,
+    http: bool,
+}
+
+/// HTTP evaluate calls, with and without series, in a closed loop until
+/// the server is gone.
+async fn http_storm(c: reqwest::Client, http: String, calls: Arc<Mutex<Vec<Call>>>) {
+    let bodies = [EVALUATE, EVALUATE_SERIES].map(|b| (b, library_evaluate_bytes(b)));
+    let path = "/v1/evaluate";
+    for (body, want) in bodies.iter().cycle() {
+        let sent = Instant::now();
+        let ended = match c
+            .post(format!("http://{http}{path}"))
+            .header("content-type", "application/json")
+            .body(*body)
+            .send()
+            .await
+        {
+            Err(_) => Ended::Refused,
+            Ok(r) => {
+                let status = r.status().as_u16();
+                match r.bytes().await {
+                    Err(_) => Ended::Refused,
+                    Ok(bytes) => match status {
+                        200 => {
+                            assert_bytes(&bytes, want, path);
+                            Ended::Served
+                        }
+                        429 => Ended::Shed,
+                        503 => Ended::Draining,
+                        other => panic!("{path}: {other} {}", String::from_utf8_lossy(&bytes)),
+                    },
+                }
+            }
+        };
+        calls.lock().unwrap().push(Call {
+            sent,
+            took: sent.elapsed(),
+            ended,
+            http: true,
+        });
+        if ended == Ended::Refused {
+            return;
+        }
+    }
+}
+
+/// gRPC Evaluate calls in a closed loop until the server is gone.
+async fn grpc_storm(grpc: String, calls: Arc<Mutex<Vec<Call>>>) {
+    let request: pb::EvaluateRequest = to_typed(EVALUATE, "gaitplan.v1.EvaluateRequest");
+    let want =
+        pb::EvaluateResponse::from(&gaitplan::api::evaluate_json(EVALUATE.as_bytes()).unwrap());
+    let channel = Channel::from_shared(format!("http://{grpc}"))
+        .unwrap()
+        .connect()
+        .await
+        .expect("gRPC connects");
+    let mut planner = pb::planner_client::PlannerClient::new(channel);
+    loop {
+        let sent = Instant::now();
+        let ended = match planner.evaluate(request.clone()).await {
+            Ok(r) => {
+                assert_eq!(r.into_inner(), want);
+                Ended::Served
+            }
+            Err(s) if s.code() == tonic::Code::ResourceExhausted => Ended::Shed,
+            Err(s) if error_code(&s) == "unavailable" => Ended::Draining,
+            // The connection closed under the call (after the signal).
+            Err(s) if s.code() == tonic::Code::Unavailable || s.source().is_some() => {
+                Ended::Refused
+            }
+            Err(s) => panic!("gRPC: {s:?}"),
+        };
+        calls.lock().unwrap().push(Call {
+            sent,
+            took: sent.elapsed(),
+            ended,
+            http: false,
+        });
+        if ended == Ended::Refused {
+            return;
+        }
+    }
+}
+
+const EVALUATE: &str = r#"{"hip": {"x_sd": 0.12, "x_ed": 0.33}}"#;
+const EVALUATE_SERIES: &str =
+    r#"{"hip": {"x_sd": 0.15, "x_ed": 0.31}, "output": {"series": true}}"#;
+
+/// SIGTERM while 24 HTTP and 8 gRPC clients hammer a server with 3 free
+/// slots (evaluate calls) and one long plan holds a fourth: every call sent before the signal is
+/// answered (correctly, or shed), the long plan finishes, calls after it
+/// get 503 / UNAVAILABLE or find the port closed, nothing hangs, every
+/// answer the server logged reached its client, and the process exits 0.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn sigterm_during_a_storm_drains_and_exits_0() {
+    let server = Binary::start(&["--concurrency", "4", "--request-deadline", "20s"]);
+    let c = reqwest::Client::builder()
+        .timeout(Duration::from_secs(30))
+        .build()
+        .unwrap();
+    let slow_body = slow_plan();
+    let slow_want = library_plan_bytes(&slow_body);
+    let slow = tokio::spawn(
+        c.post(format!("http://{}/v1/plan", server.http))
+            .header("content-type", "application/json")
+            .body(slow_body)
+            .send(),
+    );
+    server.wait_in_flight(&c, 2).await;
+
+    let calls = Arc::new(Mutex::new(Vec::new()));
+    let mut clients = Vec::new();
+    for _ in 0..24 {
+        clients.push(tokio::spawn(http_storm(
+            c.clone(),
+            server.http.clone(),
+            calls.clone(),
+        )));
+    }
+    for _ in 0..8 {
+        clients.push(tokio::spawn(grpc_storm(server.grpc.clone(), calls.clone())));
+    }
+    let storm = Instant::now();
+    tokio::time::sleep(Duration::from_millis(400)).await;
+    assert!(!slow.is_finished(), "the long plan is still in flight");
+    let term = Instant::now();
+    server.sigterm();
+
+    let r = slow.await.unwrap().expect("the in-flight plan is answered");
+    assert_eq!(r.status(), 200);
+    assert_bytes(&r.bytes().await.unwrap(), &slow_want, "the long plan");
+    for client in clients {
+        tokio::time::timeout(Duration::from_secs(40), client)
+            .await
+            .expect("every storm client ends once the server is gone")
+            .unwrap();
+    }
+    let (exit, logs) = server.exit().await;
+    assert!(exit.success(), "exit status {exit:?}");
+    let stopped = term.elapsed();
+    assert!(logs
+        .iter()
+        .any(|l| l["fields"]["message"] == "drained; stopped"));
+
+    let calls = std::mem::take(&mut *calls.lock().unwrap());
+    // The signal takes a moment to arrive; calls sent well before it
+    // must all have been answered.
+    let settled = term - Duration::from_millis(100);
+    for call in &calls {
+        assert!(call.took < Duration::from_secs(21), "hung: {call:?}");
+        if call.sent < settled {
+            assert!(
+                matches!(call.ended, Ended::Served | Ended::Shed),
+                "sent {:?} before SIGTERM and {call:?}",
+                term - call.sent
+            );
+        }
+    }
+    // Everything the server says it answered over HTTP reached a client.
+    let logged = logs
+        .iter()
+        .filter(|l| {
+            l["span"]["path"]
+                .as_str()
+                .is_some_and(|p| p.starts_with("/v1/"))
+                && l["fields"]["status"].is_u64()
+        })
+        .count();
+    let answered = 1 + calls
+        .iter()
+        .filter(|c| c.http && c.ended != Ended::Refused)
+        .count();
+    assert_eq!(logged, answered, "HTTP answers logged vs received");
+
+    let count = |e: Ended| calls.iter().filter(|c| c.ended == e).count();
+    let before: Vec<_> = calls.iter().filter(|c| c.sent < term).collect();
+    let mut admitted: Vec<_> = before
+        .iter()
+        .filter(|c| c.ended == Ended::Served)
+        .map(|c| c.took)
+        .collect();
+    admitted.sort();
+    let p99 = admitted[(admitted.len() * 99 / 100).min(admitted.len() - 1)];
+    eprintln!(
+        "storm: {} calls ({} before SIGTERM over {:?}): {} served ({:.0}/s before SIGTERM, \
+         p99 {:?}), {} shed, {} draining 503/UNAVAILABLE, {} refused after close; \
+         exit 0 {:?} after SIGTERM",
+        calls.len(),
+        before.len(),
+        term - storm,
+        count(Ended::Served),
+        admitted.len() as f64 / (term - storm).as_secs_f64(),
+        p99,
+        count(Ended::Shed),
+        count(Ended::Draining),
+        count(Ended::Refused),
+        stopped,
+    );
+    assert!(count(Ended::Served) > 0 && count(Ended::Shed) > 0);
 }
