@@ -38,6 +38,10 @@ pub enum Error {
     Airborne { time: f64, vertical_force: f64 },
     /// A search found no point that is reachable and on the ground.
     NoFeasiblePoint { evaluated: usize, infeasible: usize },
+    /// Nobody waits for the answer any more (its client went away or its
+    /// deadline passed), so the work stopped after `evaluated` grid points.
+    /// The service never sends it: the client was answered or is gone.
+    Cancelled { evaluated: usize },
 }
 
 impl Error {
@@ -56,13 +60,16 @@ impl Error {
             Error::Unreachable { .. } => "unreachable",
             Error::Airborne { .. } => "airborne",
             Error::NoFeasiblePoint { .. } => "no_feasible_point",
+            Error::Cancelled { .. } => "cancelled",
         }
     }
 
     /// The request field at fault, if a single one is.
     pub fn field_name(&self) -> Option<&str> {
         match self {
-            Error::InvalidJson { .. } | Error::NoFeasiblePoint { .. } => None,
+            Error::InvalidJson { .. } | Error::NoFeasiblePoint { .. } | Error::Cancelled { .. } => {
+                None
+            }
             Error::InvalidField { field, .. } => Some(field),
             Error::Unreachable { .. } | Error::Airborne { .. } => Some("hip"),
         }
@@ -100,6 +107,10 @@ impl fmt::Display for Error {
                 f,
                 "no feasible hip trajectory in the search box: all {infeasible} of \
                  {evaluated} grid points are unreachable or airborne"
+            ),
+            Error::Cancelled { evaluated } => write!(
+                f,
+                "cancelled after {evaluated} grid points: nobody waits for the answer"
             ),
         }
     }

@@ -37,6 +37,7 @@ pub fn status(f: &Failure) -> Status {
             Error::Unreachable { .. } | Error::Airborne { .. } | Error::NoFeasiblePoint { .. } => {
                 Code::FailedPrecondition
             }
+            Error::Cancelled { .. } => Code::Cancelled,
         },
         Failure::InvalidProtobuf(_) | Failure::UnsupportedMediaType(_) => Code::InvalidArgument,
         Failure::TooLarge { .. } | Failure::Overloaded { .. } => Code::ResourceExhausted,

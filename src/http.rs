@@ -42,6 +42,7 @@ pub fn status(f: &Failure) -> StatusCode {
             | Error::Unreachable { .. }
             | Error::Airborne { .. }
             | Error::NoFeasiblePoint { .. } => StatusCode::UNPROCESSABLE_ENTITY,
+            Error::Cancelled { .. } => StatusCode::SERVICE_UNAVAILABLE,
         },
         Failure::InvalidProtobuf(_) | Failure::UnsupportedMediaType(_) => StatusCode::BAD_REQUEST,
         Failure::TooLarge { .. } => StatusCode::PAYLOAD_TOO_LARGE,

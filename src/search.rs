@@ -2,7 +2,8 @@
 //! keeping the point with the largest stability margin.
 //!
 //! The hip-independent [`Stage`] is built once and shared by every grid
-//! point; rows of the grid run in parallel on rayon's pool.
+//! point; points run in parallel on rayon's pool, each first checking that
+//! someone still waits for the answer.
 
 use crate::error::{Error, Result};
 use crate::evaluate::Stage;
@@ -10,6 +11,7 @@ use crate::hip::HipTrajectory;
 use crate::model::{HipKnots, Model};
 use rayon::prelude::*;
 use serde::Serialize;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Most grid points one search may evaluate (API.md `plan`).
 pub const MAX_GRID_POINTS: usize = 1_000_000;
@@ -113,22 +115,40 @@ pub struct SearchResult {
     pub map: MarginMap,
 }
 
+/// Says that nobody waits for the answer any more; checked before every
+/// grid point.
+pub type Stop<'a> = &'a (dyn Fn() -> bool + Sync);
+
 /// Grid search of eq. 17 on a prepared stage. Ties go to the first point in
 /// `(x_sd, x_ed)` order.
 pub fn grid_search(stage: &Stage, grid: &Grid) -> Result<SearchResult> {
+    grid_search_until(stage, grid, &|| false)
+}
+
+/// [`grid_search`], giving up with [`Error::Cancelled`] once `stop` says so.
+pub fn grid_search_until(stage: &Stage, grid: &Grid, stop: Stop) -> Result<SearchResult> {
     let (xs, xe) = grid.axes()?;
     let gait = stage.model().gait;
-    let margin: Vec<Vec<Option<f64>>> = xs
-        .par_iter()
-        .map(|&x_sd| {
-            xe.iter()
-                .map(|&x_ed| {
-                    let hip = HipTrajectory::two_knot(&gait, HipKnots { x_sd, x_ed });
-                    stage.margin(&hip).ok().map(|m| m.min)
-                })
-                .collect()
+    let done = AtomicUsize::new(0);
+    let flat: std::result::Result<Vec<Option<f64>>, ()> = (0..xs.len() * xe.len())
+        .into_par_iter()
+        .map(|k| {
+            if stop() {
+                return Err(());
+            }
+            let knots = HipKnots {
+                x_sd: xs[k / xe.len()],
+                x_ed: xe[k % xe.len()],
+            };
+            let hip = HipTrajectory::two_knot(&gait, knots);
+            done.fetch_add(1, Ordering::Relaxed);
+            Ok(stage.margin(&hip).ok().map(|m| m.min))
         })
         .collect();
+    let flat = flat.map_err(|()| Error::Cancelled {
+        evaluated: done.into_inner(),
+    })?;
+    let margin: Vec<Vec<Option<f64>>> = flat.chunks(xe.len()).map(<[_]>::to_vec).collect();
     let mut best: Option<(f64, usize, usize)> = None;
     let mut infeasible = 0;
     for (i, row) in margin.iter().enumerate() {
@@ -253,18 +273,20 @@ pub fn delay_axis(range: [f64; 3], model: &Model) -> Result<Vec<f64>> {
 
 /// Searches `grid`, then reports the best point as `evaluate` would.
 pub fn plan(model: &Model, grid: &Grid, with_map: bool, with_series: bool) -> Result<Plan> {
-    plan_with_delays(model, grid, None, with_map, with_series)
+    plan_with_delays(model, grid, None, with_map, with_series, &|| false)
 }
 
 /// [`plan`], searching the heel-off delay `T_h` over `delays` too (the
 /// foot trajectories change with it, so each delay gets its own stage). Ties
-/// go to the earliest delay; counts add up over all delays.
+/// go to the earliest delay; counts add up over all delays. Gives up with
+/// [`Error::Cancelled`] once `stop` says so.
 pub fn plan_with_delays(
     model: &Model,
     grid: &Grid,
     delays: Option<&[f64]>,
     with_map: bool,
     with_series: bool,
+    stop: Stop,
 ) -> Result<Plan> {
     let (xs, xe) = grid.axes()?;
     let tries = delays.map_or(1, <[f64]>::len);
@@ -294,7 +316,7 @@ pub fn plan_with_delays(
     let mut best: Option<(SearchResult, Stage)> = None;
     for m in &models {
         let stage = Stage::new(m);
-        match grid_search(&stage, grid) {
+        match grid_search_until(&stage, grid, stop) {
             Ok(found) => {
                 evaluated += found.evaluated;
                 infeasible += found.infeasible;
@@ -311,6 +333,11 @@ pub fn plan_with_delays(
             }) => {
                 evaluated += e;
                 infeasible += i;
+            }
+            Err(Error::Cancelled { evaluated: e }) => {
+                return Err(Error::Cancelled {
+                    evaluated: evaluated + e,
+                })
             }
             Err(e) => return Err(e),
         }

@@ -5,9 +5,11 @@
 //! never on the async workers, and at most `concurrency` calls run at once:
 //! one more is shed at once (429 / RESOURCE_EXHAUSTED) rather than queued
 //! without bound. A call that outlives its deadline is answered 504 /
-//! DEADLINE_EXCEEDED; a single evaluate or plan cannot be interrupted (the
-//! core has no cancellation hook) and keeps its slot until it ends, so the
-//! limit always counts the CPU actually in use; a batch stops between lines.
+//! DEADLINE_EXCEEDED. Work nobody waits for any more (deadline passed,
+//! client gone) stops at its next check: a plan before its next grid point,
+//! an optimisation between SQP iterations, a batch between lines; an
+//! evaluate (milliseconds) runs to its end. Until it stops it keeps its
+//! slot, so the limit always counts the CPU actually in use.
 //!
 //! On shutdown the server marks itself draining (`/readyz` and new calls
 //! answer 503 / UNAVAILABLE, gRPC health NOT_SERVING), optionally keeps

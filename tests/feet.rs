@@ -146,7 +146,7 @@ fn heel_off_delay_search_is_the_best_of_separate_plans() {
     let grid = Grid::paper(&base, 0.01);
     let delays = delay_axis([0.0, 0.12, 0.04], &base).unwrap();
     assert_eq!(delays, vec![0.0, 0.04, 0.08, 0.12]);
-    let joint = plan_with_delays(&base, &grid, Some(&delays), false, false).unwrap();
+    let joint = plan_with_delays(&base, &grid, Some(&delays), false, false, &|| false).unwrap();
     let mut best = (f64::NEG_INFINITY, 0.0);
     let mut evaluated = 0;
     for &d in &delays {

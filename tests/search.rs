@@ -100,3 +100,32 @@ fn plan_reports_the_best_point_with_actuators_and_walk() {
     let a = gaitplan::dynamics::steady_actuators(&m, &steady, false).unwrap();
     assert!(walk.actuators.peak_torque.left_knee >= a.peak_torque.left_knee - 1e-9);
 }
+
+/// A search told to stop gives up and says how far it got; one never
+/// told to stop gives the very same answer as `grid_search`.
+#[test]
+fn a_stopped_search_reports_how_far_it_got() {
+    use gaitplan::search::{grid_search, grid_search_until, Grid};
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let model =
+        gaitplan::Model::new(Default::default(), Default::default(), Default::default()).unwrap();
+    let stage = gaitplan::Stage::new(&model);
+    let grid = Grid::paper(&model, 0.002);
+    let (a, b) = grid.axes().unwrap();
+    let asked = AtomicUsize::new(0);
+    let stop_after_100 = || asked.fetch_add(1, Ordering::Relaxed) >= 100;
+    match grid_search_until(&stage, &grid, &stop_after_100) {
+        Err(gaitplan::Error::Cancelled { evaluated }) => {
+            assert!(
+                evaluated >= 100 && evaluated < a.len() * b.len() / 2,
+                "{evaluated}"
+            )
+        }
+        other => panic!("{other:?}"),
+    }
+    let small = Grid::paper(&model, 0.02);
+    assert_eq!(
+        grid_search_until(&stage, &small, &|| false).unwrap(),
+        grid_search(&stage, &small).unwrap()
+    );
+}

@@ -10,7 +10,7 @@ use super::{EvaluateRequest, OptimiseRequest, PlanRequest};
 use crate::error::{Error, Result};
 use crate::optimise::Optimised;
 use crate::report::Report;
-use crate::search::Plan;
+use crate::search::{Plan, Stop};
 use serde::{de::DeserializeOwned, Serialize};
 
 pub trait Call: DeserializeOwned + Send + 'static {
@@ -26,7 +26,7 @@ pub trait Call: DeserializeOwned + Send + 'static {
     fn run(&self) -> Result<Self::Output>;
     /// [`Call::run`] for calls long enough to be worth stopping: `stop`
     /// says nobody waits for the answer any more.
-    fn run_until(&self, stop: &dyn Fn() -> bool) -> Result<Self::Output> {
+    fn run_until(&self, stop: Stop) -> Result<Self::Output> {
         let _ = stop;
         self.run()
     }
@@ -54,7 +54,8 @@ impl Call for EvaluateRequest {
             Err(
                 Error::InvalidJson { .. }
                 | Error::InvalidField { .. }
-                | Error::NoFeasiblePoint { .. },
+                | Error::NoFeasiblePoint { .. }
+                | Error::Cancelled { .. },
             ) => 0,
         }
     }
@@ -74,11 +75,17 @@ impl Call for PlanRequest {
         PlanRequest::run(self)
     }
 
+    fn run_until(&self, stop: Stop) -> Result<Plan> {
+        PlanRequest::run_until(self, stop)
+    }
+
     /// Every grid point, plus the best point's full report.
     fn evaluations(result: &Result<Plan>) -> u64 {
         match result {
             Ok(plan) => plan.search.evaluated as u64 + 1,
-            Err(Error::NoFeasiblePoint { evaluated, .. }) => *evaluated as u64,
+            Err(Error::NoFeasiblePoint { evaluated, .. } | Error::Cancelled { evaluated }) => {
+                *evaluated as u64
+            }
             Err(
                 Error::InvalidJson { .. }
                 | Error::InvalidField { .. }
@@ -103,7 +110,7 @@ impl Call for OptimiseRequest {
         OptimiseRequest::run(self)
     }
 
-    fn run_until(&self, stop: &dyn Fn() -> bool) -> Result<Optimised> {
+    fn run_until(&self, stop: Stop) -> Result<Optimised> {
         OptimiseRequest::run_until(self, stop)
     }
 
@@ -117,7 +124,8 @@ impl Call for OptimiseRequest {
                 | Error::InvalidField { .. }
                 | Error::Unreachable { .. }
                 | Error::Airborne { .. }
-                | Error::NoFeasiblePoint { .. },
+                | Error::NoFeasiblePoint { .. }
+                | Error::Cancelled { .. },
             ) => 0,
         }
     }

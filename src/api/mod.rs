@@ -235,6 +235,11 @@ impl PlanRequest {
     /// Resolves, searches, and plans the walk at the best point when
     /// `steps` is given.
     pub fn run(&self) -> Result<crate::search::Plan> {
+        self.run_until(&|| false)
+    }
+
+    /// [`Self::run`], giving up once `stop` returns true.
+    pub fn run_until(&self, stop: crate::search::Stop) -> Result<crate::search::Plan> {
         let (model, grid) = self.resolve()?;
         let delays = self.delays(&model)?;
         let steps = resolve_steps(self.steps)?;
@@ -244,6 +249,7 @@ impl PlanRequest {
             delays.as_deref(),
             self.map(),
             self.series(),
+            stop,
         )?;
         if let Some(n) = steps {
             // The walk uses the best heel-off delay when that was searched.
@@ -319,7 +325,7 @@ impl OptimiseRequest {
     }
 
     /// [`Self::run`], stopping the SQP early once `stop` returns true.
-    pub fn run_until(&self, stop: &dyn Fn() -> bool) -> Result<crate::optimise::Optimised> {
+    pub fn run_until(&self, stop: crate::search::Stop) -> Result<crate::optimise::Optimised> {
         let (model, options) = self.resolve()?;
         let steps = resolve_steps(self.steps)?;
         let mut out = crate::optimise::optimise_until(&model, &options, self.series(), stop)?;

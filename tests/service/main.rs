@@ -2,6 +2,7 @@
 //! ephemeral ports, real HTTP and gRPC clients, one module per concern.
 
 mod auth;
+mod cancel;
 mod common;
 mod faults;
 mod grpc;
