@@ -65,6 +65,15 @@ impl IntoResponse for Failure {
                 .headers_mut()
                 .insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
         }
+        if matches!(self, Failure::TooLarge { .. } | Failure::Unauthorized) {
+            // Answered before the body was read, so the connection cannot
+            // be reused: saying so keeps a client from sending its next
+            // request on a connection about to close (HTTP/1.1 only; HTTP/2
+            // drops the header and resets just the stream).
+            response
+                .headers_mut()
+                .insert(header::CONNECTION, HeaderValue::from_static("close"));
+        }
         response
     }
 }

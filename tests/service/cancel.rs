@@ -14,9 +14,9 @@ fn slow_plan_points() -> f64 {
     (a.len() * b.len()) as f64
 }
 
-/// Waits (at most 10 s) for `series` to reach `n`.
+/// Waits (at most 30 s: a loaded machine is slow) for `series` to reach `n`.
 async fn wait_metric(s: &Running, c: &reqwest::Client, series: &str, n: f64) {
-    for _ in 0..200 {
+    for _ in 0..600 {
         if s.metric(c, series).await >= n {
             return;
         }

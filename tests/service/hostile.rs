@@ -160,7 +160,16 @@ async fn hostile_requests_get_a_quick_4xx_in_bounded_memory() {
             "/v1/evaluate"
         };
         let t = Instant::now();
-        let r = c.post(s.url(path)).body(body.clone()).send().await.unwrap();
+        let r = c
+            .post(s.url(path))
+            .body(body.clone())
+            .send()
+            .await
+            .unwrap_or_else(|e| panic!("{what}: {e:?}"));
+        if r.status() == 413 {
+            // Its body unread, the connection closes: the client is told.
+            assert_eq!(r.headers()["connection"], "close", "{what}");
+        }
         let (got, e) = error_of(r).await;
         let took = t.elapsed();
         println!("{what}: {got} {} in {took:?}", e["error"]["code"]);

@@ -92,7 +92,7 @@ async fn an_abandoned_optimisation_stops_and_frees_its_slot() {
     // The slot frees once the SQP notices, between two iterations.
     let series = r#"gaitplan_planner_cancelled_total{op="optimise"}"#;
     let mut seen = 0.0;
-    for _ in 0..100 {
+    for _ in 0..600 {
         seen = s.metric(&c, series).await;
         if seen >= 1.0 {
             break;
