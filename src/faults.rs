@@ -16,7 +16,8 @@ use axum::response::{IntoResponse, Response};
 use std::any::Any;
 use tower_http::catch_panic::CatchPanicLayer;
 
-fn describe(panic: &(dyn Any + Send)) -> &str {
+/// A panic's message, when it has one.
+pub fn describe(panic: &(dyn Any + Send)) -> &str {
     panic
         .downcast_ref::<&str>()
         .copied()

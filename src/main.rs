@@ -126,6 +126,13 @@ fn init_tracing(config: &gaitplan::server::Config) -> Result<(), String> {
     } else {
         logs.init();
     }
+    // A panic is reported as a log line, in the span of the request it hit
+    // (so JSON logs stay JSON); the catch-panic layer then answers 500.
+    std::panic::set_hook(Box::new(|info| {
+        let location = info.location().map(ToString::to_string);
+        let message = gaitplan::faults::describe(info.payload());
+        tracing::error!(panic = message, location, "panicked");
+    }));
     Ok(())
 }
 

@@ -195,7 +195,11 @@ impl Shared {
             })?;
         let cancelled = Cancelled::default();
         let _cancel = CancelOnDrop(cancelled.clone());
+        // The request's span goes along, so that whatever the planner logs
+        // (a panic, say) carries the request id.
+        let span = tracing::Span::current();
         let task = tokio::task::spawn_blocking(move || {
+            let _span = span.enter();
             let _slot = slot;
             work(&cancelled)
         });

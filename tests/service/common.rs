@@ -6,7 +6,9 @@ use gaitplan::server::{Config, Server};
 use prost::Message;
 use prost_reflect::{DescriptorPool, DynamicMessage, SerializeOptions};
 use serde_json::Value;
+use std::io::BufRead;
 use std::net::SocketAddr;
+use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 use tokio::sync::oneshot;
 use tokio::task::JoinHandle;
@@ -287,4 +289,114 @@ pub async fn error_of(r: reqwest::Response) -> (u16, Value) {
         status,
         serde_json::from_slice(&r.bytes().await.unwrap()).unwrap(),
     )
+}
+
+/// Kills the child if the test fails before it exits.
+struct Reap(Child);
+
+impl Drop for Reap {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// The built binary serving on ephemeral ports with JSON logs.
+pub struct Binary {
+    child: Reap,
+    logs: std::sync::mpsc::Receiver<Value>,
+    pub http: String,
+    pub grpc: String,
+}
+
+impl Binary {
+    pub fn start(extra: &[&str]) -> Binary {
+        let mut child = Reap(
+            Command::new(env!("CARGO_BIN_EXE_gaitplan"))
+                .args([
+                    "serve",
+                    "--http",
+                    "127.0.0.1:0",
+                    "--grpc",
+                    "127.0.0.1:0",
+                    "--json-logs",
+                ])
+                .args(extra)
+                .env_remove("GAITPLAN_HTTP")
+                .env_remove("GAITPLAN_GRPC")
+                .stdin(Stdio::null())
+                .stdout(Stdio::null())
+                .stderr(Stdio::piped())
+                .spawn()
+                .expect("the binary starts"),
+        );
+        let (tx, logs) = std::sync::mpsc::channel::<Value>();
+        let stderr = child.0.stderr.take().unwrap();
+        std::thread::spawn(move || {
+            for line in std::io::BufReader::new(stderr)
+                .lines()
+                .map_while(Result::ok)
+            {
+                let v: Value = serde_json::from_str(&line).expect("every log line is JSON");
+                if tx.send(v).is_err() {
+                    break;
+                }
+            }
+        });
+        let listening = logs
+            .recv_timeout(Duration::from_secs(30))
+            .expect("a first log line");
+        assert_eq!(listening["fields"]["message"], "gaitplan listening");
+        let addr = |name: &str| listening["fields"][name].as_str().unwrap().to_string();
+        let (http, grpc) = (addr("http"), addr("grpc"));
+        assert_ne!(http, "127.0.0.1:0", "the chosen port is logged");
+        Binary {
+            child,
+            logs,
+            http,
+            grpc,
+        }
+    }
+
+    /// Waits (at most 10 s) until `/metrics` shows `n` HTTP requests in
+    /// flight, counting its own.
+    pub async fn wait_in_flight(&self, c: &reqwest::Client, n: u32) {
+        let line = format!(r#"gaitplan_requests_in_flight{{transport="http"}} {n}"#);
+        for _ in 0..200 {
+            let text = c
+                .get(format!("http://{}/metrics", self.http))
+                .send()
+                .await
+                .unwrap()
+                .text()
+                .await
+                .unwrap();
+            if text.contains(&line) {
+                return;
+            }
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+        panic!("{n} requests never were in flight");
+    }
+
+    pub fn sigterm(&self) {
+        let kill = Command::new("kill")
+            .args(["-TERM", &self.child.0.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(kill.success());
+    }
+
+    /// Waits (at most 30 s) for the process to exit; its status and every
+    /// log line it wrote.
+    pub async fn exit(mut self) -> (std::process::ExitStatus, Vec<Value>) {
+        for _ in 0..300 {
+            if let Some(status) = self.child.0.try_wait().unwrap() {
+                // The reader ends at the pipe's end of file.
+                return (status, self.logs.iter().collect());
+            }
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+        panic!("the server does not exit");
+    }
 }

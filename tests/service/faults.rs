@@ -59,3 +59,52 @@ async fn a_panic_is_a_500_and_the_server_goes_on() {
     drop(planner);
     s.stop().await.unwrap();
 }
+
+/// The built binary (with this test build's fault hook) logs each panic as
+/// JSON, in the request's span: where it happened, and what was answered.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_panic_leaves_an_error_line_in_its_request_span() {
+    let server = Binary::start(&[]);
+    let c = http_client();
+    for fault in ["panic", "panic-in-planner"] {
+        let r = c
+            .post(format!("http://{}/v1/evaluate", server.http))
+            .header("x-gaitplan-fault", fault)
+            .header("x-request-id", format!("log-{fault}"))
+            .body(EVALUATE)
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status(), 500);
+    }
+    server.sigterm();
+    let (exit, logs) = server.exit().await;
+    assert!(exit.success());
+    let messages = |id: &str| {
+        logs.iter()
+            .filter(|l| l["span"]["id"] == id && l["level"] == "ERROR")
+            .map(|l| l["fields"]["message"].as_str().unwrap_or_default())
+            .collect::<Vec<_>>()
+    };
+    // The panic itself, where it happened, then the answer given (then
+    // tower-http's own "response failed" for the 500).
+    assert_eq!(
+        messages("log-panic")[..2],
+        ["panicked", "handler panicked; answered 500"],
+        "{logs:?}"
+    );
+    assert_eq!(
+        messages("log-panic-in-planner")[..2],
+        ["panicked", "planner task failed"],
+        "{logs:?}"
+    );
+    let located = logs
+        .iter()
+        .filter(|l| l["fields"]["message"] == "panicked")
+        .all(|l| {
+            l["fields"]["location"]
+                .as_str()
+                .is_some_and(|p| p.starts_with("src/"))
+        });
+    assert!(located, "{logs:?}");
+}
