@@ -14,17 +14,6 @@ fn slow_plan_points() -> f64 {
     (a.len() * b.len()) as f64
 }
 
-/// Waits (at most 30 s: a loaded machine is slow) for `series` to reach `n`.
-async fn wait_metric(s: &Running, c: &reqwest::Client, series: &str, n: f64) {
-    for _ in 0..600 {
-        if s.metric(c, series).await >= n {
-            return;
-        }
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
-    panic!("{series} never reached {n}");
-}
-
 /// Waits (at most 10 s) until an evaluate is admitted: the slot is free.
 async fn admitted(s: &Running, c: &reqwest::Client) {
     for _ in 0..200 {
@@ -61,7 +50,7 @@ async fn an_abandoned_plan_stops_and_frees_its_slot_on_both_transports() {
     let gone = quick.post(s.url("/v1/plan")).body(slow_plan()).send().await;
     assert!(gone.is_err(), "the client gave up first");
     drop(quick);
-    wait_metric(&s, &c, cancelled, 1.0).await;
+    s.wait_metric(&c, cancelled, 1.0).await;
     let done = s.metric(&c, evaluations).await;
     assert!(
         done > 0.0 && done < full,
@@ -74,7 +63,7 @@ async fn an_abandoned_plan_stops_and_frees_its_slot_on_both_transports() {
     let request: pb::PlanRequest = to_typed(&slow_plan(), "gaitplan.v1.PlanRequest");
     let call = tokio::time::timeout(Duration::from_millis(300), planner.plan(request)).await;
     assert!(call.is_err(), "the caller gave up first");
-    wait_metric(&s, &c, cancelled, 2.0).await;
+    s.wait_metric(&c, cancelled, 2.0).await;
     assert!(s.metric(&c, evaluations).await < done + full);
     admitted(&s, &c).await;
     s.stop().await.unwrap();

@@ -96,30 +96,48 @@ impl Running {
 
     /// The value of one sample line of `/metrics`, if it is there.
     pub async fn sample(&self, client: &reqwest::Client, series: &str) -> Option<f64> {
-        let text = client
-            .get(self.url("/metrics"))
-            .send()
-            .await
-            .unwrap()
-            .text()
-            .await
-            .unwrap();
-        text.lines()
-            .find_map(|l| l.strip_prefix(series)?.trim().parse().ok())
+        scrape(client, &self.url(""), series).await
     }
 
-    /// Waits (at most 10 s) until `n` HTTP requests are in flight, counting
-    /// the `/metrics` request that asks.
-    pub async fn wait_in_flight(&self, client: &reqwest::Client, n: f64) {
-        for _ in 0..200 {
-            let series = r#"gaitplan_requests_in_flight{transport="http"}"#;
-            if self.metric(client, series).await >= n {
-                return;
-            }
-            tokio::time::sleep(Duration::from_millis(50)).await;
-        }
-        panic!("{n} requests never were in flight");
+    /// Waits until `series` reaches `n`.
+    pub async fn wait_metric(&self, client: &reqwest::Client, series: &str, n: f64) {
+        wait_metric_at(client, &self.url(""), series, n).await
     }
+
+    /// Waits until `n` HTTP requests are in flight, counting the
+    /// `/metrics` request that asks.
+    pub async fn wait_in_flight(&self, client: &reqwest::Client, n: f64) {
+        self.wait_metric(client, IN_FLIGHT, n).await
+    }
+}
+
+const IN_FLIGHT: &str = r#"gaitplan_requests_in_flight{transport="http"}"#;
+
+/// The value of one sample line of the `/metrics` of the server at `base`
+/// (`http://host:port`), if it is there.
+pub async fn scrape(client: &reqwest::Client, base: &str, series: &str) -> Option<f64> {
+    let text = client
+        .get(format!("{base}/metrics"))
+        .send()
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    text.lines()
+        .find_map(|l| l.strip_prefix(series)?.trim().parse().ok())
+}
+
+/// Waits (at most 30 s: a loaded machine is slow) until `series` of the
+/// server at `base` reaches `n`.
+pub async fn wait_metric_at(client: &reqwest::Client, base: &str, series: &str, n: f64) {
+    for _ in 0..600 {
+        if scrape(client, base, series).await.unwrap_or(0.0) >= n {
+            return;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    panic!("{series} never reached {n}");
 }
 
 pub fn http_client() -> reqwest::Client {
@@ -358,25 +376,10 @@ impl Binary {
         }
     }
 
-    /// Waits (at most 10 s) until `/metrics` shows `n` HTTP requests in
-    /// flight, counting its own.
-    pub async fn wait_in_flight(&self, c: &reqwest::Client, n: u32) {
-        let line = format!(r#"gaitplan_requests_in_flight{{transport="http"}} {n}"#);
-        for _ in 0..200 {
-            let text = c
-                .get(format!("http://{}/metrics", self.http))
-                .send()
-                .await
-                .unwrap()
-                .text()
-                .await
-                .unwrap();
-            if text.contains(&line) {
-                return;
-            }
-            tokio::time::sleep(Duration::from_millis(50)).await;
-        }
-        panic!("{n} requests never were in flight");
+    /// Waits until `n` HTTP requests are in flight, counting the
+    /// `/metrics` request that asks.
+    pub async fn wait_in_flight(&self, c: &reqwest::Client, n: f64) {
+        wait_metric_at(c, &format!("http://{}", self.http), IN_FLIGHT, n).await
     }
 
     pub fn sigterm(&self) {

@@ -91,15 +91,8 @@ async fn an_abandoned_optimisation_stops_and_frees_its_slot() {
     assert!(gone.is_err(), "the client gave up first");
     // The slot frees once the SQP notices, between two iterations.
     let series = r#"gaitplan_planner_cancelled_total{op="optimise"}"#;
-    let mut seen = 0.0;
-    for _ in 0..600 {
-        seen = s.metric(&c, series).await;
-        if seen >= 1.0 {
-            break;
-        }
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
-    assert_eq!(seen, 1.0);
+    s.wait_metric(&c, series, 1.0).await;
+    assert_eq!(s.metric(&c, series).await, 1.0);
     let r = c
         .post(s.url("/v1/evaluate"))
         .body(r#"{"hip": {"x_sd": 0.12, "x_ed": 0.33}}"#)

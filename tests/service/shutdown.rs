@@ -90,7 +90,7 @@ async fn the_binary_drains_and_exits_0_on_sigterm() {
             .body(slow_plan())
             .send(),
     );
-    server.wait_in_flight(&c, 2).await;
+    server.wait_in_flight(&c, 2.0).await;
     server.sigterm();
     let r = slow.await.unwrap().expect("the in-flight plan is answered");
     assert_eq!(r.status(), 200);
@@ -234,7 +234,7 @@ async fn sigterm_during_a_storm_drains_and_exits_0() {
             .body(slow_body)
             .send(),
     );
-    server.wait_in_flight(&c, 2).await;
+    server.wait_in_flight(&c, 2.0).await;
 
     let calls = Arc::new(Mutex::new(Vec::new()));
     let mut clients = Vec::new();
