@@ -94,6 +94,16 @@ impl Running {
         self.sample(client, series).await.unwrap_or(0.0)
     }
 
+    /// Posts the evaluate of a feasible hip (a call of a few milliseconds).
+    pub async fn post_evaluate(&self, client: &reqwest::Client) -> reqwest::Response {
+        client
+            .post(self.url("/v1/evaluate"))
+            .body(r#"{"hip": {"x_sd": 0.12, "x_ed": 0.33}}"#)
+            .send()
+            .await
+            .unwrap()
+    }
+
     /// The value of one sample line of `/metrics`, if it is there.
     pub async fn sample(&self, client: &reqwest::Client, series: &str) -> Option<f64> {
         scrape(client, &self.url(""), series).await

@@ -21,12 +21,7 @@ async fn a_full_server_sheds_instead_of_queueing() {
     tokio::time::sleep(Duration::from_millis(100)).await;
 
     let shed = tokio::time::Instant::now();
-    let r = c
-        .post(s.url("/v1/evaluate"))
-        .body(r#"{"hip": {"x_sd": 0.12, "x_ed": 0.33}}"#)
-        .send()
-        .await
-        .unwrap();
+    let r = s.post_evaluate(&c).await;
     assert_eq!(r.headers()["retry-after"], "1");
     let (status, e) = error_of(r).await;
     assert_eq!(
@@ -49,12 +44,7 @@ async fn a_full_server_sheds_instead_of_queueing() {
 
     let done = slow.await.unwrap().unwrap();
     assert_eq!(done.status(), 200);
-    let r = c
-        .post(s.url("/v1/evaluate"))
-        .body(r#"{"hip": {"x_sd": 0.12, "x_ed": 0.33}}"#)
-        .send()
-        .await
-        .unwrap();
+    let r = s.post_evaluate(&c).await;
     assert_eq!(r.status(), 200, "the slot is free again");
 }
 

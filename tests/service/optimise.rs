@@ -93,11 +93,6 @@ async fn an_abandoned_optimisation_stops_and_frees_its_slot() {
     let series = r#"gaitplan_planner_cancelled_total{op="optimise"}"#;
     s.wait_metric(&c, series, 1.0).await;
     assert_eq!(s.metric(&c, series).await, 1.0);
-    let r = c
-        .post(s.url("/v1/evaluate"))
-        .body(r#"{"hip": {"x_sd": 0.12, "x_ed": 0.33}}"#)
-        .send()
-        .await
-        .unwrap();
+    let r = s.post_evaluate(&c).await;
     assert_eq!(r.status(), 200);
 }

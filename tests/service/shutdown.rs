@@ -51,12 +51,7 @@ async fn a_draining_server_answers_unavailable() {
         tokio::time::sleep(Duration::from_millis(10)).await;
     }
     assert!(draining, "/readyz turns 503");
-    let r = c
-        .post(s.url("/v1/evaluate"))
-        .body(r#"{"hip": {"x_sd": 0.12, "x_ed": 0.33}}"#)
-        .send()
-        .await
-        .unwrap();
+    let r = s.post_evaluate(&c).await;
     assert_eq!(r.status(), 503);
     let e: Value = serde_json::from_slice(&r.bytes().await.unwrap()).unwrap();
     assert_eq!(e["error"]["code"], "unavailable");
