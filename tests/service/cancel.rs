@@ -17,7 +17,7 @@ fn slow_plan_points() -> f64 {
 /// Waits (at most 10 s) until an evaluate is admitted: the slot is free.
 async fn admitted(s: &Running, c: &reqwest::Client) {
     for _ in 0..200 {
-        let r = s.post_evaluate(&c).await;
+        let r = s.post_evaluate(c).await;
         match r.status().as_u16() {
             200 => return,
             429 => tokio::time::sleep(Duration::from_millis(50)).await,
