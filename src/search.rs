@@ -60,7 +60,16 @@ impl Grid {
                 ),
             ));
         }
-        let (a, b) = (axis(self.x_sd, r), axis(self.x_ed, r));
+        // The estimate above is no bound for a resolution far below the
+        // axis' 1e-12 tolerance: bound the axes themselves.
+        let too_many = || {
+            Error::field(
+                "search.resolution",
+                format!("gives more than {MAX_GRID_POINTS} grid points"),
+            )
+        };
+        let a = axis(self.x_sd, r, MAX_GRID_POINTS).ok_or_else(too_many)?;
+        let b = axis(self.x_ed, r, MAX_GRID_POINTS).ok_or_else(too_many)?;
         if a.len() * b.len() > MAX_GRID_POINTS {
             return Err(Error::field(
                 "search.resolution",
@@ -75,8 +84,11 @@ impl Grid {
 }
 
 /// `lo + i·r` while `≤ hi + 1e-12`, then `hi` if the last value misses it by
-/// more than 1e-12 (MODEL.md §8).
-pub fn axis([lo, hi]: [f64; 2], r: f64) -> Vec<f64> {
+/// more than 1e-12 (MODEL.md §8); `None` if that is more than `max` values.
+/// `(hi − lo)/r` bounds the count only for steps well above 1e-12: a step
+/// of 1e-47 goes on for 1e35 values past `hi` within the tolerance, and one
+/// below the spacing of doubles near `lo` never moves at all.
+pub fn axis([lo, hi]: [f64; 2], r: f64, max: usize) -> Option<Vec<f64>> {
     let mut v = Vec::new();
     let mut i = 0usize;
     loop {
@@ -84,13 +96,19 @@ pub fn axis([lo, hi]: [f64; 2], r: f64) -> Vec<f64> {
         if x > hi + 1e-12 {
             break;
         }
+        if v.len() == max {
+            return None;
+        }
         v.push(x);
         i += 1;
     }
     if v.last().is_none_or(|&l| (hi - l).abs() > 1e-12) {
+        if v.len() == max {
+            return None;
+        }
         v.push(hi);
     }
-    v
+    Some(v)
 }
 
 /// The margin at every grid point (`None` where unreachable or airborne).
@@ -170,11 +188,15 @@ mod tests {
 
     #[test]
     fn axes_include_both_ends() {
-        assert_eq!(axis([0.0, 0.25], 0.05).len(), 6);
-        let a = axis([0.0, 0.25], 0.1);
+        assert_eq!(axis([0.0, 0.25], 0.05, 100).unwrap().len(), 6);
+        let a = axis([0.0, 0.25], 0.1, 100).unwrap();
         assert_eq!(a.len(), 4);
         assert_eq!(*a.last().unwrap(), 0.25);
-        assert_eq!(axis([0.3, 0.3], 0.1), vec![0.3]);
+        assert_eq!(axis([0.3, 0.3], 0.1, 100), Some(vec![0.3]));
+        assert_eq!(axis([0.0, 0.25], 0.05, 6).unwrap().len(), 6);
+        assert_eq!(axis([0.0, 0.25], 0.05, 5), None);
+        assert_eq!(axis([0.0, 0.25], 0.1, 3), None);
+        assert_eq!(axis([0.1, 0.1], 1e-300, 1000), None);
     }
 }
 
@@ -248,7 +270,10 @@ pub fn delay_axis(range: [f64; 3], model: &Model) -> Result<Vec<f64>> {
             format!("delays must lie in [0, gait.double_support = {td}) s, got [{from}, {to}]"),
         ));
     }
-    Ok(axis([from, to], step))
+    // At most MAX_DELAYS steps and both ends (the count above is no bound
+    // for a step far below the axis' 1e-12 tolerance).
+    axis([from, to], step, MAX_DELAYS + 2)
+        .ok_or_else(|| Error::field(field, format!("gives more than {MAX_DELAYS} delays")))
 }
 
 /// Searches `grid`, then reports the best point as `evaluate` would.

@@ -100,3 +100,52 @@ fn plan_reports_the_best_point_with_actuators_and_walk() {
     let a = gaitplan::dynamics::steady_actuators(&m, &steady, false).unwrap();
     assert!(walk.actuators.peak_torque.left_knee >= a.peak_torque.left_knee - 1e-9);
 }
+
+/// A resolution or heel-off step far below the axes' 1e-12 end tolerance
+/// passed the size estimate `(hi − lo)/step`, and the axis then grew until
+/// memory ran out (found by fuzzing: `heel_off_delay` `[0, 5e-210, 4.8e-47]`
+/// goes on for 1e35 delays within the tolerance; a step below the spacing
+/// of doubles, `0.1 + i·1e-300`, never moves). Both are now refused at once.
+#[test]
+fn a_step_below_the_spacing_of_doubles_is_refused_not_looped_on() {
+    use gaitplan::api::{decode_json, PlanRequest};
+    let started = std::time::Instant::now();
+    let field = |body: &str| {
+        let req = decode_json::<PlanRequest>(body.as_bytes()).expect("decodes");
+        let e = req
+            .resolve()
+            .and_then(|(m, _)| req.delays(&m).map(|_| ()))
+            .expect_err("refused");
+        e.field_name().map(str::to_string)
+    };
+    assert_eq!(
+        field(r#"{"search": {"resolution": 1e-300, "x_sd": [0.1, 0.1], "x_ed": [0.3, 0.3]}}"#)
+            .as_deref(),
+        Some("search.resolution")
+    );
+    assert_eq!(
+        field(r#"{"search": {"resolution": 1e-20, "x_sd": [0.1, 0.1], "x_ed": [0.3, 0.3]}}"#)
+            .as_deref(),
+        Some("search.resolution")
+    );
+    for delays in [
+        "[0.1, 0.1, 1e-300]",
+        "[0.0, 5.169518071602554e-210, 4.833696982775268e-47]",
+    ] {
+        let body = format!(r#"{{"search": {{"resolution": 0.1, "heel_off_delay": {delays}}}}}"#);
+        assert_eq!(
+            field(&body).as_deref(),
+            Some("search.heel_off_delay"),
+            "{body}"
+        );
+    }
+    assert!(started.elapsed() < std::time::Duration::from_secs(10));
+    // Ranges of zero width with an ordinary step are still one point.
+    let req = decode_json::<PlanRequest>(
+        br#"{"search": {"resolution": 0.01, "x_sd": [0.1, 0.1], "x_ed": [0.3, 0.3], "heel_off_delay": [0.05, 0.05, 0.01]}}"#,
+    )
+    .unwrap();
+    let (model, grid) = req.resolve().unwrap();
+    assert_eq!(grid.axes().unwrap(), (vec![0.1], vec![0.3]));
+    assert_eq!(req.delays(&model).unwrap(), Some(vec![0.05]));
+}
