@@ -81,3 +81,18 @@ fn the_generated_shape_is_accepted() {
         serde_json::json!({"search": {"resolution": 0.05}, "sampling": {"dt": 0.005}}).to_string();
     gaitplan::api::plan_json(text.as_bytes()).expect("a valid plan");
 }
+
+/// A top-level key spelt "." is the field at fault, not the body's root
+/// (found by fuzzing: `{".": 2}` was refused with no field, since
+/// serde_path_to_error prints both the root and that key as ".").
+#[test]
+fn a_key_named_dot_is_named_as_the_field() {
+    use gaitplan::api::{decode_json, ErrorBody, EvaluateRequest};
+    let e = decode_json::<EvaluateRequest>(br#"{".": 2}"#).unwrap_err();
+    assert_eq!(e.field_name(), Some("."), "{e:?}");
+    assert_eq!(ErrorBody::from(&e).error.field.as_deref(), Some("."));
+    // The root itself still names no field.
+    let e = decode_json::<EvaluateRequest>(b"null").unwrap_err();
+    assert_eq!(e.field_name(), Some(""), "{e:?}");
+    assert_eq!(ErrorBody::from(&e).error.field, None);
+}

@@ -423,11 +423,13 @@ pub fn decode_json<T: DeserializeOwned>(body: &[u8]) -> Result<T> {
             message: e.to_string(),
         })?;
     serde_path_to_error::deserialize::<_, T>(value).map_err(|e| {
-        let path = e.path().to_string();
-        Error::field(
-            if path == "." { String::new() } else { path },
-            e.into_inner().to_string(),
-        )
+        // The root prints as "."; so does a top-level key named ".".
+        let path = if e.path().iter().next().is_none() {
+            String::new()
+        } else {
+            e.path().to_string()
+        };
+        Error::field(path, e.into_inner().to_string())
     })
 }
 
