@@ -11,6 +11,29 @@ use std::f64::consts::{FRAC_PI_2, PI};
 /// Largest number of samples per period (`step_period / dt`), MODEL.md §7.
 pub const MAX_SAMPLES: usize = 100_000;
 
+// Bounds on the magnitudes of the inputs, far beyond any walking robot.
+// Within them every quantity of an evaluation (mass × length × acceleration
+// in the ZMP sums, joint torques) stays finite; without them a finite but
+// huge input, such as `robot.gravity` 1.7e308, made the margin NaN or -inf.
+
+/// Largest length [m]: link and foot lengths, `step_length`, `hip_height`,
+/// `apex_lift` and `|apex_x|`.
+pub const MAX_LENGTH: f64 = 1e3;
+/// Largest mass [kg].
+pub const MAX_MASS: f64 = 1e6;
+/// Largest moment of inertia [kg·m²].
+pub const MAX_INERTIA: f64 = 1e6;
+/// Largest gravity [m/s²].
+pub const MAX_GRAVITY: f64 = 1e3;
+/// Shortest step period [s]: the feet's and hip's accelerations grow as
+/// `1/T_c²`.
+pub const MIN_STEP_PERIOD: f64 = 1e-3;
+/// Longest step period [s] (the slowest static walkers took some 45 s a
+/// step). Contact switches and swing minima are bracketed on a fixed 0.1 ms
+/// grid (MODEL.md §7), so a stride's cost grows with `T_c`: a 950 s period
+/// with a long, steep foot took over a second to stage, 10⁶ s about 18 s.
+pub const MAX_STEP_PERIOD: f64 = 60.0;
+
 /// A rigid link of the leg or the trunk.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Link {
@@ -298,6 +321,18 @@ fn non_negative(field: &str, v: f64) -> Result<()> {
     }
 }
 
+/// `|v| <= max`, for a `v` already checked finite.
+fn at_most(field: &str, v: f64, max: f64, unit: &str) -> Result<()> {
+    if v.abs() <= max {
+        Ok(())
+    } else {
+        Err(Error::field(
+            field,
+            format!("must be at most {max:e} {unit} in magnitude, got {v:e}"),
+        ))
+    }
+}
+
 fn unit(field: &str, v: f64) -> Result<()> {
     if (0.0..=1.0).contains(&finite(field, v)?) {
         Ok(())
@@ -313,8 +348,11 @@ fn validate_link(name: &str, l: &Link, length_may_be_zero: bool) -> Result<()> {
     } else {
         positive(&f("length"), l.length)?;
     }
+    at_most(&f("length"), l.length, MAX_LENGTH, "m")?;
     positive(&f("mass"), l.mass)?;
+    at_most(&f("mass"), l.mass, MAX_MASS, "kg")?;
     non_negative(&f("inertia"), l.inertia)?;
+    at_most(&f("inertia"), l.inertia, MAX_INERTIA, "kg m^2")?;
     unit(&f("com_ratio"), l.com_ratio)
 }
 
@@ -324,18 +362,36 @@ fn validate_robot(r: &Robot) -> Result<()> {
     validate_link("shin", &r.shin, false)?;
     let f = &r.foot;
     positive("robot.foot.mass", f.mass)?;
+    at_most("robot.foot.mass", f.mass, MAX_MASS, "kg")?;
     non_negative("robot.foot.inertia", f.inertia)?;
-    positive("robot.foot.ankle_height", f.ankle_height)?;
-    positive("robot.foot.heel_length", f.heel_length)?;
-    positive("robot.foot.toe_length", f.toe_length)?;
+    at_most("robot.foot.inertia", f.inertia, MAX_INERTIA, "kg m^2")?;
+    for (field, v) in [
+        ("robot.foot.ankle_height", f.ankle_height),
+        ("robot.foot.heel_length", f.heel_length),
+        ("robot.foot.toe_length", f.toe_length),
+    ] {
+        positive(field, v)?;
+        at_most(field, v, MAX_LENGTH, "m")?;
+    }
     unit("robot.foot.com_along", f.com_along)?;
     unit("robot.foot.com_below", f.com_below)?;
-    positive("robot.gravity", r.gravity)
+    positive("robot.gravity", r.gravity)?;
+    at_most("robot.gravity", r.gravity, MAX_GRAVITY, "m/s^2")
 }
 
 fn validate_gait(g: &Gait, r: &Robot) -> Result<()> {
     positive("gait.step_length", g.step_length)?;
+    at_most("gait.step_length", g.step_length, MAX_LENGTH, "m")?;
     positive("gait.step_period", g.step_period)?;
+    if !(MIN_STEP_PERIOD..=MAX_STEP_PERIOD).contains(&g.step_period) {
+        return Err(Error::field(
+            "gait.step_period",
+            format!(
+                "must be in [{MIN_STEP_PERIOD}, {MAX_STEP_PERIOD}] s, got {}",
+                g.step_period
+            ),
+        ));
+    }
     positive("gait.double_support", g.double_support)?;
     if g.double_support >= g.step_period {
         return Err(Error::field(
@@ -356,8 +412,14 @@ fn validate_gait(g: &Gait, r: &Robot) -> Result<()> {
             ),
         ));
     }
-    finite("gait.apex_x", g.apex_x)?;
+    at_most(
+        "gait.apex_x",
+        finite("gait.apex_x", g.apex_x)?,
+        MAX_LENGTH,
+        "m",
+    )?;
     non_negative("gait.apex_lift", g.apex_lift)?;
+    at_most("gait.apex_lift", g.apex_lift, MAX_LENGTH, "m")?;
     let q = finite("gait.toe_off_angle", g.toe_off_angle)?;
     if !(q > -FRAC_PI_2 && q <= 0.0) {
         return Err(Error::field(
@@ -373,6 +435,7 @@ fn validate_gait(g: &Gait, r: &Robot) -> Result<()> {
         ));
     }
     positive("gait.hip_height", g.hip_height)?;
+    at_most("gait.hip_height", g.hip_height, MAX_LENGTH, "m")?;
     let q = finite("gait.trunk_angle", g.trunk_angle)?;
     if !(q > 0.0 && q < PI) {
         return Err(Error::field(
@@ -492,6 +555,35 @@ mod tests {
             bad_gait(|g| g.step_period = f64::INFINITY),
             "gait.step_period"
         );
+        // Magnitude bounds (finite but huge inputs made margins NaN).
+        assert_eq!(bad_robot(|r| r.gravity = 1.7e308), "robot.gravity");
+        assert_eq!(bad_robot(|r| r.trunk.length = 2e221), "robot.trunk.length");
+        assert_eq!(bad_robot(|r| r.thigh.mass = 1e7), "robot.thigh.mass");
+        assert_eq!(bad_robot(|r| r.shin.inertia = 1e7), "robot.shin.inertia");
+        assert_eq!(bad_robot(|r| r.foot.inertia = 1e308), "robot.foot.inertia");
+        assert_eq!(
+            bad_robot(|r| r.foot.toe_length = 1e4),
+            "robot.foot.toe_length"
+        );
+        assert_eq!(bad_gait(|g| g.step_length = 1e4), "gait.step_length");
+        assert_eq!(bad_gait(|g| g.apex_x = -1e4), "gait.apex_x");
+        assert_eq!(bad_gait(|g| g.apex_lift = 1e4), "gait.apex_lift");
+        let tiny = Gait {
+            step_period: 1e-4,
+            double_support: 2e-5,
+            apex_time: 6e-5,
+            ..g
+        };
+        let s = Sampling { dt: 1e-5, ..s };
+        assert_eq!(field_of(Model::new(r, tiny, s)), "gait.step_period");
+        let long = Gait {
+            step_period: 100.0,
+            double_support: 20.0,
+            apex_time: 60.0,
+            ..g
+        };
+        let s = Sampling { dt: 0.5, ..s };
+        assert_eq!(field_of(Model::new(r, long, s)), "gait.step_period");
         let bad_dt = |dt: f64| {
             field_of(Model::new(
                 r,
