@@ -3,7 +3,7 @@
 use clap::{Parser, Subcommand};
 use gaitplan::api::{self, ErrorBody};
 use serde::Serialize;
-use std::io::Read;
+use std::io::{Read, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -83,23 +83,26 @@ fn read_input(path: &str) -> std::io::Result<Vec<u8>> {
 }
 
 /// Prints the response (exit 0) or the API.md error body (exit 2) on stdout.
+/// A reader that stops early (`| head`) is no error of ours: the output is
+/// cut short quietly, with the same exit code.
 fn respond<T: Serialize>(result: gaitplan::Result<T>) -> ExitCode {
-    match result {
-        Ok(v) => {
-            println!(
-                "{}",
-                serde_json::to_string_pretty(&v).expect("responses serialise")
-            );
-            ExitCode::SUCCESS
+    let (text, code) = match result {
+        Ok(v) => (
+            serde_json::to_string_pretty(&v).expect("responses serialise"),
+            ExitCode::SUCCESS,
+        ),
+        Err(e) => (
+            serde_json::to_string_pretty(&ErrorBody::from(&e)).expect("errors serialise"),
+            ExitCode::from(2),
+        ),
+    };
+    let mut out = std::io::stdout().lock();
+    match writeln!(out, "{text}").and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            eprintln!("gaitplan: cannot write the answer: {e}");
+            ExitCode::FAILURE
         }
-        Err(e) => {
-            let body = ErrorBody::from(&e);
-            println!(
-                "{}",
-                serde_json::to_string_pretty(&body).expect("errors serialise")
-            );
-            ExitCode::from(2)
-        }
+        _ => code,
     }
 }
 

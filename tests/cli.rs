@@ -217,3 +217,29 @@ fn every_validation_class_names_its_field() {
     );
     assert_eq!(c, "no_feasible_point");
 }
+
+/// A reader that stops early (`gaitplan evaluate … | head`) cuts the
+/// output short; the planner's exit code stays, and nothing panics.
+#[test]
+fn a_reader_that_stops_early_is_no_error() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gaitplan"))
+        .args(["evaluate", "--input", "-"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Closed before anything is read: every write fails with EPIPE.
+    drop(child.stdout.take());
+    let body = r#"{"hip": {"x_sd": 0.12, "x_ed": 0.33}, "output": {"series": true}}"#;
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(body.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
