@@ -5,20 +5,30 @@ use serde_json::Value;
 use std::io::Write;
 use std::process::{Command, Stdio};
 
-fn run(verb: &str, body: &str) -> (i32, Value) {
+/// Runs `gaitplan <verb> --input -` on `body`; with `hang_up`, the reader
+/// of its stdout is gone before it writes.
+fn spawn(verb: &str, body: &str, hang_up: bool) -> std::process::Output {
     let mut child = Command::new(env!("CARGO_BIN_EXE_gaitplan"))
         .args([verb, "--input", "-"])
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
         .spawn()
         .unwrap();
+    if hang_up {
+        drop(child.stdout.take());
+    }
     child
         .stdin
         .take()
         .unwrap()
         .write_all(body.as_bytes())
         .unwrap();
-    let out = child.wait_with_output().unwrap();
+    child.wait_with_output().unwrap()
+}
+
+fn run(verb: &str, body: &str) -> (i32, Value) {
+    let out = spawn(verb, body, false);
     let json = serde_json::from_slice(&out.stdout).unwrap_or(Value::Null);
     (out.status.code().unwrap(), json)
 }
@@ -222,23 +232,9 @@ fn every_validation_class_names_its_field() {
 /// output short; the planner's exit code stays, and nothing panics.
 #[test]
 fn a_reader_that_stops_early_is_no_error() {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_gaitplan"))
-        .args(["evaluate", "--input", "-"])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
     // Closed before anything is read: every write fails with EPIPE.
-    drop(child.stdout.take());
     let body = r#"{"hip": {"x_sd": 0.12, "x_ed": 0.33}, "output": {"series": true}}"#;
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(body.as_bytes())
-        .unwrap();
-    let out = child.wait_with_output().unwrap();
+    let out = spawn("evaluate", body, true);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
