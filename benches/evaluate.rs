@@ -2,7 +2,7 @@
 //! optimum), from scratch and on a prepared stage (the search's hot path).
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use gaitplan::hip::HipTrajectory;
+use gaitplan::motion::hip::HipTrajectory;
 use gaitplan::{evaluate, HipKnots, Model, Preset, Robot, Sampling, Stage};
 
 fn model(dt: f64) -> Model {

@@ -2,8 +2,8 @@
 //! grid search at 5 mm and 1 mm, on the paper case (Fig. 7).
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use gaitplan::optimise::{optimise, Options};
-use gaitplan::search::{plan, Grid};
+use gaitplan::plan::optimise::{optimise, Options};
+use gaitplan::plan::search::{plan, Grid};
 use gaitplan::{Model, Preset, Robot, Sampling};
 
 fn bench(c: &mut Criterion) {

@@ -3,7 +3,7 @@
 //! docs. Evaluations per second = grid points / median time.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use gaitplan::search::{plan, Grid};
+use gaitplan::plan::search::{plan, Grid};
 use gaitplan::{Model, Preset, Robot, Sampling};
 use std::hint::black_box;
 

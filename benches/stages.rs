@@ -3,9 +3,9 @@
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use gaitplan::api::proto::pb;
-use gaitplan::foot::FootTrajectory;
-use gaitplan::hip::HipTrajectory;
-use gaitplan::spline::Spline;
+use gaitplan::model::spline::Spline;
+use gaitplan::motion::foot::FootTrajectory;
+use gaitplan::motion::hip::HipTrajectory;
 use gaitplan::{evaluate, HipKnots, Model, Preset, Robot, Sampling};
 use prost::Message;
 

@@ -5,7 +5,7 @@
 //!
 //! `cargo run --release --example scaling`
 
-use gaitplan::search::{plan, Grid};
+use gaitplan::plan::search::{plan, Grid};
 use gaitplan::{evaluate, HipKnots, Model, Preset, Robot, Sampling};
 use plotters::prelude::*;
 use std::time::Instant;

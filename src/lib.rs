@@ -13,38 +13,20 @@
 //! step start `kT_c`, x positions to the rear ankle `kD_s`.
 //!
 //! The library is pure computation: [`model::Model`] is the validated,
-//! immutable input; [`evaluate::Stage`] precomputes what does not depend on
-//! the hip; [`evaluate::evaluate`] returns a [`report::Report`].
+//! immutable input; [`plan::evaluate::Stage`] precomputes what does not depend on
+//! the hip; [`plan::evaluate::evaluate`] returns a [`plan::report::Report`].
 //!
-//! `gaitplan serve` puts it on the network ([`server`]: HTTP in [`http`],
-//! gRPC in [`grpc`], wire types in [`api`]); `docs/service.md` shows how.
+//! `gaitplan serve` puts it on the network ([`service::server`]: HTTP in [`service::http`],
+//! gRPC in [`service::grpc`], wire types in [`api`]); `docs/service.md` shows how.
 
 pub mod api;
-pub mod auth;
-pub mod batch;
-pub mod dynamics;
-pub mod error;
-pub mod evaluate;
-pub mod faults;
-pub mod foot;
-pub mod grpc;
-pub mod hip;
-pub mod http;
-pub mod jet;
-pub mod kinematics;
-pub mod metrics;
+pub mod cli;
 pub mod model;
-pub mod optimise;
+pub mod motion;
+pub mod plan;
 pub mod plot;
-pub mod probe;
-pub mod report;
-pub mod search;
-pub mod server;
-pub mod spline;
-pub mod tls;
-pub mod walk;
-pub mod zmp;
+pub mod service;
 
-pub use error::{Error, Result};
-pub use evaluate::{evaluate, Stage};
+pub use model::error::{Error, Result};
 pub use model::{Gait, HipKnots, Model, Preset, Robot, Sampling};
+pub use plan::evaluate::{evaluate, Stage};

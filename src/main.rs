@@ -62,14 +62,14 @@ enum Command {
         series: bool,
     },
     /// Serve the API over HTTP and gRPC until SIGTERM or SIGINT (docs/service.md).
-    Serve(gaitplan::server::Config),
+    Serve(gaitplan::service::server::Config),
     /// Answer an NDJSON sweep offline, one response or error line per request
     /// line, in order; `--shard I --shards N` answers the I-th of N slices
     /// (deploy/README.md).
-    Batch(gaitplan::batch::Args),
+    Batch(gaitplan::cli::batch::Args),
     /// Ask a local `gaitplan serve` for `/readyz`: exit 0 when ready (a
     /// container health check without curl).
-    Probe(gaitplan::probe::Args),
+    Probe(gaitplan::cli::probe::Args),
 }
 
 fn read_input(path: &str) -> std::io::Result<Vec<u8>> {
@@ -114,7 +114,7 @@ fn read_body(input: &str) -> Result<Vec<u8>, ExitCode> {
 }
 
 /// Logs to stderr, as text or one JSON object per line.
-fn init_tracing(config: &gaitplan::server::Config) -> Result<(), String> {
+fn init_tracing(config: &gaitplan::service::server::Config) -> Result<(), String> {
     let filter =
         tracing_subscriber::EnvFilter::try_new(&config.log).map_err(|e| format!("--log: {e}"))?;
     let logs = tracing_subscriber::fmt()
@@ -133,13 +133,13 @@ fn init_tracing(config: &gaitplan::server::Config) -> Result<(), String> {
     // (so JSON logs stay JSON); the catch-panic layer then answers 500.
     std::panic::set_hook(Box::new(|info| {
         let location = info.location().map(ToString::to_string);
-        let message = gaitplan::faults::describe(info.payload());
+        let message = gaitplan::service::faults::describe(info.payload());
         tracing::error!(panic = message, location, "panicked");
     }));
     Ok(())
 }
 
-fn serve(config: gaitplan::server::Config) -> ExitCode {
+fn serve(config: gaitplan::service::server::Config) -> ExitCode {
     if let Err(e) = init_tracing(&config) {
         eprintln!("gaitplan: {e}");
         return ExitCode::from(2);
@@ -151,9 +151,9 @@ fn serve(config: gaitplan::server::Config) -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    let result = runtime.block_on(gaitplan::server::run(
+    let result = runtime.block_on(gaitplan::service::server::run(
         config,
-        gaitplan::server::shutdown_signal(),
+        gaitplan::service::server::shutdown_signal(),
     ));
     // Computations abandoned at the drain timeout must not hold the exit.
     runtime.shutdown_background();
@@ -168,8 +168,8 @@ fn serve(config: gaitplan::server::Config) -> ExitCode {
 
 /// Exit 0 once every line is answered (bad lines included), 2 on a usage
 /// error, 1 when the input cannot be read or the output written.
-fn batch(args: &gaitplan::batch::Args) -> ExitCode {
-    match gaitplan::batch::run(args) {
+fn batch(args: &gaitplan::cli::batch::Args) -> ExitCode {
+    match gaitplan::cli::batch::run(args) {
         Ok(s) => {
             eprintln!(
                 "gaitplan: batch shard {}/{}: requests {}..{} of {}: {} answered, {} errors",
@@ -183,7 +183,7 @@ fn batch(args: &gaitplan::batch::Args) -> ExitCode {
             );
             ExitCode::SUCCESS
         }
-        Err(e @ gaitplan::batch::Failure::Usage(_)) => {
+        Err(e @ gaitplan::cli::batch::Failure::Usage(_)) => {
             eprintln!("gaitplan: {e}");
             ExitCode::from(2)
         }
@@ -200,7 +200,7 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Serve(config) => serve(config),
         Command::Batch(args) => batch(&args),
-        Command::Probe(args) => match gaitplan::probe::probe(&args) {
+        Command::Probe(args) => match gaitplan::cli::probe::probe(&args) {
             Ok(_) => ExitCode::SUCCESS,
             Err(e) => {
                 eprintln!("gaitplan: probe: {e}");

@@ -6,13 +6,13 @@
 //! writes one file per figure; every axis carries its quantity and unit.
 
 use crate::api::{OutputInput, PlanRequest, SearchInput};
-use crate::dynamics::{Actuators, Body};
-use crate::foot::Side;
-use crate::hip::HipTrajectory;
 use crate::model::Model;
-use crate::report::{InstantKind, MarginReport, Series};
-use crate::search::{MarginMap, Plan};
-use crate::walk::{Phase, Walk};
+use crate::motion::dynamics::{Actuators, Body};
+use crate::motion::foot::Side;
+use crate::motion::hip::HipTrajectory;
+use crate::plan::report::{InstantKind, MarginReport, Series};
+use crate::plan::search::{MarginMap, Plan};
+use crate::plan::walk::{Phase, Walk};
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
@@ -382,7 +382,7 @@ fn stick_figure(path: &Path, model: &Model, walk: &Walk) -> Result<(), PlotError
             BLACK.stroke_width(2),
         )))
         .map_err(draw_err)?;
-    let p = |j: &crate::jet::Jet2| (j.x.v, j.z.v);
+    let p = |j: &crate::model::jet::Jet2| (j.x.v, j.z.v);
     let (st, ct) = g.trunk_angle.sin_cos();
     for (n, body) in figures.iter().enumerate() {
         let fade = if n % 2 == 0 { 1.0 } else { 0.55 };
@@ -725,8 +725,8 @@ pub fn write_figures(req: &PlanRequest, dir: &Path) -> Result<Vec<PathBuf>, Plot
     let main_req = with_outputs(req, true);
     let (model, _) = main_req.resolve()?;
     let plan = main_req.run()?;
-    let steps =
-        crate::walk::validate_steps(req.steps.unwrap_or(DEFAULT_PLOT_STEPS))?.min(MAX_PLOT_STEPS);
+    let steps = crate::plan::walk::validate_steps(req.steps.unwrap_or(DEFAULT_PLOT_STEPS))?
+        .min(MAX_PLOT_STEPS);
     let steady = HipTrajectory::two_knot(&model.gait, plan.hip.knots());
     let walk = Walk::new(&model, &steady, steps);
     let report = walk.evaluate(true)?;

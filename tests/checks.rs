@@ -3,7 +3,7 @@
 //! decoding path as the CLI and the service.
 
 use gaitplan::api;
-use gaitplan::report::{InstantKind, Report};
+use gaitplan::plan::report::{InstantKind, Report};
 
 struct Check {
     file: &'static str,

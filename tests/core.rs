@@ -1,12 +1,12 @@
 //! Properties that pin the planner core to MODEL.md: the paper's cases,
 //! contact sequence, dt-independence and the static ZMP.
 
-use gaitplan::foot::{FootTrajectory, Side};
-use gaitplan::hip::HipTrajectory;
-use gaitplan::jet::{Jet, Jet2};
-use gaitplan::kinematics::leg_ik;
-use gaitplan::search::{grid_search, Grid};
-use gaitplan::zmp::ZmpSums;
+use gaitplan::model::jet::{Jet, Jet2};
+use gaitplan::motion::foot::{FootTrajectory, Side};
+use gaitplan::motion::hip::HipTrajectory;
+use gaitplan::motion::kinematics::leg_ik;
+use gaitplan::motion::zmp::ZmpSums;
+use gaitplan::plan::search::{grid_search, Grid};
 use gaitplan::{evaluate, Gait, HipKnots, Model, Preset, Robot, Sampling, Stage};
 
 fn model(preset: Preset, dt: f64) -> Model {
@@ -171,7 +171,7 @@ fn static_pose_puts_the_zmp_under_the_centre_of_mass() {
     add(r.trunk.mass, r.trunk.inertia, still(0.08, 0.72 + 0.3));
     let f = r.foot;
     for a in ankles {
-        let leg = leg_ik(&r, hip, a, gaitplan::error::Leg::Left, 0.0).unwrap();
+        let leg = leg_ik(&r, hip, a, gaitplan::model::error::Leg::Left, 0.0).unwrap();
         add(r.thigh.mass, r.thigh.inertia, leg.thigh_com);
         add(r.shin.mass, r.shin.inertia, leg.shin_com);
         let foot_x = a.x.v - f.heel_length + 0.5 * (f.heel_length + f.toe_length);

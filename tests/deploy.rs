@@ -123,7 +123,7 @@ fn container_port(c: &Value, name: &str) -> u64 {
 fn the_deployment_reads_only_server_settings_and_probes_what_it_serves() {
     let (d, c) = deployment();
     let env = container_env(&c);
-    let config: gaitplan::server::Config = parse_env(&env, &[]);
+    let config: gaitplan::service::server::Config = parse_env(&env, &[]);
 
     // Listens on every interface, on the container ports.
     assert!(config.http.starts_with("0.0.0.0:"), "{}", config.http);
@@ -181,7 +181,9 @@ fn the_deployment_reads_only_server_settings_and_probes_what_it_serves() {
     let paths = [probe("readinessProbe"), probe("livenessProbe")];
     let rt = tokio::runtime::Runtime::new().unwrap();
     rt.block_on(async move {
-        let server = gaitplan::server::Server::bind(local).await.unwrap();
+        let server = gaitplan::service::server::Server::bind(local)
+            .await
+            .unwrap();
         let http = server.http_addr().unwrap();
         let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
         let done = tokio::spawn(server.run(async {
@@ -335,7 +337,7 @@ fn the_image_listens_where_it_exposes_and_runs_serve_as_non_root() {
             (k.to_string(), v.to_string())
         })
         .collect();
-    let config: gaitplan::server::Config = parse_env(&env, &[]);
+    let config: gaitplan::service::server::Config = parse_env(&env, &[]);
     let exposed: Vec<u64> = instruction(&stage, "EXPOSE")
         .split_whitespace()
         .map(|p| p.parse().unwrap())
@@ -377,7 +379,7 @@ fn the_image_listens_where_it_exposes_and_runs_serve_as_non_root() {
         .iter()
         .map(|(k, v)| (s(k).to_string(), s(v).to_string()))
         .collect();
-    let compose_config: gaitplan::server::Config = parse_env(&compose_env, &[]);
+    let compose_config: gaitplan::service::server::Config = parse_env(&compose_env, &[]);
     let ports: Vec<String> = svc["ports"]
         .as_sequence()
         .unwrap()
@@ -500,7 +502,7 @@ fn the_batch_job_runs_one_shard_per_index() {
         .collect();
     assert_eq!(args[0], "batch");
     let extra: Vec<&str> = args[1..].iter().map(String::as_str).collect();
-    let batch: gaitplan::batch::Args = parse_env(&env, &extra);
+    let batch: gaitplan::cli::batch::Args = parse_env(&env, &extra);
     assert_eq!(batch.shards.get() as u64, int(&spec["completions"]));
     assert_eq!(batch.shard, 3);
     assert_eq!(batch.output, "/results/results-3.ndjson");

@@ -2,14 +2,14 @@
 //! summed by hand, and the planned gait against whole-body balance laws that
 //! do not go through the link-by-link recursion.
 
-use gaitplan::dynamics::{
+use gaitplan::model::jet::{Jet, Jet2};
+use gaitplan::motion::dynamics::{
     contacts, joint_torques, leg_wrenches, split_reaction, steady_actuators, steady_feet, Body,
 };
-use gaitplan::foot::{FootPhase, FootState, FootTrajectory, Side};
-use gaitplan::hip::HipTrajectory;
-use gaitplan::jet::{Jet, Jet2};
-use gaitplan::walk::Walk;
-use gaitplan::zmp::Region;
+use gaitplan::motion::foot::{FootPhase, FootState, FootTrajectory, Side};
+use gaitplan::motion::hip::HipTrajectory;
+use gaitplan::motion::zmp::Region;
+use gaitplan::plan::walk::Walk;
 use gaitplan::{HipKnots, Model, Preset, Robot, Sampling};
 
 fn model(preset: Preset) -> Model {

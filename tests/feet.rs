@@ -2,9 +2,9 @@
 //! end at rest, and the heel-off delay searched with the hip knots.
 
 use gaitplan::api::{decode_json, PlanRequest};
-use gaitplan::foot::{FootPhase, FootTrajectory, Side};
 use gaitplan::model::{FootModel, StrideEnds};
-use gaitplan::search::{delay_axis, plan, plan_with_delays, Grid};
+use gaitplan::motion::foot::{FootPhase, FootTrajectory, Side};
+use gaitplan::plan::search::{delay_axis, plan, plan_with_delays, Grid};
 use gaitplan::{evaluate, Gait, HipKnots, Model, Preset, Robot, Sampling};
 
 fn gait(preset: Preset, foot_model: FootModel, stride_ends: StrideEnds) -> Gait {

@@ -67,8 +67,8 @@ fn responses_are_byte_identical_to_the_recorded_ones() {
             std::fs::write(&expected, &out.stdout).unwrap();
             continue;
         }
-        let want = std::fs::read(&expected)
-            .unwrap_or_else(|e| panic!("{}: {e}", expected.display()));
+        let want =
+            std::fs::read(&expected).unwrap_or_else(|e| panic!("{}: {e}", expected.display()));
         if out.stdout != want {
             mismatched.push(expected.display().to_string());
         }
@@ -84,7 +84,10 @@ fn the_cases_cover_every_operation_and_both_presets() {
         .filter(|n| n.contains(".request."))
         .collect();
     for op in ["evaluate", "plan", "optimise", "walk", "batch"] {
-        assert!(names.iter().any(|n| n.starts_with(&format!("{op}-"))), "{op}");
+        assert!(
+            names.iter().any(|n| n.starts_with(&format!("{op}-"))),
+            "{op}"
+        );
     }
     for preset in ["paper-fig7", "paper-fig8"] {
         for op in ["evaluate", "plan", "optimise", "walk"] {

@@ -1,9 +1,9 @@
 //! The optimiser against the paper's grid: never worse, converged to the
 //! true two-knot optimum, and better with more knots.
 
-use gaitplan::hip::HipTrajectory;
-use gaitplan::optimise::{optimise, HipFamily, Options, Status};
-use gaitplan::search::{grid_search, Grid};
+use gaitplan::motion::hip::HipTrajectory;
+use gaitplan::plan::optimise::{optimise, HipFamily, Options, Status};
+use gaitplan::plan::search::{grid_search, Grid};
 use gaitplan::{Gait, HipKnots, Model, Preset, Robot, Sampling, Stage};
 
 fn model(gait: Gait) -> Model {

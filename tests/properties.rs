@@ -52,7 +52,7 @@ proptest! {
             }
             Err(e) => {
                 let typed = e.field_name().is_some_and(|f| !f.is_empty())
-                    || matches!(e, gaitplan::error::Error::Unreachable { .. } | gaitplan::error::Error::Airborne { .. });
+                    || matches!(e, gaitplan::model::error::Error::Unreachable { .. } | gaitplan::model::error::Error::Airborne { .. });
                 prop_assert!(typed, "{text}: {e:?}");
             }
         }

@@ -1,8 +1,8 @@
 //! The paper's grid search (eq. 17, MODEL.md §8) checked against direct
 //! evaluations on a coarse grid, so it stays fast in debug builds.
 
-use gaitplan::hip::HipTrajectory;
-use gaitplan::search::{grid_search, plan, Grid};
+use gaitplan::motion::hip::HipTrajectory;
+use gaitplan::plan::search::{grid_search, plan, Grid};
 use gaitplan::{evaluate, HipKnots, Model, Preset, Robot, Sampling, Stage};
 
 fn model(preset: Preset) -> Model {
@@ -97,7 +97,7 @@ fn plan_reports_the_best_point_with_actuators_and_walk() {
     // The walk's peaks cover its steady steps, so they are at least the
     // steady period's.
     let steady = HipTrajectory::two_knot(&m.gait, p.hip.knots());
-    let a = gaitplan::dynamics::steady_actuators(&m, &steady, false).unwrap();
+    let a = gaitplan::motion::dynamics::steady_actuators(&m, &steady, false).unwrap();
     assert!(walk.actuators.peak_torque.left_knee >= a.peak_torque.left_knee - 1e-9);
 }
 
@@ -105,7 +105,7 @@ fn plan_reports_the_best_point_with_actuators_and_walk() {
 /// told to stop gives the very same answer as `grid_search`.
 #[test]
 fn a_stopped_search_reports_how_far_it_got() {
-    use gaitplan::search::{grid_search, grid_search_until, Grid};
+    use gaitplan::plan::search::{grid_search, grid_search_until, Grid};
     use std::sync::atomic::{AtomicUsize, Ordering};
     let model =
         gaitplan::Model::new(Default::default(), Default::default(), Default::default()).unwrap();

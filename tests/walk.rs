@@ -1,9 +1,9 @@
 //! Whole walks: continuity at every junction, rest at both ends, and the
 //! steady steps being the core's steady period, shifted.
 
-use gaitplan::foot::{FootPhase, FootTrajectory, Side};
-use gaitplan::hip::HipTrajectory;
-use gaitplan::walk::Walk;
+use gaitplan::motion::foot::{FootPhase, FootTrajectory, Side};
+use gaitplan::motion::hip::HipTrajectory;
+use gaitplan::plan::walk::Walk;
 use gaitplan::{Gait, HipKnots, Model, Preset, Robot, Sampling, Stage};
 
 fn model(preset: Preset) -> Model {
@@ -138,7 +138,7 @@ fn feet_are_continuous_at_every_step_boundary_and_steady_at_the_junctions() {
         let tau = if side == Side::Right { 0.0 } else { tc };
         let t = j as f64 * tc + tau;
         let walk_feet = w.feet(t, side);
-        let core = gaitplan::dynamics::steady_feet(&m, &ft, tau, side);
+        let core = gaitplan::motion::dynamics::steady_feet(&m, &ft, tau, side);
         let (rear, front) = if j % 2 == 0 { (0, 1) } else { (1, 0) };
         for (a, b) in [(walk_feet[rear], core[0]), (walk_feet[front], core[1])] {
             let x0 = (j as f64 - 1.0) * g.step_length;

@@ -25,14 +25,14 @@ use gaitplan::api::{
     decode_json, EvaluateRequest, FootInput, GaitInput, HipInput, LinkInput, OptimiseRequest,
     OutputInput, PlanRequest, RobotInput, SamplingInput, SearchInput,
 };
-use gaitplan::error::Error;
-use gaitplan::hip::HipTrajectory;
+use gaitplan::model::error::Error;
 use gaitplan::model::{
     Foot, FootModel, Gait, HipKnots, Link, Model, Robot, Sampling, StrideEnds, MAX_GRAVITY,
     MAX_INERTIA, MAX_LENGTH, MAX_MASS, MAX_SAMPLES, MAX_STEP_PERIOD,
 };
-use gaitplan::report::Report;
-use gaitplan::search::{Grid, Plan};
+use gaitplan::motion::hip::HipTrajectory;
+use gaitplan::plan::report::Report;
+use gaitplan::plan::search::{Grid, Plan};
 use serde::Serialize;
 use std::collections::BTreeSet;
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -264,7 +264,7 @@ const CHEAP_GRID: usize = 16;
 /// `steps` is cheap when absent, small, or out of range (refused before
 /// any planning).
 fn cheap_steps(steps: Option<i64>) -> bool {
-    steps.is_none_or(|n| n <= CHEAP_STEPS || n > gaitplan::walk::MAX_STEPS as i64)
+    steps.is_none_or(|n| n <= CHEAP_STEPS || n > gaitplan::plan::walk::MAX_STEPS as i64)
 }
 
 impl Request for EvaluateRequest {
@@ -321,7 +321,7 @@ impl Request for PlanRequest {
 }
 
 impl Request for OptimiseRequest {
-    type Resolved = (Model, gaitplan::optimise::Options);
+    type Resolved = (Model, gaitplan::plan::optimise::Options);
 
     fn schema() -> &'static BTreeSet<String> {
         static S: OnceLock<BTreeSet<String>> = OnceLock::new();
@@ -624,7 +624,7 @@ impl Case {
         }
         if let Some(n) = self.walk {
             let hip = HipTrajectory::two_knot(&model.gait, self.hip);
-            match gaitplan::walk::Walk::new(&model, &hip, n).evaluate(self.series) {
+            match gaitplan::plan::walk::Walk::new(&model, &hip, n).evaluate(self.series) {
                 Ok(w) => {
                     assert_finite(&w);
                     assert_eq!(w.steps, n);
@@ -637,13 +637,13 @@ impl Case {
                 Ok((a, b)) => a.len() * b.len(),
                 Err(e) => return check_run_error(&e, &["search.resolution"]),
             };
-            match gaitplan::search::plan(&model, grid, true, self.series) {
+            match gaitplan::plan::search::plan(&model, grid, true, self.series) {
                 Ok(plan) => check_plan(&model, &plan, points),
                 Err(e) => check_run_error(&e, &[]),
             }
         }
         if let Some((knots_per_phase, max_iterations)) = self.optimise {
-            let options = gaitplan::optimise::Options {
+            let options = gaitplan::plan::optimise::Options {
                 knots_per_phase,
                 max_iterations,
                 start: Some(self.hip),
@@ -653,7 +653,7 @@ impl Case {
             if model.gait.step_length > 0.6 || model.samples > 200 {
                 return;
             }
-            match gaitplan::optimise::optimise(&model, &options, self.series) {
+            match gaitplan::plan::optimise::optimise(&model, &options, self.series) {
                 Ok(o) => {
                     assert_finite(&o);
                     assert!(o.iterations.len() <= max_iterations);

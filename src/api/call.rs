@@ -7,10 +7,10 @@
 
 use super::proto::pb;
 use super::{EvaluateRequest, OptimiseRequest, PlanRequest};
-use crate::error::{Error, Result};
-use crate::optimise::Optimised;
-use crate::report::Report;
-use crate::search::{Plan, Stop};
+use crate::model::error::{Error, Result};
+use crate::plan::optimise::Optimised;
+use crate::plan::report::Report;
+use crate::plan::search::{Plan, Stop};
 use serde::{de::DeserializeOwned, Serialize};
 
 pub trait Call: DeserializeOwned + Send + 'static {

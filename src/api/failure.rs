@@ -5,7 +5,7 @@
 //! are the same over HTTP, NDJSON and gRPC.
 
 use super::{ErrorBody, ErrorDetail};
-use crate::error::Error;
+use crate::model::error::Error;
 use std::fmt;
 use std::time::Duration;
 

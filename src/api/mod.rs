@@ -5,11 +5,11 @@
 //! `(step_period + double_support)/2`. Decoding errors name the offending
 //! field by its request path. No planning happens here.
 
-use crate::error::{Error, Result};
+use crate::model::error::{Error, Result};
 use crate::model::{
     Foot, FootModel, Gait, HipKnots, Link, Model, Preset, Robot, Sampling, StrideEnds,
 };
-use crate::search::Grid;
+use crate::plan::search::Grid;
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
 pub mod call;
@@ -143,17 +143,17 @@ impl EvaluateRequest {
             x_sd: need(hip.x_sd, "hip.x_sd")?,
             x_ed: need(hip.x_ed, "hip.x_ed")?,
         };
-        crate::evaluate::validate_hip(knots)?;
+        crate::plan::evaluate::validate_hip(knots)?;
         Ok((model, knots))
     }
 
     /// Resolves, evaluates, and plans the walk when `steps` is given.
-    pub fn run(&self) -> Result<crate::report::Report> {
+    pub fn run(&self) -> Result<crate::plan::report::Report> {
         let (model, hip) = self.resolve()?;
         let steps = resolve_steps(self.steps)?;
-        let mut report = crate::evaluate::evaluate(&model, hip, self.series())?;
+        let mut report = crate::plan::evaluate::evaluate(&model, hip, self.series())?;
         if let Some(n) = steps {
-            let hip = crate::hip::HipTrajectory::two_knot(&model.gait, hip);
+            let hip = crate::motion::hip::HipTrajectory::two_knot(&model.gait, hip);
             report.walk = Some(walk_at(&model, &hip, n, self.series())?);
         }
         Ok(report)
@@ -162,17 +162,17 @@ impl EvaluateRequest {
 
 /// `steps`, checked (API.md: 1 to 1000).
 fn resolve_steps(steps: Option<i64>) -> Result<Option<usize>> {
-    steps.map(crate::walk::validate_steps).transpose()
+    steps.map(crate::plan::walk::validate_steps).transpose()
 }
 
 /// The whole walk around the steady hip `hip`.
 fn walk_at(
     model: &Model,
-    hip: &crate::hip::HipTrajectory,
+    hip: &crate::motion::hip::HipTrajectory,
     steps: usize,
     series: bool,
-) -> Result<crate::walk::WalkReport> {
-    crate::walk::Walk::new(model, hip, steps).evaluate(series)
+) -> Result<crate::plan::walk::WalkReport> {
+    crate::plan::walk::Walk::new(model, hip, steps).evaluate(series)
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
@@ -213,7 +213,7 @@ impl PlanRequest {
         self.search
             .as_ref()
             .and_then(|s| s.heel_off_delay)
-            .map(|r| crate::search::delay_axis(r, model))
+            .map(|r| crate::plan::search::delay_axis(r, model))
             .transpose()
     }
 
@@ -234,16 +234,16 @@ impl PlanRequest {
 
     /// Resolves, searches, and plans the walk at the best point when
     /// `steps` is given.
-    pub fn run(&self) -> Result<crate::search::Plan> {
+    pub fn run(&self) -> Result<crate::plan::search::Plan> {
         self.run_until(&|| false)
     }
 
     /// [`Self::run`], giving up once `stop` returns true.
-    pub fn run_until(&self, stop: crate::search::Stop) -> Result<crate::search::Plan> {
+    pub fn run_until(&self, stop: crate::plan::search::Stop) -> Result<crate::plan::search::Plan> {
         let (model, grid) = self.resolve()?;
         let delays = self.delays(&model)?;
         let steps = resolve_steps(self.steps)?;
-        let mut plan = crate::search::plan_with_delays(
+        let mut plan = crate::plan::search::plan_with_delays(
             &model,
             &grid,
             delays.as_deref(),
@@ -258,7 +258,7 @@ impl PlanRequest {
                 ..model.gait
             };
             let model = Model::new(model.robot, gait, model.sampling)?;
-            let hip = crate::hip::HipTrajectory::two_knot(&model.gait, plan.hip.knots());
+            let hip = crate::motion::hip::HipTrajectory::two_knot(&model.gait, plan.hip.knots());
             plan.walk = Some(walk_at(&model, &hip, n, self.series())?);
         }
         Ok(plan)
@@ -266,7 +266,7 @@ impl PlanRequest {
 }
 
 /// Runs a `plan` request end to end.
-pub fn plan_json(body: &[u8]) -> Result<crate::search::Plan> {
+pub fn plan_json(body: &[u8]) -> Result<crate::plan::search::Plan> {
     decode_json::<PlanRequest>(body)?.run()
 }
 
@@ -290,9 +290,9 @@ pub struct OptimiseRequest {
 
 impl OptimiseRequest {
     /// The validated model and optimiser options.
-    pub fn resolve(&self) -> Result<(Model, crate::optimise::Options)> {
+    pub fn resolve(&self) -> Result<(Model, crate::plan::optimise::Options)> {
         let model = self.inputs().resolve()?;
-        let mut o = crate::optimise::Options::default();
+        let mut o = crate::plan::optimise::Options::default();
         let small = |v: u64, name: &str, max: usize| {
             usize::try_from(v)
                 .ok()
@@ -300,10 +300,14 @@ impl OptimiseRequest {
                 .ok_or_else(|| Error::field(name, format!("must be at most {max}, got {v}")))
         };
         if let Some(m) = self.knots_per_phase {
-            o.knots_per_phase = small(m, "knots_per_phase", crate::optimise::MAX_KNOTS_PER_PHASE)?;
+            o.knots_per_phase = small(
+                m,
+                "knots_per_phase",
+                crate::plan::optimise::MAX_KNOTS_PER_PHASE,
+            )?;
         }
         if let Some(m) = self.max_iterations {
-            o.max_iterations = small(m, "max_iterations", crate::optimise::MAX_ITERATIONS)?;
+            o.max_iterations = small(m, "max_iterations", crate::plan::optimise::MAX_ITERATIONS)?;
         }
         set(&mut o.smoothness_weight, self.smoothness_weight);
         set(&mut o.tolerance, self.tolerance);
@@ -320,18 +324,21 @@ impl OptimiseRequest {
     }
 
     /// Resolves, optimises, and plans the walk when `steps` is given.
-    pub fn run(&self) -> Result<crate::optimise::Optimised> {
+    pub fn run(&self) -> Result<crate::plan::optimise::Optimised> {
         self.run_until(&|| false)
     }
 
     /// [`Self::run`], stopping the SQP early once `stop` returns true.
-    pub fn run_until(&self, stop: crate::search::Stop) -> Result<crate::optimise::Optimised> {
+    pub fn run_until(
+        &self,
+        stop: crate::plan::search::Stop,
+    ) -> Result<crate::plan::optimise::Optimised> {
         let (model, options) = self.resolve()?;
         let steps = resolve_steps(self.steps)?;
-        let mut out = crate::optimise::optimise_until(&model, &options, self.series(), stop)?;
+        let mut out = crate::plan::optimise::optimise_until(&model, &options, self.series(), stop)?;
         if let Some(n) = steps {
             let (t, x): (Vec<f64>, Vec<f64>) = out.hip.knots.iter().map(|k| (k.t, k.x)).unzip();
-            let hip = crate::hip::HipTrajectory::through(&model.gait, &t, &x);
+            let hip = crate::motion::hip::HipTrajectory::through(&model.gait, &t, &x);
             out.walk = Some(walk_at(&model, &hip, n, self.series())?);
         }
         Ok(out)
@@ -339,7 +346,7 @@ impl OptimiseRequest {
 }
 
 /// Runs an `optimise` request end to end.
-pub fn optimise_json(body: &[u8]) -> Result<crate::optimise::Optimised> {
+pub fn optimise_json(body: &[u8]) -> Result<crate::plan::optimise::Optimised> {
     decode_json::<OptimiseRequest>(body)?.run()
 }
 
@@ -465,6 +472,6 @@ impl From<&Error> for ErrorBody {
 }
 
 /// Runs an `evaluate` request end to end (decode → resolve → evaluate).
-pub fn evaluate_json(body: &[u8]) -> Result<crate::report::Report> {
+pub fn evaluate_json(body: &[u8]) -> Result<crate::plan::report::Report> {
     decode_json::<EvaluateRequest>(body)?.run()
 }

@@ -5,7 +5,7 @@
 
 use crate::common::*;
 use gaitplan::api::proto::pb;
-use gaitplan::server::Config;
+use gaitplan::service::server::Config;
 use serde_json::Value;
 use std::io::BufRead;
 use std::process::{Command, Stdio};
@@ -210,7 +210,10 @@ async fn tokens_from_a_file_and_protected_metrics() {
     std::fs::write(&file, "# nobody yet\n").unwrap();
     let mut config = Config::ephemeral();
     config.auth_tokens_file = Some(file);
-    let e = gaitplan::server::Server::bind(config).await.err().unwrap();
+    let e = gaitplan::service::server::Server::bind(config)
+        .await
+        .err()
+        .unwrap();
     assert!(e.to_string().contains("holds no token"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

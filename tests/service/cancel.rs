@@ -29,7 +29,7 @@ async fn admitted(s: &Running, c: &reqwest::Client) {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn an_abandoned_plan_stops_and_frees_its_slot_on_both_transports() {
-    let mut config = gaitplan::server::Config::ephemeral();
+    let mut config = gaitplan::service::server::Config::ephemeral();
     config.concurrency = std::num::NonZeroUsize::new(1);
     let s = start(config).await;
     let c = http_client();

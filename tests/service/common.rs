@@ -2,7 +2,7 @@
 //! own answers to compare with.
 
 use gaitplan::api::proto::pb;
-use gaitplan::server::{Config, Server};
+use gaitplan::service::server::{Config, Server};
 use prost::Message;
 use prost_reflect::{DescriptorPool, DynamicMessage, SerializeOptions};
 use serde_json::Value;

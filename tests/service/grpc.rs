@@ -179,7 +179,7 @@ async fn raw_call(s: &Running, method: &str, body: Vec<u8>) -> Result<Vec<u8>, S
 /// Every API.md error class a request can cause, over gRPC.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn bad_input_gets_api_md_statuses() {
-    let mut config = gaitplan::server::Config::ephemeral();
+    let mut config = gaitplan::service::server::Config::ephemeral();
     config.body_limit = 4096;
     let s = start(config).await;
     let mut planner = s.planner().await;

@@ -3,7 +3,7 @@
 //! more concurrent calls than slots gets only correct answers or 429s.
 
 use crate::common::*;
-use gaitplan::server::Config;
+use gaitplan::service::server::Config;
 use std::num::NonZeroUsize;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;

@@ -3,7 +3,7 @@
 
 use crate::common::*;
 use gaitplan::api::proto::pb;
-use gaitplan::server::Config;
+use gaitplan::service::server::Config;
 use std::num::NonZeroUsize;
 use std::time::Duration;
 use tonic::Code;

@@ -76,7 +76,7 @@ async fn optimise_is_the_library_answer_over_every_encoding() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn an_abandoned_optimisation_stops_and_frees_its_slot() {
-    let mut config = gaitplan::server::Config::ephemeral();
+    let mut config = gaitplan::service::server::Config::ephemeral();
     config.concurrency = std::num::NonZeroUsize::new(1);
     let s = start(config).await;
     let c = http_client();

@@ -4,7 +4,7 @@
 
 use crate::common::*;
 use gaitplan::api::proto::pb;
-use gaitplan::server::Config;
+use gaitplan::service::server::Config;
 use serde_json::Value;
 use std::error::Error as _;
 use std::sync::{Arc, Mutex};

@@ -5,7 +5,7 @@
 
 use crate::common::*;
 use gaitplan::api::proto::pb;
-use gaitplan::server::Config;
+use gaitplan::service::server::Config;
 use std::path::PathBuf;
 use std::time::Duration;
 use tonic::transport::{Certificate, Channel, ClientTlsConfig};
@@ -252,14 +252,14 @@ async fn tokens_apply_inside_tls_on_both_transports() {
 async fn the_probe_speaks_tls_and_pins_the_certificate() {
     let pki = Pki::new("probe");
     let s = start(pki.config()).await;
-    let mut args = gaitplan::probe::Args {
+    let mut args = gaitplan::cli::probe::Args {
         http: s.http.to_string(),
         path: "/readyz".into(),
         timeout: Duration::from_secs(5),
         tls_cert: Some(pki.cert()),
     };
-    let probe = |args: gaitplan::probe::Args| {
-        tokio::task::spawn_blocking(move || gaitplan::probe::probe(&args))
+    let probe = |args: gaitplan::cli::probe::Args| {
+        tokio::task::spawn_blocking(move || gaitplan::cli::probe::probe(&args))
     };
     let status = probe(args.clone()).await.unwrap().expect("probe over TLS");
     assert!(status.contains("200"), "{status}");
@@ -293,7 +293,7 @@ async fn bad_certificate_files_are_named() {
         let mut config = Config::ephemeral();
         config.tls_cert = Some(cert);
         config.tls_key = Some(key);
-        let err = match gaitplan::server::Server::bind(config).await {
+        let err = match gaitplan::service::server::Server::bind(config).await {
             Ok(_) => panic!("bound with bad TLS files"),
             Err(e) => e.to_string(),
         };
@@ -301,5 +301,5 @@ async fn bad_certificate_files_are_named() {
     }
     let mut half = Config::ephemeral();
     half.tls_cert = Some(pki.cert());
-    assert!(gaitplan::server::Server::bind(half).await.is_err());
+    assert!(gaitplan::service::server::Server::bind(half).await.is_err());
 }

@@ -53,7 +53,7 @@ pub fn probe(args: &Args) -> Result<String, String> {
     match &args.tls_cert {
         None => exchange(stream, addr, &args.path),
         Some(cert) => {
-            let config = crate::tls::pinned_client(cert).map_err(|e| e.to_string())?;
+            let config = crate::service::tls::pinned_client(cert).map_err(|e| e.to_string())?;
             let name = rustls::pki_types::ServerName::IpAddress(addr.ip().into());
             let connection = rustls::ClientConnection::new(std::sync::Arc::new(config), name)
                 .map_err(|e| format!("{addr}: {e}"))?;

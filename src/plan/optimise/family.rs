@@ -6,9 +6,9 @@
 //! `B` (one column per knot), built once per gait. So is the acceleration
 //! energy `E = ∫ẍ_h² dt = yᵀQy`, `y_k = p_k − D_s·τ_k/T_c`.
 
-use crate::hip::HipTrajectory;
+use crate::model::spline::Spline;
 use crate::model::{Gait, HipKnots};
-use crate::spline::Spline;
+use crate::motion::hip::HipTrajectory;
 use faer::Mat;
 
 #[derive(Debug, Clone)]

@@ -18,8 +18,8 @@
 
 use crate::api::call::Call;
 use crate::api::failure::Failure;
-use crate::auth::Tokens;
-use crate::metrics::Metrics;
+use crate::service::auth::Tokens;
+use crate::service::metrics::Metrics;
 use axum::serve::ListenerExt;
 use std::future::{Future, IntoFuture};
 use std::io;
@@ -172,7 +172,7 @@ impl Shared {
             .set_service_status("", ServingStatus::NotServing)
             .await;
         self.health
-            .set_not_serving::<crate::grpc::PlannerServer>()
+            .set_not_serving::<crate::service::grpc::PlannerServer>()
             .await;
     }
 
@@ -249,7 +249,7 @@ impl Server {
         )?;
         let tls =
             match (&config.tls_cert, &config.tls_key) {
-                (Some(cert), Some(key)) => Some(crate::tls::server_config(cert, key)?),
+                (Some(cert), Some(key)) => Some(crate::service::tls::server_config(cert, key)?),
                 (None, None) => None,
                 _ => return Err(io::Error::new(
                     io::ErrorKind::InvalidInput,
@@ -319,8 +319,8 @@ impl Server {
     /// Serves until `shutdown` completes, then drains (see the module docs).
     pub async fn run(self, shutdown: impl Future<Output = ()>) -> io::Result<()> {
         let shared = self.shared;
-        let http_app = crate::http::router(shared.clone());
-        let grpc_app = crate::grpc::router(shared.clone()).await;
+        let http_app = crate::service::http::router(shared.clone());
+        let grpc_app = crate::service::grpc::router(shared.clone()).await;
         let (stop, stopped) = watch::channel(false);
         let until = |mut rx: watch::Receiver<bool>| async move {
             // An error means the sender is gone: stop then too.
@@ -385,9 +385,12 @@ fn serve(
                 .into_future(),
         ),
         Some(config) => Box::pin(
-            axum::serve(crate::tls::TlsListener::new(tcp, config, nodelay)?, app)
-                .with_graceful_shutdown(stop)
-                .into_future(),
+            axum::serve(
+                crate::service::tls::TlsListener::new(tcp, config, nodelay)?,
+                app,
+            )
+            .with_graceful_shutdown(stop)
+            .into_future(),
         ),
     })
 }

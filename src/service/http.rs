@@ -9,9 +9,9 @@
 use crate::api::call::Call;
 use crate::api::failure::Failure;
 use crate::api::{self, ErrorBody, EvaluateRequest, OptimiseRequest, PlanRequest};
-use crate::error::Error;
-use crate::metrics::Metrics;
-use crate::server::{Cancelled, Shared};
+use crate::model::error::Error;
+use crate::service::metrics::Metrics;
+use crate::service::server::{Cancelled, Shared};
 use axum::body::{Body, Bytes};
 use axum::extract::rejection::{BytesRejection, FailedToBufferBody};
 use axum::extract::{DefaultBodyLimit, FromRequest, MatchedPath, Request, State};
@@ -203,7 +203,7 @@ impl Negotiated {
     ),
     responses(
         (status = 200, description = "The margin report (protobuf `gaitplan.v1.EvaluateResponse` with Accept: application/x-protobuf)",
-         content((crate::report::Report = "application/json"), ("application/x-protobuf"))),
+         content((crate::plan::report::Report = "application/json"), ("application/x-protobuf"))),
         (status = "4XX", description = "Bad input or a refused call (API.md *Errors*)", body = ErrorBody),
         (status = "5XX", description = "Shutting down (503) or past the deadline (504)", body = ErrorBody),
     )
@@ -223,7 +223,7 @@ async fn evaluate(State(s): State<Arc<Shared>>, body: Negotiated) -> Result<Resp
     ),
     responses(
         (status = 200, description = "The best grid point and its report (protobuf `gaitplan.v1.PlanResponse` with Accept: application/x-protobuf)",
-         content((crate::search::Plan = "application/json"), ("application/x-protobuf"))),
+         content((crate::plan::search::Plan = "application/json"), ("application/x-protobuf"))),
         (status = "4XX", description = "Bad input or a refused call (API.md *Errors*)", body = ErrorBody),
         (status = "5XX", description = "Shutting down (503) or past the deadline (504)", body = ErrorBody),
     )
@@ -243,7 +243,7 @@ async fn plan(State(s): State<Arc<Shared>>, body: Negotiated) -> Result<Response
     ),
     responses(
         (status = 200, description = "The optimised hip, its report and every iteration (protobuf `gaitplan.v1.OptimiseResponse` with Accept: application/x-protobuf)",
-         content((crate::optimise::Optimised = "application/json"), ("application/x-protobuf"))),
+         content((crate::plan::optimise::Optimised = "application/json"), ("application/x-protobuf"))),
         (status = "4XX", description = "Bad input or a refused call (API.md *Errors*)", body = ErrorBody),
         (status = "5XX", description = "Shutting down (503) or past the deadline (504)", body = ErrorBody),
     )
@@ -527,14 +527,14 @@ pub fn router(shared: Arc<Shared>) -> Router {
     #[cfg(feature = "fault-injection")]
     let router = router.layer(axum::middleware::from_fn_with_state(
         shared.clone(),
-        crate::faults::inject,
+        crate::service::faults::inject,
     ));
     let router = router
         .layer(axum::middleware::from_fn_with_state(
             shared.clone(),
-            crate::auth::http,
+            crate::service::auth::http,
         ))
-        .layer(crate::faults::http_layer())
+        .layer(crate::service::faults::http_layer())
         .layer(axum::middleware::from_fn_with_state(shared.clone(), track))
         .layer(Extension(doc))
         .layer(DefaultBodyLimit::max(shared.body_limit))

@@ -8,9 +8,9 @@
 //! step `k = 0` is at `τ = t`; the front (right) foot is at `τ = t + T_c`,
 //! shifted back by `D_s` (MODEL.md §3).
 
-use crate::jet::{Jet, Jet2};
+use crate::model::jet::{Jet, Jet2};
+use crate::model::spline::Spline;
 use crate::model::{Foot, FootModel, Gait, Robot, StrideEnds};
-use crate::spline::Spline;
 
 /// Times within 1e-9 s of a knot count as that knot (MODEL.md §7).
 pub const KNOT_TOLERANCE: f64 = 1e-9;

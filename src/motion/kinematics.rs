@@ -4,8 +4,8 @@
 //! Inputs are jets (value, velocity, acceleration) of the hip and ankle, so
 //! every output carries its exact first and second time derivative.
 
-use crate::error::{Error, Leg};
-use crate::jet::{Jet, Jet2, Scalar};
+use crate::model::error::{Error, Leg};
+use crate::model::jet::{Jet, Jet2, Scalar};
 use crate::model::Robot;
 use std::f64::consts::{FRAC_PI_2, PI};
 

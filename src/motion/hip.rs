@@ -4,9 +4,9 @@
 //! with `y` a periodic cubic spline of period `T_c`. Then `x_h` is C²,
 //! cubic between knots, and advances exactly `D_s` per period.
 
-use crate::jet::Jet;
+use crate::model::jet::Jet;
+use crate::model::spline::Spline;
 use crate::model::{Gait, HipKnots};
-use crate::spline::Spline;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct HipTrajectory {

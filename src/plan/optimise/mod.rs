@@ -17,11 +17,11 @@ pub mod qp;
 
 pub use family::HipFamily;
 
-use crate::error::{Error, Result};
-use crate::evaluate::{Linearisation, Stage};
+use crate::model::error::{Error, Result};
 use crate::model::{HipKnots, Model};
-use crate::report::{MarginReport, Series, Warning};
-use crate::search::{grid_search, Grid};
+use crate::plan::evaluate::{Linearisation, Stage};
+use crate::plan::report::{MarginReport, Series, Warning};
+use crate::plan::search::{grid_search, Grid};
 use faer::{Col, Mat, Scale};
 use qp::Qp;
 use serde::Serialize;
@@ -169,12 +169,12 @@ pub struct Optimised {
     /// `√(∫ẍ_h² dt / T_c)` of the result [m/s²].
     pub hip_rms_acceleration: f64,
     /// Peak joint torques and velocities over the result's period.
-    pub actuators: crate::dynamics::Actuators,
+    pub actuators: crate::motion::dynamics::Actuators,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub series: Option<Series>,
     /// The whole walk, when `steps` was asked for.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub walk: Option<crate::walk::WalkReport>,
+    pub walk: Option<crate::plan::walk::WalkReport>,
 }
 
 /// What the SQP works with at one iterate.
@@ -295,7 +295,7 @@ impl Sqp<'_> {
 }
 
 /// The feasible point of `grid` nearest to `target`.
-fn nearest_feasible(map: &crate::search::MarginMap, target: HipKnots) -> Option<HipKnots> {
+fn nearest_feasible(map: &crate::plan::search::MarginMap, target: HipKnots) -> Option<HipKnots> {
     let mut best: Option<(f64, HipKnots)> = None;
     for (i, &x_sd) in map.x_sd.iter().enumerate() {
         for (j, &x_ed) in map.x_ed.iter().enumerate() {
@@ -334,7 +334,7 @@ pub fn optimise_until(
                 x_sd: s.x_sd.clamp(boxes.0[0], boxes.0[1]),
                 x_ed: s.x_ed.clamp(boxes.1[0], boxes.1[1]),
             };
-            let hip = crate::hip::HipTrajectory::two_knot(&model.gait, s);
+            let hip = crate::motion::hip::HipTrajectory::two_knot(&model.gait, s);
             match stage.margin(&hip) {
                 Ok(_) => s,
                 Err(e) => {
@@ -422,7 +422,7 @@ pub fn optimise_until(
     let fam = &sqp.family;
     let hip = fam.trajectory(&x.p);
     let report = stage.evaluate(&hip, with_series)?;
-    let actuators = crate::dynamics::stage_actuators(&stage, &hip, with_series)?;
+    let actuators = crate::motion::dynamics::stage_actuators(&stage, &hip, with_series)?;
     let mut margin = report.margin;
     if let Some((given, near, why)) = restored {
         if status != Status::Cancelled {

@@ -2,11 +2,11 @@
 //! step-local (relative to `kT_c`), x positions relative to the rear ankle
 //! `kD_s`, SI units throughout.
 
-use crate::foot::FootState;
-use crate::jet::Jet;
-use crate::kinematics::JointAngles;
+use crate::model::jet::Jet;
 use crate::model::{FootModel, StrideEnds};
-use crate::zmp::Region;
+use crate::motion::foot::FootState;
+use crate::motion::kinematics::JointAngles;
+use crate::motion::zmp::Region;
 use serde::Serialize;
 
 /// The kind of evaluation instant (MODEL.md §7).
@@ -153,8 +153,8 @@ pub struct Report {
     pub series: Option<Series>,
     /// Peak joint torques and velocities over the steady period.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub actuators: Option<crate::dynamics::Actuators>,
+    pub actuators: Option<crate::motion::dynamics::Actuators>,
     /// The whole walk, when `steps` was asked for.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub walk: Option<crate::walk::WalkReport>,
+    pub walk: Option<crate::plan::walk::WalkReport>,
 }

@@ -10,8 +10,8 @@ use crate::api::call::Call;
 use crate::api::failure::Failure;
 use crate::api::proto::pb;
 use crate::api::{ErrorBody, EvaluateRequest, OptimiseRequest, PlanRequest};
-use crate::error::Error;
-use crate::server::Shared;
+use crate::model::error::Error;
+use crate::service::server::Shared;
 use axum::extract::{Request, State};
 use axum::middleware::Next;
 use std::pin::Pin;
@@ -354,13 +354,13 @@ pub async fn router(shared: Arc<Shared>) -> axum::Router {
     #[cfg(feature = "fault-injection")]
     let routes = routes.layer(axum::middleware::from_fn_with_state(
         shared.clone(),
-        crate::faults::inject,
+        crate::service::faults::inject,
     ));
     let routes = routes
         .layer(axum::middleware::from_fn_with_state(
             shared,
-            crate::auth::grpc,
+            crate::service::auth::grpc,
         ))
-        .layer(crate::faults::grpc_layer());
-    crate::http::with_request_ids(routes, false)
+        .layer(crate::service::faults::grpc_layer());
+    crate::service::http::with_request_ids(routes, false)
 }

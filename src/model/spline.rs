@@ -10,7 +10,7 @@
 //! (MODEL.md erratum 7); the end rows here are derived from `S'(t_1) = s_0`,
 //! `S'(t_n) = s_1`.
 
-use crate::jet::Jet;
+use crate::model::jet::Jet;
 
 /// A cubic spline through `(t_j, f_j)`, C² on `[t_1, t_n]`.
 #[derive(Debug, Clone, PartialEq)]

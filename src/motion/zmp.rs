@@ -1,7 +1,7 @@
 //! Zero moment point of the 7-link model and the stable region (MODEL.md §7,
 //! the paper's eq. 1 with its sign and misprint corrected).
 
-use crate::jet::{Jet2, Scalar};
+use crate::model::jet::{Jet2, Scalar};
 
 /// Running sums of eq. 1: numerator `Σ m(z̈+g)x − Σ m ẍ z + Σ I φ̈` and
 /// denominator `Σ m(z̈+g)` (the vertical ground reaction).
@@ -75,7 +75,7 @@ impl Region {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::jet::Jet;
+    use crate::model::jet::Jet;
 
     #[test]
     fn spinning_body_moves_the_zmp_by_i_phi_dd_over_mg() {

@@ -21,16 +21,16 @@
 //! six continuity conditions fix its twelve coefficients, so the whole hip
 //! is C² from standing to standing.
 
-use crate::dynamics::{joint_torques, ActuatorSeries, Actuators, Body};
-use crate::error::Result;
-use crate::evaluate::{contact_region, stride_clearance, stride_switches, Point};
-use crate::foot::{FootPhase, FootState, FootTrajectory, Side, KNOT_TOLERANCE};
-use crate::hip::HipTrajectory;
-use crate::jet::{Jet, Jet2};
+use crate::model::error::Result;
+use crate::model::jet::{Jet, Jet2};
+use crate::model::spline::solve_dense;
 use crate::model::{Gait, Model};
-use crate::report::{InstantKind, Sample, Series, Warning};
-use crate::spline::solve_dense;
-use crate::zmp::Region;
+use crate::motion::dynamics::{joint_torques, ActuatorSeries, Actuators, Body};
+use crate::motion::foot::{FootPhase, FootState, FootTrajectory, Side, KNOT_TOLERANCE};
+use crate::motion::hip::HipTrajectory;
+use crate::motion::zmp::Region;
+use crate::plan::evaluate::{contact_region, stride_clearance, stride_switches, Point};
+use crate::plan::report::{InstantKind, Sample, Series, Warning};
 use serde::Serialize;
 
 /// Most steady steps a walk may have (API.md `steps`).
@@ -620,7 +620,7 @@ pub fn validate_steps(steps: i64) -> Result<usize> {
     if (1..=MAX_STEPS as i64).contains(&steps) {
         Ok(steps as usize)
     } else {
-        Err(crate::error::Error::field(
+        Err(crate::model::error::Error::field(
             "steps",
             format!("must be an integer in [1, {MAX_STEPS}], got {steps}"),
         ))

@@ -4,7 +4,11 @@
 //! These are the immutable model: a validated `Model` is shared by every
 //! evaluation of a search; per-call state lives elsewhere.
 
-use crate::error::{Error, Result};
+pub mod error;
+pub mod jet;
+pub mod spline;
+
+use crate::model::error::{Error, Result};
 use serde::Serialize;
 use std::f64::consts::{FRAC_PI_2, PI};
 

@@ -5,10 +5,10 @@
 //! point; points run in parallel on rayon's pool, each first checking that
 //! someone still waits for the answer.
 
-use crate::error::{Error, Result};
-use crate::evaluate::Stage;
-use crate::hip::HipTrajectory;
+use crate::model::error::{Error, Result};
 use crate::model::{HipKnots, Model};
+use crate::motion::hip::HipTrajectory;
+use crate::plan::evaluate::Stage;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -225,15 +225,15 @@ mod tests {
 #[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Plan {
     pub hip: PlanHip,
-    pub margin: crate::report::MarginReport,
+    pub margin: crate::plan::report::MarginReport,
     pub search: SearchSummary,
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub series: Option<crate::report::Series>,
+    pub series: Option<crate::plan::report::Series>,
     /// Peak joint torques and velocities over the best point's period.
-    pub actuators: crate::dynamics::Actuators,
+    pub actuators: crate::motion::dynamics::Actuators,
     /// The whole walk at the best point, when `steps` was asked for.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub walk: Option<crate::walk::WalkReport>,
+    pub walk: Option<crate::plan::walk::WalkReport>,
 }
 
 /// The best hip knots, and the best heel-off delay when that was searched.
@@ -374,7 +374,7 @@ pub fn plan_with_delays(
     let gait = stage.model().gait;
     let hip = HipTrajectory::two_knot(&gait, found.best);
     let report = stage.evaluate(&hip, with_series)?;
-    let actuators = crate::dynamics::stage_actuators(&stage, &hip, with_series)?;
+    let actuators = crate::motion::dynamics::stage_actuators(&stage, &hip, with_series)?;
     Ok(Plan {
         hip: PlanHip {
             x_sd: found.best.x_sd,

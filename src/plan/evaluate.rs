@@ -6,16 +6,16 @@
 //! region. A search builds it once and calls [`Stage::margin`] per hip; the
 //! foot trajectories never change with the hip knots.
 
-use crate::error::{Error, Leg, Result};
-use crate::foot::{FootPhase, FootState, FootTrajectory, Side, KNOT_TOLERANCE};
-use crate::hip::HipTrajectory;
-use crate::jet::{Dual3, Jet, Jet2, Scalar};
-use crate::kinematics::{joint_angles, leg_ik, LegPose};
+use crate::model::error::{Error, Leg, Result};
+use crate::model::jet::{Dual3, Jet, Jet2, Scalar};
 use crate::model::{Foot, HipKnots, Model};
-use crate::report::{
+use crate::motion::foot::{FootPhase, FootState, FootTrajectory, Side, KNOT_TOLERANCE};
+use crate::motion::hip::HipTrajectory;
+use crate::motion::kinematics::{joint_angles, leg_ik, LegPose};
+use crate::motion::zmp::{Region, ZmpSums};
+use crate::plan::report::{
     AccelerationJumps, InstantKind, MarginReport, Report, Sample, Series, Warning,
 };
-use crate::zmp::{Region, ZmpSums};
 
 /// Bracketing grid for contact switches and swing minima [s] (MODEL.md §7).
 const ROOT_GRID: f64 = 1e-4;
@@ -613,7 +613,11 @@ pub fn evaluate(model: &Model, hip: HipKnots, with_series: bool) -> Result<Repor
     let stage = Stage::new(model);
     let hip = HipTrajectory::two_knot(&model.gait, hip);
     let mut report = stage.evaluate(&hip, with_series)?;
-    report.actuators = Some(crate::dynamics::stage_actuators(&stage, &hip, with_series)?);
+    report.actuators = Some(crate::motion::dynamics::stage_actuators(
+        &stage,
+        &hip,
+        with_series,
+    )?);
     Ok(report)
 }
 

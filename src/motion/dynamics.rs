@@ -17,15 +17,15 @@
 //! delivered is `τ·q̇`: hip and ankle positive CCW on the distal link, knee
 //! positive in flexion.
 
-use crate::error::{Error, Leg, Result};
-use crate::evaluate::contact_region;
-use crate::foot::{FootState, FootTrajectory, Side};
-use crate::hip::HipTrajectory;
-use crate::jet::{Jet, Jet2};
-use crate::kinematics::{joint_angles, leg_ik, JointAngles, LegPose};
+use crate::model::error::{Error, Leg, Result};
+use crate::model::jet::{Jet, Jet2};
 use crate::model::Model;
-use crate::report::JointSeries;
-use crate::zmp::{Region, ZmpSums};
+use crate::motion::foot::{FootState, FootTrajectory, Side};
+use crate::motion::hip::HipTrajectory;
+use crate::motion::kinematics::{joint_angles, leg_ik, JointAngles, LegPose};
+use crate::motion::zmp::{Region, ZmpSums};
+use crate::plan::evaluate::contact_region;
+use crate::plan::report::JointSeries;
 use serde::Serialize;
 
 /// 2-D cross product `r × f` (the y moment, CCW positive).
@@ -451,12 +451,12 @@ pub fn steady_actuators(
     hip: &HipTrajectory,
     with_series: bool,
 ) -> Result<Actuators> {
-    stage_actuators(&crate::evaluate::Stage::new(model), hip, with_series)
+    stage_actuators(&crate::plan::evaluate::Stage::new(model), hip, with_series)
 }
 
 /// [`steady_actuators`] on a prepared stage, reusing its feet at the samples.
 pub fn stage_actuators(
-    stage: &crate::evaluate::Stage,
+    stage: &crate::plan::evaluate::Stage,
     hip: &HipTrajectory,
     with_series: bool,
 ) -> Result<Actuators> {

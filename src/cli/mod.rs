@@ -1,0 +1,4 @@
+//! The command line's offline modes: NDJSON batches and the health probe.
+
+pub mod batch;
+pub mod probe;

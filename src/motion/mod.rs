@@ -1,0 +1,8 @@
+//! How the robot moves: foot and hip trajectories, leg kinematics, the ZMP
+//! and the joint torques, for given parameters and times.
+
+pub mod dynamics;
+pub mod foot;
+pub mod hip;
+pub mod kinematics;
+pub mod zmp;

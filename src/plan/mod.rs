@@ -1,0 +1,8 @@
+//! The planner's operations: evaluate one hip, search the grid, optimise,
+//! plan a whole walk.
+
+pub mod evaluate;
+pub mod optimise;
+pub mod report;
+pub mod search;
+pub mod walk;
