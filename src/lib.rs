@@ -14,7 +14,7 @@
 //!
 //! The library is pure computation: [`model::Model`] is the validated,
 //! immutable input; [`plan::evaluate::Stage`] precomputes what does not depend on
-//! the hip; [`plan::evaluate::evaluate`] returns a [`plan::report::Report`].
+//! the hip; [`plan::evaluate::evaluate`] returns a [`plan::evaluate::Report`].
 //!
 //! `gaitplan serve` puts it on the network ([`service::server`]: HTTP in [`service::http`],
 //! gRPC in [`service::grpc`], wire types in [`api`]); `docs/service.md` shows how.

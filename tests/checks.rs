@@ -3,7 +3,8 @@
 //! decoding path as the CLI and the service.
 
 use gaitplan::api;
-use gaitplan::plan::report::{InstantKind, Report};
+use gaitplan::plan::evaluate::Report;
+use gaitplan::plan::report::InstantKind;
 
 struct Check {
     file: &'static str,

@@ -4,11 +4,12 @@
 
 use gaitplan::model::jet::{Jet, Jet2};
 use gaitplan::motion::dynamics::{
-    contacts, joint_torques, leg_wrenches, split_reaction, steady_actuators, steady_feet, Body,
+    contacts, joint_torques, leg_wrenches, split_reaction, steady_feet, Body,
 };
 use gaitplan::motion::foot::{FootPhase, FootState, FootTrajectory, Side};
 use gaitplan::motion::hip::HipTrajectory;
 use gaitplan::motion::zmp::Region;
+use gaitplan::plan::evaluate::steady_actuators;
 use gaitplan::plan::walk::Walk;
 use gaitplan::{HipKnots, Model, Preset, Robot, Sampling};
 

@@ -97,7 +97,7 @@ fn plan_reports_the_best_point_with_actuators_and_walk() {
     // The walk's peaks cover its steady steps, so they are at least the
     // steady period's.
     let steady = HipTrajectory::two_knot(&m.gait, p.hip.knots());
-    let a = gaitplan::motion::dynamics::steady_actuators(&m, &steady, false).unwrap();
+    let a = gaitplan::plan::evaluate::steady_actuators(&m, &steady, false).unwrap();
     assert!(walk.actuators.peak_torque.left_knee >= a.peak_torque.left_knee - 1e-9);
 }
 

@@ -31,7 +31,7 @@ use gaitplan::model::{
     MAX_INERTIA, MAX_LENGTH, MAX_MASS, MAX_SAMPLES, MAX_STEP_PERIOD,
 };
 use gaitplan::motion::hip::HipTrajectory;
-use gaitplan::plan::report::Report;
+use gaitplan::plan::evaluate::Report;
 use gaitplan::plan::search::{Grid, Plan};
 use serde::Serialize;
 use std::collections::BTreeSet;

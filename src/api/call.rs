@@ -8,8 +8,8 @@
 use super::proto::pb;
 use super::{EvaluateRequest, OptimiseRequest, PlanRequest};
 use crate::model::error::{Error, Result};
+use crate::plan::evaluate::Report;
 use crate::plan::optimise::Optimised;
-use crate::plan::report::Report;
 use crate::plan::search::{Plan, Stop};
 use serde::{de::DeserializeOwned, Serialize};
 

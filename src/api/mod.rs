@@ -148,7 +148,7 @@ impl EvaluateRequest {
     }
 
     /// Resolves, evaluates, and plans the walk when `steps` is given.
-    pub fn run(&self) -> Result<crate::plan::report::Report> {
+    pub fn run(&self) -> Result<crate::plan::evaluate::Report> {
         let (model, hip) = self.resolve()?;
         let steps = resolve_steps(self.steps)?;
         let mut report = crate::plan::evaluate::evaluate(&model, hip, self.series())?;
@@ -472,6 +472,6 @@ impl From<&Error> for ErrorBody {
 }
 
 /// Runs an `evaluate` request end to end (decode → resolve → evaluate).
-pub fn evaluate_json(body: &[u8]) -> Result<crate::plan::report::Report> {
+pub fn evaluate_json(body: &[u8]) -> Result<crate::plan::evaluate::Report> {
     decode_json::<EvaluateRequest>(body)?.run()
 }

@@ -11,9 +11,10 @@ use super::{
 };
 use crate::model::error::{Error, Result};
 use crate::motion::dynamics::{Actuators, JointPeaks};
+use crate::plan::evaluate::Report;
 use crate::plan::optimise::Optimised;
 use crate::plan::report::{
-    AccelerationJumps, FootSeries, JointSeries, MarginReport, Report, Series, Warning,
+    AccelerationJumps, FootSeries, JointSeries, MarginReport, Series, Warning,
 };
 use crate::plan::search::{MarginMap, Plan, SearchSummary};
 use crate::plan::walk::{PhaseMargin, WalkReport};

@@ -20,12 +20,12 @@
 use crate::model::error::{Error, Leg, Result};
 use crate::model::jet::{Jet, Jet2};
 use crate::model::Model;
+use crate::motion::contact::contact_region;
 use crate::motion::foot::{FootState, FootTrajectory, Side};
 use crate::motion::hip::HipTrajectory;
+use crate::motion::kinematics::JointSeries;
 use crate::motion::kinematics::{joint_angles, leg_ik, JointAngles, LegPose};
 use crate::motion::zmp::{Region, ZmpSums};
-use crate::plan::evaluate::contact_region;
-use crate::plan::report::JointSeries;
 use serde::Serialize;
 
 /// 2-D cross product `r × f` (the y moment, CCW positive).
@@ -444,28 +444,19 @@ pub fn steady_feet(model: &Model, feet: &FootTrajectory, t: f64, side: Side) -> 
     [left, right]
 }
 
-/// Torques and velocities over the `N + 1` samples of one steady period,
-/// with MODEL.md §7's sides (the last sample is `T_c` from the left).
-pub fn steady_actuators(
+/// Torques and velocities of the hip `hip` at the sampled times `t` with
+/// both feet as given (docs/model.md §7's sides).
+pub fn sampled_actuators(
     model: &Model,
+    samples: impl IntoIterator<Item = (f64, [FootState; 2])>,
     hip: &HipTrajectory,
     with_series: bool,
 ) -> Result<Actuators> {
-    stage_actuators(&crate::plan::evaluate::Stage::new(model), hip, with_series)
-}
-
-/// [`steady_actuators`] on a prepared stage, reusing its feet at the samples.
-pub fn stage_actuators(
-    stage: &crate::plan::evaluate::Stage,
-    hip: &HipTrajectory,
-    with_series: bool,
-) -> Result<Actuators> {
-    let model = stage.model();
     let mut out = Actuators {
         series: with_series.then(ActuatorSeries::default),
         ..Actuators::default()
     };
-    for (t, feet) in stage.samples() {
+    for (t, feet) in samples {
         let body = Body::new(model, hip.eval(t), feet, t)?;
         out.record(t, &body, &joint_torques(model, &body)?);
     }

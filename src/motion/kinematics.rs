@@ -7,6 +7,7 @@
 use crate::model::error::{Error, Leg};
 use crate::model::jet::{Jet, Jet2, Scalar};
 use crate::model::Robot;
+use serde::Serialize;
 use std::f64::consts::{FRAC_PI_2, PI};
 
 /// A unit direction `(cos φ, sin φ)` carried as jets, so that angular
@@ -138,6 +139,17 @@ pub fn joint_angles(leg: &LegPose, trunk_angle: f64, foot_angle: Jet) -> JointAn
         knee: wrap(thigh - shin),
         ankle: wrap(foot_angle - shin - Jet::constant(FRAC_PI_2)),
     }
+}
+
+/// Joint values of both legs over the samples (docs/model.md §6).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct JointSeries {
+    pub left_hip: Vec<f64>,
+    pub left_knee: Vec<f64>,
+    pub left_ankle: Vec<f64>,
+    pub right_hip: Vec<f64>,
+    pub right_knee: Vec<f64>,
+    pub right_ankle: Vec<f64>,
 }
 
 #[cfg(test)]

@@ -8,38 +8,15 @@
 
 use crate::model::error::{Error, Leg, Result};
 use crate::model::jet::{Dual3, Jet, Jet2, Scalar};
-use crate::model::{Foot, HipKnots, Model};
+use crate::model::{HipKnots, Model};
+use crate::motion::contact::{contact_region, stride_clearance, stride_switches, Point};
+use crate::motion::dynamics::{sampled_actuators, Actuators};
 use crate::motion::foot::{FootPhase, FootState, FootTrajectory, Side, KNOT_TOLERANCE};
 use crate::motion::hip::HipTrajectory;
 use crate::motion::kinematics::{joint_angles, leg_ik, LegPose};
 use crate::motion::zmp::{Region, ZmpSums};
-use crate::plan::report::{
-    AccelerationJumps, InstantKind, MarginReport, Report, Sample, Series, Warning,
-};
-
-/// Bracketing grid for contact switches and swing minima [s] (MODEL.md §7).
-const ROOT_GRID: f64 = 1e-4;
-/// Magnitude below which a bracketing value counts as zero (no sign).
-const SIGN_FLOOR: f64 = 1e-12;
-/// Width to which those roots are refined [s].
-const ROOT_TOLERANCE: f64 = 1e-9;
-
-/// A heel or a toe.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Point {
-    Heel,
-    Toe,
-}
-
-impl Point {
-    /// Signed distance along the sole from below the ankle.
-    fn along(self, f: &crate::model::Foot) -> f64 {
-        match self {
-            Point::Heel => -f.heel_length,
-            Point::Toe => f.toe_length,
-        }
-    }
-}
+use crate::plan::report::{AccelerationJumps, InstantKind, MarginReport, Sample, Series, Warning};
+use serde::Serialize;
 
 /// One evaluation instant with its hip-independent state.
 #[derive(Debug, Clone, Copy)]
@@ -476,148 +453,13 @@ fn push_sample(
     });
 }
 
-/// Contact switches of one stride in stride time (MODEL.md §7): where the
-/// heel crosses `ε` during toe-off and where the toe crosses it during heel
-/// strike, bracketed on the fixed grid of each roll.
-pub fn stride_switches(traj: &FootTrajectory, f: &Foot, eps: f64) -> (Vec<f64>, Vec<f64>) {
-    let [th, td, tc, end] = traj.bounds();
-    let roll = |point: Point, phase: FootPhase, a: f64, b: f64| {
-        let along = point.along(f);
-        let height = |t: f64| traj.spline_state(t, phase).sole_point(f, along).z.v - eps;
-        let (lip, _) = traj.height_bounds(along, a, b, phase);
-        sign_changes(&height, a, b, false, lip)
-    };
-    (
-        roll(Point::Heel, FootPhase::ToeOff, th, td),
-        roll(Point::Toe, FootPhase::HeelStrike, tc, end),
-    )
-}
-
-/// Smallest heel or toe height of a stride's swing foot at an interior local
-/// minimum on `(T_d, T_c)` (MODEL.md §7); `None` when there is none.
-pub fn stride_clearance(traj: &FootTrajectory, f: &Foot) -> Option<f64> {
-    let [_, a, b, _] = traj.bounds();
-    let mut best: Option<f64> = None;
-    for point in [Point::Heel, Point::Toe] {
-        let along = point.along(f);
-        let height = |t: f64| {
-            traj.spline_state(t, FootPhase::Swing)
-                .sole_point(f, along)
-                .z
-        };
-        let (_, lip) = traj.height_bounds(along, a, b, FootPhase::Swing);
-        for t in sign_changes(&|t| height(t).d, a, b, true, lip) {
-            let h = height(t).v;
-            best = Some(best.map_or(h, |m: f64| m.min(h)));
-        }
-    }
-    best
-}
-
-/// The x span of one foot's contact points (MODEL.md §7), `Region::EMPTY`
-/// for a swinging foot; `leaving` is a point crossing `ε` at this instant,
-/// which does not count.
-pub fn contact_region(f: &Foot, eps: f64, s: &FootState, leaving: Option<Point>) -> Region {
-    let heel = s.heel(f);
-    let toe = s.toe(f);
-    let counts = |p: Point, z: f64| leaving != Some(p) && z <= eps;
-    let mut region = Region::EMPTY;
-    match s.phase {
-        FootPhase::RestBefore | FootPhase::RestAfter => {
-            region.include(heel.x.v);
-            region.include(toe.x.v);
-        }
-        FootPhase::ToeOff => {
-            region.include(toe.x.v);
-            if counts(Point::Heel, heel.z.v) {
-                region.include(heel.x.v);
-            }
-        }
-        FootPhase::HeelStrike => {
-            region.include(heel.x.v);
-            if counts(Point::Toe, toe.z.v) {
-                region.include(toe.x.v);
-            }
-        }
-        FootPhase::Swing => {}
-    }
-    region
-}
-
-/// Roots of `f` on `[a, b]` where it strictly changes sign between
-/// consecutive points of the fixed [`ROOT_GRID`] (MODEL.md §7), refined by
-/// bisection to [`ROOT_TOLERANCE`]. With `rising_only`, only − to + changes
-/// count (local minima of a height when `f` is its slope).
-///
-/// `lipschitz` bounds `|f'|` on `[a, b]`: from a grid point with value `f_i`
-/// no grid point closer than `|f_i|/lipschitz` can have the other sign, so
-/// those are skipped. The roots found are exactly the dense grid's.
-fn sign_changes(
-    f: &impl Fn(f64) -> f64,
-    a: f64,
-    b: f64,
-    rising_only: bool,
-    lipschitz: f64,
-) -> Vec<f64> {
-    let mut roots = Vec::new();
-    let steps = ((b - a) / ROOT_GRID).ceil() as usize;
-    let at = |i: usize| {
-        if i >= steps {
-            b
-        } else {
-            a + i as f64 * ROOT_GRID
-        }
-    };
-    // Guard the bound against rounding; a zero bound means f is constant.
-    let reach = lipschitz * (1.0 + 1e-9) * ROOT_GRID + f64::MIN_POSITIVE;
-    let mut i = 0;
-    let mut f0 = f(a);
-    while i < steps {
-        let skip = (f0.abs() / reach).floor();
-        let j = if skip >= 2.0 {
-            (i + skip as usize).min(steps)
-        } else {
-            i + 1
-        };
-        let f1 = f(at(j));
-        // Values within rounding of zero have no sign: a height that starts
-        // flat (a foot leaving rest) is not a crossing.
-        let (neg, pos) = (
-            f0 < -SIGN_FLOOR && f1 > SIGN_FLOOR,
-            f0 > SIGN_FLOOR && f1 < -SIGN_FLOOR,
-        );
-        let crosses = neg || (!rising_only && pos);
-        if crosses {
-            // Every grid point before j has f0's sign: bracket [t_{j-1}, t_j].
-            let (mut lo, mut hi) = (at(j - 1), at(j));
-            while hi - lo > ROOT_TOLERANCE {
-                let mid = 0.5 * (lo + hi);
-                let fm = f(mid);
-                if fm != 0.0 && (fm < 0.0) == (f0 < 0.0) {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-            }
-            roots.push(0.5 * (lo + hi));
-        }
-        i = j;
-        f0 = f1;
-    }
-    roots
-}
-
 /// Evaluates the paper's two-knot hip `(x_sd, x_ed)` on a validated model.
 pub fn evaluate(model: &Model, hip: HipKnots, with_series: bool) -> Result<Report> {
     validate_hip(hip)?;
     let stage = Stage::new(model);
     let hip = HipTrajectory::two_knot(&model.gait, hip);
     let mut report = stage.evaluate(&hip, with_series)?;
-    report.actuators = Some(crate::motion::dynamics::stage_actuators(
-        &stage,
-        &hip,
-        with_series,
-    )?);
+    report.actuators = Some(stage_actuators(&stage, &hip, with_series)?);
     Ok(report)
 }
 
@@ -634,19 +476,31 @@ pub fn validate_hip(hip: HipKnots) -> Result<()> {
     Ok(())
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+/// The stability report of one hip trajectory (docs/api.md `evaluate` response).
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct Report {
+    pub margin: MarginReport,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub series: Option<Series>,
+    /// Peak joint torques and velocities over the steady period.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub actuators: Option<crate::motion::dynamics::Actuators>,
+    /// The whole walk, when `steps` was asked for.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub walk: Option<crate::plan::walk::WalkReport>,
+}
 
-    #[test]
-    fn skipping_finds_exactly_the_dense_grids_roots() {
-        let f = |t: f64| (40.0 * t).sin() * (3.0 * t).cos() - 0.3;
-        // |f'| ≤ 40 + 3
-        for rising in [false, true] {
-            let dense = sign_changes(&f, 0.013, 1.7, rising, f64::INFINITY);
-            let fast = sign_changes(&f, 0.013, 1.7, rising, 43.0);
-            assert!(dense.len() > 5, "{dense:?}");
-            assert_eq!(dense, fast);
-        }
-    }
+/// Torques and velocities over the `N + 1` samples of one steady period,
+/// with docs/model.md §7's sides (the last sample is `T_c` from the left).
+pub fn steady_actuators(
+    model: &Model,
+    hip: &HipTrajectory,
+    with_series: bool,
+) -> Result<Actuators> {
+    stage_actuators(&Stage::new(model), hip, with_series)
+}
+
+/// [`steady_actuators`] on a prepared stage, reusing its feet at the samples.
+pub fn stage_actuators(stage: &Stage, hip: &HipTrajectory, with_series: bool) -> Result<Actuators> {
+    sampled_actuators(stage.model(), stage.samples(), hip, with_series)
 }

@@ -6,6 +6,7 @@ use crate::model::jet::Jet;
 use crate::model::{FootModel, StrideEnds};
 use crate::motion::foot::FootState;
 use crate::motion::kinematics::JointAngles;
+pub use crate::motion::kinematics::JointSeries;
 use crate::motion::zmp::Region;
 use serde::Serialize;
 
@@ -75,16 +76,6 @@ pub struct FootSeries {
     pub angle: Vec<f64>,
 }
 
-#[derive(Debug, Clone, Default, PartialEq, Serialize, utoipa::ToSchema)]
-pub struct JointSeries {
-    pub left_hip: Vec<f64>,
-    pub left_knee: Vec<f64>,
-    pub left_ankle: Vec<f64>,
-    pub right_hip: Vec<f64>,
-    pub right_knee: Vec<f64>,
-    pub right_ankle: Vec<f64>,
-}
-
 /// Time series over the `N + 1` samples (API.md `series`).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Series {
@@ -144,17 +135,4 @@ impl Series {
             series.right_ankle.push(pick(r.ankle));
         }
     }
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
-pub struct Report {
-    pub margin: MarginReport,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub series: Option<Series>,
-    /// Peak joint torques and velocities over the steady period.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub actuators: Option<crate::motion::dynamics::Actuators>,
-    /// The whole walk, when `steps` was asked for.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub walk: Option<crate::plan::walk::WalkReport>,
 }

@@ -374,7 +374,7 @@ pub fn plan_with_delays(
     let gait = stage.model().gait;
     let hip = HipTrajectory::two_knot(&gait, found.best);
     let report = stage.evaluate(&hip, with_series)?;
-    let actuators = crate::motion::dynamics::stage_actuators(&stage, &hip, with_series)?;
+    let actuators = crate::plan::evaluate::stage_actuators(&stage, &hip, with_series)?;
     Ok(Plan {
         hip: PlanHip {
             x_sd: found.best.x_sd,

@@ -25,11 +25,11 @@ use crate::model::error::Result;
 use crate::model::jet::{Jet, Jet2};
 use crate::model::spline::solve_dense;
 use crate::model::{Gait, Model};
+use crate::motion::contact::{contact_region, stride_clearance, stride_switches, Point};
 use crate::motion::dynamics::{joint_torques, ActuatorSeries, Actuators, Body};
 use crate::motion::foot::{FootPhase, FootState, FootTrajectory, Side, KNOT_TOLERANCE};
 use crate::motion::hip::HipTrajectory;
 use crate::motion::zmp::Region;
-use crate::plan::evaluate::{contact_region, stride_clearance, stride_switches, Point};
 use crate::plan::report::{InstantKind, Sample, Series, Warning};
 use serde::Serialize;
 

@@ -15,7 +15,7 @@
 //! neither the tokens' contents nor their lengths nor which one matched.
 
 use crate::api::failure::Failure;
-use crate::service::server::Shared;
+use crate::service::state::Shared;
 use axum::extract::{Request, State};
 use axum::http::{header, HeaderMap};
 use axum::middleware::Next;
@@ -188,9 +188,9 @@ pub(crate) async fn http(State(s): State<Arc<Shared>>, req: Request, next: Next)
 /// gRPC: refuses Planner calls without a valid token with UNAUTHENTICATED.
 pub(crate) async fn grpc(State(s): State<Arc<Shared>>, req: Request, next: Next) -> Response {
     let path = req.uri().path();
-    if path.starts_with(crate::service::grpc::PLANNER_PATH) && !s.tokens.allows(req.headers()) {
+    if path.starts_with(crate::service::status::PLANNER_PATH) && !s.tokens.allows(req.headers()) {
         let endpoint = path.to_string();
-        let status = crate::service::grpc::status(&Failure::Unauthorized);
+        let status = crate::service::status::grpc(&Failure::Unauthorized);
         s.metrics.observe(
             "grpc",
             &endpoint,

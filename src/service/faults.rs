@@ -35,7 +35,7 @@ fn grpc_answer(panic: Box<dyn Any + Send + 'static>) -> Response {
         panic = describe(&*panic),
         "handler panicked; answered INTERNAL"
     );
-    crate::service::grpc::status(&Failure::Internal)
+    crate::service::status::grpc(&Failure::Internal)
         .into_http::<axum::body::Body>()
         .into_response()
 }
@@ -62,7 +62,7 @@ pub fn requested(headers: &axum::http::HeaderMap) -> Option<&str> {
 /// request asks to.
 #[cfg(feature = "fault-injection")]
 pub async fn inject(
-    axum::extract::State(s): axum::extract::State<std::sync::Arc<crate::service::server::Shared>>,
+    axum::extract::State(s): axum::extract::State<std::sync::Arc<crate::service::state::Shared>>,
     req: axum::extract::Request,
     next: axum::middleware::Next,
 ) -> Response {
@@ -80,7 +80,7 @@ pub async fn inject(
                 .await;
             let failure = result.err().unwrap_or(Failure::Internal);
             if grpc {
-                crate::service::grpc::status(&failure)
+                crate::service::status::grpc(&failure)
                     .into_http::<axum::body::Body>()
                     .into_response()
             } else {

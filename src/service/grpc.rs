@@ -10,8 +10,9 @@ use crate::api::call::Call;
 use crate::api::failure::Failure;
 use crate::api::proto::pb;
 use crate::api::{ErrorBody, EvaluateRequest, OptimiseRequest, PlanRequest};
-use crate::model::error::Error;
-use crate::service::server::Shared;
+use crate::service::state::Shared;
+pub use crate::service::status::grpc as status;
+use crate::service::status::PLANNER_PATH;
 use axum::extract::{Request, State};
 use axum::middleware::Next;
 use std::pin::Pin;
@@ -19,43 +20,12 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 use tokio::sync::mpsc;
 use tokio_stream::wrappers::ReceiverStream;
-use tonic::metadata::{MetadataMap, MetadataValue};
+use tonic::metadata::MetadataMap;
 use tonic::{Code, Status, Streaming};
 use tracing::Instrument;
 
 /// The generated server over our [`Planner`].
 pub type PlannerServer = pb::planner_server::PlannerServer<Planner>;
-
-/// Path prefix of the Planner's methods.
-pub(crate) const PLANNER_PATH: &str = "/gaitplan.v1.Planner/";
-
-/// The gRPC status of a failure: API.md's table, one arm per case.
-pub fn status(f: &Failure) -> Status {
-    let code = match f {
-        Failure::Planner(e) => match e {
-            Error::InvalidJson { .. } | Error::InvalidField { .. } => Code::InvalidArgument,
-            Error::Unreachable { .. } | Error::Airborne { .. } | Error::NoFeasiblePoint { .. } => {
-                Code::FailedPrecondition
-            }
-            Error::Cancelled { .. } => Code::Cancelled,
-        },
-        Failure::InvalidProtobuf(_) | Failure::UnsupportedMediaType(_) => Code::InvalidArgument,
-        Failure::TooLarge { .. } | Failure::Overloaded { .. } => Code::ResourceExhausted,
-        Failure::Unavailable => Code::Unavailable,
-        Failure::DeadlineExceeded { .. } => Code::DeadlineExceeded,
-        Failure::NotFound { .. } | Failure::MethodNotAllowed => Code::Unimplemented,
-        Failure::Internal => Code::Internal,
-        Failure::Unauthorized => Code::Unauthenticated,
-    };
-    let mut metadata = MetadataMap::new();
-    metadata.insert("gaitplan-error-code", MetadataValue::from_static(f.code()));
-    // A field path is ASCII unless a client sent a non-ASCII map key; then
-    // the message still names it.
-    if let Some(v) = f.field().and_then(|s| MetadataValue::try_from(s).ok()) {
-        metadata.insert("gaitplan-error-field", v);
-    }
-    Status::with_metadata(code, f.to_string(), metadata)
-}
 
 /// The failure behind a status tonic's codec produced while decoding a
 /// request (never one of ours): it reports an oversized message as
@@ -362,5 +332,5 @@ pub async fn router(shared: Arc<Shared>) -> axum::Router {
             crate::service::auth::grpc,
         ))
         .layer(crate::service::faults::grpc_layer());
-    crate::service::http::with_request_ids(routes, false)
+    crate::service::layers::with_request_ids(routes, false)
 }

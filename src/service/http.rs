@@ -10,73 +10,26 @@ use crate::api::call::Call;
 use crate::api::failure::Failure;
 use crate::api::{self, ErrorBody, EvaluateRequest, OptimiseRequest, PlanRequest};
 use crate::model::error::Error;
+use crate::service::layers::with_request_ids;
 use crate::service::metrics::Metrics;
-use crate::service::server::{Cancelled, Shared};
-use axum::body::{Body, Bytes};
+use crate::service::state::{Cancelled, Shared};
+pub use crate::service::status::http as status;
+use axum::body::Bytes;
 use axum::extract::rejection::{BytesRejection, FailedToBufferBody};
 use axum::extract::{DefaultBodyLimit, FromRequest, MatchedPath, Request, State};
-use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
+use axum::http::{header, HeaderMap};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 use axum::{Extension, Router};
 use rayon::prelude::*;
 use std::sync::Arc;
 use std::time::Instant;
-use tower::ServiceBuilder;
-use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
-use tower_http::trace::{DefaultOnResponse, TraceLayer};
-use tracing::Level;
 use utoipa::OpenApi;
 use utoipa_axum::{router::OpenApiRouter, routes};
 
 const JSON: &str = "application/json";
 const PROTOBUF: &str = "application/x-protobuf";
 const NDJSON: &str = "application/x-ndjson";
-
-/// The HTTP status of a failure: API.md's table, one arm per case.
-pub fn status(f: &Failure) -> StatusCode {
-    match f {
-        Failure::Planner(e) => match e {
-            Error::InvalidJson { .. } => StatusCode::BAD_REQUEST,
-            Error::InvalidField { .. }
-            | Error::Unreachable { .. }
-            | Error::Airborne { .. }
-            | Error::NoFeasiblePoint { .. } => StatusCode::UNPROCESSABLE_ENTITY,
-            Error::Cancelled { .. } => StatusCode::SERVICE_UNAVAILABLE,
-        },
-        Failure::InvalidProtobuf(_) | Failure::UnsupportedMediaType(_) => StatusCode::BAD_REQUEST,
-        Failure::TooLarge { .. } => StatusCode::PAYLOAD_TOO_LARGE,
-        Failure::Overloaded { .. } => StatusCode::TOO_MANY_REQUESTS,
-        Failure::Unavailable => StatusCode::SERVICE_UNAVAILABLE,
-        Failure::DeadlineExceeded { .. } => StatusCode::GATEWAY_TIMEOUT,
-        Failure::NotFound { .. } => StatusCode::NOT_FOUND,
-        Failure::MethodNotAllowed => StatusCode::METHOD_NOT_ALLOWED,
-        Failure::Internal => StatusCode::INTERNAL_SERVER_ERROR,
-        Failure::Unauthorized => StatusCode::UNAUTHORIZED,
-    }
-}
-
-/// Every error answers with API.md's JSON body, whatever was asked for.
-impl IntoResponse for Failure {
-    fn into_response(self) -> Response {
-        let mut response = (status(&self), axum::Json(ErrorBody::from(&self))).into_response();
-        if matches!(self, Failure::Overloaded { .. } | Failure::Unavailable) {
-            response
-                .headers_mut()
-                .insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
-        }
-        if matches!(self, Failure::TooLarge { .. } | Failure::Unauthorized) {
-            // Answered before the body was read, so the connection cannot
-            // be reused: saying so keeps a client from sending its next
-            // request on a connection about to close (HTTP/1.1 only; HTTP/2
-            // drops the header and resets just the stream).
-            response
-                .headers_mut()
-                .insert(header::CONNECTION, HeaderValue::from_static("close"));
-        }
-        response
-    }
-}
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Format {
@@ -203,7 +156,7 @@ impl Negotiated {
     ),
     responses(
         (status = 200, description = "The margin report (protobuf `gaitplan.v1.EvaluateResponse` with Accept: application/x-protobuf)",
-         content((crate::plan::report::Report = "application/json"), ("application/x-protobuf"))),
+         content((crate::plan::evaluate::Report = "application/json"), ("application/x-protobuf"))),
         (status = "4XX", description = "Bad input or a refused call (API.md *Errors*)", body = ErrorBody),
         (status = "5XX", description = "Shutting down (503) or past the deadline (504)", body = ErrorBody),
     )
@@ -477,35 +430,6 @@ async fn track(State(s): State<Arc<Shared>>, req: Request, next: Next) -> Respon
         start.elapsed(),
     );
     response
-}
-
-/// The span every log line of a request is written in: its request id
-/// (the client's `x-request-id`, or a fresh UUID), method and path.
-pub(crate) fn request_span(req: &axum::http::Request<Body>) -> tracing::Span {
-    let id = req
-        .headers()
-        .get("x-request-id")
-        .and_then(|v| v.to_str().ok())
-        .unwrap_or("");
-    tracing::info_span!("request", id, method = %req.method(), path = %req.uri().path())
-}
-
-/// Gives every request an `x-request-id` (echoed in the response) and a
-/// span carrying it.
-pub(crate) fn with_request_ids(router: Router, log_responses: bool) -> Router {
-    let trace = TraceLayer::new_for_http()
-        .make_span_with(request_span)
-        .on_response(DefaultOnResponse::new().level(if log_responses {
-            Level::INFO
-        } else {
-            Level::DEBUG
-        }));
-    router.layer(
-        ServiceBuilder::new()
-            .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
-            .layer(trace)
-            .layer(PropagateRequestIdLayer::x_request_id()),
-    )
 }
 
 /// The HTTP listener's router, `/openapi.json` included.

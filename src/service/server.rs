@@ -16,22 +16,19 @@
 //! listening for `shutdown_delay` so load balancers notice, then stops
 //! accepting and lets in-flight requests finish within `drain_timeout`.
 
-use crate::api::call::Call;
-use crate::api::failure::Failure;
 use crate::service::auth::Tokens;
 use crate::service::metrics::Metrics;
+pub use crate::service::state::{Cancelled, Shared};
 use axum::serve::ListenerExt;
 use std::future::{Future, IntoFuture};
 use std::io;
 use std::net::SocketAddr;
 use std::num::NonZeroUsize;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 use tokio::net::TcpListener;
 use tokio::sync::{watch, Semaphore};
 use tonic_health::server::HealthReporter;
-use tonic_health::ServingStatus;
 
 /// Configuration of `gaitplan serve`; every flag has an environment variable.
 #[derive(Debug, Clone, PartialEq, clap::Args)]
@@ -112,121 +109,6 @@ impl Config {
             tls_cert: None,
             tls_key: None,
         }
-    }
-}
-
-/// Set once nobody waits for a computation any more (its deadline passed
-/// or its client went away), so that work made of many items, such as a
-/// batch, can stop between items.
-#[derive(Debug, Clone, Default)]
-pub struct Cancelled(Arc<AtomicBool>);
-
-impl Cancelled {
-    pub fn is_set(&self) -> bool {
-        self.0.load(Ordering::Relaxed)
-    }
-}
-
-/// Sets the flag when the waiting future is dropped, however it ends.
-struct CancelOnDrop(Cancelled);
-
-impl Drop for CancelOnDrop {
-    fn drop(&mut self) {
-        self.0 .0.store(true, Ordering::Relaxed);
-    }
-}
-
-/// What every handler of both transports shares.
-pub struct Shared {
-    pub metrics: Metrics,
-    slots: Arc<Semaphore>,
-    concurrency: usize,
-    pub body_limit: usize,
-    pub deadline: Duration,
-    draining: watch::Sender<bool>,
-    health: HealthReporter,
-    /// Bearer tokens; empty means authentication is off (`auth.rs`).
-    pub(crate) tokens: Tokens,
-    /// Whether `/metrics` needs a token too.
-    pub(crate) auth_metrics: bool,
-}
-
-impl Shared {
-    pub fn draining(&self) -> bool {
-        *self.draining.borrow()
-    }
-
-    /// Changes to `true` when the server starts draining.
-    pub fn drain_signal(&self) -> watch::Receiver<bool> {
-        self.draining.subscribe()
-    }
-
-    /// The handle that sets what `grpc.health.v1` answers.
-    pub(crate) fn health(&self) -> &HealthReporter {
-        &self.health
-    }
-
-    async fn begin_drain(&self) {
-        self.draining.send_replace(true);
-        self.health
-            .set_service_status("", ServingStatus::NotServing)
-            .await;
-        self.health
-            .set_not_serving::<crate::service::grpc::PlannerServer>()
-            .await;
-    }
-
-    /// Runs `work` on the blocking pool in a free slot, within `deadline`;
-    /// `work` may watch [`Cancelled`] to stop early once nobody waits.
-    pub async fn run_blocking<T: Send + 'static>(
-        &self,
-        deadline: Duration,
-        work: impl FnOnce(&Cancelled) -> T + Send + 'static,
-    ) -> Result<T, Failure> {
-        if self.draining() {
-            return Err(Failure::Unavailable);
-        }
-        let slot = self
-            .slots
-            .clone()
-            .try_acquire_owned()
-            .map_err(|_| Failure::Overloaded {
-                limit: self.concurrency,
-            })?;
-        let cancelled = Cancelled::default();
-        let _cancel = CancelOnDrop(cancelled.clone());
-        // The request's span goes along, so that whatever the planner logs
-        // (a panic, say) carries the request id.
-        let span = tracing::Span::current();
-        let task = tokio::task::spawn_blocking(move || {
-            let _span = span.enter();
-            let _slot = slot;
-            work(&cancelled)
-        });
-        match tokio::time::timeout(deadline, task).await {
-            Err(_) => Err(Failure::DeadlineExceeded { deadline }),
-            Ok(Err(join)) => {
-                tracing::error!(error = %join, "planner task failed");
-                Err(Failure::Internal)
-            }
-            Ok(Ok(v)) => Ok(v),
-        }
-    }
-
-    /// Runs one call, counting its evaluations.
-    pub async fn call<C: Call>(&self, req: C, deadline: Duration) -> Result<C::Output, Failure> {
-        let metrics = self.metrics.clone();
-        let result = self
-            .run_blocking(deadline, move |cancelled| {
-                let result = req.run_until(&|| cancelled.is_set());
-                if cancelled.is_set() {
-                    metrics.cancelled(C::OP);
-                }
-                metrics.evaluations(C::OP, C::evaluations(&result));
-                result
-            })
-            .await?;
-        result.map_err(Failure::Planner)
     }
 }
 

@@ -422,7 +422,7 @@ pub fn optimise_until(
     let fam = &sqp.family;
     let hip = fam.trajectory(&x.p);
     let report = stage.evaluate(&hip, with_series)?;
-    let actuators = crate::motion::dynamics::stage_actuators(&stage, &hip, with_series)?;
+    let actuators = crate::plan::evaluate::stage_actuators(&stage, &hip, with_series)?;
     let mut margin = report.margin;
     if let Some((given, near, why)) = restored {
         if status != Status::Cancelled {
