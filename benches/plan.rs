@@ -1,4 +1,4 @@
-//! `plan` on the paper's case (MODEL.md §8): the whole grid search plus the
+//! `plan` on the paper's case (docs/model.md §8): the whole grid search plus the
 //! report at the best point, at the 5 mm and 1 mm resolutions quoted in the
 //! docs. Evaluations per second = grid points / median time.
 

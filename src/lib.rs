@@ -4,7 +4,7 @@
 //! Smooth Walking Pattern for a Biped Robot": foot trajectories from clamped
 //! cubic splines through heel/toe constraints, a periodic C² hip, a 7-link
 //! ZMP model, and the stability margin between the ZMP and the support
-//! region. The normative definitions are MODEL.md; section numbers in the
+//! region. The normative definitions are docs/model.md; section numbers in the
 //! docs refer to it.
 //!
 //! Conventions: sagittal plane, `x` forward, `z` up, ground at `z = 0`;

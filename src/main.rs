@@ -20,7 +20,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Evaluate one hip trajectory: prints the API.md evaluate response.
+    /// Evaluate one hip trajectory: prints the docs/api.md evaluate response.
     Evaluate {
         /// Request JSON file, or `-` for standard input.
         #[arg(long, short)]
@@ -29,7 +29,7 @@ enum Command {
         #[arg(long)]
         series: bool,
     },
-    /// Search the hip knots on a grid (the paper's eq. 17): prints the API.md
+    /// Search the hip knots on a grid (the paper's eq. 17): prints the docs/api.md
     /// plan response.
     Plan {
         /// Request JSON file, or `-` for standard input.
@@ -40,7 +40,7 @@ enum Command {
             conflicts_with = "preset"
         )]
         input: Option<String>,
-        /// Plan a preset of API.md with every other input at its default
+        /// Plan a preset of docs/api.md with every other input at its default
         /// (`paper-fig7`, `paper-fig8`), instead of reading a request.
         #[arg(long)]
         preset: Option<String>,
@@ -51,7 +51,7 @@ enum Command {
         #[arg(long)]
         plots: Option<PathBuf>,
     },
-    /// Refine the hip knots with the Clarabel SQP: prints the API.md
+    /// Refine the hip knots with the Clarabel SQP: prints the docs/api.md
     /// optimise response.
     Optimise {
         /// Request JSON file, or `-` for standard input.
@@ -82,7 +82,7 @@ fn read_input(path: &str) -> std::io::Result<Vec<u8>> {
     }
 }
 
-/// Prints the response (exit 0) or the API.md error body (exit 2) on stdout.
+/// Prints the response (exit 0) or the docs/api.md error body (exit 2) on stdout.
 /// A reader that stops early (`| head`) is no error of ours: the output is
 /// cut short quietly, with the same exit code.
 fn respond<T: Serialize>(result: gaitplan::Result<T>) -> ExitCode {

@@ -32,7 +32,7 @@ const STICK_INTERVAL: f64 = 0.3;
 
 #[derive(Debug)]
 pub enum PlotError {
-    /// The planning itself failed (API.md error).
+    /// The planning itself failed (docs/api.md error).
     Plan(crate::Error),
     /// Creating the directory or drawing a file failed.
     Draw(String),
@@ -257,7 +257,7 @@ fn phase_bands(walk: &Walk) -> Vec<Band> {
         .collect()
 }
 
-/// Why the minimum is where it is, in words (MODEL.md §7 instant kinds).
+/// Why the minimum is where it is, in words (docs/model.md §7 instant kinds).
 pub fn explain_minimum(model: &Model, m: &MarginReport, series: &Series) -> String {
     let g = &model.gait;
     let near = |a: f64, b: f64| (a - b).abs() <= 1e-9;

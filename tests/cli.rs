@@ -1,4 +1,4 @@
-//! The command line answers the API.md contract: the response JSON on
+//! The command line answers the docs/api.md contract: the response JSON on
 //! stdout with exit 0, or the error JSON on stdout with exit 2.
 
 use serde_json::Value;

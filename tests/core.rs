@@ -1,4 +1,4 @@
-//! Properties that pin the planner core to MODEL.md: the paper's cases,
+//! Properties that pin the planner core to docs/model.md: the paper's cases,
 //! contact sequence, dt-independence and the static ZMP.
 
 use gaitplan::model::jet::{Jet, Jet2};
@@ -42,7 +42,7 @@ fn fig8_near_its_optimum_is_stable_at_every_instant() {
 
 #[test]
 fn fig7_best_margin_is_about_zero() {
-    // MODEL.md §7: the rear heel leaves ~16 ms after heel strike and the ZMP
+    // docs/model.md §7: the rear heel leaves ~16 ms after heel strike and the ZMP
     // sits at the stance toe just before the next one, so no hip of the
     // two-knot family does much better than zero.
     let m = model(Preset::PaperFig7, 0.005);
@@ -60,7 +60,7 @@ fn fig7_best_margin_is_about_zero() {
 #[test]
 fn margin_does_not_depend_on_dt() {
     // Without the contact-switch instants and one-sided limits the margin
-    // changed sign between 5 ms and 0.1 ms (MODEL.md §7).
+    // changed sign between 5 ms and 0.1 ms (docs/model.md §7).
     let margins: Vec<f64> = [0.005, 0.0025, 0.001, 0.0005]
         .iter()
         .map(|&dt| {

@@ -122,7 +122,7 @@ fn more_knots_give_strictly_more_margin_and_stay_feasible() {
 
 #[test]
 fn many_knots_beat_zmp_preview_control() {
-    // Independently measured under MODEL.md: ZMP preview control with its
+    // Independently measured under docs/model.md: ZMP preview control with its
     // full-model second stage reaches +11.6 mm (Fig. 7) and +112.6 mm
     // (Fig. 8) at 1.3–1.5 m/s² RMS hip acceleration.
     for (preset, m_knots, target) in [

@@ -301,7 +301,7 @@ fn heavier(m: &gaitplan::Model, k: f64) -> gaitplan::Model {
 }
 
 /// Contact switches are found to within 1e-9 s on a bracketing grid of
-/// absolute width (MODEL.md §7), so a scaled model agrees to about that
+/// absolute width (docs/model.md §7), so a scaled model agrees to about that
 /// times the ZMP's speed: 1e-8 (m or s) per unit of `scale`.
 fn close(a: f64, b: f64, scale: f64) -> bool {
     (a - b).abs() <= 1e-8 * scale.max(1.0)
@@ -417,7 +417,7 @@ fn huge_finite_inputs_are_refused_by_name() {
 
 /// A step period of 950 s with a long, steep foot took over a second just to
 /// stage (contact switches and swing minima are bracketed on a fixed 0.1 ms
-/// grid, MODEL.md §7), 10⁶ s about 18 s: found by fuzzing the planner as a
+/// grid, docs/model.md §7), 10⁶ s about 18 s: found by fuzzing the planner as a
 /// timeout. The period is now at most 60 s.
 #[test]
 fn a_step_period_beyond_a_minute_is_refused_at_once() {

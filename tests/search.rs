@@ -1,4 +1,4 @@
-//! The paper's grid search (eq. 17, MODEL.md §8) checked against direct
+//! The paper's grid search (eq. 17, docs/model.md §8) checked against direct
 //! evaluations on a coarse grid, so it stays fast in debug builds.
 
 use gaitplan::motion::hip::HipTrajectory;

@@ -131,7 +131,7 @@ fn feet_are_continuous_at_every_step_boundary_and_steady_at_the_junctions() {
     // At both junctions the limit from the steady side is the steady gait's
     // (core step 0, whose first foot is the rear one); walk step j has its
     // rear foot (left for even j) at (j − 1)·D_s. From the other side a half
-    // stride starts or ends, and only its accelerations differ (MODEL.md §4:
+    // stride starts or ends, and only its accelerations differ (docs/model.md §4:
     // every stride starts and stops with an acceleration jump).
     let ft = FootTrajectory::new(&m.robot, g);
     for (j, side) in [(2usize, Side::Right), (n + 1, Side::Left)] {
@@ -260,7 +260,7 @@ fn steps_are_validated_and_reported() {
 
 #[test]
 fn walk_margins_do_not_depend_on_dt() {
-    // As for the steady period (MODEL.md §7), contact switches and one-sided
+    // As for the steady period (docs/model.md §7), contact switches and one-sided
     // phase limits carry the minimum, so a coarse dt that does not even
     // divide T_d (t_e is then appended as the last sample) finds the same
     // margins; only the means, which are over samples, change.

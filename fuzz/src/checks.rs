@@ -174,7 +174,7 @@ fn validated<T: Request>(req: &T) -> Result<T::Resolved, Error> {
     out
 }
 
-/// API.md's error body agrees with the error.
+/// docs/api.md's error body agrees with the error.
 fn check_error_body(e: &Error) {
     let body = gaitplan::api::ErrorBody::from(e);
     assert_eq!(body.error.code, e.code());

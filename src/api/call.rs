@@ -2,7 +2,7 @@
 //!
 //! A [`Call`] is a request DTO that can be decoded from JSON or protobuf,
 //! run on the planner and encoded back in either form. HTTP, NDJSON and gRPC
-//! handlers are generic over it, so a new call (`optimise`, API.md) is one
+//! handlers are generic over it, so a new call (`optimise`, docs/api.md) is one
 //! protobuf message pair, one `impl Call` and one handler per transport.
 
 use super::proto::pb;
@@ -14,7 +14,7 @@ use crate::plan::search::{Plan, Stop};
 use serde::{de::DeserializeOwned, Serialize};
 
 pub trait Call: DeserializeOwned + Send + 'static {
-    /// The call's name in API.md, `/v1/batch?op=` and the metrics.
+    /// The call's name in docs/api.md, `/v1/batch?op=` and the metrics.
     const OP: &'static str;
     type Proto: prost::Message + Default + Send + 'static;
     type Output: Serialize + Send + 'static;

@@ -1,7 +1,7 @@
 //! Why a service call failed: a planner [`Error`] or one of the service's
 //! own refusals (limits, encodings, shutdown). Both transports map these to
 //! their status codes in one exhaustive match each (`http.rs`, `grpc.rs`);
-//! the API.md error body is built here so that the code, message and field
+//! the docs/api.md error body is built here so that the code, message and field
 //! are the same over HTTP, NDJSON and gRPC.
 
 use super::{ErrorBody, ErrorDetail};
@@ -11,7 +11,7 @@ use std::time::Duration;
 
 #[derive(Debug, Clone, PartialEq)]
 pub enum Failure {
-    /// Bad input found while decoding or planning (API.md *Validation*).
+    /// Bad input found while decoding or planning (docs/api.md *Validation*).
     Planner(Error),
     /// The protobuf body does not decode.
     InvalidProtobuf(String),
@@ -36,7 +36,7 @@ pub enum Failure {
 }
 
 impl Failure {
-    /// The API.md error code.
+    /// The docs/api.md error code.
     pub fn code(&self) -> &'static str {
         match self {
             Failure::Planner(e) => e.code(),

@@ -1,4 +1,4 @@
-//! Wire types of API.md and their conversion into the validated model.
+//! Wire types of docs/api.md and their conversion into the validated model.
 //!
 //! Every field is optional; values resolve as defaults → `preset` →
 //! explicit fields, with `apex_time` defaulting last to
@@ -85,7 +85,7 @@ pub struct OutputInput {
     pub series: Option<bool>,
 }
 
-/// The inputs every call shares (API.md *Inputs*).
+/// The inputs every call shares (docs/api.md *Inputs*).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Inputs<'a> {
     pub preset: Option<&'a str>,
@@ -126,7 +126,7 @@ pub struct EvaluateRequest {
     pub sampling: Option<SamplingInput>,
     pub hip: Option<HipInput>,
     pub output: Option<OutputInput>,
-    /// Also plan a whole walk of this many steady steps (API.md `steps`).
+    /// Also plan a whole walk of this many steady steps (docs/api.md `steps`).
     pub steps: Option<i64>,
 }
 
@@ -160,7 +160,7 @@ impl EvaluateRequest {
     }
 }
 
-/// `steps`, checked (API.md: 1 to 1000).
+/// `steps`, checked (docs/api.md: 1 to 1000).
 fn resolve_steps(steps: Option<i64>) -> Result<Option<usize>> {
     steps.map(crate::plan::walk::validate_steps).transpose()
 }
@@ -196,11 +196,11 @@ pub struct PlanRequest {
     pub sampling: Option<SamplingInput>,
     pub search: Option<SearchInput>,
     pub output: Option<OutputInput>,
-    /// Also plan a whole walk at the best point (API.md `steps`).
+    /// Also plan a whole walk at the best point (docs/api.md `steps`).
     pub steps: Option<i64>,
 }
 
-/// Default grid resolution of `plan` [m] (MODEL.md §8).
+/// Default grid resolution of `plan` [m] (docs/model.md §8).
 pub const DEFAULT_RESOLUTION: f64 = 0.005;
 
 impl PlanRequest {
@@ -284,7 +284,7 @@ pub struct OptimiseRequest {
     pub max_iterations: Option<u64>,
     pub tolerance: Option<f64>,
     pub output: Option<OutputInput>,
-    /// Also plan a whole walk around the optimised hip (API.md `steps`).
+    /// Also plan a whole walk around the optimised hip (docs/api.md `steps`).
     pub steps: Option<i64>,
 }
 
@@ -446,7 +446,7 @@ pub fn decode_json<T: DeserializeOwned>(body: &[u8]) -> Result<T> {
     })
 }
 
-/// API.md's error body: `{"error": {"code", "message", "field"}}`.
+/// docs/api.md's error body: `{"error": {"code", "message", "field"}}`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct ErrorBody {
     pub error: ErrorDetail,

@@ -52,7 +52,7 @@ impl Error {
         }
     }
 
-    /// The API.md error code.
+    /// The docs/api.md error code.
     pub fn code(&self) -> &'static str {
         match self {
             Error::InvalidJson { .. } => "invalid_json",

@@ -1,7 +1,7 @@
 //! Second-order forward-mode jets: a value with its first and second time
 //! derivatives, propagated exactly through the chain rule.
 //!
-//! Every kinematic quantity of MODEL.md §6 is a smooth function of the spline
+//! Every kinematic quantity of docs/model.md §6 is a smooth function of the spline
 //! outputs (each already a jet), so carrying `(f, ḟ, f̈)` through the
 //! arithmetic gives exact velocities and accelerations without finite
 //! differences. The jet's entries are any [`Scalar`]: plain `f64`, or a

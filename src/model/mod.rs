@@ -1,5 +1,5 @@
-//! Robot and gait parameters (MODEL.md §2–3), their defaults (the paper's
-//! Table 1), the presets of API.md and validation.
+//! Robot and gait parameters (docs/model.md §2–3), their defaults (the paper's
+//! Table 1), the presets of docs/api.md and validation.
 //!
 //! These are the immutable model: a validated `Model` is shared by every
 //! evaluation of a search; per-call state lives elsewhere.
@@ -12,7 +12,7 @@ use crate::model::error::{Error, Result};
 use serde::Serialize;
 use std::f64::consts::{FRAC_PI_2, PI};
 
-/// Largest number of samples per period (`step_period / dt`), MODEL.md §7.
+/// Largest number of samples per period (`step_period / dt`), docs/model.md §7.
 pub const MAX_SAMPLES: usize = 100_000;
 
 // Bounds on the magnitudes of the inputs, far beyond any walking robot.
@@ -34,7 +34,7 @@ pub const MAX_GRAVITY: f64 = 1e3;
 pub const MIN_STEP_PERIOD: f64 = 1e-3;
 /// Longest step period [s] (the slowest static walkers took some 45 s a
 /// step). Contact switches and swing minima are bracketed on a fixed 0.1 ms
-/// grid (MODEL.md §7), so a stride's cost grows with `T_c`: a 950 s period
+/// grid (docs/model.md §7), so a stride's cost grows with `T_c`: a 950 s period
 /// with a long, steep foot took over a second to stage, 10⁶ s about 18 s.
 pub const MAX_STEP_PERIOD: f64 = 60.0;
 
@@ -52,7 +52,7 @@ pub struct Link {
     pub com_ratio: f64,
 }
 
-/// The rigid foot of MODEL.md §2.
+/// The rigid foot of docs/model.md §2.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Foot {
     pub mass: f64,
@@ -116,7 +116,7 @@ impl Default for Robot {
 }
 
 impl Robot {
-    /// The open interval of hip–ankle distances a leg can reach (MODEL.md §6).
+    /// The open interval of hip–ankle distances a leg can reach (docs/model.md §6).
     pub fn reach(&self) -> (f64, f64) {
         let (a, b) = (self.thigh.length, self.shin.length);
         ((a - b).abs(), a + b)
@@ -133,7 +133,7 @@ impl Robot {
 )]
 #[serde(rename_all = "snake_case")]
 pub enum FootModel {
-    /// The paper's: `x_a`, `z_a`, `θ_a` splined independently (MODEL.md §4);
+    /// The paper's: `x_a`, `z_a`, `θ_a` splined independently (docs/model.md §4);
     /// the pivot sinks and slides a little between knots.
     #[default]
     Spline,
@@ -155,7 +155,7 @@ pub enum StrideEnds {
     Rest,
 }
 
-/// Gait parameters of MODEL.md §3 (symbols in the comments).
+/// Gait parameters of docs/model.md §3 (symbols in the comments).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Gait {
     /// `D_s` [m]
@@ -185,7 +185,7 @@ pub struct Gait {
 }
 
 impl Default for Gait {
-    /// MODEL.md §3, the paper's Fig. 7 case.
+    /// docs/model.md §3, the paper's Fig. 7 case.
     fn default() -> Self {
         Gait {
             step_length: 0.5,
@@ -205,7 +205,7 @@ impl Default for Gait {
     }
 }
 
-/// How a steady period is sampled and how contact is decided (MODEL.md §7).
+/// How a steady period is sampled and how contact is decided (docs/model.md §7).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Sampling {
     /// s; must divide `step_period`
@@ -223,7 +223,7 @@ impl Default for Sampling {
     }
 }
 
-/// The paper's two worked cases (API.md `preset`).
+/// The paper's two worked cases (docs/api.md `preset`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Preset {
     /// Fig. 7: heel-up toe-off −0.4 rad, toe-up heel strike 0.2 rad, lift 0.16 m.
@@ -256,7 +256,7 @@ impl Preset {
     }
 }
 
-/// The hip knots of the paper's two-knot family (MODEL.md §5), both measured
+/// The hip knots of the paper's two-knot family (docs/model.md §5), both measured
 /// forward from the rear ankle `kD_s`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct HipKnots {
@@ -278,7 +278,7 @@ pub struct Model {
 }
 
 impl Model {
-    /// Validates every parameter (API.md *Validation*) and fixes `N`.
+    /// Validates every parameter (docs/api.md *Validation*) and fixes `N`.
     pub fn new(robot: Robot, gait: Gait, sampling: Sampling) -> Result<Model> {
         validate_robot(&robot)?;
         validate_gait(&gait, &robot)?;

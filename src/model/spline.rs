@@ -7,7 +7,7 @@
 //! written in the equivalent un-normalised form
 //! `h_{j-1} M_{j-1} + 2(h_{j-1}+h_j) M_j + h_j M_{j+1} = 6(c_j − c_{j-1})`,
 //! and solved directly. The printed eq. 21 lacks a factor `h` in its end rows
-//! (MODEL.md erratum 7); the end rows here are derived from `S'(t_1) = s_0`,
+//! (docs/model.md erratum 7); the end rows here are derived from `S'(t_1) = s_0`,
 //! `S'(t_n) = s_1`.
 
 use crate::model::jet::Jet;

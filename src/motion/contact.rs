@@ -1,4 +1,4 @@
-//! Contact geometry of the feet (MODEL.md §7): which heel and toe touch
+//! Contact geometry of the feet (docs/model.md §7): which heel and toe touch
 //! the ground, the x span they support, when a roll switches contact, and
 //! how high a swinging foot clears the ground.
 
@@ -6,7 +6,7 @@ use crate::model::Foot;
 use crate::motion::foot::{FootPhase, FootState, FootTrajectory};
 use crate::motion::zmp::Region;
 
-/// Bracketing grid for contact switches and swing minima [s] (MODEL.md §7).
+/// Bracketing grid for contact switches and swing minima [s] (docs/model.md §7).
 const ROOT_GRID: f64 = 1e-4;
 /// Magnitude below which a bracketing value counts as zero (no sign).
 const SIGN_FLOOR: f64 = 1e-12;
@@ -30,7 +30,7 @@ impl Point {
     }
 }
 
-/// Contact switches of one stride in stride time (MODEL.md §7): where the
+/// Contact switches of one stride in stride time (docs/model.md §7): where the
 /// heel crosses `ε` during toe-off and where the toe crosses it during heel
 /// strike, bracketed on the fixed grid of each roll.
 pub fn stride_switches(traj: &FootTrajectory, f: &Foot, eps: f64) -> (Vec<f64>, Vec<f64>) {
@@ -48,7 +48,7 @@ pub fn stride_switches(traj: &FootTrajectory, f: &Foot, eps: f64) -> (Vec<f64>, 
 }
 
 /// Smallest heel or toe height of a stride's swing foot at an interior local
-/// minimum on `(T_d, T_c)` (MODEL.md §7); `None` when there is none.
+/// minimum on `(T_d, T_c)` (docs/model.md §7); `None` when there is none.
 pub fn stride_clearance(traj: &FootTrajectory, f: &Foot) -> Option<f64> {
     let [_, a, b, _] = traj.bounds();
     let mut best: Option<f64> = None;
@@ -68,7 +68,7 @@ pub fn stride_clearance(traj: &FootTrajectory, f: &Foot) -> Option<f64> {
     best
 }
 
-/// The x span of one foot's contact points (MODEL.md §7), `Region::EMPTY`
+/// The x span of one foot's contact points (docs/model.md §7), `Region::EMPTY`
 /// for a swinging foot; `leaving` is a point crossing `ε` at this instant,
 /// which does not count.
 pub fn contact_region(f: &Foot, eps: f64, s: &FootState, leaving: Option<Point>) -> Region {
@@ -99,7 +99,7 @@ pub fn contact_region(f: &Foot, eps: f64, s: &FootState, leaving: Option<Point>)
 }
 
 /// Roots of `f` on `[a, b]` where it strictly changes sign between
-/// consecutive points of the fixed [`ROOT_GRID`] (MODEL.md §7), refined by
+/// consecutive points of the fixed [`ROOT_GRID`] (docs/model.md §7), refined by
 /// bisection to [`ROOT_TOLERANCE`]. With `rising_only`, only − to + changes
 /// count (local minima of a height when `f` is its slope).
 ///

@@ -2,7 +2,7 @@
 //! (the paper's Fig. 9), by Newton–Euler from each foot up to the hip.
 //!
 //! The whole robot's ground reaction follows from its motion alone: force
-//! `F = Σ m_i (a_i − g)` acting at the ZMP with no moment about it (MODEL.md
+//! `F = Σ m_i (a_i − g)` acting at the ZMP with no moment about it (docs/model.md
 //! §7; that is what eq. 1 means). In single support the stance foot carries
 //! all of it, so the torques are exactly determined. In double support the
 //! split is a modelling choice; the rule used here (see [`split_reaction`])
@@ -13,7 +13,7 @@
 //! stable region (negative margin) the torques are those the motion would
 //! need if the ground could hold the reaction there.
 //!
-//! Torque signs follow the joint angles of MODEL.md §6, so that the power
+//! Torque signs follow the joint angles of docs/model.md §6, so that the power
 //! delivered is `τ·q̇`: hip and ankle positive CCW on the distal link, knee
 //! positive in flexion.
 
@@ -41,7 +41,7 @@ fn rel(a: &Jet2, b: &Jet2) -> (f64, f64) {
 }
 
 /// The whole robot at one instant: every link's centre of mass and angle as
-/// jets (MODEL.md §6), built from the hip and the two feet.
+/// jets (docs/model.md §6), built from the hip and the two feet.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Body {
     pub time: f64,
@@ -81,7 +81,7 @@ impl Body {
         })
     }
 
-    /// Joint angles with their rates, left and right (MODEL.md §6).
+    /// Joint angles with their rates, left and right (docs/model.md §6).
     pub fn joints(&self) -> [JointAngles; 2] {
         [0, 1].map(|k| joint_angles(&self.legs[k], self.trunk_angle, self.feet[k].angle))
     }
@@ -340,7 +340,7 @@ pub fn leg_wrenches(model: &Model, body: &Body, k: usize, contact: Contact) -> L
     }
 }
 
-/// The ground contacts of both feet at this instant (MODEL.md §7 contact
+/// The ground contacts of both feet at this instant (docs/model.md §7 contact
 /// sets at a sample, split by [`split_reaction`]).
 pub fn contacts(model: &Model, body: &Body) -> Result<[Contact; 2]> {
     let f = &model.robot.foot;
@@ -365,7 +365,7 @@ pub fn joint_torques(model: &Model, body: &Body) -> Result<[LegTorques; 2]> {
     ])
 }
 
-/// One value per joint (API.md joint names).
+/// One value per joint (docs/api.md joint names).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, utoipa::ToSchema)]
 pub struct JointPeaks {
     pub left_hip: f64,
@@ -436,7 +436,7 @@ impl Actuators {
     }
 }
 
-/// Both feet of the steady step `k = 0` at step-local `t` (MODEL.md §3).
+/// Both feet of the steady step `k = 0` at step-local `t` (docs/model.md §3).
 pub fn steady_feet(model: &Model, feet: &FootTrajectory, t: f64, side: Side) -> [FootState; 2] {
     let left = feet.state(t, side);
     let mut right = feet.state(t + model.gait.step_period, side);

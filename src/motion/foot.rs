@@ -1,4 +1,4 @@
-//! Foot trajectories (MODEL.md §4): one stride of the swing foot as three
+//! Foot trajectories (docs/model.md §4): one stride of the swing foot as three
 //! clamped cubic splines `θ_a`, `x_a`, `z_a` through the heel/toe knots, with
 //! the foot at rest before and after it.
 //!
@@ -6,13 +6,13 @@
 //! the foot is the rear foot, so the stride runs over `[T_h, T_c + T_d]` and
 //! carries the ankle from `x = 0` to `x = 2·D_s`. The rear (left) foot of
 //! step `k = 0` is at `τ = t`; the front (right) foot is at `τ = t + T_c`,
-//! shifted back by `D_s` (MODEL.md §3).
+//! shifted back by `D_s` (docs/model.md §3).
 
 use crate::model::jet::{Jet, Jet2};
 use crate::model::spline::Spline;
 use crate::model::{Foot, FootModel, Gait, Robot, StrideEnds};
 
-/// Times within 1e-9 s of a knot count as that knot (MODEL.md §7).
+/// Times within 1e-9 s of a knot count as that knot (docs/model.md §7).
 pub const KNOT_TOLERANCE: f64 = 1e-9;
 
 /// Which side of a phase boundary an instant belongs to.
@@ -24,7 +24,7 @@ pub enum Side {
     Right,
 }
 
-/// What a foot is doing (MODEL.md §7's contact rules depend on it).
+/// What a foot is doing (docs/model.md §7's contact rules depend on it).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FootPhase {
     /// Flat at the stride's start, before heel-off.
@@ -48,7 +48,7 @@ pub struct FootState {
 }
 
 impl FootState {
-    /// Sole direction `u` and sole normal `n` (MODEL.md §2) as jets.
+    /// Sole direction `u` and sole normal `n` (docs/model.md §2) as jets.
     #[inline]
     fn frame(&self) -> (Jet, Jet) {
         self.angle.sin_cos()
@@ -77,7 +77,7 @@ impl FootState {
         )
     }
 
-    /// The foot's centre of mass (MODEL.md §2).
+    /// The foot's centre of mass (docs/model.md §2).
     #[inline]
     pub fn com(&self, f: &Foot) -> Jet2 {
         let (s, c) = self.frame();
@@ -111,14 +111,14 @@ pub struct FootTrajectory {
 }
 
 /// Ankle `(x, z)` of a foot rotated by `angle` about its toe at `toe_x` on
-/// the ground (MODEL.md §4, toe-off pivot).
+/// the ground (docs/model.md §4, toe-off pivot).
 pub fn toe_pivot_ankle(f: &Foot, toe_x: f64, angle: f64) -> (f64, f64) {
     let a = pivot_ankle(f, toe_x, f.toe_length, Jet::constant(angle));
     (a.x.v, a.z.v)
 }
 
 /// Ankle `(x, z)` of a foot rotated by `angle` about its heel at `heel_x` on
-/// the ground (MODEL.md §4, heel-strike pivot).
+/// the ground (docs/model.md §4, heel-strike pivot).
 pub fn heel_pivot_ankle(f: &Foot, heel_x: f64, angle: f64) -> (f64, f64) {
     let a = pivot_ankle(f, heel_x, -f.heel_length, Jet::constant(angle));
     (a.x.v, a.z.v)
@@ -137,7 +137,7 @@ fn pivot_ankle(f: &Foot, pivot_x: f64, along: f64, angle: Jet) -> Jet2 {
 }
 
 impl FootTrajectory {
-    /// The knots of MODEL.md §4 for `k = 0`, with the gait's foot model and
+    /// The knots of docs/model.md §4 for `k = 0`, with the gait's foot model and
     /// stride ends (docs/feet.md).
     pub fn new(robot: &Robot, gait: &Gait) -> FootTrajectory {
         let f = robot.foot;
@@ -320,7 +320,7 @@ mod tests {
         assert!((s.angle.v - g.toe_off_angle).abs() < 1e-12);
         let toe = s.toe(f);
         assert!((toe.x.v - f.toe_length).abs() < 1e-12 && toe.z.v.abs() < 1e-12);
-        // MODEL.md's closed form of the toe-off ankle.
+        // docs/model.md's closed form of the toe-off ankle.
         let q = g.toe_off_angle;
         let xa = f.toe_length * (1.0 - q.cos()) - f.ankle_height * q.sin();
         let za = f.ankle_height * q.cos() - f.toe_length * q.sin();

@@ -1,4 +1,4 @@
-//! The steady hip trajectory (MODEL.md §5, generalised in §9).
+//! The steady hip trajectory (docs/model.md §5, generalised in §9).
 //!
 //! `x_h(t) = y(t) + D_s·t/T_c` in step-local time and position (`k = 0`),
 //! with `y` a periodic cubic spline of period `T_c`. Then `x_h` is C²,

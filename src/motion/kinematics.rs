@@ -1,5 +1,5 @@
 //! Leg inverse kinematics with exact time derivatives, link centres of mass
-//! and joint angles (MODEL.md §6).
+//! and joint angles (docs/model.md §6).
 //!
 //! Inputs are jets (value, velocity, acceleration) of the hip and ankle, so
 //! every output carries its exact first and second time derivative.
@@ -65,7 +65,7 @@ pub struct JointAngles {
     pub ankle: Jet,
 }
 
-/// Places the knee forward of the hip–ankle line (MODEL.md §6).
+/// Places the knee forward of the hip–ankle line (docs/model.md §6).
 ///
 /// `φ_th = atan2(A−H) + acos((l_th² + ℓ² − l_sh²)/(2 l_th ℓ))` is computed
 /// as a rotation of the unit vector `(A−H)/ℓ` by that angle, so only two
@@ -129,7 +129,7 @@ pub fn wrap_angle(a: f64) -> f64 {
     }
 }
 
-/// Joint angles of MODEL.md §6: hip `φ_th − θ_h + π`, knee `φ_th − φ_sh`,
+/// Joint angles of docs/model.md §6: hip `φ_th − θ_h + π`, knee `φ_th − φ_sh`,
 /// ankle `θ_a − φ_sh − π/2`, values wrapped to (−π, π].
 pub fn joint_angles(leg: &LegPose, trunk_angle: f64, foot_angle: Jet) -> JointAngles {
     let wrap = |j: Jet| Jet::new(wrap_angle(j.v), j.d, j.dd);
@@ -176,7 +176,7 @@ mod tests {
             let ax = p.knee.x.v + r.shin.length * p.shin.cos.v;
             let az = p.knee.z.v + r.shin.length * p.shin.sin.v;
             // The thigh and shin really have their lengths, and the angle
-            // matches MODEL.md's atan2 + acos form.
+            // matches docs/model.md's atan2 + acos form.
             let (kx, kz) = (p.knee.x.v - hip.x.v, p.knee.z.v - hip.z.v);
             assert!(((kx * kx + kz * kz).sqrt() - r.thigh.length).abs() < 1e-12);
             let (dx, dz) = (ankle.x.v - hip.x.v, ankle.z.v - hip.z.v);

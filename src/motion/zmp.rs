@@ -1,4 +1,4 @@
-//! Zero moment point of the 7-link model and the stable region (MODEL.md §7,
+//! Zero moment point of the 7-link model and the stable region (docs/model.md §7,
 //! the paper's eq. 1 with its sign and misprint corrected).
 
 use crate::model::jet::{Jet2, Scalar};

@@ -1,4 +1,4 @@
-//! One steady period evaluated exactly as MODEL.md §7 defines it.
+//! One steady period evaluated exactly as docs/model.md §7 defines it.
 //!
 //! [`Stage`] holds everything that does not depend on the hip: the
 //! evaluation instants (samples, contact-switch instants, one-sided phase
@@ -170,7 +170,7 @@ impl Stage {
         });
     }
 
-    /// The stable region of MODEL.md §7; `leaving` is a point that is
+    /// The stable region of docs/model.md §7; `leaving` is a point that is
     /// crossing `ε` at this instant and so does not count.
     fn region(&self, feet: &[FootState; 2], leaving: Option<(usize, Point)>) -> Region {
         let f = &self.model.robot.foot;
@@ -384,7 +384,7 @@ impl Stage {
         self.instants.iter().map(|i| i.t)
     }
 
-    /// The margin model of MODEL.md §9 at `hip`: per evaluation instant, the
+    /// The margin model of docs/model.md §9 at `hip`: per evaluation instant, the
     /// gaps to the region's bounds and the exact gradient of `x_zmp` and of
     /// both hip–ankle distances with respect to the hip's `(x_h, ẋ_h, ẍ_h)`
     /// there (forward-mode duals through the leg chain).
@@ -463,7 +463,7 @@ pub fn evaluate(model: &Model, hip: HipKnots, with_series: bool) -> Result<Repor
     Ok(report)
 }
 
-/// Hip knots must be finite; any finite value is allowed (API.md).
+/// Hip knots must be finite; any finite value is allowed (docs/api.md).
 pub fn validate_hip(hip: HipKnots) -> Result<()> {
     for (name, v) in [("hip.x_sd", hip.x_sd), ("hip.x_ed", hip.x_ed)] {
         if !v.is_finite() {

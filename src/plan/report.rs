@@ -1,4 +1,4 @@
-//! What an evaluation returns (API.md `evaluate` response). Times are
+//! What an evaluation returns (docs/api.md `evaluate` response). Times are
 //! step-local (relative to `kT_c`), x positions relative to the rear ankle
 //! `kD_s`, SI units throughout.
 
@@ -10,7 +10,7 @@ pub use crate::motion::kinematics::JointSeries;
 use crate::motion::zmp::Region;
 use serde::Serialize;
 
-/// The kind of evaluation instant (MODEL.md §7).
+/// The kind of evaluation instant (docs/model.md §7).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum InstantKind {
@@ -76,7 +76,7 @@ pub struct FootSeries {
     pub angle: Vec<f64>,
 }
 
-/// Time series over the `N + 1` samples (API.md `series`).
+/// Time series over the `N + 1` samples (docs/api.md `series`).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Series {
     pub t: Vec<f64>,
@@ -87,7 +87,7 @@ pub struct Series {
     pub hip_x: Vec<f64>,
     pub left: FootSeries,
     pub right: FootSeries,
-    /// Joint angles [rad] (MODEL.md §6).
+    /// Joint angles [rad] (docs/model.md §6).
     pub joints: JointSeries,
     /// Joint angular velocities [rad/s].
     pub joint_velocities: JointSeries,

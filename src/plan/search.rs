@@ -1,4 +1,4 @@
-//! The paper's search (eq. 17, MODEL.md §8): the two hip knots on a grid,
+//! The paper's search (eq. 17, docs/model.md §8): the two hip knots on a grid,
 //! keeping the point with the largest stability margin.
 //!
 //! The hip-independent [`Stage`] is built once and shared by every grid
@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// Most grid points one search may evaluate (API.md `plan`).
+/// Most grid points one search may evaluate (docs/api.md `plan`).
 pub const MAX_GRID_POINTS: usize = 1_000_000;
 
 /// A grid search request over `x_sd × x_ed` [m].
@@ -86,7 +86,7 @@ impl Grid {
 }
 
 /// `lo + i·r` while `≤ hi + 1e-12`, then `hi` if the last value misses it by
-/// more than 1e-12 (MODEL.md §8); `None` if that is more than `max` values.
+/// more than 1e-12 (docs/model.md §8); `None` if that is more than `max` values.
 /// `(hi − lo)/r` bounds the count only for steps well above 1e-12: a step
 /// of 1e-47 goes on for 1e35 values past `hi` within the tolerance, and one
 /// below the spacing of doubles near `lo` never moves at all.
@@ -220,7 +220,7 @@ mod tests {
     }
 }
 
-/// The `plan` response (API.md): the best point, its full report and the
+/// The `plan` response (docs/api.md): the best point, its full report and the
 /// search's counts.
 #[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Plan {

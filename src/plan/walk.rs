@@ -1,11 +1,11 @@
-//! Whole walks from rest to rest (MODEL.md §5, API.md *Whole walks*): a
+//! Whole walks from rest to rest (docs/model.md §5, docs/api.md *Whole walks*): a
 //! starting phase, `N` steady steps that are exactly the steady gait of the
 //! core shifted in time and x, and an ending phase.
 //!
 //! The construction (equations in `docs/walk.md`): both feet start flat side
 //! by side at `x = 0`. Walk step `j` occupies `[jT_c, (j+1)T_c]`; its rear
 //! foot (left for even `j`) makes stride `j`, starting at `jT_c` like every
-//! stride of MODEL.md §4. Stride 0 is a half stride (`0 → D_s`), strides
+//! stride of docs/model.md §4. Stride 0 is a half stride (`0 → D_s`), strides
 //! `1..=N+1` are the steady strides (`(j−1)D_s → (j+1)D_s`), stride `N+2` is
 //! a half stride again, bringing the feet side by side at `(N+2)D_s`; the
 //! walk ends when that foot is flat, at `t_e = (N+3)T_c + T_d`. Steps
@@ -33,7 +33,7 @@ use crate::motion::zmp::Region;
 use crate::plan::report::{InstantKind, Sample, Series, Warning};
 use serde::Serialize;
 
-/// Most steady steps a walk may have (API.md `steps`).
+/// Most steady steps a walk may have (docs/api.md `steps`).
 pub const MAX_STEPS: usize = 1000;
 
 /// A C² piecewise cubic `Σ c_p (t − t_i)^p` on three segments.
@@ -313,7 +313,7 @@ impl Walk {
         }
     }
 
-    /// Contact-switch instants of stride `j`'s foot (MODEL.md §7): the heel
+    /// Contact-switch instants of stride `j`'s foot (docs/model.md §7): the heel
     /// leaving in the toe-off roll and the toe landing in the heel-strike
     /// roll, as absolute times with the point that switches.
     fn contact_switches(&self, j: i64, per_kind: &[(Vec<f64>, Vec<f64>); 2]) -> Vec<(f64, Point)> {
@@ -356,7 +356,7 @@ pub struct WalkMargins {
     pub whole: PhaseMargin,
 }
 
-/// API.md's `walk` object.
+/// docs/api.md's `walk` object.
 #[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct WalkReport {
     pub steps: usize,
@@ -615,7 +615,7 @@ impl Walk {
     }
 }
 
-/// Checks API.md's bound on `steps`.
+/// Checks docs/api.md's bound on `steps`.
 pub fn validate_steps(steps: i64) -> Result<usize> {
     if (1..=MAX_STEPS as i64).contains(&steps) {
         Ok(steps as usize)

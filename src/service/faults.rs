@@ -1,5 +1,5 @@
 //! Panic safety: a panic while answering a request becomes an answer (500
-//! `internal` with API.md's error body over HTTP, INTERNAL over gRPC) and an
+//! `internal` with docs/api.md's error body over HTTP, INTERNAL over gRPC) and an
 //! error log line in the request's span, never a dropped connection; the
 //! server goes on serving. A panic in planner work on the blocking pool is
 //! already an `internal` failure (`Shared::run_blocking`); this catches one

@@ -4,7 +4,7 @@
 //! Serving tonic's routes with axum rather than tonic's own server keeps
 //! one request-id, tracing and shutdown stack for both listeners, and leaves
 //! deadlines to us: tonic's server answers an expired `grpc-timeout` with
-//! CANCELLED, API.md asks for DEADLINE_EXCEEDED with our error metadata.
+//! CANCELLED, docs/api.md asks for DEADLINE_EXCEEDED with our error metadata.
 
 use crate::api::call::Call;
 use crate::api::failure::Failure;
@@ -39,7 +39,7 @@ fn decode_failure(status: &Status, limit: usize) -> Option<Failure> {
 }
 
 /// Rewrites tonic's own decode errors on Planner calls (see
-/// [`decode_failure`]) into API.md's statuses. Our handlers' statuses carry
+/// [`decode_failure`]) into docs/api.md's statuses. Our handlers' statuses carry
 /// `gaitplan-error-code` and pass unchanged.
 async fn decode_errors(
     State(shared): State<Arc<Shared>>,

@@ -1,4 +1,4 @@
-//! The HTTP transport (axum): the API.md routes, content negotiation
+//! The HTTP transport (axum): the docs/api.md routes, content negotiation
 //! between JSON and protobuf, NDJSON batches, probes, metrics and the
 //! OpenAPI document.
 //!
@@ -147,7 +147,7 @@ impl Negotiated {
     }
 }
 
-/// Evaluate one given hip trajectory (API.md `evaluate`).
+/// Evaluate one given hip trajectory (docs/api.md `evaluate`).
 #[utoipa::path(
     post, path = "/v1/evaluate", tag = "planner",
     request_body(
@@ -157,7 +157,7 @@ impl Negotiated {
     responses(
         (status = 200, description = "The margin report (protobuf `gaitplan.v1.EvaluateResponse` with Accept: application/x-protobuf)",
          content((crate::plan::evaluate::Report = "application/json"), ("application/x-protobuf"))),
-        (status = "4XX", description = "Bad input or a refused call (API.md *Errors*)", body = ErrorBody),
+        (status = "4XX", description = "Bad input or a refused call (docs/api.md *Errors*)", body = ErrorBody),
         (status = "5XX", description = "Shutting down (503) or past the deadline (504)", body = ErrorBody),
     )
 )]
@@ -167,7 +167,7 @@ async fn evaluate(State(s): State<Arc<Shared>>, body: Negotiated) -> Result<Resp
     Ok(body.encode::<EvaluateRequest>(&out))
 }
 
-/// The paper's grid search of the hip knots (API.md `plan`).
+/// The paper's grid search of the hip knots (docs/api.md `plan`).
 #[utoipa::path(
     post, path = "/v1/plan", tag = "planner",
     request_body(
@@ -177,7 +177,7 @@ async fn evaluate(State(s): State<Arc<Shared>>, body: Negotiated) -> Result<Resp
     responses(
         (status = 200, description = "The best grid point and its report (protobuf `gaitplan.v1.PlanResponse` with Accept: application/x-protobuf)",
          content((crate::plan::search::Plan = "application/json"), ("application/x-protobuf"))),
-        (status = "4XX", description = "Bad input or a refused call (API.md *Errors*)", body = ErrorBody),
+        (status = "4XX", description = "Bad input or a refused call (docs/api.md *Errors*)", body = ErrorBody),
         (status = "5XX", description = "Shutting down (503) or past the deadline (504)", body = ErrorBody),
     )
 )]
@@ -187,7 +187,7 @@ async fn plan(State(s): State<Arc<Shared>>, body: Negotiated) -> Result<Response
     Ok(body.encode::<PlanRequest>(&out))
 }
 
-/// Refine the hip knots with the Clarabel SQP (API.md `optimise`).
+/// Refine the hip knots with the Clarabel SQP (docs/api.md `optimise`).
 #[utoipa::path(
     post, path = "/v1/optimise", tag = "planner",
     request_body(
@@ -197,7 +197,7 @@ async fn plan(State(s): State<Arc<Shared>>, body: Negotiated) -> Result<Response
     responses(
         (status = 200, description = "The optimised hip, its report and every iteration (protobuf `gaitplan.v1.OptimiseResponse` with Accept: application/x-protobuf)",
          content((crate::plan::optimise::Optimised = "application/json"), ("application/x-protobuf"))),
-        (status = "4XX", description = "Bad input or a refused call (API.md *Errors*)", body = ErrorBody),
+        (status = "4XX", description = "Bad input or a refused call (docs/api.md *Errors*)", body = ErrorBody),
         (status = "5XX", description = "Shutting down (503) or past the deadline (504)", body = ErrorBody),
     )
 )]
@@ -407,7 +407,7 @@ async fn method_not_allowed() -> Failure {
 #[openapi(
     info(
         title = "gaitplan",
-        description = "Walking patterns for biped robots (Huang et al.): ZMP stability margins, grid search of the hip knots. The contract is API.md; the gRPC service gaitplan.v1.Planner carries the same messages."
+        description = "Walking patterns for biped robots (Huang et al.): ZMP stability margins, grid search of the hip knots. The contract is docs/api.md; the gRPC service gaitplan.v1.Planner carries the same messages."
     ),
     components(schemas(ErrorBody))
 )]

@@ -17,7 +17,7 @@ pub(crate) const PLANNER_PATH: &str = "/gaitplan.v1.Planner/";
 /// The name the Planner service reports health under.
 pub(crate) const PLANNER_SERVICE: &str = pb::planner_server::SERVICE_NAME;
 
-/// The HTTP status of a failure: API.md's table, one arm per case.
+/// The HTTP status of a failure: docs/api.md's table, one arm per case.
 pub fn http(f: &Failure) -> StatusCode {
     match f {
         Failure::Planner(e) => match e {
@@ -40,7 +40,7 @@ pub fn http(f: &Failure) -> StatusCode {
     }
 }
 
-/// Every error answers with API.md's JSON body, whatever was asked for.
+/// Every error answers with docs/api.md's JSON body, whatever was asked for.
 impl IntoResponse for Failure {
     fn into_response(self) -> Response {
         let mut response = (http(&self), axum::Json(ErrorBody::from(&self))).into_response();
@@ -62,7 +62,7 @@ impl IntoResponse for Failure {
     }
 }
 
-/// The gRPC status of a failure: API.md's table, one arm per case.
+/// The gRPC status of a failure: docs/api.md's table, one arm per case.
 pub fn grpc(f: &Failure) -> Status {
     let code = match f {
         Failure::Planner(e) => match e {

@@ -1,5 +1,5 @@
 //! gRPC: the Planner's answers equal the library's to the bit, batch
-//! streams, API.md's errors with their metadata, health and reflection.
+//! streams, docs/api.md's errors with their metadata, health and reflection.
 
 use crate::common::*;
 use gaitplan::api::proto::pb;
@@ -176,7 +176,7 @@ async fn raw_call(s: &Running, method: &str, body: Vec<u8>) -> Result<Vec<u8>, S
         .map(tonic::Response::into_inner)
 }
 
-/// Every API.md error class a request can cause, over gRPC.
+/// Every docs/api.md error class a request can cause, over gRPC.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn bad_input_gets_api_md_statuses() {
     let mut config = gaitplan::service::server::Config::ephemeral();

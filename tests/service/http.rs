@@ -1,5 +1,5 @@
 //! HTTP: answers equal the library's to the bit in JSON and protobuf,
-//! NDJSON batches, API.md's errors, probes and request ids.
+//! NDJSON batches, docs/api.md's errors, probes and request ids.
 
 use crate::common::*;
 use serde_json::{json, Value};
@@ -244,7 +244,7 @@ impl Case {
     }
 }
 
-/// Every API.md error class a request body can cause, over HTTP; planner
+/// Every docs/api.md error class a request body can cause, over HTTP; planner
 /// errors are the library's own error bodies.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn bad_input_gets_api_md_errors() {

@@ -4,7 +4,7 @@
 use crate::common::*;
 use serde_json::Value;
 
-/// API.md's routes (`optimise` joins when the optimiser exists).
+/// docs/api.md's routes (`optimise` joins when the optimiser exists).
 const ROUTES: &[(&str, &str)] = &[
     ("post", "/v1/evaluate"),
     ("post", "/v1/plan"),
@@ -44,7 +44,7 @@ async fn the_document_is_openapi_3_and_names_every_route() {
         };
         assert!(op.is_some(), "{method} {path}");
     }
-    assert_eq!(paths.len(), ROUTES.len(), "no route beyond API.md's");
+    assert_eq!(paths.len(), ROUTES.len(), "no route beyond docs/api.md's");
     // Every reference resolves.
     let mut refs = Vec::new();
     collect_refs(&doc, &mut refs);

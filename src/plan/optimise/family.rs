@@ -1,4 +1,4 @@
-//! The optimiser's hip family (MODEL.md §9): a C² periodic hip through
+//! The optimiser's hip family (docs/model.md §9): a C² periodic hip through
 //! `2 + 2m` knots per period, linear in its knot values `p`.
 //!
 //! Because the periodic spline is linear in its knot values, `x_h`, `ẋ_h`

@@ -1,5 +1,5 @@
 //! `optimise`: beyond the paper's grid. A trust-region SQP over the hip knot
-//! values (MODEL.md §9), each step a convex QP solved by Clarabel over the
+//! values (docs/model.md §9), each step a convex QP solved by Clarabel over the
 //! ZMP margin linearised at every evaluation instant.
 //!
 //! At the current knots `p`, every instant `i` has gaps `a_i = x_zmp − x_min`
@@ -31,7 +31,7 @@ use serde::Serialize;
 pub const REACH_MARGIN: f64 = 1e-4;
 /// Proximal weight ρ on the step [1/m]: keeps each QP strictly convex.
 const PROXIMAL: f64 = 1e-4;
-/// Resolution of the default start's grid [m] (MODEL.md §9).
+/// Resolution of the default start's grid [m] (docs/model.md §9).
 pub const START_RESOLUTION: f64 = 0.01;
 const INITIAL_RADIUS: f64 = 0.005;
 const MAX_RADIUS: f64 = 0.05;
@@ -65,11 +65,11 @@ impl Default for Options {
     }
 }
 
-/// Most extra knots per phase. API.md names 0–8; more are accepted because
+/// Most extra knots per phase. docs/api.md names 0–8; more are accepted because
 /// the flat-footed Fig. 8 gait needs about 16 per phase to beat ZMP preview
 /// control (README, *Optimiser*).
 pub const MAX_KNOTS_PER_PHASE: usize = 24;
-/// Most SQP iterations (API.md).
+/// Most SQP iterations (docs/api.md).
 pub const MAX_ITERATIONS: usize = 1000;
 
 impl Options {
@@ -158,7 +158,7 @@ pub struct OptimisedHip {
     pub knots: Vec<Knot>,
 }
 
-/// The `optimise` response (API.md).
+/// The `optimise` response (docs/api.md).
 #[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Optimised {
     pub hip: OptimisedHip,
