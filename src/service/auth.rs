@@ -14,15 +14,9 @@
 //! configured token padded the same way, so the time taken depends on
 //! neither the tokens' contents nor their lengths nor which one matched.
 
-use crate::api::failure::Failure;
-use crate::service::state::Shared;
-use axum::extract::{Request, State};
 use axum::http::{header, HeaderMap};
-use axum::middleware::Next;
-use axum::response::{IntoResponse, Response};
 use std::io;
 use std::path::Path;
-use std::sync::Arc;
 use subtle::{Choice, ConstantTimeEq};
 
 /// The longest token accepted, in bytes (longer ones are refused at start).
@@ -167,40 +161,8 @@ impl Tokens {
 }
 
 /// Whether an HTTP path needs a token.
-fn http_protected(path: &str, metrics: bool) -> bool {
+pub(crate) fn http_protected(path: &str, metrics: bool) -> bool {
     path.starts_with("/v1/") || (metrics && path == "/metrics")
-}
-
-/// HTTP: refuses protected routes without a valid token, 401 with
-/// `WWW-Authenticate: Bearer`.
-pub(crate) async fn http(State(s): State<Arc<Shared>>, req: Request, next: Next) -> Response {
-    if http_protected(req.uri().path(), s.auth_metrics) && !s.tokens.allows(req.headers()) {
-        let mut response = Failure::Unauthorized.into_response();
-        response.headers_mut().insert(
-            header::WWW_AUTHENTICATE,
-            header::HeaderValue::from_static("Bearer"),
-        );
-        return response;
-    }
-    next.run(req).await
-}
-
-/// gRPC: refuses Planner calls without a valid token with UNAUTHENTICATED.
-pub(crate) async fn grpc(State(s): State<Arc<Shared>>, req: Request, next: Next) -> Response {
-    let path = req.uri().path();
-    if path.starts_with(crate::service::status::PLANNER_PATH) && !s.tokens.allows(req.headers()) {
-        let endpoint = path.to_string();
-        let status = crate::service::status::grpc(&Failure::Unauthorized);
-        s.metrics.observe(
-            "grpc",
-            &endpoint,
-            "UNAUTHENTICATED",
-            std::time::Duration::ZERO,
-        );
-        tracing::info!(code = "UNAUTHENTICATED", "refused gRPC call");
-        return status.into_http();
-    }
-    next.run(req).await
 }
 
 #[cfg(test)]

@@ -329,7 +329,7 @@ pub async fn router(shared: Arc<Shared>) -> axum::Router {
     let routes = routes
         .layer(axum::middleware::from_fn_with_state(
             shared,
-            crate::service::auth::grpc,
+            crate::service::layers::auth_grpc,
         ))
         .layer(crate::service::faults::grpc_layer());
     crate::service::layers::with_request_ids(routes, false)

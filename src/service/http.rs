@@ -456,7 +456,7 @@ pub fn router(shared: Arc<Shared>) -> Router {
     let router = router
         .layer(axum::middleware::from_fn_with_state(
             shared.clone(),
-            crate::service::auth::http,
+            crate::service::layers::auth_http,
         ))
         .layer(crate::service::faults::http_layer())
         .layer(axum::middleware::from_fn_with_state(shared.clone(), track))
