@@ -1,9 +1,9 @@
 //! The optimiser against the paper's grid: never worse, converged to the
 //! true two-knot optimum, and better with more knots.
 
-use gaitplan::hip::HipTrajectory;
-use gaitplan::optimise::{optimise, HipFamily, Options, Status};
-use gaitplan::search::{grid_search, Grid};
+use gaitplan::motion::hip::HipTrajectory;
+use gaitplan::plan::optimise::{optimise, HipFamily, Options, Status};
+use gaitplan::plan::search::{grid_search, Grid};
 use gaitplan::{Gait, HipKnots, Model, Preset, Robot, Sampling, Stage};
 
 fn model(gait: Gait) -> Model {
@@ -122,7 +122,7 @@ fn more_knots_give_strictly_more_margin_and_stay_feasible() {
 
 #[test]
 fn many_knots_beat_zmp_preview_control() {
-    // Independently measured under MODEL.md: ZMP preview control with its
+    // Independently measured under docs/model.md: ZMP preview control with its
     // full-model second stage reaches +11.6 mm (Fig. 7) and +112.6 mm
     // (Fig. 8) at 1.3–1.5 m/s² RMS hip acceleration.
     for (preset, m_knots, target) in [

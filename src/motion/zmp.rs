@@ -1,0 +1,97 @@
+//! Zero moment point of the 7-link model and the stable region (docs/model.md §7,
+//! the paper's eq. 1 with its sign and misprint corrected).
+
+use crate::model::jet::{Jet2, Scalar};
+
+/// Running sums of eq. 1: numerator `Σ m(z̈+g)x − Σ m ẍ z + Σ I φ̈` and
+/// denominator `Σ m(z̈+g)` (the vertical ground reaction).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ZmpSums<S = f64> {
+    pub num: S,
+    pub den: S,
+}
+
+impl ZmpSums<f64> {
+    /// Lifts plain sums into sums whose entries carry (zero) gradients.
+    #[inline]
+    pub fn lift<S: Scalar>(self) -> ZmpSums<S> {
+        ZmpSums {
+            num: S::cst(self.num),
+            den: S::cst(self.den),
+        }
+    }
+}
+
+impl<S: Scalar> ZmpSums<S> {
+    /// Adds one body: mass `m`, inertia `i` about its centre of mass, centre
+    /// of mass `com` (jets) and angular acceleration `phi_dd` (CCW).
+    #[inline]
+    pub fn add(&mut self, m: f64, i: f64, com: &Jet2<S>, phi_dd: S, g: f64) {
+        let w = (com.z.dd + S::cst(g)) * m;
+        self.num = self.num + w * com.x.v - com.x.dd * com.z.v * m + phi_dd * i;
+        self.den = self.den + w;
+    }
+
+    /// `x_zmp` [m]; meaningful only when `den > 0`.
+    #[inline]
+    pub fn x(&self) -> S {
+        self.num / self.den
+    }
+}
+
+/// The stable region `[x_min, x_max]` spanned by contact points.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Region {
+    pub min: f64,
+    pub max: f64,
+}
+
+impl Region {
+    pub const EMPTY: Region = Region {
+        min: f64::INFINITY,
+        max: f64::NEG_INFINITY,
+    };
+
+    #[inline]
+    pub fn include(&mut self, x: f64) {
+        self.min = self.min.min(x);
+        self.max = self.max.max(x);
+    }
+
+    /// The smallest interval holding both (the union of contact sets).
+    #[inline]
+    pub fn merge(&mut self, o: Region) {
+        self.min = self.min.min(o.min);
+        self.max = self.max.max(o.max);
+    }
+
+    /// Signed distance of `x` to the nearer bound: negative outside.
+    #[inline]
+    pub fn margin(&self, x: f64) -> f64 {
+        (x - self.min).min(self.max - x)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::jet::Jet;
+
+    #[test]
+    fn spinning_body_moves_the_zmp_by_i_phi_dd_over_mg() {
+        let (m, i, g, phi_dd) = (2.0, 0.3, 9.81, 4.0);
+        let com = Jet2::new(Jet::constant(0.0), Jet::constant(0.5));
+        let mut s = ZmpSums::default();
+        s.add(m, i, &com, phi_dd, g);
+        assert!((s.x() - i * phi_dd / (m * g)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn horizontal_acceleration_moves_the_zmp_back() {
+        // Cart-table: x_zmp = x − z ẍ / g.
+        let com = Jet2::new(Jet::new(0.1, 0.0, 2.0), Jet::constant(0.8));
+        let mut s = ZmpSums::default();
+        s.add(5.0, 0.0, &com, 0.0, 9.81);
+        assert!((s.x() - (0.1 - 0.8 * 2.0 / 9.81)).abs() < 1e-15);
+    }
+}
