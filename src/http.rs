@@ -522,6 +522,7 @@ pub fn router(shared: Arc<Shared>) -> Router {
         .split_for_parts();
     let doc: Arc<str> = doc.to_json().expect("the document serialises").into();
     let router = router
+        .merge(crate::viewer::router())
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed);
     #[cfg(feature = "fault-injection")]

@@ -42,6 +42,7 @@ pub mod search;
 pub mod server;
 pub mod spline;
 pub mod tls;
+pub mod viewer;
 pub mod walk;
 pub mod zmp;
 

@@ -1,0 +1,426 @@
+//! The viewer at `GET /`, driven in a real browser: Debian's `chromium`
+//! headless through `chromedriver` (WebDriver), against `gaitplan serve` on
+//! a free loopback port. The page's numbers are checked against the API's
+//! own answers; any console error fails the test. Screenshots of the main
+//! states are left in `target/browser-artifacts/`.
+//!
+//! Needs the packages `chromium` and `chromium-driver` (`.ci/run` installs
+//! them); without them the test fails and says so.
+
+use fantoccini::elements::Element;
+use fantoccini::wd::WebDriverCompatibleCommand;
+use fantoccini::{Client, ClientBuilder, Locator};
+use serde_json::{json, Value};
+use std::io::BufRead;
+use std::net::TcpListener;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const CHROMIUM: &str = "/usr/bin/chromium";
+const INSTALL: &str = "apt-get install -y --no-install-recommends chromium chromium-driver";
+
+/// A child process killed when the test ends, however it ends.
+struct Reap(Child);
+
+impl Drop for Reap {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// `gaitplan serve` on ephemeral ports; its HTTP address from the first
+/// (JSON) log line.
+fn serve(extra: &[&str]) -> (Reap, String) {
+    let mut child = Reap(
+        Command::new(env!("CARGO_BIN_EXE_gaitplan"))
+            .args(["serve", "--http", "127.0.0.1:0", "--grpc", "127.0.0.1:0", "--json-logs"])
+            .args(extra)
+            .env_remove("GAITPLAN_HTTP")
+            .env_remove("GAITPLAN_GRPC")
+            .env_remove("GAITPLAN_AUTH_TOKENS")
+            .env_remove("GAITPLAN_AUTH_TOKENS_FILE")
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("the binary starts"),
+    );
+    let stderr = child.0.stderr.take().unwrap();
+    let mut lines = std::io::BufReader::new(stderr).lines();
+    let first = lines.next().expect("a first log line").unwrap();
+    // Keep draining the logs so that the server never blocks on them.
+    std::thread::spawn(move || lines.map_while(Result::ok).for_each(drop));
+    let v: Value = serde_json::from_str(&first).expect("the log line is JSON");
+    assert_eq!(v["fields"]["message"], "gaitplan listening", "{v}");
+    let http = v["fields"]["http"].as_str().unwrap().to_string();
+    (child, format!("http://{http}"))
+}
+
+fn free_port() -> u16 {
+    TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// chromedriver on a free port, once it accepts connections.
+fn chromedriver() -> (Reap, String) {
+    assert!(
+        Path::new(CHROMIUM).exists(),
+        "the browser test needs Debian's chromium at {CHROMIUM}: {INSTALL}"
+    );
+    let port = free_port();
+    let child = Command::new("chromedriver")
+        .arg(format!("--port={port}"))
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap_or_else(|e| panic!("the browser test needs chromedriver ({e}): {INSTALL}"));
+    let child = Reap(child);
+    let start = Instant::now();
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "chromedriver does not listen"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    (child, format!("http://127.0.0.1:{port}"))
+}
+
+/// chromedriver's `se/log`: the browser's console entries since the last call.
+#[derive(Debug)]
+struct BrowserLog;
+
+impl WebDriverCompatibleCommand for BrowserLog {
+    fn endpoint(
+        &self,
+        base_url: &url::Url,
+        session_id: Option<&str>,
+    ) -> Result<url::Url, url::ParseError> {
+        base_url.join(&format!("session/{}/se/log", session_id.unwrap_or("")))
+    }
+
+    fn method_and_body(&self, _: &url::Url) -> (http::Method, Option<String>) {
+        (http::Method::POST, Some(r#"{"type": "browser"}"#.into()))
+    }
+}
+
+/// The console's warnings and errors since the last call: chromedriver's
+/// log (load-time errors and failed requests included) and what the page's
+/// `console.error` wrapper and `error` listeners caught.
+async fn console_errors(c: &Client) -> Vec<String> {
+    let log = c.issue_cmd(BrowserLog).await.expect("chromedriver's browser log");
+    let mut out: Vec<String> = log
+        .as_array()
+        .expect("log entries")
+        .iter()
+        .filter(|e| e["level"] == "SEVERE" || e["level"] == "WARNING")
+        .map(|e| format!("{} {}", e["level"], e["message"]))
+        .collect();
+    let caught = c
+        .execute(
+            "const e = window.__caught || []; window.__caught = []; return e;",
+            vec![],
+        )
+        .await
+        .unwrap();
+    out.extend(
+        caught
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_str().unwrap_or("?").to_string()),
+    );
+    out
+}
+
+/// Collects `console.error` calls and uncaught errors into `window.__caught`.
+const CATCH: &str = "window.__caught = [];
+    const error = console.error.bind(console);
+    console.error = (...a) => { window.__caught.push('console.error: ' + a.join(' ')); error(...a); };
+    window.addEventListener('error', (e) => window.__caught.push('error: ' + e.message));
+    window.addEventListener('unhandledrejection', (e) => window.__caught.push('rejection: ' + e.reason));";
+
+async fn open(c: &Client, url: &str) {
+    c.goto(url).await.unwrap();
+    c.execute(CATCH, vec![]).await.unwrap();
+}
+
+fn artifacts() -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .parent()
+        .unwrap()
+        .join("browser-artifacts");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+async fn screenshot(c: &Client, name: &str) {
+    let png = c.screenshot().await.unwrap();
+    std::fs::write(artifacts().join(format!("{name}.png")), png).unwrap();
+}
+
+async fn text(c: &Client, id: &str) -> String {
+    c.find(Locator::Id(id)).await.unwrap().text().await.unwrap()
+}
+
+/// Waits until the element `id` shows a non-empty text, and returns it.
+async fn wait_text(c: &Client, id: &str) -> String {
+    let start = Instant::now();
+    loop {
+        if let Ok(e) = c.find(Locator::Id(id)).await {
+            let t = e.text().await.unwrap();
+            if !t.is_empty() {
+                return t;
+            }
+        }
+        assert!(start.elapsed() < Duration::from_secs(60), "#{id} stays empty");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+}
+
+async fn field(c: &Client, path: &str) -> Element {
+    let id = format!("f-{}", path.replace('.', "-"));
+    c.find(Locator::Id(&id)).await.unwrap()
+}
+
+async fn post(base: &str, op: &str, body: &Value, token: Option<&str>) -> (u16, Value) {
+    let mut req = reqwest::Client::new()
+        .post(format!("{base}/v1/{op}"))
+        .header("content-type", "application/json")
+        .body(body.to_string());
+    if let Some(t) = token {
+        req = req.bearer_auth(t);
+    }
+    let r = req.send().await.unwrap();
+    let status = r.status().as_u16();
+    (status, serde_json::from_slice(&r.bytes().await.unwrap()).unwrap())
+}
+
+fn number(s: &str) -> f64 {
+    s.trim()
+        .parse()
+        .unwrap_or_else(|_| panic!("{s:?} is a number"))
+}
+
+/// `shown` is `want` rounded to `decimals` places.
+fn assert_shown(shown: &str, want: f64, decimals: i32, what: &str) {
+    let half = 0.5 * 10f64.powi(-decimals) * (1.0 + 1e-9);
+    let got = number(shown);
+    assert!(
+        (got - want).abs() <= half,
+        "{what}: the page shows {shown}, the API says {want}"
+    );
+}
+
+async fn session(driver: &str) -> Client {
+    let profile = std::env::temp_dir().join(format!("gaitplan-chromium-{}", std::process::id()));
+    let caps = json!({
+        "browserName": "chrome",
+        "goog:chromeOptions": {
+            "binary": CHROMIUM,
+            "args": [
+                "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+                "--no-first-run", "--disable-background-networking",
+                "--disable-component-update", "--disable-sync",
+                "--disable-dev-shm-usage", "--hide-scrollbars",
+                format!("--user-data-dir={}", profile.display()),
+            ],
+        },
+        "goog:loggingPrefs": {"browser": "ALL"},
+    });
+    let Value::Object(caps) = caps else { unreachable!() };
+    let connector = hyper_util::client::legacy::connect::HttpConnector::new();
+    ClientBuilder::new(connector)
+        .capabilities(caps)
+        .connect(driver)
+        .await
+        .unwrap_or_else(|e| panic!("chromium starts under chromedriver ({e}): {INSTALL}"))
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
+    let started = Instant::now();
+    let (_server, base) = serve(&[]);
+    let (_driver, driver) = chromedriver();
+    let c = session(&driver).await;
+    c.set_window_size(1280, 800).await.unwrap();
+
+    // The page, the preset, a plan.
+    open(&c, &format!("{base}/")).await;
+    assert_eq!(c.title().await.unwrap(), "gaitplan viewer");
+    field(&c, "preset")
+        .await
+        .select_by_value("paper-fig8")
+        .await
+        .unwrap();
+    c.find(Locator::Id("run-plan")).await.unwrap().click().await.unwrap();
+    let shown = wait_text(&c, "margin-min").await;
+    let request = json!({"preset": "paper-fig8", "search": {"map": true}, "output": {"series": true}});
+    let (status, plan) = post(&base, "plan", &request, None).await;
+    assert_eq!(status, 200, "{plan}");
+    let margin = plan["margin"]["min"].as_f64().unwrap();
+    assert_shown(&shown, margin * 1e3, 3, "margin [mm]");
+    let best = text(&c, "best").await;
+    let (x_sd, x_ed) = best.split_once(',').unwrap();
+    assert_shown(x_sd, plan["hip"]["x_sd"].as_f64().unwrap(), 4, "x_sd");
+    assert_shown(x_ed, plan["hip"]["x_ed"].as_f64().unwrap(), 4, "x_ed");
+    assert!(
+        c.find(Locator::Id("map-panel")).await.unwrap().is_displayed().await.unwrap(),
+        "the margin map is shown"
+    );
+    screenshot(&c, "plan").await;
+    assert_eq!(console_errors(&c).await, Vec::<String>::new());
+
+    // Scrub the timeline: the shown time and ZMP are the series' at that sample.
+    let series = &plan["series"];
+    let n = series["t"].as_array().unwrap().len();
+    let k = n * 2 / 3;
+    let scrub = c.find(Locator::Id("scrub")).await.unwrap();
+    c.execute(
+        "const s = arguments[0]; s.value = arguments[1]; s.dispatchEvent(new Event('input', {bubbles: true}));",
+        vec![serde_json::to_value(&scrub).unwrap(), json!(k)],
+    )
+    .await
+    .unwrap();
+    assert_shown(&text(&c, "time").await, series["t"][k].as_f64().unwrap(), 3, "t");
+    assert_shown(&text(&c, "zmp").await, series["zmp_x"][k].as_f64().unwrap(), 4, "ZMP x");
+    screenshot(&c, "scrubbed").await;
+    // The keyboard moves it too: one sample per arrow key.
+    scrub.send_keys("\u{E014}").await.unwrap(); // ArrowRight
+    assert_shown(&text(&c, "time").await, series["t"][k + 1].as_f64().unwrap(), 3, "t after →");
+    // Play runs the clock; pause stops it.
+    let play = c.find(Locator::Id("play")).await.unwrap();
+    play.click().await.unwrap();
+    tokio::time::sleep(Duration::from_millis(400)).await;
+    play.click().await.unwrap();
+    let paused = text(&c, "time").await;
+    assert_ne!(number(&paused), series["t"][k + 1].as_f64().unwrap(), "playing moves the time");
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    assert_eq!(text(&c, "time").await, paused, "paused stays put");
+
+    // An invalid value: the server's 422 message next to the field it names.
+    let period = field(&c, "gait.step_period").await;
+    period.send_keys("-0.9").await.unwrap();
+    c.find(Locator::Id("run-plan")).await.unwrap().click().await.unwrap();
+    let shown = wait_text(&c, "err-f-gait-step_period").await;
+    let mut bad = request.clone();
+    bad["gait"] = json!({"step_period": -0.9});
+    let (status, error) = post(&base, "plan", &bad, None).await;
+    assert_eq!(status, 422, "{error}");
+    assert_eq!(error["error"]["field"], "gait.step_period");
+    assert_eq!(shown, error["error"]["message"].as_str().unwrap());
+    assert_eq!(period.attr("aria-invalid").await.unwrap().as_deref(), Some("true"));
+    screenshot(&c, "error").await;
+    // The browser logs the refused request itself, and nothing else.
+    let errors = console_errors(&c).await;
+    assert!(
+        errors.len() == 1 && errors[0].contains("/v1/plan") && errors[0].contains("422"),
+        "{errors:?}"
+    );
+    // A value that is no number never leaves the page.
+    period.clear().await.unwrap();
+    period.send_keys("fast").await.unwrap();
+    c.find(Locator::Id("run-evaluate")).await.unwrap().click().await.unwrap();
+    assert_eq!(wait_text(&c, "err-f-gait-step_period").await, "not a number");
+    period.clear().await.unwrap();
+
+    // Optimise with knots: the iterations are listed.
+    let knots = field(&c, "knots_per_phase").await;
+    c.execute(
+        "arguments[0].closest('details').open = true;",
+        vec![serde_json::to_value(&knots).unwrap()],
+    )
+    .await
+    .unwrap();
+    knots.send_keys("2").await.unwrap();
+    c.find(Locator::Id("run-optimise")).await.unwrap().click().await.unwrap();
+    let start = Instant::now();
+    while c
+        .find_all(Locator::Css("#iterations tbody tr"))
+        .await
+        .unwrap()
+        .is_empty()
+    {
+        assert!(start.elapsed() < Duration::from_secs(60), "no iterations shown");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    let (status, optimised) = post(
+        &base,
+        "optimise",
+        &json!({"preset": "paper-fig8", "knots_per_phase": 2, "output": {"series": true}}),
+        None,
+    )
+    .await;
+    assert_eq!(status, 200, "{optimised}");
+    assert_shown(
+        &text(&c, "margin-min").await,
+        optimised["margin"]["min"].as_f64().unwrap() * 1e3,
+        3,
+        "optimised margin [mm]",
+    );
+    let rows = c.find_all(Locator::Css("#iterations tbody tr")).await.unwrap();
+    assert_eq!(rows.len(), optimised["iterations"].as_array().unwrap().len() + 1);
+    screenshot(&c, "optimise").await;
+
+    // The address is the state: opening it again runs the same call.
+    let link = c.current_url().await.unwrap().to_string();
+    assert!(link.contains("op=optimise") && link.contains("knots_per_phase=2"), "{link}");
+    open(&c, "about:blank").await;
+    open(&c, &link).await;
+    assert_shown(
+        &wait_text(&c, "margin-min").await,
+        optimised["margin"]["min"].as_f64().unwrap() * 1e3,
+        3,
+        "margin from the link [mm]",
+    );
+
+    // A narrow screen: one column, nothing wider than the window.
+    c.set_window_size(420, 900).await.unwrap();
+    let wide: bool = c
+        .execute(
+            "return document.documentElement.scrollWidth > window.innerWidth;",
+            vec![],
+        )
+        .await
+        .unwrap()
+        .as_bool()
+        .unwrap();
+    assert!(!wide, "the page scrolls sideways on a narrow screen");
+    screenshot(&c, "narrow").await;
+    assert_eq!(console_errors(&c).await, Vec::<String>::new());
+    c.set_window_size(1280, 800).await.unwrap();
+
+    // With auth on, the token field is the bearer token.
+    let (_secured, secured) = serve(&["--auth-tokens", "viewer-secret"]);
+    open(&c, &format!("{secured}/#preset=paper-fig8")).await;
+    c.find(Locator::Id("run-plan")).await.unwrap().click().await.unwrap();
+    let refused = wait_text(&c, "err-f-token").await;
+    let (status, error) = post(&secured, "plan", &request, None).await;
+    assert_eq!(status, 401);
+    assert_eq!(refused, error["error"]["message"].as_str().unwrap());
+    let errors = console_errors(&c).await;
+    assert!(errors.len() == 1 && errors[0].contains("401"), "{errors:?}");
+    field(&c, "token").await.send_keys("viewer-secret").await.unwrap();
+    c.find(Locator::Id("run-plan")).await.unwrap().click().await.unwrap();
+    let start = Instant::now();
+    while text(&c, "err-f-token").await != "" || c.find(Locator::Id("margin-min")).await.is_err() {
+        assert!(start.elapsed() < Duration::from_secs(60), "the plan with a token is not shown");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    assert_shown(&text(&c, "margin-min").await, margin * 1e3, 3, "margin with auth [mm]");
+    assert!(!c.current_url().await.unwrap().as_str().contains("viewer-secret"));
+    assert_eq!(console_errors(&c).await, Vec::<String>::new());
+
+    c.close().await.unwrap();
+    eprintln!(
+        "browser test: {:.1} s, screenshots in {}",
+        started.elapsed().as_secs_f64(),
+        artifacts().display()
+    );
+}
