@@ -35,7 +35,14 @@ impl Drop for Reap {
 fn serve(extra: &[&str]) -> (Reap, String) {
     let mut child = Reap(
         Command::new(env!("CARGO_BIN_EXE_gaitplan"))
-            .args(["serve", "--http", "127.0.0.1:0", "--grpc", "127.0.0.1:0", "--json-logs"])
+            .args([
+                "serve",
+                "--http",
+                "127.0.0.1:0",
+                "--grpc",
+                "127.0.0.1:0",
+                "--json-logs",
+            ])
             .args(extra)
             .env_remove("GAITPLAN_HTTP")
             .env_remove("GAITPLAN_GRPC")
@@ -114,7 +121,10 @@ impl WebDriverCompatibleCommand for BrowserLog {
 /// log (load-time errors and failed requests included) and what the page's
 /// `console.error` wrapper and `error` listeners caught.
 async fn console_errors(c: &Client) -> Vec<String> {
-    let log = c.issue_cmd(BrowserLog).await.expect("chromedriver's browser log");
+    let log = c
+        .issue_cmd(BrowserLog)
+        .await
+        .expect("chromedriver's browser log");
     let mut out: Vec<String> = log
         .as_array()
         .expect("log entries")
@@ -160,6 +170,23 @@ fn artifacts() -> PathBuf {
     dir
 }
 
+/// The whole page at the window's width, then the window as it was.
+async fn full_screenshot(c: &Client, name: &str) {
+    let (w, h) = c.get_window_size().await.unwrap();
+    let height = c
+        .execute("return document.documentElement.scrollHeight;", vec![])
+        .await
+        .unwrap()
+        .as_u64()
+        .unwrap();
+    c.execute("window.scrollTo(0, 0);", vec![]).await.unwrap();
+    c.set_window_size(w as u32, height as u32 + 100)
+        .await
+        .unwrap();
+    screenshot(c, name).await;
+    c.set_window_size(w as u32, h as u32).await.unwrap();
+}
+
 async fn screenshot(c: &Client, name: &str) {
     let png = c.screenshot().await.unwrap();
     std::fs::write(artifacts().join(format!("{name}.png")), png).unwrap();
@@ -179,7 +206,10 @@ async fn wait_text(c: &Client, id: &str) -> String {
                 return t;
             }
         }
-        assert!(start.elapsed() < Duration::from_secs(60), "#{id} stays empty");
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "#{id} stays empty"
+        );
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
 }
@@ -199,7 +229,10 @@ async fn post(base: &str, op: &str, body: &Value, token: Option<&str>) -> (u16, 
     }
     let r = req.send().await.unwrap();
     let status = r.status().as_u16();
-    (status, serde_json::from_slice(&r.bytes().await.unwrap()).unwrap())
+    (
+        status,
+        serde_json::from_slice(&r.bytes().await.unwrap()).unwrap(),
+    )
 }
 
 fn number(s: &str) -> f64 {
@@ -234,7 +267,9 @@ async fn session(driver: &str) -> Client {
         },
         "goog:loggingPrefs": {"browser": "ALL"},
     });
-    let Value::Object(caps) = caps else { unreachable!() };
+    let Value::Object(caps) = caps else {
+        unreachable!()
+    };
     let connector = hyper_util::client::legacy::connect::HttpConnector::new();
     ClientBuilder::new(connector)
         .capabilities(caps)
@@ -259,9 +294,15 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
         .select_by_value("paper-fig8")
         .await
         .unwrap();
-    c.find(Locator::Id("run-plan")).await.unwrap().click().await.unwrap();
+    c.find(Locator::Id("run-plan"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
     let shown = wait_text(&c, "margin-min").await;
-    let request = json!({"preset": "paper-fig8", "search": {"map": true}, "output": {"series": true}});
+    let request =
+        json!({"preset": "paper-fig8", "search": {"map": true}, "output": {"series": true}});
     let (status, plan) = post(&base, "plan", &request, None).await;
     assert_eq!(status, 200, "{plan}");
     let margin = plan["margin"]["min"].as_f64().unwrap();
@@ -271,10 +312,16 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
     assert_shown(x_sd, plan["hip"]["x_sd"].as_f64().unwrap(), 4, "x_sd");
     assert_shown(x_ed, plan["hip"]["x_ed"].as_f64().unwrap(), 4, "x_ed");
     assert!(
-        c.find(Locator::Id("map-panel")).await.unwrap().is_displayed().await.unwrap(),
+        c.find(Locator::Id("map-panel"))
+            .await
+            .unwrap()
+            .is_displayed()
+            .await
+            .unwrap(),
         "the margin map is shown"
     );
     screenshot(&c, "plan").await;
+    full_screenshot(&c, "plan-full").await;
     assert_eq!(console_errors(&c).await, Vec::<String>::new());
 
     // Scrub the timeline: the shown time and ZMP are the series' at that sample.
@@ -288,26 +335,72 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
     )
     .await
     .unwrap();
-    assert_shown(&text(&c, "time").await, series["t"][k].as_f64().unwrap(), 3, "t");
-    assert_shown(&text(&c, "zmp").await, series["zmp_x"][k].as_f64().unwrap(), 4, "ZMP x");
+    assert_shown(
+        &text(&c, "time").await,
+        series["t"][k].as_f64().unwrap(),
+        3,
+        "t",
+    );
+    assert_shown(
+        &text(&c, "zmp").await,
+        series["zmp_x"][k].as_f64().unwrap(),
+        4,
+        "ZMP x",
+    );
     screenshot(&c, "scrubbed").await;
     // The keyboard moves it too: one sample per arrow key.
     scrub.send_keys("\u{E014}").await.unwrap(); // ArrowRight
-    assert_shown(&text(&c, "time").await, series["t"][k + 1].as_f64().unwrap(), 3, "t after →");
+    assert_shown(
+        &text(&c, "time").await,
+        series["t"][k + 1].as_f64().unwrap(),
+        3,
+        "t after →",
+    );
     // Play runs the clock; pause stops it.
     let play = c.find(Locator::Id("play")).await.unwrap();
     play.click().await.unwrap();
     tokio::time::sleep(Duration::from_millis(400)).await;
     play.click().await.unwrap();
     let paused = text(&c, "time").await;
-    assert_ne!(number(&paused), series["t"][k + 1].as_f64().unwrap(), "playing moves the time");
+    assert_ne!(
+        number(&paused),
+        series["t"][k + 1].as_f64().unwrap(),
+        "playing moves the time"
+    );
     tokio::time::sleep(Duration::from_millis(200)).await;
     assert_eq!(text(&c, "time").await, paused, "paused stays put");
+
+    // Evaluate: the plan's best point, filled in by the plan, gives its margin.
+    c.find(Locator::Id("run-evaluate"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    let start = Instant::now();
+    while text(&c, "call").await != "evaluate" {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no evaluate answer"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    assert_shown(
+        &text(&c, "margin-min").await,
+        margin * 1e3,
+        3,
+        "evaluated margin [mm]",
+    );
 
     // An invalid value: the server's 422 message next to the field it names.
     let period = field(&c, "gait.step_period").await;
     period.send_keys("-0.9").await.unwrap();
-    c.find(Locator::Id("run-plan")).await.unwrap().click().await.unwrap();
+    c.find(Locator::Id("run-plan"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
     let shown = wait_text(&c, "err-f-gait-step_period").await;
     let mut bad = request.clone();
     bad["gait"] = json!({"step_period": -0.9});
@@ -315,7 +408,10 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
     assert_eq!(status, 422, "{error}");
     assert_eq!(error["error"]["field"], "gait.step_period");
     assert_eq!(shown, error["error"]["message"].as_str().unwrap());
-    assert_eq!(period.attr("aria-invalid").await.unwrap().as_deref(), Some("true"));
+    assert_eq!(
+        period.attr("aria-invalid").await.unwrap().as_deref(),
+        Some("true")
+    );
     screenshot(&c, "error").await;
     // The browser logs the refused request itself, and nothing else.
     let errors = console_errors(&c).await;
@@ -326,8 +422,16 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
     // A value that is no number never leaves the page.
     period.clear().await.unwrap();
     period.send_keys("fast").await.unwrap();
-    c.find(Locator::Id("run-evaluate")).await.unwrap().click().await.unwrap();
-    assert_eq!(wait_text(&c, "err-f-gait-step_period").await, "not a number");
+    c.find(Locator::Id("run-evaluate"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    assert_eq!(
+        wait_text(&c, "err-f-gait-step_period").await,
+        "not a number"
+    );
     period.clear().await.unwrap();
 
     // Optimise with knots: the iterations are listed.
@@ -339,7 +443,12 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
     .await
     .unwrap();
     knots.send_keys("2").await.unwrap();
-    c.find(Locator::Id("run-optimise")).await.unwrap().click().await.unwrap();
+    c.find(Locator::Id("run-optimise"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
     let start = Instant::now();
     while c
         .find_all(Locator::Css("#iterations tbody tr"))
@@ -347,7 +456,10 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
         .unwrap()
         .is_empty()
     {
-        assert!(start.elapsed() < Duration::from_secs(60), "no iterations shown");
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no iterations shown"
+        );
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
     let (status, optimised) = post(
@@ -364,13 +476,23 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
         3,
         "optimised margin [mm]",
     );
-    let rows = c.find_all(Locator::Css("#iterations tbody tr")).await.unwrap();
-    assert_eq!(rows.len(), optimised["iterations"].as_array().unwrap().len() + 1);
+    let rows = c
+        .find_all(Locator::Css("#iterations tbody tr"))
+        .await
+        .unwrap();
+    assert_eq!(
+        rows.len(),
+        optimised["iterations"].as_array().unwrap().len() + 1
+    );
     screenshot(&c, "optimise").await;
+    full_screenshot(&c, "optimise-full").await;
 
     // The address is the state: opening it again runs the same call.
     let link = c.current_url().await.unwrap().to_string();
-    assert!(link.contains("op=optimise") && link.contains("knots_per_phase=2"), "{link}");
+    assert!(
+        link.contains("op=optimise") && link.contains("knots_per_phase=2"),
+        "{link}"
+    );
     open(&c, "about:blank").await;
     open(&c, &link).await;
     assert_shown(
@@ -393,28 +515,62 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
         .unwrap();
     assert!(!wide, "the page scrolls sideways on a narrow screen");
     screenshot(&c, "narrow").await;
+    c.execute(
+        "document.getElementById('results').scrollIntoView();",
+        vec![],
+    )
+    .await
+    .unwrap();
+    screenshot(&c, "narrow-results").await;
     assert_eq!(console_errors(&c).await, Vec::<String>::new());
     c.set_window_size(1280, 800).await.unwrap();
 
     // With auth on, the token field is the bearer token.
     let (_secured, secured) = serve(&["--auth-tokens", "viewer-secret"]);
     open(&c, &format!("{secured}/#preset=paper-fig8")).await;
-    c.find(Locator::Id("run-plan")).await.unwrap().click().await.unwrap();
+    c.find(Locator::Id("run-plan"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
     let refused = wait_text(&c, "err-f-token").await;
     let (status, error) = post(&secured, "plan", &request, None).await;
     assert_eq!(status, 401);
     assert_eq!(refused, error["error"]["message"].as_str().unwrap());
     let errors = console_errors(&c).await;
     assert!(errors.len() == 1 && errors[0].contains("401"), "{errors:?}");
-    field(&c, "token").await.send_keys("viewer-secret").await.unwrap();
-    c.find(Locator::Id("run-plan")).await.unwrap().click().await.unwrap();
+    field(&c, "token")
+        .await
+        .send_keys("viewer-secret")
+        .await
+        .unwrap();
+    c.find(Locator::Id("run-plan"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
     let start = Instant::now();
     while text(&c, "err-f-token").await != "" || c.find(Locator::Id("margin-min")).await.is_err() {
-        assert!(start.elapsed() < Duration::from_secs(60), "the plan with a token is not shown");
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the plan with a token is not shown"
+        );
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
-    assert_shown(&text(&c, "margin-min").await, margin * 1e3, 3, "margin with auth [mm]");
-    assert!(!c.current_url().await.unwrap().as_str().contains("viewer-secret"));
+    assert_shown(
+        &text(&c, "margin-min").await,
+        margin * 1e3,
+        3,
+        "margin with auth [mm]",
+    );
+    assert!(!c
+        .current_url()
+        .await
+        .unwrap()
+        .as_str()
+        .contains("viewer-secret"));
     assert_eq!(console_errors(&c).await, Vec::<String>::new());
 
     c.close().await.unwrap();

@@ -332,6 +332,7 @@ async function run(op) {
   }
   saveState();
   render();
+  if (window.innerWidth <= 800) $("results").scrollIntoView({ block: "start" });
 }
 
 // ---- the answer
@@ -341,7 +342,7 @@ const mm = (v) => (v == null ? "–" : (v * 1000).toFixed(3));
 function render() {
   const r = state.response;
   const m = r.margin;
-  const items = [["call", state.op], ["margin [mm]", mm(m.min), "margin-min"],
+  const items = [["call", state.op, "call"], ["margin [mm]", mm(m.min), "margin-min"],
     ["binding at t [s]", m.min_time.toFixed(4), "min-time"], ["kind", m.min_kind],
     ["mean margin [mm]", mm(m.mean)], ["swing clearance [mm]", mm(m.swing_clearance)]];
   if (r.hip) items.push(["hip x_sd, x_ed [m]", `${r.hip.x_sd.toFixed(4)}, ${r.hip.x_ed.toFixed(4)}`, "best"]);
@@ -474,8 +475,9 @@ function drawStick() {
   };
   // ground (stairs: treads and risers)
   const g = [];
-  for (let n = 0; n <= 200; n++) {
-    const x = x0 + ((x1 - x0) * n) / 200;
+  const gx0 = x0 - ox / k, gx1 = x0 + (w - ox) / k; // the canvas's edges
+  for (let n = 0; n <= 400; n++) {
+    const x = gx0 + ((gx1 - gx0) * n) / 400;
     if (g.length && ter.ground(x) !== g[g.length - 1][1]) g.push([x, g[g.length - 1][1]]);
     g.push([x, ter.ground(x)]);
   }
@@ -485,8 +487,8 @@ function drawStick() {
   ctx.lineTo(w, h); ctx.lineTo(0, h); ctx.closePath(); ctx.fill();
   line(g, "#8a7f6a", 1.5);
   // paths of the hip and the ankles, faint
-  line(poses.map((p) => p.hip), "#bbb", 1, [3, 3]);
-  for (const n of [0, 1]) line(poses.map((p) => p.legs[n].ankle), n ? "#f0c3a8" : "#b6cdf0", 1, [3, 3]);
+  line(poses.map((p) => p.hip), "#999", 1, [3, 3]);
+  for (const n of [0, 1]) line(poses.map((p) => p.legs[n].ankle), n ? "#e8a27c" : "#86aee8", 1, [3, 3]);
   const i = Number($("scrub").value);
   const p = poses[i];
   // support region and ZMP
@@ -529,7 +531,7 @@ function fmt(v) { return Math.abs(v) >= 100 || v === 0 ? String(Number(v.toPreci
 function plot(id, { x, lines, band, marks = [], cursor, ylabel, xlabel }) {
   const { ctx, w, h } = canvas(id);
   ctx.clearRect(0, 0, w, h);
-  const L = 58, R = 10, T = 10, B = 34;
+  const L = 58, R = 10, T = lines.some((l) => l.label) ? 26 : 10, B = 34;
   const ys = lines.flatMap((l) => l.y).concat(band ? [...band.lo, ...band.hi] : []).filter((v) => v != null && Number.isFinite(v));
   let y0 = Math.min(...ys), y1 = Math.max(...ys);
   const pad = (y1 - y0) * 0.06 || 1e-3; y0 -= pad; y1 += pad;
@@ -559,14 +561,18 @@ function plot(id, { x, lines, band, marks = [], cursor, ylabel, xlabel }) {
     ctx.strokeStyle = m.color; ctx.lineWidth = 1.5; ctx.setLineDash(m.dash || []);
     ctx.beginPath(); ctx.moveTo(X(m.x), T); ctx.lineTo(X(m.x), h - B); ctx.stroke(); ctx.setLineDash([]);
     if (m.y != null) { ctx.fillStyle = m.color; ctx.beginPath(); ctx.arc(X(m.x), Y(m.y), 4, 0, 2 * PI); ctx.fill(); }
-    if (m.label) { ctx.fillStyle = m.color; ctx.textAlign = "left"; ctx.textBaseline = "top"; ctx.fillText(m.label, X(m.x) + 4, T + 2); }
+    if (m.label) {
+      const right = X(m.x) + 4 + ctx.measureText(m.label).width > w - R;
+      ctx.fillStyle = m.color; ctx.textAlign = right ? "right" : "left"; ctx.textBaseline = "top";
+      ctx.fillText(m.label, X(m.x) + (right ? -4 : 4), T + 2);
+    }
   }
   if (cursor != null) { ctx.strokeStyle = "#222"; ctx.lineWidth = 1; ctx.beginPath(); ctx.moveTo(X(cursor), T); ctx.lineTo(X(cursor), h - B); ctx.stroke(); }
   let legendX = L + 8;
   ctx.textAlign = "left"; ctx.textBaseline = "middle";
   for (const l of lines.filter((l) => l.label)) {
-    ctx.fillStyle = l.color; ctx.fillRect(legendX, T + 22, 14, 3);
-    ctx.fillStyle = "#333"; ctx.fillText(l.label, legendX + 18, T + 23);
+    ctx.fillStyle = l.color; ctx.fillRect(legendX, 10, 14, 3);
+    ctx.fillStyle = "#333"; ctx.fillText(l.label, legendX + 18, 11);
     legendX += 26 + ctx.measureText(l.label).width;
   }
 }
@@ -611,8 +617,11 @@ function drawMap() {
   const map = r.search.map;
   const { ctx, w, h } = canvas("map");
   ctx.clearRect(0, 0, w, h);
+  // Colours span [0, best] when some point is stable: every negative
+  // margin (the ZMP leaves the region) takes the bottom colour.
   const vals = map.margin.flat().filter((v) => v != null);
-  const lo = Math.min(...vals), hi = Math.max(...vals);
+  const hi = Math.max(...vals), lo = hi > 0 ? Math.max(0, Math.min(...vals)) : Math.min(...vals);
+  const below = Math.min(...vals) < lo;
   const L = 62, R = 70, T = 10, B = 36;
   const side = Math.min(w - L - R, h - T - B);
   const ni = map.x_sd.length, nj = map.x_ed.length;
@@ -642,7 +651,7 @@ function drawMap() {
   const cx = L + side + 14;
   for (let n = 0; n < 100; n++) { ctx.fillStyle = ramp(1 - n / 99); ctx.fillRect(cx, T + (n * side) / 100, 14, side / 100 + 1); }
   ctx.fillStyle = "#333"; ctx.textAlign = "left"; ctx.textBaseline = "top";
-  ctx.fillText(`${mm(hi)}`, cx + 17, T); ctx.textBaseline = "bottom"; ctx.fillText(`${mm(lo)}`, cx + 17, T + side);
+  ctx.fillText(`${mm(hi)}`, cx + 17, T); ctx.textBaseline = "bottom"; ctx.fillText(`${below ? "≤ " : ""}${mm(lo)}`, cx + 17, T + side);
   ctx.textBaseline = "middle"; ctx.fillText("mm", cx + 17, T + side / 2);
   mapGeometry = { L, T, cw, ch, ni, nj, map };
 }
@@ -704,13 +713,15 @@ function start() {
   buildForm();
   const op = loadState();
   refreshForm();
-  $("inputs").addEventListener("input", (ev) => {
+  const edited = (ev) => {
     const path = ev.target.name;
     if (path) { ev.target.removeAttribute("aria-invalid"); const e = $("err-" + ev.target.id); if (e) e.textContent = ""; }
     refreshForm();
     saveState();
     if (state.response) drawStick();
-  });
+  };
+  $("inputs").addEventListener("input", edited);
+  $("inputs").addEventListener("change", edited);
   $("inputs").addEventListener("submit", (ev) => { ev.preventDefault(); run("plan"); });
   document.querySelectorAll(".actions button").forEach((b) => b.addEventListener("click", () => run(b.dataset.op)));
   $("play").addEventListener("click", () => play(!state.playing));
