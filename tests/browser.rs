@@ -170,6 +170,20 @@ fn artifacts() -> PathBuf {
     dir
 }
 
+/// Sizes the window so that the page itself gets `w` × `h` CSS pixels.
+async fn viewport(c: &Client, w: u32, h: u32) {
+    c.set_window_size(w, h).await.unwrap();
+    let chrome = c
+        .execute(
+            "return [window.outerWidth - window.innerWidth, window.outerHeight - window.innerHeight];",
+            vec![],
+        )
+        .await
+        .unwrap();
+    let extra = |n: usize| chrome[n].as_u64().unwrap() as u32;
+    c.set_window_size(w + extra(0), h + extra(1)).await.unwrap();
+}
+
 /// The whole page at the window's width, then the window as it was.
 async fn full_screenshot(c: &Client, name: &str) {
     let (w, h) = c.get_window_size().await.unwrap();
@@ -284,7 +298,7 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
     let (_server, base) = serve(&[]);
     let (_driver, driver) = chromedriver();
     let c = session(&driver).await;
-    c.set_window_size(1280, 800).await.unwrap();
+    viewport(&c, 1280, 800).await;
 
     // The page, the preset, a plan.
     open(&c, &format!("{base}/")).await;
@@ -348,6 +362,7 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
         "ZMP x",
     );
     screenshot(&c, "scrubbed").await;
+    full_screenshot(&c, "scrubbed-full").await;
     // The keyboard moves it too: one sample per arrow key.
     scrub.send_keys("\u{E014}").await.unwrap(); // ArrowRight
     assert_shown(
@@ -502,8 +517,49 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
         "margin from the link [mm]",
     );
 
+    // A whole walk: its margin, and its series on the timeline.
+    field(&c, "steps").await.send_keys("2").await.unwrap();
+    c.find(Locator::Id("run-plan"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    let shown = wait_text(&c, "walk-min").await;
+    let mut walk = request.clone();
+    walk["steps"] = json!(2);
+    let (status, walked) = post(&base, "plan", &walk, None).await;
+    assert_eq!(status, 200, "{walked}");
+    let whole = &walked["walk"]["margin"]["whole"]["min"];
+    assert_shown(
+        &shown,
+        whole.as_f64().unwrap() * 1e3,
+        3,
+        "whole walk margin [mm]",
+    );
+    c.find(Locator::Id("view"))
+        .await
+        .unwrap()
+        .select_by_value("walk")
+        .await
+        .unwrap();
+    let t = walked["walk"]["series"]["t"].as_array().unwrap();
+    let max: usize = c
+        .find(Locator::Id("scrub"))
+        .await
+        .unwrap()
+        .attr("max")
+        .await
+        .unwrap()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(max + 1, t.len(), "the timeline is the walk's");
+    screenshot(&c, "walk").await;
+    field(&c, "steps").await.clear().await.unwrap();
+
     // A narrow screen: one column, nothing wider than the window.
-    c.set_window_size(420, 900).await.unwrap();
+    viewport(&c, 420, 900).await;
     let wide: bool = c
         .execute(
             "return document.documentElement.scrollWidth > window.innerWidth;",
@@ -523,7 +579,7 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
     .unwrap();
     screenshot(&c, "narrow-results").await;
     assert_eq!(console_errors(&c).await, Vec::<String>::new());
-    c.set_window_size(1280, 800).await.unwrap();
+    viewport(&c, 1280, 800).await;
 
     // With auth on, the token field is the bearer token.
     let (_secured, secured) = serve(&["--auth-tokens", "viewer-secret"]);
@@ -552,7 +608,9 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
         .await
         .unwrap();
     let start = Instant::now();
-    while text(&c, "err-f-token").await != "" || c.find(Locator::Id("margin-min")).await.is_err() {
+    while !text(&c, "err-f-token").await.is_empty()
+        || c.find(Locator::Id("margin-min")).await.is_err()
+    {
         assert!(
             start.elapsed() < Duration::from_secs(60),
             "the plan with a token is not shown"

@@ -348,7 +348,7 @@ function render() {
   if (r.hip) items.push(["hip x_sd, x_ed [m]", `${r.hip.x_sd.toFixed(4)}, ${r.hip.x_ed.toFixed(4)}`, "best"]);
   if (r.search) items.push(["grid points", `${r.search.evaluated} (${r.search.infeasible} infeasible)`]);
   if (r.status) items.push(["status", r.status], ["start margin [mm]", mm(r.start_margin)]);
-  if (r.walk) items.push(["whole walk margin [mm]", mm(r.walk.margin.whole.min)]);
+  if (r.walk) items.push(["whole walk margin [mm]", mm(r.walk.margin.whole.min), "walk-min"]);
   if (m.warnings && m.warnings.length) items.push(["warnings", m.warnings.map((w) => `${w.code} at ${w.time}`).join("; ")]);
   $("summary").replaceChildren(...items.map(([k, v, id]) => el("div", {}, el("dt", {}, k), el("dd", { id }, String(v)))));
   $("view-choice").hidden = !r.walk;
@@ -465,8 +465,13 @@ function drawStick() {
   }
   x0 -= 0.1; x1 += 0.1;
   z0 = Math.min(z0, ter.ground(x0), ter.ground(x1)) - 0.05; z1 += 0.05;
-  const k = Math.min((w - 20) / (x1 - x0), (h - 20) / (z1 - z0));
-  const ox = (w - k * (x1 - x0)) / 2, oz = h - (h - k * (z1 - z0)) / 2;
+  const i = Number($("scrub").value);
+  const p = poses[i];
+  // A period fits the canvas; a whole walk is followed at the same scale.
+  const follow = $("view").value === "walk";
+  const k = follow ? (h - 20) / (z1 - z0) : Math.min((w - 20) / (x1 - x0), (h - 20) / (z1 - z0));
+  if (follow) x0 = p.hip[0] - w / 2 / k;
+  const ox = follow ? 0 : (w - k * (x1 - x0)) / 2, oz = h - (h - k * (z1 - z0)) / 2;
   const P = (q) => [ox + (q[0] - x0) * k, oz - (q[1] - z0) * k];
   const line = (pts, color, width, dash = []) => {
     ctx.beginPath(); ctx.strokeStyle = color; ctx.lineWidth = width; ctx.setLineDash(dash);
@@ -489,8 +494,6 @@ function drawStick() {
   // paths of the hip and the ankles, faint
   line(poses.map((p) => p.hip), "#999", 1, [3, 3]);
   for (const n of [0, 1]) line(poses.map((p) => p.legs[n].ankle), n ? "#e8a27c" : "#86aee8", 1, [3, 3]);
-  const i = Number($("scrub").value);
-  const p = poses[i];
   // support region and ZMP
   line([ter.zmpPoint(s.region_min[i]), ter.zmpPoint(s.region_max[i])].map((q) => [q[0], q[1] + 0.006]), css("--region"), 5);
   for (const l of p.legs) {
@@ -580,10 +583,10 @@ function plot(id, { x, lines, band, marks = [], cursor, ylabel, xlabel }) {
 function drawPlots() {
   if (!state.response) return;
   const s = series();
-  const m = state.response.margin;
   const i = Number($("scrub").value);
   const walk = $("view").value === "walk";
-  const marks = walk ? [] : [{ x: m.min_time, color: css("--zmp"), dash: [5, 4], label: `binding: ${m.min_kind} at ${m.min_time.toFixed(3)} s` }];
+  const m = walk ? state.response.walk.margin.whole : state.response.margin;
+  const marks = [{ x: m.min_time, color: css("--zmp"), dash: [5, 4], label: `binding: ${m.min_kind} at ${m.min_time.toFixed(3)} s` }];
   plot("zmp-plot", {
     x: s.t, xlabel: walk ? "time t [s]" : "time from the step start t [s]", ylabel: "x [m]", cursor: s.t[i], marks,
     band: { lo: s.region_min, hi: s.region_max },
@@ -596,7 +599,7 @@ function drawPlots() {
   });
   plot("margin-plot", {
     x: s.t, xlabel: walk ? "time t [s]" : "time from the step start t [s]", ylabel: "margin [mm]", cursor: s.t[i],
-    marks: walk ? [] : [{ ...marks[0], y: m.min * 1000, label: `min ${mm(m.min)} mm` }],
+    marks: [{ ...marks[0], y: m.min * 1000, label: `min ${mm(m.min)} mm` }],
     lines: [{ y: s.margin.map((v) => v * 1000), color: "#6f42c1", width: 2 }],
   });
 }
