@@ -10,3 +10,4 @@ pub mod server;
 pub mod state;
 pub mod status;
 pub mod tls;
+pub mod viewer;
