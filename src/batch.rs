@@ -10,6 +10,7 @@
 //! Indexed Job runs one shard per pod: `deploy/k8s/batch-job.yaml`).
 
 use crate::api::call::Call;
+use crate::api::design::DesignRequest;
 use crate::api::{self, ErrorBody, EvaluateRequest, OptimiseRequest, PlanRequest};
 use rayon::prelude::*;
 use std::io::{self, IsTerminal, Read, Write};
@@ -24,6 +25,7 @@ pub enum Op {
     Evaluate,
     Plan,
     Optimise,
+    Design,
 }
 
 /// Arguments of `gaitplan batch`.
@@ -116,6 +118,7 @@ pub fn answer_all(op: Op, lines: &[Line<'_>], done: &AtomicUsize) -> Vec<Answer>
             Op::Evaluate => answer::<EvaluateRequest>(*l),
             Op::Plan => answer::<PlanRequest>(*l),
             Op::Optimise => answer::<OptimiseRequest>(*l),
+            Op::Design => answer::<DesignRequest>(*l),
         };
         done.fetch_add(1, Ordering::Relaxed);
         a
@@ -162,7 +165,7 @@ fn read_input(path: &str) -> Result<Vec<u8>, Failure> {
 }
 
 /// Draws `done/total` on stderr every 100 ms until `finished` is set.
-fn progress(done: &AtomicUsize, total: usize, finished: &AtomicBool, label: &str) {
+pub fn progress(done: &AtomicUsize, total: usize, finished: &AtomicBool, label: &str) {
     let start = Instant::now();
     let draw = |n: usize| {
         const WIDTH: usize = 30;

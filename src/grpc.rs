@@ -7,6 +7,7 @@
 //! CANCELLED, API.md asks for DEADLINE_EXCEEDED with our error metadata.
 
 use crate::api::call::Call;
+use crate::api::design::DesignRequest;
 use crate::api::failure::Failure;
 use crate::api::proto::pb;
 use crate::api::{ErrorBody, EvaluateRequest, OptimiseRequest, PlanRequest};
@@ -301,6 +302,13 @@ impl pb::planner_server::Planner for Planner {
         request: tonic::Request<pb::OptimiseRequest>,
     ) -> Result<tonic::Response<pb::OptimiseResponse>, Status> {
         self.unary::<OptimiseRequest>("Optimise", request).await
+    }
+
+    async fn design(
+        &self,
+        request: tonic::Request<pb::DesignRequest>,
+    ) -> Result<tonic::Response<pb::DesignResponse>, Status> {
+        self.unary::<DesignRequest>("Design", request).await
     }
 
     type EvaluateBatchStream = BatchStream<pb::EvaluateBatchItem>;

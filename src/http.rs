@@ -7,6 +7,7 @@
 //! [`status`], one arm per case.
 
 use crate::api::call::Call;
+use crate::api::design::DesignRequest;
 use crate::api::failure::Failure;
 use crate::api::{self, ErrorBody, EvaluateRequest, OptimiseRequest, PlanRequest};
 use crate::error::Error;
@@ -254,6 +255,25 @@ async fn optimise(State(s): State<Arc<Shared>>, body: Negotiated) -> Result<Resp
     Ok(body.encode::<OptimiseRequest>(&out))
 }
 
+/// Choose the foot motion for the robot's actuators (docs/api.md `design`).
+#[utoipa::path(
+    post, path = "/v1/design", tag = "planner",
+    request_body(
+        description = "JSON, or protobuf `gaitplan.v1.DesignRequest` with Content-Type application/x-protobuf",
+        content((DesignRequest = "application/json"), ("application/x-protobuf"))
+    ),
+    responses(
+        (status = 200, description = "The Pareto front of the candidate foot motions, the recommended one and the counts (protobuf `gaitplan.v1.DesignResponse` with Accept: application/x-protobuf)",
+         content((crate::design::Design = "application/json"), ("application/x-protobuf"))),
+        (status = "4XX", description = "Bad request, with the field at fault", body = ErrorBody),
+    )
+)]
+async fn design(State(s): State<Arc<Shared>>, body: Negotiated) -> Result<Response, Failure> {
+    let req: DesignRequest = body.decode()?;
+    let out = s.call(req, s.deadline).await?;
+    Ok(body.encode::<DesignRequest>(&out))
+}
+
 /// One NDJSON line answered: the response, or `{"error": …}`.
 fn answer_line<C: Call>(line: &[u8]) -> (Vec<u8>, u64) {
     let result = api::decode_json::<C>(line).and_then(|req| req.run());
@@ -298,6 +318,7 @@ enum BatchOp {
     Evaluate,
     Plan,
     Optimise,
+    Design,
 }
 
 impl BatchOp {
@@ -311,11 +332,13 @@ impl BatchOp {
                     v if v == EvaluateRequest::OP => BatchOp::Evaluate,
                     v if v == PlanRequest::OP => BatchOp::Plan,
                     v if v == OptimiseRequest::OP => BatchOp::Optimise,
+                    v if v == DesignRequest::OP => BatchOp::Design,
                     other => {
                         return Err(Error::field(
                             "op",
                             format!(
-                                "unknown op {other:?}; use \"evaluate\", \"plan\" or \"optimise\""
+                                "unknown op {other:?}; use \"evaluate\", \"plan\", \"optimise\" \
+                                 or \"design\""
                             ),
                         )
                         .into())
@@ -369,6 +392,10 @@ impl Batch {
             BatchOp::Optimise => {
                 let (out, n) = answer_lines::<OptimiseRequest>(&self.body, cancelled);
                 (out, n, OptimiseRequest::OP)
+            }
+            BatchOp::Design => {
+                let (out, n) = answer_lines::<DesignRequest>(&self.body, cancelled);
+                (out, n, DesignRequest::OP)
             }
         };
         metrics.evaluations(op, n);
@@ -514,6 +541,7 @@ pub fn router(shared: Arc<Shared>) -> Router {
         .routes(routes!(evaluate))
         .routes(routes!(plan))
         .routes(routes!(optimise))
+        .routes(routes!(design))
         .routes(routes!(batch))
         .routes(routes!(healthz))
         .routes(routes!(readyz))

@@ -22,6 +22,7 @@
 pub mod api;
 pub mod auth;
 pub mod batch;
+pub mod design;
 pub mod dynamics;
 pub mod error;
 pub mod evaluate;

@@ -61,6 +61,10 @@ enum Command {
         #[arg(long)]
         series: bool,
     },
+    /// Choose the foot motion for the robot's actuators: prints the
+    /// docs/api.md design response; `--shard I --shards N` evaluates the
+    /// I-th of N slices of the candidates, `--merge` combines the slices.
+    Design(gaitplan::design::command::Args),
     /// Serve the API over HTTP and gRPC until SIGTERM or SIGINT (docs/service.md).
     Serve(gaitplan::server::Config),
     /// Answer an NDJSON sweep offline, one response or error line per request
@@ -194,12 +198,38 @@ fn batch(args: &gaitplan::batch::Args) -> ExitCode {
     }
 }
 
+/// Exit 0 with the answer, 2 with the error body on stdout for a bad
+/// request (or on stderr for bad arguments), 1 when a file cannot be read
+/// or written.
+fn design(args: &gaitplan::design::command::Args) -> ExitCode {
+    use gaitplan::design::command::{self, Failure};
+    match command::run(args) {
+        Ok(_) => ExitCode::SUCCESS,
+        Err(Failure::Request(body)) => {
+            let text = serde_json::to_string_pretty(&body).expect("errors serialise");
+            match command::write("-", text.as_bytes()) {
+                Ok(()) => ExitCode::from(2),
+                Err(_) => ExitCode::FAILURE,
+            }
+        }
+        Err(Failure::Usage(e)) => {
+            eprintln!("gaitplan: {e}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Io(e)) => {
+            eprintln!("gaitplan: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let output = api::OutputInput { series: Some(true) };
     match cli.command {
         Command::Serve(config) => serve(config),
         Command::Batch(args) => batch(&args),
+        Command::Design(args) => design(&args),
         Command::Probe(args) => match gaitplan::probe::probe(&args) {
             Ok(_) => ExitCode::SUCCESS,
             Err(e) => {

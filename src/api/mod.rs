@@ -13,6 +13,7 @@ use crate::search::Grid;
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
 pub mod call;
+pub mod design;
 pub mod failure;
 pub mod proto;
 

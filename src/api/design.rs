@@ -1,0 +1,325 @@
+//! Wire types of docs/api.md `design` and their conversion into a
+//! validated [`Problem`]; the protobuf messages convert into the same DTO,
+//! so both encodings share one validation path.
+
+use super::call::Call;
+use super::proto::pb;
+use super::{GaitInput, Inputs, RobotInput, SamplingInput};
+use crate::design::{self, Design, HipSearch, JointLimit, Objective, Problem};
+use crate::error::{Error, Result};
+use crate::search::Stop;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::sync::atomic::AtomicUsize;
+
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LimitInput {
+    /// N·m, ≥ 0
+    pub torque: Option<f64>,
+    /// rad/s, ≥ 0
+    pub velocity: Option<f64>,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct HipSearchInput {
+    /// Grid resolution [m] (docs/model.md §8).
+    pub resolution: Option<f64>,
+    /// Optimise each candidate's hip with this many extra knots per phase
+    /// (docs/model.md §9).
+    pub knots_per_phase: Option<u64>,
+}
+
+/// `POST /v1/design`.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct DesignRequest {
+    pub preset: Option<String>,
+    pub robot: Option<RobotInput>,
+    pub gait: Option<GaitInput>,
+    pub sampling: Option<SamplingInput>,
+    /// `[from, to, step]` by gait field name.
+    pub ranges: Option<BTreeMap<String, [f64; 3]>>,
+    /// By joint: `hip`, `knee`, `ankle` (both legs).
+    pub limits: Option<BTreeMap<String, LimitInput>>,
+    /// m
+    pub min_margin: Option<f64>,
+    /// m, least swing-foot dip height
+    pub min_clearance: Option<f64>,
+    pub objectives: Option<Vec<String>>,
+    pub hip_search: Option<HipSearchInput>,
+}
+
+fn finite(v: Option<f64>, field: &str) -> Result<Option<f64>> {
+    match v {
+        Some(x) if !x.is_finite() => Err(Error::field(
+            field,
+            format!("must be a finite number, got {x}"),
+        )),
+        v => Ok(v),
+    }
+}
+
+impl DesignRequest {
+    pub fn inputs(&self) -> Inputs<'_> {
+        Inputs {
+            preset: self.preset.as_deref(),
+            robot: self.robot.as_ref(),
+            gait: self.gait.as_ref(),
+            sampling: self.sampling.as_ref(),
+        }
+    }
+
+    /// The validated problem, its size bound checked.
+    pub fn resolve(&self) -> Result<Problem> {
+        let base = self.inputs().resolve()?;
+        let ranges = self.ranges.clone().unwrap_or_default();
+        let mut axes = ranges
+            .iter()
+            .map(|(name, r)| design::parameter_axis(name, *r))
+            .collect::<Result<Vec<_>>>()?;
+        axes.sort_by_key(|(p, _)| design::PARAMETERS.iter().position(|q| q == p));
+        let apex_follows = !ranges.contains_key("apex_time")
+            && self.gait.as_ref().is_none_or(|g| g.apex_time.is_none());
+        let mut limits = BTreeMap::new();
+        for (joint, l) in self.limits.iter().flatten() {
+            if !design::JOINTS.contains(&joint.as_str()) {
+                return Err(Error::field(
+                    format!("limits.{joint}"),
+                    format!("unknown joint {joint:?}; use \"hip\", \"knee\" or \"ankle\""),
+                ));
+            }
+            for (what, v) in [("torque", l.torque), ("velocity", l.velocity)] {
+                if let Some(v) = v.filter(|v| !(v.is_finite() && *v >= 0.0)) {
+                    return Err(Error::field(
+                        format!("limits.{joint}.{what}"),
+                        format!("must be a finite number >= 0, got {v}"),
+                    ));
+                }
+            }
+            limits.insert(
+                joint.clone(),
+                JointLimit {
+                    torque: l.torque,
+                    velocity: l.velocity,
+                },
+            );
+        }
+        let objectives = match &self.objectives {
+            None => design::default_objectives(),
+            Some(names) => {
+                if names.is_empty() {
+                    return Err(Error::field(
+                        "objectives",
+                        "must name at least one objective",
+                    ));
+                }
+                let mut out: Vec<Objective> = Vec::new();
+                for (i, name) in names.iter().enumerate() {
+                    let field = format!("objectives[{i}]");
+                    let o = Objective::parse(name, &field)?;
+                    if out.contains(&o) {
+                        return Err(Error::field(field, format!("{name:?} is named twice")));
+                    }
+                    out.push(o);
+                }
+                out
+            }
+        };
+        let h = self.hip_search.clone().unwrap_or_default();
+        let hip_search = match (h.resolution, h.knots_per_phase) {
+            (Some(_), Some(_)) => {
+                return Err(Error::field(
+                    "hip_search",
+                    "give either resolution (grid) or knots_per_phase (optimise), not both",
+                ))
+            }
+            (None, Some(m)) => {
+                let max = crate::optimise::MAX_KNOTS_PER_PHASE;
+                let m = usize::try_from(m)
+                    .ok()
+                    .filter(|&m| m <= max)
+                    .ok_or_else(|| {
+                        Error::field(
+                            "hip_search.knots_per_phase",
+                            format!("must be at most {max}, got {m}"),
+                        )
+                    })?;
+                HipSearch::Optimise { knots_per_phase: m }
+            }
+            (r, None) => {
+                let r = r.unwrap_or(design::DEFAULT_RESOLUTION);
+                if !(r.is_finite() && r > 0.0) {
+                    return Err(Error::field(
+                        "hip_search.resolution",
+                        format!("must be a finite number > 0, got {r}"),
+                    ));
+                }
+                HipSearch::Grid { resolution: r }
+            }
+        };
+        let problem = Problem {
+            base,
+            apex_follows,
+            axes,
+            hip_search,
+            limits,
+            min_margin: finite(self.min_margin, "min_margin")?,
+            min_clearance: finite(self.min_clearance, "min_clearance")?,
+            objectives,
+        };
+        problem.check_size()?;
+        Ok(problem)
+    }
+
+    /// Resolves and runs the whole design.
+    pub fn run(&self) -> Result<Design> {
+        self.run_until(&|| false)
+    }
+
+    /// [`Self::run`], giving up once `stop` returns true.
+    pub fn run_until(&self, stop: Stop) -> Result<Design> {
+        let problem = self.resolve()?;
+        design::design_range(
+            &problem,
+            0..problem.candidates(),
+            stop,
+            &AtomicUsize::new(0),
+        )
+    }
+}
+
+impl Call for DesignRequest {
+    const OP: &'static str = "design";
+    type Proto = pb::DesignRequest;
+    type Output = Design;
+    type ProtoOutput = pb::DesignResponse;
+
+    fn from_proto(msg: pb::DesignRequest) -> Result<Self> {
+        msg.try_into()
+    }
+
+    fn run(&self) -> Result<Design> {
+        DesignRequest::run(self)
+    }
+
+    fn run_until(&self, stop: Stop) -> Result<Design> {
+        DesignRequest::run_until(self, stop)
+    }
+
+    /// Every hip trajectory tried over all candidates.
+    fn evaluations(result: &Result<Design>) -> u64 {
+        match result {
+            Ok(d) => d.counts.evaluated as u64,
+            Err(Error::Cancelled { evaluated }) => *evaluated as u64,
+            Err(
+                Error::InvalidJson { .. }
+                | Error::InvalidField { .. }
+                | Error::Unreachable { .. }
+                | Error::Airborne { .. }
+                | Error::NoFeasiblePoint { .. },
+            ) => 0,
+        }
+    }
+}
+
+impl TryFrom<pb::DesignRequest> for DesignRequest {
+    type Error = Error;
+
+    fn try_from(m: pb::DesignRequest) -> Result<Self> {
+        let mut ranges = BTreeMap::new();
+        for (name, r) in m.ranges {
+            let r = match r.bounds[..] {
+                [from, to, step] => [from, to, step],
+                _ => {
+                    return Err(Error::field(
+                        format!("ranges.{name}"),
+                        format!(
+                            "must be three numbers [from, to, step], got {}",
+                            r.bounds.len()
+                        ),
+                    ))
+                }
+            };
+            ranges.insert(name, r);
+        }
+        let limits: BTreeMap<String, LimitInput> = m
+            .limits
+            .into_iter()
+            .map(|(joint, l)| {
+                (
+                    joint,
+                    LimitInput {
+                        torque: l.torque,
+                        velocity: l.velocity,
+                    },
+                )
+            })
+            .collect();
+        Ok(DesignRequest {
+            preset: m.preset,
+            robot: m.robot.map(Into::into),
+            gait: m.gait.map(TryInto::try_into).transpose()?,
+            sampling: m.sampling.map(Into::into),
+            ranges: (!ranges.is_empty()).then_some(ranges),
+            limits: (!limits.is_empty()).then_some(limits),
+            min_margin: m.min_margin,
+            min_clearance: m.min_clearance,
+            objectives: (!m.objectives.is_empty()).then_some(m.objectives),
+            hip_search: m.hip_search.map(|h| HipSearchInput {
+                resolution: h.resolution,
+                knots_per_phase: h.knots_per_phase,
+            }),
+        })
+    }
+}
+
+impl From<&design::Candidate> for pb::DesignCandidate {
+    fn from(c: &design::Candidate) -> Self {
+        pb::DesignCandidate {
+            index: Some(c.index as u64),
+            gait: c.gait.clone().into_iter().collect(),
+            hip: Some(pb::DesignHip {
+                x_sd: Some(c.hip.x_sd),
+                x_ed: Some(c.hip.x_ed),
+                knots: c
+                    .hip
+                    .knots
+                    .iter()
+                    .flatten()
+                    .map(|&[t, x]| pb::Knot {
+                        t: Some(t),
+                        x: Some(x),
+                    })
+                    .collect(),
+            }),
+            margin: Some(c.margin),
+            peaks: c.peaks.clone().into_iter().collect(),
+            swing_clearance: c.swing_clearance,
+        }
+    }
+}
+
+impl From<&Design> for pb::DesignResponse {
+    fn from(d: &Design) -> Self {
+        let n = |v: usize| Some(v as u64);
+        pb::DesignResponse {
+            objectives: d.objectives.clone(),
+            front: d.front.iter().map(Into::into).collect(),
+            recommended: d.recommended.as_ref().map(Into::into),
+            counts: Some(pb::DesignCounts {
+                candidates: n(d.counts.candidates),
+                infeasible: n(d.counts.infeasible),
+                invalid: n(d.counts.invalid),
+                rejected: d
+                    .counts
+                    .rejected
+                    .iter()
+                    .map(|(k, &v)| (k.clone(), v as u64))
+                    .collect(),
+                evaluated: n(d.counts.evaluated),
+            }),
+        }
+    }
+}

@@ -1,0 +1,360 @@
+//! `design` (docs/api.md): the front against a brute force over every
+//! candidate, a single candidate against `plan` and `optimise`, the limits,
+//! the bad inputs, and the shards merged against one run (library and CLI).
+
+use gaitplan::api::design::DesignRequest;
+use gaitplan::api::{decode_json, OptimiseRequest, PlanRequest};
+use gaitplan::design::{self, dominates, Candidate, Design, Objective};
+use gaitplan::Error;
+use serde_json::{json, Value};
+use std::collections::BTreeMap;
+use std::num::NonZeroUsize;
+use std::sync::atomic::AtomicUsize;
+
+fn request(v: Value) -> DesignRequest {
+    decode_json(v.to_string().as_bytes()).expect("a valid request")
+}
+
+fn run(v: Value) -> Design {
+    request(v).run().expect("a design")
+}
+
+fn field_of(v: Value) -> String {
+    match decode_json::<DesignRequest>(v.to_string().as_bytes()).and_then(|r| r.run()) {
+        Err(Error::InvalidField { field, .. }) => field,
+        other => panic!("expected invalid_field, got {other:?}"),
+    }
+}
+
+/// A small grid: 3 × 3 × 2 foot motions on a 50 mm hip grid.
+fn small() -> Value {
+    json!({
+        "ranges": {
+            "toe_off_angle": [-0.4, 0.0, 0.2],
+            "heel_strike_angle": [0.0, 0.2, 0.1],
+            "apex_lift": [0.02, 0.16, 0.14]
+        },
+        "hip_search": {"resolution": 0.05}
+    })
+}
+
+/// What `plan` finds for one gait at `resolution`, as a design candidate
+/// would carry it; `None` when no hip is feasible.
+fn planned(gait: &BTreeMap<String, f64>, resolution: f64) -> Option<(f64, BTreeMap<String, f64>)> {
+    let mut g = serde_json::Map::new();
+    for (k, v) in gait {
+        g.insert(k.clone(), json!(v));
+    }
+    let req: PlanRequest = decode_json(
+        json!({"gait": g, "search": {"resolution": resolution}})
+            .to_string()
+            .as_bytes(),
+    )
+    .unwrap();
+    match req.run() {
+        Ok(p) => Some((p.margin.min, design::peaks(&p.actuators))),
+        Err(Error::NoFeasiblePoint { .. }) => None,
+        Err(e) => panic!("{e}"),
+    }
+}
+
+#[test]
+fn the_front_is_exactly_the_non_dominated_candidates_within_the_limits() {
+    // A knee limit that some candidates break.
+    let free = run(small());
+    let torques: Vec<f64> = free.front.iter().map(|c| c.peaks["knee_torque"]).collect();
+    let limit = 0.5
+        * (torques.iter().copied().fold(f64::INFINITY, f64::min)
+            + torques.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+    let mut v = small();
+    v["limits"] = json!({"knee": {"torque": limit}});
+    v["objectives"] = json!(["margin", "knee_torque", "ankle_velocity"]);
+    let d = run(v.clone());
+    let problem = request(v).resolve().unwrap();
+    assert_eq!(d.counts.candidates, 18);
+    // Brute force: every candidate planned on its own.
+    let objectives: Vec<Objective> = d.objectives.iter().map(|o| Objective(o.clone())).collect();
+    let (mut infeasible, mut rejected, mut pool) = (0, 0, Vec::new());
+    for k in 0..18 {
+        let gait = design::gait_values(&problem.gait(k));
+        let Some((margin, peaks)) = planned(&gait, 0.05) else {
+            infeasible += 1;
+            continue;
+        };
+        if peaks["knee_torque"] > limit {
+            rejected += 1;
+            continue;
+        }
+        let on_front = d.front.iter().find(|c| c.index == k);
+        if let Some(c) = on_front {
+            assert_eq!(c.margin, margin, "candidate {k}");
+            assert_eq!(c.peaks, peaks, "candidate {k}");
+            assert_eq!(c.gait, gait, "candidate {k}");
+        }
+        pool.push((k, margin, peaks, on_front.is_some()));
+    }
+    assert_eq!(d.counts.infeasible, infeasible);
+    assert_eq!(d.counts.rejected["knee_torque"], rejected);
+    assert!(rejected > 0 && !pool.is_empty(), "the limit binds");
+    let as_candidate = |(k, margin, peaks, _): &(usize, f64, BTreeMap<String, f64>, bool)| {
+        let mut c = d.front[0].clone();
+        c.index = *k;
+        c.margin = *margin;
+        c.peaks = peaks.clone();
+        c
+    };
+    let all: Vec<Candidate> = pool.iter().map(as_candidate).collect();
+    for (p, c) in pool.iter().zip(&all) {
+        let dominated = all.iter().any(|o| dominates(&objectives, o, c));
+        assert_eq!(
+            p.3, !dominated,
+            "candidate {}: on the front iff non-dominated",
+            p.0
+        );
+    }
+    // Sorted by margin, descending; the recommendation is the first.
+    assert!(d.front.windows(2).all(|w| w[0].margin >= w[1].margin));
+    assert_eq!(d.recommended.as_ref(), d.front.first());
+}
+
+#[test]
+fn the_recommendation_respects_the_limits_and_has_the_largest_margin() {
+    let mut v = small();
+    v["limits"] = json!({"knee": {"torque": 135.0, "velocity": 5.0}, "hip": {"torque": 40.0}});
+    v["min_margin"] = json!(0.01);
+    let d = run(v.clone());
+    let r = d.recommended.as_ref().expect("some candidate fits");
+    assert!(r.peaks["knee_torque"] <= 135.0);
+    assert!(r.peaks["knee_velocity"] <= 5.0);
+    assert!(r.peaks["hip_torque"] <= 40.0);
+    assert!(r.margin >= 0.01);
+    for c in &d.front {
+        assert!(c.margin <= r.margin);
+        assert!(c.peaks["knee_torque"] <= 135.0 && c.peaks["knee_velocity"] <= 5.0);
+    }
+    // Without the limits the best margin is no smaller.
+    let free = run(small());
+    assert!(free.recommended.unwrap().margin >= r.margin);
+    let keys: Vec<&str> = d.counts.rejected.keys().map(String::as_str).collect();
+    assert_eq!(
+        keys,
+        ["hip_torque", "knee_torque", "knee_velocity", "min_margin"]
+    );
+}
+
+#[test]
+fn a_single_candidate_is_what_plan_and_optimise_give() {
+    let d = run(json!({"preset": "paper-fig8", "hip_search": {"resolution": 0.005}}));
+    assert_eq!(d.counts.candidates, 1);
+    let c = &d.front[0];
+    let plan: PlanRequest = decode_json(br#"{"preset": "paper-fig8"}"#).unwrap();
+    let plan = plan.run().unwrap();
+    assert_eq!((c.hip.x_sd, c.hip.x_ed), (plan.hip.x_sd, plan.hip.x_ed));
+    assert_eq!(c.margin, plan.margin.min);
+    assert_eq!(c.peaks, design::peaks(&plan.actuators));
+    assert_eq!(c.swing_clearance, plan.margin.swing_clearance);
+    assert_eq!(d.counts.evaluated, plan.search.evaluated + 1);
+
+    let d = run(json!({"hip_search": {"knots_per_phase": 1}}));
+    let c = &d.front[0];
+    let o: OptimiseRequest = decode_json(br#"{"knots_per_phase": 1}"#).unwrap();
+    let o = o.run().unwrap();
+    assert_eq!(c.margin, o.margin.min);
+    assert_eq!((c.hip.x_sd, c.hip.x_ed), (o.hip.x_sd, o.hip.x_ed));
+    let knots: Vec<[f64; 2]> = o.hip.knots.iter().map(|k| [k.t, k.x]).collect();
+    assert_eq!(c.hip.knots.as_deref(), Some(&knots[..]));
+    assert_eq!(c.peaks, design::peaks(&o.actuators));
+}
+
+#[test]
+fn invalid_gaits_and_apex_time_follow_the_inputs_rules() {
+    // heel_off_delay must stay below double_support (0.18 s).
+    let d = run(json!({"ranges": {"heel_off_delay": [0.0, 0.3, 0.1]},
+                       "hip_search": {"resolution": 0.05}}));
+    assert_eq!(d.counts.candidates, 4);
+    assert_eq!(d.counts.invalid, 2);
+    // apex_time follows (T_c + T_d)/2 unless given.
+    let d = run(json!({"ranges": {"step_period": [0.8, 1.0, 0.2]},
+                       "hip_search": {"resolution": 0.05}}));
+    for c in d.front {
+        let g = &c.gait;
+        assert_eq!(
+            g["apex_time"],
+            0.5 * (g["step_period"] + g["double_support"])
+        );
+    }
+}
+
+#[test]
+fn bad_input_names_the_field() {
+    let cases = [
+        (
+            json!({"ranges": {"apex_x": [0.3, 0.2, 0.01]}}),
+            "ranges.apex_x",
+        ),
+        (
+            json!({"ranges": {"apex_x": [0.2, 0.3, 0.0]}}),
+            "ranges.apex_x",
+        ),
+        (
+            json!({"ranges": {"apex_x": [0.2, 0.3, -1.0]}}),
+            "ranges.apex_x",
+        ),
+        (
+            json!({"ranges": {"hip_height": [0.7, 0.8, 0.1]}}),
+            "ranges.hip_height",
+        ),
+        (json!({"ranges": {"apex_x": [0.2, 0.3]}}), "ranges.apex_x"),
+        (
+            json!({"limits": {"elbow": {"torque": 1.0}}}),
+            "limits.elbow",
+        ),
+        (
+            json!({"limits": {"knee": {"torque": -1.0}}}),
+            "limits.knee.torque",
+        ),
+        (
+            json!({"limits": {"knee": {"velocity": -0.1}}}),
+            "limits.knee.velocity",
+        ),
+        (
+            json!({"limits": {"knee": {"power": 1.0}}}),
+            "limits.knee.power",
+        ),
+        (
+            json!({"objectives": ["margin", "elbow_torque"]}),
+            "objectives[1]",
+        ),
+        (json!({"objectives": ["margin", "margin"]}), "objectives[1]"),
+        (json!({"objectives": []}), "objectives"),
+        (
+            json!({"hip_search": {"resolution": 0.0}}),
+            "hip_search.resolution",
+        ),
+        (
+            json!({"hip_search": {"resolution": 0.01, "knots_per_phase": 1}}),
+            "hip_search",
+        ),
+        (
+            json!({"hip_search": {"knots_per_phase": 99}}),
+            "hip_search.knots_per_phase",
+        ),
+        (json!({"min_margin": "x"}), "min_margin"),
+        (
+            json!({"ranges": {"apex_x": [0.0, 1.0, 1e-4], "apex_lift": [0.0, 1.0, 0.1]}}),
+            "ranges",
+        ),
+        (
+            json!({"ranges": {"apex_x": [0.2, 0.3, 0.001]}, "hip_search": {"resolution": 0.005}}),
+            "hip_search.resolution",
+        ),
+        (
+            json!({"ranges": {"apex_x": [0.1, 0.4, 0.001]}, "hip_search": {"knots_per_phase": 0}}),
+            "ranges",
+        ),
+    ];
+    for (v, want) in cases {
+        assert_eq!(field_of(v.clone()), want, "{v}");
+    }
+}
+
+#[test]
+fn shards_merge_into_the_single_run() {
+    let v = json!({
+        "ranges": {"toe_off_angle": [-0.4, 0.0, 0.1], "apex_lift": [0.02, 0.16, 0.07]},
+        "limits": {"knee": {"torque": 133.0}},
+        "hip_search": {"resolution": 0.05}
+    });
+    let problem = request(v.clone()).resolve().unwrap();
+    let whole = design::design(&problem).unwrap();
+    for n in [1, 2, 4, 15, 16] {
+        let shards = NonZeroUsize::new(n).unwrap();
+        let parts: Vec<Design> = (0..n)
+            .map(|i| {
+                let range = gaitplan::batch::shard_range(problem.candidates(), i, shards);
+                let mut d =
+                    design::design_range(&problem, range, &|| false, &AtomicUsize::new(0)).unwrap();
+                d.shard = (n > 1).then_some(design::Shard { index: i, count: n });
+                d
+            })
+            .collect();
+        assert_eq!(design::merge(parts.clone()).unwrap(), whole, "{n} shards");
+        if n > 1 {
+            assert!(design::merge(parts[1..].to_vec())
+                .unwrap_err()
+                .contains("missing"));
+        }
+    }
+}
+
+#[test]
+fn a_stopped_design_is_cancelled() {
+    let problem = request(small()).resolve().unwrap();
+    let r = design::design_range(&problem, 0..18, &|| true, &AtomicUsize::new(0));
+    assert!(matches!(r, Err(Error::Cancelled { .. })), "{r:?}");
+}
+
+fn cli(args: &[&str]) -> (i32, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_gaitplan"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8(out.stdout).unwrap(),
+    )
+}
+
+#[test]
+fn the_cli_answers_as_the_library_and_its_shards_merge_into_one_run() {
+    let dir = std::env::temp_dir().join(format!("gaitplan-design-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let input = dir.join("design.json");
+    let mut v = small();
+    v["limits"] = json!({"knee": {"torque": 133.0}});
+    std::fs::write(&input, v.to_string()).unwrap();
+    let input = input.to_str().unwrap();
+    let (code, text) = cli(&["design", "--input", input]);
+    assert_eq!(code, 0, "{text}");
+    let got: Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(got, serde_json::to_value(run(v)).unwrap());
+
+    let mut files = Vec::new();
+    for i in 0..3 {
+        let out = dir.join(format!("shard-{i}.json"));
+        let out = out.to_str().unwrap().to_string();
+        let (code, text) = cli(&[
+            "design",
+            "--input",
+            input,
+            "--shard",
+            &i.to_string(),
+            "--shards",
+            "3",
+            "--output",
+            &out,
+        ]);
+        assert_eq!(code, 0, "{text}");
+        files.push(out);
+    }
+    let svg = dir.join("front.svg");
+    let mut args = vec!["design", "--plot", svg.to_str().unwrap(), "--merge"];
+    args.extend(files.iter().map(String::as_str));
+    let (code, merged) = cli(&args);
+    assert_eq!(code, 0, "{merged}");
+    assert_eq!(serde_json::from_str::<Value>(&merged).unwrap(), got);
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+
+    let (code, text) = cli(&["design", "--merge", &files[0], &files[2]]);
+    assert_eq!(code, 2, "{text}");
+    std::fs::write(
+        dir.join("bad.json"),
+        r#"{"ranges": {"apex_x": [1, 0, 0.1]}}"#,
+    )
+    .unwrap();
+    let (code, text) = cli(&["design", "--input", dir.join("bad.json").to_str().unwrap()]);
+    assert_eq!(code, 2);
+    let body: Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(body["error"]["field"], "ranges.apex_x");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
