@@ -326,6 +326,6 @@ async fn health_and_reflection_answer() {
     )
     .unwrap();
     assert_eq!(file.name.as_deref(), Some("gaitplan/v1/planner.proto"));
-    // Evaluate, Plan, Optimise, EvaluateBatch, PlanBatch.
-    assert_eq!(file.service[0].method.len(), 5);
+    // Evaluate, Plan, Optimise, Design, EvaluateBatch, PlanBatch.
+    assert_eq!(file.service[0].method.len(), 6);
 }

@@ -4,6 +4,7 @@
 mod auth;
 mod cancel;
 mod common;
+mod design;
 mod faults;
 mod grpc;
 mod hostile;

@@ -9,6 +9,7 @@ const ROUTES: &[(&str, &str)] = &[
     ("post", "/v1/evaluate"),
     ("post", "/v1/plan"),
     ("post", "/v1/optimise"),
+    ("post", "/v1/design"),
     ("post", "/v1/batch"),
     ("get", "/healthz"),
     ("get", "/readyz"),

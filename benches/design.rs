@@ -1,0 +1,31 @@
+//! `design` of 1 000 foot motions (docs/api.md `design`): 10 toe-off ×
+//! 10 heel-strike angles × 10 apex lifts, each with its own stage and the
+//! paper's hip grid at 50 mm, then the front. Candidates per second =
+//! 1 000 / median time.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use gaitplan::api::decode_json;
+use gaitplan::api::design::DesignRequest;
+use std::hint::black_box;
+
+fn bench_design(c: &mut Criterion) {
+    let request: DesignRequest = decode_json(
+        br#"{"ranges": {"toe_off_angle": [-0.36, 0.0, 0.04],
+                        "heel_strike_angle": [0.02, 0.2, 0.02],
+                        "apex_lift": [0.07, 0.16, 0.01]},
+             "limits": {"knee": {"torque": 120.0}},
+             "hip_search": {"resolution": 0.05}}"#,
+    )
+    .expect("a valid request");
+    let problem = request.resolve().expect("within the bounds");
+    assert_eq!(problem.candidates(), 1000);
+    let mut group = c.benchmark_group("design");
+    group.sample_size(10);
+    group.bench_function("1000_candidates", |bench| {
+        bench.iter(|| gaitplan::design::design(black_box(&problem)).expect("a design"))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_design);
+criterion_main!(benches);

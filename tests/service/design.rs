@@ -1,0 +1,140 @@
+//! `design` on every transport: HTTP JSON and protobuf, gRPC and the
+//! NDJSON batch give the library's answer; bad input is 422 naming the
+//! field; `/metrics` counts the design's hip trajectories.
+
+use crate::common::*;
+use gaitplan::api::design::DesignRequest;
+use gaitplan::api::proto::pb;
+use gaitplan::design::Design;
+use prost::Message;
+use serde_json::Value;
+
+const DESIGN: &str = r#"{"ranges": {"toe_off_angle": [-0.4, 0.0, 0.2], "apex_lift": [0.02, 0.16, 0.14]},
+  "limits": {"knee": {"torque": 133.0}}, "hip_search": {"resolution": 0.05}}"#;
+
+fn library() -> Design {
+    gaitplan::api::decode_json::<DesignRequest>(DESIGN.as_bytes())
+        .unwrap()
+        .run()
+        .unwrap()
+}
+
+/// DESIGN as a protobuf message, field by field.
+fn proto_request() -> pb::DesignRequest {
+    let range = |b: [f64; 3]| pb::Range { bounds: b.to_vec() };
+    pb::DesignRequest {
+        ranges: [
+            ("toe_off_angle".to_string(), range([-0.4, 0.0, 0.2])),
+            ("apex_lift".to_string(), range([0.02, 0.16, 0.14])),
+        ]
+        .into(),
+        limits: [(
+            "knee".to_string(),
+            pb::JointLimit {
+                torque: Some(133.0),
+                velocity: None,
+            },
+        )]
+        .into(),
+        hip_search: Some(pb::HipSearch {
+            resolution: Some(0.05),
+            knots_per_phase: None,
+        }),
+        ..pb::DesignRequest::default()
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn every_transport_gives_the_librarys_design() {
+    let s = start_default().await;
+    let c = http_client();
+    let want = library();
+    let want_json = serde_json::to_value(&want).unwrap();
+    assert!(!want.front.is_empty() && want.counts.rejected["knee_torque"] > 0);
+
+    let r = c
+        .post(s.url("/v1/design"))
+        .body(DESIGN)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    let got: Value = serde_json::from_slice(&r.bytes().await.unwrap()).unwrap();
+    assert_eq!(got, want_json);
+
+    let want_pb = pb::DesignResponse::from(&want);
+    let r = c
+        .post(s.url("/v1/design"))
+        .header("content-type", PROTOBUF)
+        .body(proto_request().encode_to_vec())
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    let got = pb::DesignResponse::decode(&r.bytes().await.unwrap()[..]).unwrap();
+    assert_eq!(got, want_pb);
+
+    let got = s
+        .planner()
+        .await
+        .design(proto_request())
+        .await
+        .unwrap()
+        .into_inner();
+    assert_eq!(got, want_pb);
+
+    let body = format!(
+        "{}\n{}\n",
+        DESIGN.replace('\n', " "),
+        r#"{"ranges": {"x": [0, 1, 1]}}"#
+    );
+    let r = c
+        .post(s.url("/v1/batch?op=design"))
+        .body(body)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    let text = r.text().await.unwrap();
+    let lines: Vec<Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 2);
+    assert_eq!(lines[0], want_json);
+    assert_eq!(lines[1]["error"]["field"], "ranges.x");
+
+    // Three designs answered: HTTP JSON, HTTP protobuf, gRPC (and one line).
+    let series = r#"gaitplan_planner_evaluations_total{op="design"}"#;
+    s.wait_metric(&c, series, 4.0 * want.counts.evaluated as f64)
+        .await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bad_designs_are_422_naming_the_field_on_both_transports() {
+    let s = start_default().await;
+    let c = http_client();
+    let r = c
+        .post(s.url("/v1/design"))
+        .body(r#"{"limits": {"knee": {"torque": -1}}}"#)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 422);
+    let body: Value = serde_json::from_slice(&r.bytes().await.unwrap()).unwrap();
+    assert_eq!(body["error"]["field"], "limits.knee.torque");
+
+    let mut req = proto_request();
+    req.ranges.insert(
+        "apex_x".into(),
+        pb::Range {
+            bounds: vec![0.3, 0.2, 0.01],
+        },
+    );
+    let status = s.planner().await.design(req).await.unwrap_err();
+    assert_eq!(status.code(), tonic::Code::InvalidArgument);
+    assert_eq!(
+        status.metadata().get("gaitplan-error-field").unwrap(),
+        "ranges.apex_x"
+    );
+}
