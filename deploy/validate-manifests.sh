@@ -23,7 +23,7 @@ done
 echo "kubernetes-validate (Kubernetes $K8S_VERSION, strict): ${manifests[*]}"
 timeout 120 "$venv/bin/kubernetes-validate" --strict --kubernetes-version "$K8S_VERSION" "${manifests[@]}"
 
-# kustomization.yaml: every listed resource exists; batch-job.yaml is not one.
+# kustomization.yaml: every listed resource exists; the Jobs are not among them.
 "$venv/bin/python" - <<'PY'
 import os, sys, yaml
 k = yaml.safe_load(open("deploy/k8s/kustomization.yaml"))
@@ -31,6 +31,7 @@ assert k["kind"] == "Kustomization", k
 missing = [r for r in k["resources"] if not os.path.exists(os.path.join("deploy/k8s", r))]
 assert not missing, f"kustomization.yaml lists missing files: {missing}"
 assert "batch-job.yaml" not in k["resources"], "the batch Job is applied on its own"
+assert "design-job.yaml" not in k["resources"], "the design Job is applied on its own"
 yaml.safe_load(open("deploy/compose.yaml"))
 print("kustomization.yaml and compose.yaml: OK")
 PY

@@ -272,7 +272,9 @@ fn the_kustomization_lists_every_service_manifest_but_the_job() {
         .unwrap()
         .map(|e| e.unwrap().file_name().into_string().unwrap())
         .filter(|f| f.ends_with(".yaml"))
-        .filter(|f| f != "kustomization.yaml" && f != "batch-job.yaml")
+        .filter(|f| {
+            !["kustomization.yaml", "batch-job.yaml", "design-job.yaml"].contains(&f.as_str())
+        })
         .collect();
     files.sort();
     assert_eq!(listed, files);
@@ -520,6 +522,88 @@ fn the_batch_job_runs_one_shard_per_index() {
     let (_, out, _) = run_batch(text, &["--op", "evaluate"]);
     assert_eq!(out.lines().count(), text.lines().count());
     assert!(!out.contains("\"error\""), "{out}");
+}
+
+#[test]
+fn the_design_job_runs_one_candidate_shard_per_index_and_its_shards_merge() {
+    let docs = documents("deploy/k8s/design-job.yaml");
+    let job = of_kind(&docs, "Job");
+    let spec = &job["spec"];
+    assert_eq!(spec["completionMode"], "Indexed");
+    let c = &spec["template"]["spec"]["containers"][0];
+    let args: Vec<String> = c["args"]
+        .as_sequence()
+        .unwrap()
+        .iter()
+        .map(|a| s(a).replace("$(JOB_COMPLETION_INDEX)", "3"))
+        .collect();
+    assert_eq!(args[0], "design");
+    let extra: Vec<&str> = args[1..].iter().map(String::as_str).collect();
+    let design: gaitplan::design::command::Args = parse_env(&container_env(c), &extra);
+    let shards = design.shards.get();
+    assert_eq!(shards as u64, int(&spec["completions"]));
+    assert_eq!(design.shard, 3);
+    assert_eq!(design.output, "/results/design-3.json");
+    let mounts: Vec<&str> = c["volumeMounts"]
+        .as_sequence()
+        .unwrap()
+        .iter()
+        .map(|m| s(&m["mountPath"]))
+        .collect();
+    let input = design.input.as_deref().unwrap();
+    assert!(mounts.iter().any(|m| input.starts_with(m)));
+    assert!(mounts.iter().any(|m| design.output.starts_with(m)));
+    assert_eq!(c["securityContext"]["readOnlyRootFilesystem"], true);
+    // The shared volume is batch-job.yaml's claim.
+    let volumes = spec["template"]["spec"]["volumes"].as_sequence().unwrap();
+    let claim = volumes
+        .iter()
+        .find_map(|v| v["persistentVolumeClaim"]["claimName"].as_str())
+        .unwrap();
+    let batch = documents("deploy/k8s/batch-job.yaml");
+    assert_eq!(
+        s(&of_kind(&batch, "PersistentVolumeClaim")["metadata"]["name"]),
+        claim
+    );
+    // The example design, run as the pods run it and merged, is one run's answer.
+    let dir = tempdir();
+    let request = dir.join("design.json");
+    let config = of_kind(&docs, "ConfigMap");
+    std::fs::write(&request, s(&config["data"]["design.json"])).unwrap();
+    let design = |args: &[String]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_gaitplan"))
+            .arg("design")
+            .args(args)
+            .env_remove("GAITPLAN_SHARD")
+            .env_remove("GAITPLAN_SHARDS")
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{args:?}");
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let request = request.to_str().unwrap().to_string();
+    let mut files = Vec::new();
+    for i in 0..shards {
+        let out = dir
+            .join(format!("design-{i}.json"))
+            .to_str()
+            .unwrap()
+            .to_string();
+        design(&[
+            format!("--input={request}"),
+            format!("--output={out}"),
+            format!("--shard={i}"),
+            format!("--shards={shards}"),
+        ]);
+        files.push(out);
+    }
+    let mut args = vec!["--merge".to_string()];
+    args.extend(files);
+    let merged = design(&args);
+    let whole = design(&[format!("--input={request}")]);
+    assert_eq!(merged, whole);
+    assert!(whole.contains("\"recommended\""));
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// Runs `gaitplan batch` on `input` to a file; returns (exit code, output, stderr).
