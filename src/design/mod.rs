@@ -238,15 +238,17 @@ impl Problem {
         gait
     }
 
-    /// Hip points one candidate of step length `d` costs: its grid, or
-    /// for the optimiser the 10 mm start grid (§9).
-    fn hip_points(&self, d: f64) -> f64 {
+    /// Hip points one candidate of step length `d` costs: its grid on the
+    /// box of docs/model.md §5, or for the optimiser the 10 mm start grid
+    /// (§9); `None` past [`MAX_WORK`].
+    fn hip_points(&self, d: f64) -> Option<usize> {
         let r = match self.hip_search {
             HipSearch::Grid { resolution } => resolution,
             HipSearch::Optimise { .. } => START_RESOLUTION,
         };
-        let n = (0.5 * d / r).floor() + 2.0;
-        n * n
+        let a = axis([0.0, 0.5 * d], r, MAX_WORK)?.len();
+        let b = axis([0.5 * d, d], r, MAX_WORK)?.len();
+        a.checked_mul(b)
     }
 
     /// Checks the bound of [`MAX_WORK`] candidates × hip points.
@@ -263,18 +265,19 @@ impl Problem {
             .iter()
             .find(|(p, _)| *p == "step_length")
             .map_or_else(|| vec![self.base.gait.step_length], |(_, v)| v.clone());
-        let per_step = (n / steps.len()) as f64;
-        let work: f64 = steps.iter().map(|&d| per_step * self.hip_points(d)).sum();
-        if work > MAX_WORK as f64 {
+        let per_step = n / steps.len();
+        let work = steps.iter().try_fold(0usize, |sum, &d| {
+            sum.checked_add(per_step.checked_mul(self.hip_points(d)?)?)
+        });
+        if work.is_none_or(|w| w > MAX_WORK) {
+            let work = work.map_or_else(|| "more than 100000".into(), |w| w.to_string());
             let field = match self.hip_search {
                 HipSearch::Grid { .. } => "hip_search.resolution",
                 HipSearch::Optimise { .. } => "ranges",
             };
             return Err(Error::field(
                 field,
-                format!(
-                    "{n} candidates give about {work:.0} hip points; at most {MAX_WORK} are allowed"
-                ),
+                format!("{n} candidates give {work} hip points; at most {MAX_WORK} are allowed"),
             ));
         }
         Ok(())
