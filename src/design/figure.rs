@@ -61,7 +61,7 @@ pub fn draw(
     let mut chart = ChartBuilder::on(&root)
         .caption(
             format!(
-                "Foot motions: Pareto front of {} feasible of {} candidates",
+                "Pareto front of the foot motions: {} of {} candidates",
                 design.front.len(),
                 design.counts.candidates
             ),
