@@ -643,6 +643,18 @@ pub fn merge(parts: Vec<Design>) -> std::result::Result<Design, String> {
                 s.index, p.objectives
             ));
         }
+        let complete = |c: &Candidate| {
+            JOINTS.iter().all(|j| {
+                c.peaks.contains_key(&format!("{j}_torque"))
+                    && c.peaks.contains_key(&format!("{j}_velocity"))
+            })
+        };
+        if !p.front.iter().all(complete) {
+            return Err(format!(
+                "shard {} has a candidate without every peak",
+                s.index
+            ));
+        }
         if p.counts.rejected.keys().ne(counts.rejected.keys()) {
             return Err(format!("shard {} has other constraints", s.index));
         }
