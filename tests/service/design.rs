@@ -142,7 +142,8 @@ async fn bad_designs_are_422_naming_the_field_on_both_transports() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn an_abandoned_design_stops_before_its_other_candidates() {
     // 38 candidates on the 5 mm hip grid: seconds of work.
-    let slow = r#"{"ranges": {"apex_x": [0.2, 0.385, 0.005]}, "hip_search": {"resolution": 0.005}}"#;
+    let slow =
+        r#"{"ranges": {"apex_x": [0.2, 0.385, 0.005]}, "hip_search": {"resolution": 0.005}}"#;
     let full = 38.0 * (2601.0 + 1.0);
     let s = start_default().await;
     let c = http_client();
