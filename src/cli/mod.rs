@@ -1,4 +1,5 @@
-//! The command line's offline modes: NDJSON batches and the health probe.
+//! The command line's offline modes: NDJSON batches, designs and the health probe.
 
 pub mod batch;
+pub mod design;
 pub mod probe;

@@ -1,6 +1,7 @@
 //! The planner's operations: evaluate one hip, search the grid, optimise,
 //! plan a whole walk.
 
+pub mod design;
 pub mod evaluate;
 pub mod optimise;
 pub mod report;

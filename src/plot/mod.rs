@@ -5,6 +5,8 @@
 //! [`write_figures`] plans the request (and both presets for Fig. 9) and
 //! writes one file per figure; every axis carries its quantity and unit.
 
+pub mod design;
+
 use crate::api::{OutputInput, PlanRequest, SearchInput};
 use crate::model::Model;
 use crate::motion::dynamics::{Actuators, Body};
