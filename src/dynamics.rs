@@ -18,8 +18,8 @@
 //! positive in flexion.
 
 use crate::error::{Error, Leg, Result};
-use crate::evaluate::contact_region;
-use crate::foot::{FootState, FootTrajectory, Side};
+use crate::evaluate::{contact_region, contact_region_on};
+use crate::foot::{FootPhase, FootState, FootTrajectory, Side};
 use crate::hip::HipTrajectory;
 use crate::jet::{Jet, Jet2};
 use crate::kinematics::{joint_angles, leg_ik, JointAngles, LegPose};
@@ -60,7 +60,8 @@ impl Body {
     pub fn new(model: &Model, hip_x: Jet, feet: [FootState; 2], time: f64) -> Result<Body> {
         let r = &model.robot;
         let g = &model.gait;
-        let hip = Jet2::new(hip_x, Jet::constant(g.hip_height));
+        // docs/model.md §10: the hip keeps its height above the footholds' line.
+        let hip = Jet2::new(hip_x, model.ground.hip_z(g.hip_height, hip_x));
         let legs = [
             leg_ik(r, hip, feet[0].ankle, Leg::Left, time)?,
             leg_ik(r, hip, feet[1].ankle, Leg::Right, time)?,
@@ -69,7 +70,7 @@ impl Body {
         let up = r.trunk.com_ratio * r.trunk.length;
         let trunk_com = Jet2::new(
             hip_x + Jet::constant(up * ct),
-            Jet::constant(g.hip_height + up * st),
+            model.ground.hip_z(g.hip_height + up * st, hip_x),
         );
         Ok(Body {
             time,
@@ -129,12 +130,14 @@ impl Body {
         [trunk, a, b, c, d, e, f]
     }
 
-    /// Eq. 1's sums over all seven links.
+    /// Eq. 1's sums over all seven links (along the ground on a slope,
+    /// docs/model.md §10).
     pub fn zmp_sums(&self, model: &Model) -> ZmpSums {
-        let g = model.robot.gravity;
+        let ground = &model.ground;
+        let g = ground.gravity(model.robot.gravity);
         let mut s = ZmpSums::default();
         for (m, i, com, phi_dd) in self.links(model) {
-            s.add(m, i, &com, phi_dd, g);
+            s.add_tilted(m, i, &ground.to_slope(&com), phi_dd, g);
         }
         s
     }
@@ -163,11 +166,13 @@ impl Body {
     }
 }
 
-/// The ground's force on one foot [N], acting at `(x, 0)` with no moment.
+/// The ground's force on one foot [N], acting at `(x, z)` with no moment
+/// (`z = 0` on level ground).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Contact {
     pub force: (f64, f64),
     pub x: f64,
+    pub z: f64,
 }
 
 /// Shares the whole reaction `force` at the ZMP `zmp` between the feet,
@@ -186,10 +191,11 @@ pub struct Contact {
 /// (impossible in this gait) gives two zero contacts.
 pub fn split_reaction(force: (f64, f64), zmp: f64, regions: [Region; 2]) -> [Contact; 2] {
     let on = |r: &Region| r.min <= r.max;
-    let all = |x: f64| Contact { force, x };
+    let all = |x: f64| Contact { force, x, z: 0.0 };
     let none = Contact {
         force: (0.0, 0.0),
         x: zmp,
+        z: 0.0,
     };
     match (on(&regions[0]), on(&regions[1])) {
         (false, false) => [none, none],
@@ -215,10 +221,12 @@ pub fn split_reaction(force: (f64, f64), zmp: f64, regions: [Region; 2]) -> [Con
                     out[rear] = Contact {
                         force: share(1.0 - w),
                         x: b0,
+                        z: 0.0,
                     };
                     out[front] = Contact {
                         force: share(w),
                         x: a1,
+                        z: 0.0,
                     };
                 }
             } else {
@@ -230,10 +238,12 @@ pub fn split_reaction(force: (f64, f64), zmp: f64, regions: [Region; 2]) -> [Con
                 out[rear] = Contact {
                     force: share(1.0 - w),
                     x: zmp,
+                    z: 0.0,
                 };
                 out[front] = Contact {
                     force: share(w),
                     x: zmp,
+                    z: 0.0,
                 };
             }
             out
@@ -316,7 +326,7 @@ pub fn leg_wrenches(model: &Model, body: &Body, k: usize, contact: Contact) -> L
         com: &foot_com,
         angular_acceleration: foot.angle.dd,
     }
-    .wrench(g, &ankle, &[(contact.force, (contact.x, 0.0))], 0.0);
+    .wrench(g, &ankle, &[(contact.force, (contact.x, contact.z))], 0.0);
     let at = |p: &Jet2| (p.x.v, p.z.v);
     // The foot pushes back on the shin with −f_A, −τ_A at the ankle.
     let (fk, tk) = Link {
@@ -345,15 +355,50 @@ pub fn leg_wrenches(model: &Model, body: &Body, k: usize, contact: Contact) -> L
 pub fn contacts(model: &Model, body: &Body) -> Result<[Contact; 2]> {
     let f = &model.robot.foot;
     let eps = model.sampling.contact_tolerance;
-    let regions = [
-        contact_region(f, eps, &body.feet[0], None),
-        contact_region(f, eps, &body.feet[1], None),
-    ];
-    Ok(split_reaction(
-        body.reaction_force(model),
-        body.zmp(model)?,
-        regions,
-    ))
+    let ground = &model.ground;
+    if ground.is_level() {
+        let regions = [
+            contact_region(f, eps, &body.feet[0], None),
+            contact_region(f, eps, &body.feet[1], None),
+        ];
+        return Ok(split_reaction(
+            body.reaction_force(model),
+            body.zmp(model)?,
+            regions,
+        ));
+    }
+    // docs/model.md §10: the regions along the slope, or on stairs projected
+    // onto the rear tread's plane along the ground force. A share acting at
+    // a projected point has the same line of action as at its contact.
+    let force = body.reaction_force(model);
+    let r = force.0 / force.1;
+    let holds = steady_footholds(model, &body.feet);
+    let regions = [0, 1].map(|k| {
+        let mut c = contact_region_on(f, eps, &body.feet[k], None, ground, holds[k]);
+        if ground.is_stairs() && c.min <= c.max {
+            c.min -= r * holds[k].1;
+            c.max -= r * holds[k].1;
+        }
+        c
+    });
+    let mut out = split_reaction(force, body.zmp(model)?, regions);
+    if ground.is_tilted() {
+        for c in &mut out {
+            (c.x, c.z) = (c.x * ground.cos, c.x * ground.sin);
+        }
+    }
+    Ok(out)
+}
+
+/// The footholds the feet of the steady step `k = 0` stand on: the left
+/// (rear) foot on `P_0` before its swing, the right (front) one on `P_1`.
+pub fn steady_footholds(model: &Model, feet: &[FootState; 2]) -> [(f64, f64); 2] {
+    let before = |s: &FootState| matches!(s.phase, FootPhase::RestBefore | FootPhase::ToeOff);
+    let hold = |s: &FootState, shift: f64| {
+        let j = if before(s) { 0.0 } else { 2.0 };
+        model.ground.foothold(j - shift)
+    };
+    [hold(&feet[0], 0.0), hold(&feet[1], 1.0)]
 }
 
 /// Joint torques of both legs [N·m] (left, right).
@@ -441,6 +486,9 @@ pub fn steady_feet(model: &Model, feet: &FootTrajectory, t: f64, side: Side) -> 
     let left = feet.state(t, side);
     let mut right = feet.state(t + model.gait.step_period, side);
     right.ankle.x = right.ankle.x - Jet::constant(model.gait.step_length);
+    if model.ground.rise != 0.0 {
+        right.ankle.z = right.ankle.z - Jet::constant(model.ground.rise);
+    }
     [left, right]
 }
 

@@ -15,6 +15,7 @@ use crate::model::{Foot, HipKnots, Model};
 use crate::report::{
     AccelerationJumps, InstantKind, MarginReport, Report, Sample, Series, Warning,
 };
+use crate::terrain::Ground;
 use crate::zmp::{Region, ZmpSums};
 
 /// Bracketing grid for contact switches and swing minima [s] (MODEL.md §7).
@@ -53,6 +54,11 @@ struct Instant {
     /// The feet's share of the ZMP sums.
     feet_zmp: ZmpSums,
     region: Region,
+    /// Each foot's own contact span and the height `z_j` of its foothold:
+    /// on stairs the region is projected along the ground force from these
+    /// (docs/model.md §10).
+    contacts: [Region; 2],
+    treads: [f64; 2],
 }
 
 /// The hip-independent part of an evaluation: build once per model.
@@ -68,6 +74,11 @@ pub struct Stage {
     liftoff_velocity: [f64; 2],
     touchdown_velocity: [f64; 2],
     swing_clearance: Option<f64>,
+    /// Smallest swing-sole gap to the terrain (docs/model.md §10).
+    terrain_clearance: Option<f64>,
+    /// Largest pivot height above the ground and its sample time, when
+    /// above `ε`.
+    pivot_lift: Option<(f64, f64)>,
     jumps: AccelerationJumps,
     /// Trunk centre of mass relative to the hip in x, and its height [m].
     trunk_com: (f64, f64),
@@ -80,11 +91,13 @@ pub struct MarginSummary {
     pub min_time: f64,
     pub min_kind: InstantKind,
     pub mean: f64,
+    /// Largest `|F_t|/F_n` over the instants (docs/model.md §10).
+    pub friction_required: f64,
 }
 
 impl Stage {
     pub fn new(model: &Model) -> Stage {
-        let feet = FootTrajectory::new(&model.robot, &model.gait);
+        let feet = FootTrajectory::on(&model.robot, &model.gait, &model.ground);
         let g = &model.gait;
         let (th, td, tc) = (g.heel_off_delay, g.double_support, g.step_period);
         let n = model.samples;
@@ -102,6 +115,8 @@ impl Stage {
             liftoff_velocity: [0.0; 2],
             touchdown_velocity: [0.0; 2],
             swing_clearance: None,
+            terrain_clearance: None,
+            pivot_lift: None,
             trunk_com: {
                 let (s, c) = g.trunk_angle.sin_cos();
                 let reach = model.robot.trunk.com_ratio * model.robot.trunk.length;
@@ -140,9 +155,13 @@ impl Stage {
             }
         }
         stage.add_contact_switches();
-        (stage.pivot_error, stage.pivot_slip) = stage.measure_pivot();
+        (stage.pivot_error, stage.pivot_slip, stage.pivot_lift) = stage.measure_pivot();
         (stage.liftoff_velocity, stage.touchdown_velocity) = stage.measure_contact_velocities();
-        stage.swing_clearance = stride_clearance(&stage.feet, &model.robot.foot);
+        // docs/model.md §10: the swing clearance is level ground's.
+        if model.ground.is_level() {
+            stage.swing_clearance = stride_clearance(&stage.feet, &model.robot.foot);
+        }
+        stage.terrain_clearance = terrain_clearance(&stage.feet, &model.robot.foot);
         stage.instants.sort_by(|a, b| {
             let rank = |k: InstantKind| match k {
                 InstantKind::PhaseBoundaryLeft => 0,
@@ -164,7 +183,20 @@ impl Stage {
         let left = self.feet.state(t, side);
         let mut right = self.feet.state(t + self.model.gait.step_period, side);
         right.ankle.x = right.ankle.x - Jet::constant(d);
+        // docs/model.md §10: the right foot is the left one moved by (D_s, Δz).
+        let rise = self.model.ground.rise;
+        if rise != 0.0 {
+            right.ankle.z = right.ankle.z - Jet::constant(rise);
+        }
         [left, right]
+    }
+
+    /// The foothold each foot of [`Self::feet_at`] stands on (step-local).
+    fn footholds(&self, feet: &[FootState; 2]) -> [(f64, f64); 2] {
+        let (d, rise) = (self.model.ground.step, self.model.ground.rise);
+        let left = self.feet.foothold(feet[0].phase);
+        let right = self.feet.foothold(feet[1].phase);
+        [left, (right.0 - d, right.1 - rise)]
     }
 
     fn push(
@@ -177,12 +209,19 @@ impl Stage {
     ) {
         let feet = self.feet_at(t, side);
         let r = &self.model.robot;
+        let ground = &self.model.ground;
+        let gravity = ground.gravity(r.gravity);
         let mut feet_zmp = ZmpSums::default();
         for f in &feet {
-            let com = f.com(&r.foot);
-            feet_zmp.add(r.foot.mass, r.foot.inertia, &com, f.angle.dd, r.gravity);
+            let com = ground.to_slope(&f.com(&r.foot));
+            feet_zmp.add_tilted(r.foot.mass, r.foot.inertia, &com, f.angle.dd, gravity);
         }
-        let region = self.region(&feet, leaving);
+        let holds = self.footholds(&feet);
+        let contacts = self.contacts(&feet, &holds, leaving);
+        let mut region = Region::EMPTY;
+        for c in contacts {
+            region.merge(c);
+        }
         self.instants.push(Instant {
             t,
             kind,
@@ -190,20 +229,54 @@ impl Stage {
             feet,
             feet_zmp,
             region,
+            contacts,
+            treads: [holds[0].1, holds[1].1],
         });
     }
 
-    /// The stable region of MODEL.md §7; `leaving` is a point that is
-    /// crossing `ε` at this instant and so does not count.
-    fn region(&self, feet: &[FootState; 2], leaving: Option<(usize, Point)>) -> Region {
+    /// Each foot's part of the stable region of MODEL.md §7 (along the
+    /// ground, docs/model.md §10); `leaving` is a point that is crossing `ε`
+    /// at this instant and so does not count.
+    fn contacts(
+        &self,
+        feet: &[FootState; 2],
+        holds: &[(f64, f64); 2],
+        leaving: Option<(usize, Point)>,
+    ) -> [Region; 2] {
         let f = &self.model.robot.foot;
         let eps = self.model.sampling.contact_tolerance;
-        let mut region = Region::EMPTY;
-        for (k, s) in feet.iter().enumerate() {
+        let ground = &self.model.ground;
+        [0, 1].map(|k| {
             let own = leaving.filter(|&(i, _)| i == k).map(|(_, p)| p);
-            region.merge(contact_region(f, eps, s, own));
+            contact_region_on(f, eps, &feet[k], own, ground, holds[k])
+        })
+    }
+
+    /// The stable region for a ground force with `F_x/F_z = r`: on stairs
+    /// each contact projected onto the rear tread's plane along the force,
+    /// `x' = x − r(z_j − z_k)` (docs/model.md §10); the staged region
+    /// elsewhere. Returns `(min, max)`.
+    #[inline]
+    fn region_for<S: Scalar>(&self, inst: &Instant, r: S) -> (S, S) {
+        if !self.model.ground.is_stairs() {
+            return (S::cst(inst.region.min), S::cst(inst.region.max));
         }
-        region
+        let mut out: Option<(S, S)> = None;
+        for (c, &z) in inst.contacts.iter().zip(&inst.treads) {
+            if c.min > c.max {
+                continue;
+            }
+            let shift = r * z;
+            let (a, b) = (S::cst(c.min) - shift, S::cst(c.max) - shift);
+            out = Some(match out {
+                None => (a, b),
+                Some((lo, hi)) => (
+                    if a.value() < lo.value() { a } else { lo },
+                    if b.value() > hi.value() { b } else { hi },
+                ),
+            });
+        }
+        out.unwrap_or((S::cst(inst.region.min), S::cst(inst.region.max)))
     }
 
     /// Sign changes of `h − ε` of the rear heel over the toe-off roll and of
@@ -232,26 +305,45 @@ impl Stage {
         }
     }
 
-    /// Largest |height| and |horizontal slip| of the pivot (toe in
-    /// toe-off, heel in heel strike) over the samples.
-    fn measure_pivot(&self) -> (f64, f64) {
+    /// Largest |height| and |slip| of the pivot (toe in toe-off, heel in
+    /// heel strike) over the samples, heights along the ground normal and
+    /// slip along the ground (docs/model.md §10); and the largest height
+    /// above `ε` with its time, if any (`pivot_lift`).
+    fn measure_pivot(&self) -> (f64, f64, Option<(f64, f64)>) {
         let f = &self.model.robot.foot;
+        let ground = &self.model.ground;
+        let eps = self.model.sampling.contact_tolerance;
         let (toe_x, heel_x) = self.feet.pivots();
+        let [toe_p, heel_p] = self.feet.pivot_points();
         // Step-local x of each foot's pivots (the right foot is one step on).
         let shift = [0.0, self.model.gait.step_length];
+        let lift = [0.0, ground.rise];
         let (mut height, mut slip) = (0.0f64, 0.0f64);
+        let mut above: Option<(f64, f64)> = None;
         for i in self.instants.iter().filter(|i| i.sample.is_some()) {
             for (k, s) in i.feet.iter().enumerate() {
-                let (p, rest_x) = match s.phase {
-                    FootPhase::ToeOff => (s.toe(f), toe_x),
-                    FootPhase::HeelStrike => (s.heel(f), heel_x),
+                let (p, rest_x, rest) = match s.phase {
+                    FootPhase::ToeOff => (s.toe(f), toe_x, toe_p),
+                    FootPhase::HeelStrike => (s.heel(f), heel_x, heel_p),
                     _ => continue,
                 };
-                height = height.max(p.z.v.abs());
-                slip = slip.max((p.x.v - (rest_x - shift[k])).abs());
+                let (h, sl) = if ground.is_level() {
+                    (p.z.v, p.x.v - (rest_x - shift[k]))
+                } else {
+                    let (dx, dz) = (p.x.v - (rest.0 - shift[k]), p.z.v - (rest.1 - lift[k]));
+                    (
+                        dz * ground.cos - dx * ground.sin,
+                        dx * ground.cos + dz * ground.sin,
+                    )
+                };
+                height = height.max(h.abs());
+                slip = slip.max(sl.abs());
+                if h > eps && above.is_none_or(|(m, _)| h > m) {
+                    above = Some((h, i.t));
+                }
             }
         }
-        (height, slip)
+        (height, slip, above)
     }
 
     /// Velocity `(ẋ, ż)` of the swing foot's toe as it leaves the ground
@@ -272,7 +364,7 @@ impl Stage {
 
     /// Minimum and mean margin of `hip`: no allocation, for searches.
     pub fn margin(&self, hip: &HipTrajectory) -> Result<MarginSummary> {
-        self.run(hip, |_, _, _, _, _| {})
+        self.run(hip, |_, _, _, _, _, _| {})
     }
 
     /// The full report of `hip`, with the series on request.
@@ -283,17 +375,48 @@ impl Stage {
             s
         });
         let trunk = self.model.gait.trunk_angle;
-        let summary = self.run(hip, |inst, hip_x, zmp, legs, d| {
+        let (ground, z_h) = (self.model.ground, self.model.gait.hip_height);
+        let summary = self.run(hip, |inst, hip_x, zmp, region, legs, d| {
             if let Some(s) = series.as_mut() {
-                push_sample(s, inst, hip_x, zmp, legs, trunk, d);
+                let hip_z = ground.hip_z(z_h, Jet::constant(hip_x)).v;
+                push_sample(s, inst, (hip_x, hip_z), zmp, region, legs, trunk, d);
             }
         })?;
         let mut warnings = Vec::new();
-        if let Some(c) = self.swing_clearance.filter(|&c| c < 0.0) {
+        if let Some(c) = self.swing_clearance.filter(|&c| c < -COLLISION_TOLERANCE) {
             warnings.push(Warning {
                 code: "swing_collision",
                 message: format!("the swing foot goes {:.4} m below the ground", -c),
                 time: None,
+                height: None,
+            });
+        }
+        if let Some(c) = self.terrain_clearance.filter(|&c| c < -COLLISION_TOLERANCE) {
+            warnings.push(Warning {
+                code: "terrain_collision",
+                message: format!(
+                    "the swing foot goes {:.4} m into the {} (a higher apex_lift or another \
+                     apex_x clears it)",
+                    -c,
+                    if self.model.ground.is_stairs() {
+                        "ground or a stair's nosing"
+                    } else {
+                        "ground"
+                    }
+                ),
+                time: None,
+                height: None,
+            });
+        }
+        if let Some((h, t)) = self.pivot_lift {
+            warnings.push(Warning {
+                code: "pivot_lift",
+                message: format!(
+                    "a rolling foot's pivot rises {h:.4} m above its ground, more than the \
+                     contact tolerance, yet counts as a contact"
+                ),
+                time: Some(t),
+                height: Some(h),
             });
         }
         Ok(Report {
@@ -309,6 +432,8 @@ impl Stage {
                 foot_model: self.model.gait.foot_model,
                 stride_ends: self.model.gait.stride_ends,
                 swing_clearance: self.swing_clearance,
+                friction_required: summary.friction_required,
+                terrain_clearance: self.terrain_clearance,
                 events: self.events.clone(),
                 warnings,
                 heel_off_delay: self.model.gait.heel_off_delay,
@@ -322,33 +447,48 @@ impl Stage {
 
     /// The ZMP at one instant for the hip jet `x_h` (any scalar: plain, or
     /// carrying gradients for the optimiser), with both legs solved.
+    ///
+    /// On a slope every centre of mass is taken in slope coordinates with
+    /// gravity tilted (docs/model.md §10); the returned sums give the ZMP
+    /// along the ground and the ground force.
     #[inline]
-    fn zmp_at<S: Scalar>(&self, inst: &Instant, x_h: Jet<S>) -> Result<(S, [LegPose<S>; 2])> {
+    fn zmp_at<S: Scalar>(
+        &self,
+        inst: &Instant,
+        x_h: Jet<S>,
+    ) -> Result<(ZmpSums<S>, [LegPose<S>; 2])> {
         let r = &self.model.robot;
         let g = &self.model.gait;
-        let grav = r.gravity;
-        let h = Jet2::new(x_h, Jet::constant(g.hip_height));
+        let ground = &self.model.ground;
+        let grav = ground.gravity(r.gravity);
+        let h = Jet2::new(x_h, ground.hip_z(g.hip_height, x_h));
         let left = leg_ik(r, h, inst.feet[0].ankle.lift(), Leg::Left, inst.t)?;
         let right = leg_ik(r, h, inst.feet[1].ankle.lift(), Leg::Right, inst.t)?;
         let mut s = inst.feet_zmp.lift::<S>();
         let trunk = Jet2::new(
             x_h + Jet::constant(self.trunk_com.0),
-            Jet::constant(self.trunk_com.1),
+            ground.hip_z(self.trunk_com.1, x_h),
         );
-        s.add(r.trunk.mass, r.trunk.inertia, &trunk, S::cst(0.0), grav);
+        s.add_tilted(
+            r.trunk.mass,
+            r.trunk.inertia,
+            &ground.to_slope(&trunk),
+            S::cst(0.0),
+            grav,
+        );
         for leg in [&left, &right] {
             let (th, sh) = (&r.thigh, &r.shin);
-            s.add(
+            s.add_tilted(
                 th.mass,
                 th.inertia,
-                &leg.thigh_com,
+                &ground.to_slope(&leg.thigh_com),
                 leg.thigh.acceleration(),
                 grav,
             );
-            s.add(
+            s.add_tilted(
                 sh.mass,
                 sh.inertia,
-                &leg.shin_com,
+                &ground.to_slope(&leg.shin_com),
                 leg.shin.acceleration(),
                 grav,
             );
@@ -360,29 +500,38 @@ impl Stage {
                 vertical_force: s.den.value(),
             });
         }
-        Ok((s.x(), [left, right]))
+        Ok((s, [left, right]))
     }
 
     /// The per-instant loop; `visit` sees each sample's state.
     fn run(
         &self,
         hip: &HipTrajectory,
-        mut visit: impl FnMut(&Instant, f64, f64, &[LegPose; 2], f64),
+        mut visit: impl FnMut(&Instant, f64, f64, Region, &[LegPose; 2], f64),
     ) -> Result<MarginSummary> {
         let mut best: Option<(f64, f64, InstantKind)> = None;
         let mut sum = 0.0;
         let mut count = 0usize;
+        let mut friction = 0.0f64;
         for inst in &self.instants {
             let x_h = hip.eval(inst.t);
-            let (zmp, legs) = self.zmp_at(inst, x_h)?;
-            let d = inst.region.margin(zmp);
+            let (sums, legs) = self.zmp_at(inst, x_h)?;
+            let zmp = sums.x();
+            friction = friction.max(sums.friction());
+            let region = if self.model.ground.is_stairs() {
+                let (min, max) = self.region_for(inst, sums.tan / sums.den);
+                Region { min, max }
+            } else {
+                inst.region
+            };
+            let d = region.margin(zmp);
             if best.is_none_or(|(b, _, _)| d < b) {
                 best = Some((d, inst.t, inst.kind));
             }
             if inst.sample.is_some() {
                 sum += d;
                 count += 1;
-                visit(inst, x_h.v, zmp, &legs, d);
+                visit(inst, x_h.v, zmp, region, &legs, d);
             }
         }
         let (min, min_time, min_kind) = best.expect("a period has at least two samples");
@@ -391,6 +540,7 @@ impl Stage {
             min_time,
             min_kind,
             mean: sum / count as f64,
+            friction_required: friction,
         })
     }
 
@@ -412,6 +562,7 @@ impl Stage {
     /// both hip–ankle distances with respect to the hip's `(x_h, ẋ_h, ẍ_h)`
     /// there (forward-mode duals through the leg chain).
     pub fn linearise(&self, hip: &HipTrajectory) -> Result<Vec<Linearisation>> {
+        let ground = self.model.ground;
         let z_h = self.model.gait.hip_height;
         self.instants
             .iter()
@@ -422,18 +573,26 @@ impl Stage {
                     Dual3::seed(x.d, 1),
                     Dual3::seed(x.dd, 2),
                 );
-                let (zmp, _) = self.zmp_at(inst, seeded)?;
+                let (sums, _) = self.zmp_at(inst, seeded)?;
+                let zmp = sums.x();
+                // On stairs the region moves with the ground force too.
+                let (min, max) = self.region_for(inst, sums.tan / sums.den);
+                let (lower, upper) = (zmp - min, max - zmp);
+                let hip_z = ground.hip_z(z_h, x).v;
                 let leg = |k: usize| {
                     let a = &inst.feet[k].ankle;
-                    let (dx, dz) = (x.v - a.x.v, z_h - a.z.v);
+                    let (dx, dz) = (x.v - a.x.v, hip_z - a.z.v);
                     let l = dx.hypot(dz);
-                    (l, dx / l)
+                    // ∂z_h/∂x_h is the grade of the footholds' line.
+                    (l, (dx + dz * ground.grade) / l)
                 };
                 Ok(Linearisation {
                     t: inst.t,
-                    lower: zmp.v - inst.region.min,
-                    upper: inst.region.max - zmp.v,
+                    lower: lower.v,
+                    upper: upper.v,
                     zmp_gradient: zmp.g,
+                    lower_gradient: lower.g,
+                    upper_gradient: upper.g.map(|v| -v),
                     legs: [leg(0), leg(1)],
                 })
             })
@@ -452,15 +611,22 @@ pub struct Linearisation {
     pub upper: f64,
     /// `∂x_zmp/∂(x_h, ẋ_h, ẍ_h)` [1, s, s²]
     pub zmp_gradient: [f64; 3],
+    /// `∂lower/∂(x_h, ẋ_h, ẍ_h)` and `−∂upper/∂(x_h, ẋ_h, ẍ_h)`: the
+    /// ZMP's gradient, less the region's where it moves with the ground
+    /// force (stairs, docs/model.md §10).
+    pub lower_gradient: [f64; 3],
+    pub upper_gradient: [f64; 3],
     /// Per leg: hip–ankle distance `ℓ` [m] and `∂ℓ/∂x_h`.
     pub legs: [(f64, f64); 2],
 }
 
+#[allow(clippy::too_many_arguments)]
 fn push_sample(
     s: &mut Series,
     inst: &Instant,
-    hip_x: f64,
+    (hip_x, hip_z): (f64, f64),
     zmp: f64,
+    region: Region,
     legs: &[LegPose; 2],
     trunk_angle: f64,
     d: f64,
@@ -468,8 +634,9 @@ fn push_sample(
     s.push(Sample {
         t: inst.t,
         hip_x,
+        hip_z,
         zmp,
-        region: inst.region,
+        region,
         margin: d,
         feet: &inst.feet,
         joints: [0, 1].map(|k| joint_angles(&legs[k], trunk_angle, inst.feet[k].angle)),
@@ -483,7 +650,7 @@ pub fn stride_switches(traj: &FootTrajectory, f: &Foot, eps: f64) -> (Vec<f64>, 
     let [th, td, tc, end] = traj.bounds();
     let roll = |point: Point, phase: FootPhase, a: f64, b: f64| {
         let along = point.along(f);
-        let height = |t: f64| traj.spline_state(t, phase).sole_point(f, along).z.v - eps;
+        let height = |t: f64| traj.sole_height(&traj.spline_state(t, phase), along) - eps;
         let (lip, _) = traj.height_bounds(along, a, b, phase);
         sign_changes(&height, a, b, false, lip)
     };
@@ -542,6 +709,102 @@ pub fn contact_region(f: &Foot, eps: f64, s: &FootState, leaving: Option<Point>)
         FootPhase::Swing => {}
     }
     region
+}
+
+/// [`contact_region`] on a terrain (docs/model.md §10): heights along the
+/// ground normal from the foot's own foothold, positions along the ground.
+pub fn contact_region_on(
+    f: &Foot,
+    eps: f64,
+    s: &FootState,
+    leaving: Option<Point>,
+    ground: &Ground,
+    foothold: (f64, f64),
+) -> Region {
+    if ground.is_level() {
+        return contact_region(f, eps, s, leaving);
+    }
+    let at = |p: Jet2| (p.x.v, p.z.v);
+    let (heel, toe) = (at(s.heel(f)), at(s.toe(f)));
+    let counts = |p: Point, q: (f64, f64)| leaving != Some(p) && ground.height(q, foothold) <= eps;
+    let mut region = Region::EMPTY;
+    let mut include = |q: (f64, f64)| region.include(ground.along(q));
+    match s.phase {
+        FootPhase::RestBefore | FootPhase::RestAfter => {
+            include(heel);
+            include(toe);
+        }
+        FootPhase::ToeOff => {
+            include(toe);
+            if counts(Point::Heel, heel) {
+                include(heel);
+            }
+        }
+        FootPhase::HeelStrike => {
+            include(heel);
+            if counts(Point::Toe, toe) {
+                include(toe);
+            }
+        }
+        FootPhase::Swing => {}
+    }
+    region
+}
+
+/// Grid of the terrain clearance [s] (docs/model.md §10).
+const CLEARANCE_GRID: f64 = 1e-4;
+/// Below this a clearance is a collision [m] (docs/model.md §10).
+pub const COLLISION_TOLERANCE: f64 = 1e-9;
+
+/// The smallest vertical gap between the swinging sole and the terrain
+/// (docs/model.md §10): the heel's and toe's heights above the ground under
+/// them and the sole line's above every stair corner between them.
+pub fn sole_gap(traj: &FootTrajectory, f: &Foot, s: &FootState) -> f64 {
+    let ground = traj.ground();
+    let (heel, toe) = (s.heel(f), s.toe(f));
+    let (hx, hz, tx, tz) = (heel.x.v, heel.z.v, toe.x.v, toe.z.v);
+    let mut gap = (hz - ground.surface(hx)).min(tz - ground.surface(tx));
+    for (cx, cz) in ground.corners(hx, tx) {
+        let line = if tx > hx {
+            hz + (tz - hz) * (cx - hx) / (tx - hx)
+        } else {
+            hz.min(tz)
+        };
+        gap = gap.min(line - cz);
+    }
+    gap
+}
+
+/// `terrain_clearance` (docs/model.md §10): the smallest [`sole_gap`] at
+/// the strict-then-weak local minima over the swing's fixed grid
+/// `T_d + i·10⁻⁴ s`, grid values; `None` when there is none.
+pub fn terrain_clearance(traj: &FootTrajectory, f: &Foot) -> Option<f64> {
+    let [_, td, tc, _] = traj.bounds();
+    let gap = |t: f64| {
+        let phase = if t <= tc {
+            FootPhase::Swing
+        } else {
+            FootPhase::HeelStrike
+        };
+        sole_gap(traj, f, &traj.spline_state(t, phase))
+    };
+    let end = tc - KNOT_TOLERANCE;
+    let mut best: Option<f64> = None;
+    let (mut before, mut here) = (gap(td), gap(td + CLEARANCE_GRID));
+    let mut i = 1usize;
+    loop {
+        let t = td + i as f64 * CLEARANCE_GRID;
+        if t >= end {
+            break;
+        }
+        let after = gap(td + (i + 1) as f64 * CLEARANCE_GRID);
+        if here < before && here <= after {
+            best = Some(best.map_or(here, |b: f64| b.min(here)));
+        }
+        (before, here) = (here, after);
+        i += 1;
+    }
+    best
 }
 
 /// Roots of `f` on `[a, b]` where it strictly changes sign between

@@ -11,6 +11,7 @@
 use crate::jet::{Jet, Jet2};
 use crate::model::{Foot, FootModel, Gait, Robot, StrideEnds};
 use crate::spline::Spline;
+use crate::terrain::Ground;
 
 /// Times within 1e-9 s of a knot count as that knot (MODEL.md §7).
 pub const KNOT_TOLERANCE: f64 = 1e-9;
@@ -102,12 +103,15 @@ pub struct FootTrajectory {
     /// Phase boundaries in stride time: `[T_h, T_d, T_c, T_c + T_d]`.
     bounds: [f64; 4],
     foot: Foot,
-    /// Ankle height at rest, `l_an`.
-    rest_z: f64,
-    /// Ankle x at the stride's end, `2·D_s`.
-    end_x: f64,
+    /// The terrain (docs/model.md §10); level ground in §4.
+    ground: Ground,
+    /// Resting ankle at the stride's start and end: `P_0 + l_an n(σ)`,
+    /// `P_2 + l_an n(σ)`.
+    rest: [(f64, f64); 2],
     /// Toe x during toe-off and heel x during heel strike (on the ground).
     pivots: (f64, f64),
+    /// The same pivots with their heights `(x, z)`.
+    pivot_points: [(f64, f64); 2],
 }
 
 /// Ankle `(x, z)` of a foot rotated by `angle` about its toe at `toe_x` on
@@ -136,10 +140,29 @@ fn pivot_ankle(f: &Foot, pivot_x: f64, along: f64, angle: Jet) -> Jet2 {
     )
 }
 
+/// [`pivot_ankle`] about a pivot at `(x, z)` (docs/model.md §10's toe and
+/// heel pivots on a terrain); the level one when `z = 0`.
+#[inline]
+fn pivot_ankle_at(f: &Foot, pivot: (f64, f64), along: f64, angle: Jet) -> Jet2 {
+    let mut a = pivot_ankle(f, pivot.0, along, angle);
+    if pivot.1 != 0.0 {
+        a.z = a.z + Jet::constant(pivot.1);
+    }
+    a
+}
+
 impl FootTrajectory {
     /// The knots of MODEL.md §4 for `k = 0`, with the gait's foot model and
     /// stride ends (docs/feet.md).
     pub fn new(robot: &Robot, gait: &Gait) -> FootTrajectory {
+        FootTrajectory::on(robot, gait, &Ground::level(gait.step_length))
+    }
+
+    /// The knots of docs/model.md §10 on `ground`, stride from `P_0` to
+    /// `P_2` (§4's when the ground is level): angles relative to the ground,
+    /// ankles over the footholds along the ground normal, the apex above
+    /// the ground under it.
+    pub fn on(robot: &Robot, gait: &Gait, ground: &Ground) -> FootTrajectory {
         let f = robot.foot;
         let g = gait;
         let (th, td, to, tc) = (
@@ -149,9 +172,24 @@ impl FootTrajectory {
             g.step_period,
         );
         let end = tc + td;
-        let stride = 2.0 * g.step_length;
-        let pivots = (f.toe_length, stride - f.heel_length);
+        let sigma = ground.angle;
+        let (start, finish) = (ground.foothold(0.0), ground.foothold(2.0));
         let l_an = f.ankle_height;
+        // Ankle over a foothold along n(σ); level: (x, l_an).
+        let over = |p: (f64, f64)| (p.0 - l_an * ground.sin, p.1 + l_an * ground.cos);
+        let rest = [over(start), over(finish)];
+        // Toe T_0 = P_0 + l_af u(σ), heel B = P_2 − l_ab u(σ).
+        let pivot_points = [
+            (
+                start.0 + f.toe_length * ground.cos,
+                start.1 + f.toe_length * ground.sin,
+            ),
+            (
+                finish.0 - f.heel_length * ground.cos,
+                finish.1 - f.heel_length * ground.sin,
+            ),
+        ];
+        let pivots = (pivot_points[0].0, pivot_points[1].0);
         // Clamped (the paper) or at rest: zero slope, and zero curvature too.
         let spline = |t: &[f64], v: &[f64]| match g.stride_ends {
             StrideEnds::Clamped => Spline::clamped(t, v, 0.0, 0.0),
@@ -159,30 +197,35 @@ impl FootTrajectory {
         };
         let angle = spline(
             &[th, td, tc, end],
-            &[0.0, g.toe_off_angle, g.heel_strike_angle, 0.0],
+            &[
+                sigma,
+                sigma + g.toe_off_angle,
+                sigma + g.heel_strike_angle,
+                sigma,
+            ],
         );
+        let toe_pose = |a: Jet| pivot_ankle_at(&f, pivot_points[0], f.toe_length, a);
+        let heel_pose = |a: Jet| pivot_ankle_at(&f, pivot_points[1], -f.heel_length, a);
+        let apex_z = l_an + g.apex_lift + ground.apex_base(g.apex_x);
         let (x, z) = match g.foot_model {
             FootModel::Spline => {
-                let (xb, zb) = toe_pivot_ankle(&f, pivots.0, g.toe_off_angle);
-                let (xf, zf) = heel_pivot_ankle(&f, pivots.1, g.heel_strike_angle);
+                let b = toe_pose(Jet::constant(sigma + g.toe_off_angle));
+                let e = heel_pose(Jet::constant(sigma + g.heel_strike_angle));
                 let times = [th, td, to, tc, end];
                 (
-                    spline(&times, &[0.0, xb, g.apex_x, xf, stride]),
-                    spline(&times, &[l_an, zb, l_an + g.apex_lift, zf, l_an]),
+                    spline(&times, &[rest[0].0, b.x.v, g.apex_x, e.x.v, rest[1].0]),
+                    spline(&times, &[rest[0].1, b.z.v, apex_z, e.z.v, rest[1].1]),
                 )
             }
             FootModel::Rolling => {
                 // The swing joins both rolls in value, slope and curvature.
-                let off = pivot_ankle(&f, pivots.0, f.toe_length, angle.eval(td));
-                let on = pivot_ankle(&f, pivots.1, -f.heel_length, angle.eval(tc));
+                let off = toe_pose(angle.eval(td));
+                let on = heel_pose(angle.eval(tc));
                 let times = [td, to, tc];
                 let join = |a: Jet, apex: f64, b: Jet| {
                     Spline::clamped_c2(&times, &[a.v, apex, b.v], (a.d, b.d), a.dd, b.dd)
                 };
-                (
-                    join(off.x, g.apex_x, on.x),
-                    join(off.z, l_an + g.apex_lift, on.z),
-                )
+                (join(off.x, g.apex_x, on.x), join(off.z, apex_z, on.z))
             }
         };
         FootTrajectory {
@@ -192,10 +235,43 @@ impl FootTrajectory {
             z,
             bounds: [th, td, tc, end],
             foot: f,
-            rest_z: l_an,
-            end_x: stride,
+            ground: *ground,
+            rest,
             pivots,
+            pivot_points,
         }
+    }
+
+    /// The terrain this stride is on.
+    pub fn ground(&self) -> &Ground {
+        &self.ground
+    }
+
+    /// The foothold a foot in `phase` stands on: `P_0` before the swing,
+    /// `P_2` after it (stride coordinates).
+    pub fn foothold(&self, phase: FootPhase) -> (f64, f64) {
+        match phase {
+            FootPhase::RestBefore | FootPhase::ToeOff => self.ground.foothold(0.0),
+            _ => self.ground.foothold(2.0),
+        }
+    }
+
+    /// Height of the sole point at `along` of a state of this stride above
+    /// its foothold's ground line, along `n(σ)` (docs/model.md §10); the
+    /// point's `z` on level ground.
+    #[inline]
+    pub fn sole_height(&self, s: &FootState, along: f64) -> f64 {
+        let p = s.sole_point(&self.foot, along);
+        if self.ground.is_level() {
+            p.z.v
+        } else {
+            self.ground.height((p.x.v, p.z.v), self.foothold(s.phase))
+        }
+    }
+
+    /// The toe-off and heel-strike pivots `(x, z)` on the ground.
+    pub fn pivot_points(&self) -> [(f64, f64); 2] {
+        self.pivot_points
     }
 
     /// Phase boundaries in stride time: `[T_h, T_d, T_c, T_c + T_d]`.
@@ -237,12 +313,18 @@ impl FootTrajectory {
     pub fn spline_state(&self, tau: f64, phase: FootPhase) -> FootState {
         let angle = self.angle.eval(tau);
         let ankle = match (self.model, phase) {
-            (FootModel::Rolling, FootPhase::ToeOff) => {
-                pivot_ankle(&self.foot, self.pivots.0, self.foot.toe_length, angle)
-            }
-            (FootModel::Rolling, FootPhase::HeelStrike) => {
-                pivot_ankle(&self.foot, self.pivots.1, -self.foot.heel_length, angle)
-            }
+            (FootModel::Rolling, FootPhase::ToeOff) => pivot_ankle_at(
+                &self.foot,
+                self.pivot_points[0],
+                self.foot.toe_length,
+                angle,
+            ),
+            (FootModel::Rolling, FootPhase::HeelStrike) => pivot_ankle_at(
+                &self.foot,
+                self.pivot_points[1],
+                -self.foot.heel_length,
+                angle,
+            ),
             _ => Jet2::new(self.x.eval(tau), self.z.eval(tau)),
         };
         FootState {
@@ -255,14 +337,14 @@ impl FootTrajectory {
     /// The foot's state at stride time `tau` on `side` of any boundary.
     pub fn state(&self, tau: f64, side: Side) -> FootState {
         let phase = self.phase(tau, side);
-        let rest = |x: f64| FootState {
-            ankle: Jet2::new(Jet::constant(x), Jet::constant(self.rest_z)),
-            angle: Jet::constant(0.0),
+        let rest = |(x, z): (f64, f64)| FootState {
+            ankle: Jet2::new(Jet::constant(x), Jet::constant(z)),
+            angle: Jet::constant(self.ground.angle),
             phase,
         };
         match phase {
-            FootPhase::RestBefore => rest(0.0),
-            FootPhase::RestAfter => rest(self.end_x),
+            FootPhase::RestBefore => rest(self.rest[0]),
+            FootPhase::RestAfter => rest(self.rest[1]),
             _ => self.spline_state(tau, phase),
         }
     }
@@ -278,15 +360,23 @@ impl FootTrajectory {
             _ => None,
         };
         match pivot {
-            // On a rigid roll h = (along − pivot)·sin θ.
+            // On a rigid roll h = (along − pivot)·sin(θ − σ).
             Some(p) => {
                 let k = (along - p).abs();
                 (k * q1, k * (q2 + q1 * q1))
             }
+            // h = (ankle − P)·n(σ) − l_an cos(θ − σ) + along·sin(θ − σ).
             None => {
                 let (z1, z2) = self.z.derivative_bounds(a, b);
                 let r = self.foot.ankle_height.hypot(along);
-                (z1 + r * q1, z2 + r * (q2 + q1 * q1))
+                let (mut b1, mut b2) = (z1 + r * q1, z2 + r * (q2 + q1 * q1));
+                if self.ground.is_tilted() {
+                    let (x1, x2) = self.x.derivative_bounds(a, b);
+                    let (s, c) = (self.ground.sin.abs(), self.ground.cos);
+                    b1 = z1 * c + x1 * s + r * q1;
+                    b2 = z2 * c + x2 * s + r * (q2 + q1 * q1);
+                }
+                (b1, b2)
             }
         }
     }

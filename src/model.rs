@@ -5,6 +5,7 @@
 //! evaluation of a search; per-call state lives elsewhere.
 
 use crate::error::{Error, Result};
+use crate::terrain::{Ground, Terrain};
 use serde::Serialize;
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -271,20 +272,38 @@ pub struct Model {
     pub sampling: Sampling,
     /// samples per period, `step_period / dt`
     pub samples: usize,
+    /// The ground walked on (docs/model.md §10).
+    pub terrain: Terrain,
+    /// Its geometry for this step length.
+    pub ground: Ground,
 }
 
 impl Model {
     /// Validates every parameter (API.md *Validation*) and fixes `N`.
     pub fn new(robot: Robot, gait: Gait, sampling: Sampling) -> Result<Model> {
+        Model::on(robot, gait, sampling, Terrain::Level)
+    }
+
+    /// [`Model::new`] on a terrain (docs/model.md §10), validated after the
+    /// gait (stairs check the step length, then the riser offset).
+    pub fn on(robot: Robot, gait: Gait, sampling: Sampling, terrain: Terrain) -> Result<Model> {
         validate_robot(&robot)?;
         validate_gait(&gait, &robot)?;
+        terrain.validate(&robot.foot, &gait)?;
         let samples = validate_sampling(&sampling, gait.step_period)?;
         Ok(Model {
             robot,
             gait,
             sampling,
             samples,
+            terrain,
+            ground: terrain.ground(gait.step_length),
         })
+    }
+
+    /// The same robot and sampling with another gait, on the same terrain.
+    pub fn with_gait(&self, gait: Gait) -> Result<Model> {
+        Model::on(self.robot, gait, self.sampling, self.terrain)
     }
 
     /// The paper's search box of eq. 16 for this step length.

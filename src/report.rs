@@ -25,6 +25,9 @@ pub struct Warning {
     pub message: String,
     /// s, step-local, when the warning is about one instant
     pub time: Option<f64>,
+    /// m, for `pivot_lift`: the pivot's largest height over the samples
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub height: Option<f64>,
 }
 
 /// The stability report of one steady period.
@@ -51,6 +54,12 @@ pub struct MarginReport {
     /// Smallest height of the swing foot's heel or toe at an interior local
     /// minimum [m]; `None` when there is none.
     pub swing_clearance: Option<f64>,
+    /// Largest `|F_t|/F_n` of the ground force over the evaluation instants:
+    /// the friction coefficient the gait needs (docs/model.md §10).
+    pub friction_required: f64,
+    /// Smallest vertical gap between the swinging sole and the terrain at
+    /// its local minima [m]; `None` when there is none (docs/model.md §10).
+    pub terrain_clearance: Option<f64>,
     /// Contact-switch instants [s].
     pub events: Vec<f64>,
     pub warnings: Vec<Warning>,
@@ -94,6 +103,8 @@ pub struct Series {
     pub region_max: Vec<f64>,
     pub margin: Vec<f64>,
     pub hip_x: Vec<f64>,
+    /// Hip height above the rear foothold `z_k` [m] (docs/model.md §10).
+    pub hip_z: Vec<f64>,
     pub left: FootSeries,
     pub right: FootSeries,
     /// Joint angles [rad] (MODEL.md §6).
@@ -108,6 +119,7 @@ pub struct Series {
 pub struct Sample<'a> {
     pub t: f64,
     pub hip_x: f64,
+    pub hip_z: f64,
     pub zmp: f64,
     pub region: Region,
     pub margin: f64,
@@ -125,6 +137,7 @@ impl Series {
         self.region_max.push(p.region.max);
         self.margin.push(p.margin);
         self.hip_x.push(p.hip_x);
+        self.hip_z.push(p.hip_z);
         for (fs, out) in p.feet.iter().zip([&mut self.left, &mut self.right]) {
             out.x.push(fs.ankle.x.v);
             out.z.push(fs.ankle.z.v);

@@ -333,7 +333,7 @@ pub fn plan_with_delays(
                     heel_off_delay: d,
                     ..model.gait
                 };
-                Model::new(model.robot, gait, model.sampling)
+                model.with_gait(gait)
             })
             .collect::<Result<_>>()?,
     };

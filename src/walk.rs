@@ -531,6 +531,7 @@ impl Walk {
                     s.push(Sample {
                         t: inst.t,
                         hip_x: body.hip.x.v,
+                        hip_z: body.hip.z.v,
                         zmp,
                         region,
                         margin: d,
@@ -578,6 +579,7 @@ impl Walk {
                     code: "swing_collision",
                     message: format!("the swing foot goes {:.4} m below the ground", -c),
                     time: None,
+                    height: None,
                 });
             }
             PhaseMargin {

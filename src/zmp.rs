@@ -9,6 +9,9 @@ use crate::jet::{Jet2, Scalar};
 pub struct ZmpSums<S = f64> {
     pub num: S,
     pub den: S,
+    /// `Σ m (ẍ + g sin α)`: the ground force along the ground (docs/model.md
+    /// §10), for the friction it needs.
+    pub tan: S,
 }
 
 impl ZmpSums<f64> {
@@ -18,6 +21,7 @@ impl ZmpSums<f64> {
         ZmpSums {
             num: S::cst(self.num),
             den: S::cst(self.den),
+            tan: S::cst(self.tan),
         }
     }
 }
@@ -30,6 +34,27 @@ impl<S: Scalar> ZmpSums<S> {
         let w = (com.z.dd + S::cst(g)) * m;
         self.num = self.num + w * com.x.v - com.x.dd * com.z.v * m + phi_dd * i;
         self.den = self.den + w;
+        self.tan = self.tan + com.x.dd * m;
+    }
+
+    /// [`Self::add`] in slope coordinates (docs/model.md §10): `com` is
+    /// `(s, ν)` and `gravity` is `(g sin α, g cos α)`, so that
+    /// `num += m(ν̈ + g cos α)s − m(s̈ + g sin α)ν + Iφ̈`. With `α = 0` this is
+    /// [`Self::add`] operation for operation.
+    #[inline]
+    pub fn add_tilted(&mut self, m: f64, i: f64, com: &Jet2<S>, phi_dd: S, gravity: (f64, f64)) {
+        let w = (com.z.dd + S::cst(gravity.1)) * m;
+        let along = com.x.dd + S::cst(gravity.0);
+        self.num = self.num + w * com.x.v - along * com.z.v * m + phi_dd * i;
+        self.den = self.den + w;
+        self.tan = self.tan + along * m;
+    }
+
+    /// `|F_t| / F_n`: the friction coefficient the ground force needs.
+    #[inline]
+    pub fn friction(&self) -> f64 {
+        let t = self.tan.value();
+        t.abs() / self.den.value()
     }
 
     /// `x_zmp` [m]; meaningful only when `den > 0`.

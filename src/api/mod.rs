@@ -10,6 +10,7 @@ use crate::model::{
     Foot, FootModel, Gait, HipKnots, Link, Model, Preset, Robot, Sampling, StrideEnds,
 };
 use crate::search::Grid;
+use crate::terrain::Terrain;
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
 pub mod call;
@@ -79,6 +80,76 @@ pub struct HipInput {
     pub x_ed: Option<f64>,
 }
 
+/// `terrain` (docs/api.md "Terrain"): `kind` is `"level"` (the default),
+/// `"slope"` with `angle`, or `"stairs"` with `rise` and an optional
+/// `riser_offset`; a field of another kind is refused by name.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TerrainInput {
+    pub kind: Option<String>,
+    /// rad, `|angle| ≤ 0.35`, positive uphill (slope)
+    pub angle: Option<f64>,
+    /// m per step, `|rise| ≤ 0.3`, positive up (stairs)
+    pub rise: Option<f64>,
+    /// m from a foothold to the next riser (stairs)
+    pub riser_offset: Option<f64>,
+}
+
+impl TerrainInput {
+    /// The terrain this input names, before the checks that need the robot
+    /// and gait (docs/model.md §10); `riser_offset` defaults on `foot` and
+    /// `step_length`.
+    pub fn resolve(&self, foot: &Foot, step_length: f64) -> Result<Terrain> {
+        let kind = self.kind.as_deref().unwrap_or("level");
+        let refuse = |given: bool, name: &str| {
+            if given {
+                Err(Error::field(
+                    format!("terrain.{name}"),
+                    format!("does not belong to a terrain of kind {kind:?}"),
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        let need = |v: Option<f64>, name: &str| {
+            v.ok_or_else(|| {
+                Error::field(
+                    format!("terrain.{name}"),
+                    format!("is required for a terrain of kind {kind:?}"),
+                )
+            })
+        };
+        match kind {
+            "level" => {
+                refuse(self.angle.is_some(), "angle")?;
+                refuse(self.rise.is_some(), "rise")?;
+                refuse(self.riser_offset.is_some(), "riser_offset")?;
+                Ok(Terrain::Level)
+            }
+            "slope" => {
+                refuse(self.rise.is_some(), "rise")?;
+                refuse(self.riser_offset.is_some(), "riser_offset")?;
+                Ok(Terrain::Slope {
+                    angle: need(self.angle, "angle")?,
+                })
+            }
+            "stairs" => {
+                refuse(self.angle.is_some(), "angle")?;
+                Ok(Terrain::Stairs {
+                    rise: need(self.rise, "rise")?,
+                    riser_offset: self
+                        .riser_offset
+                        .unwrap_or_else(|| Terrain::default_riser_offset(foot, step_length)),
+                })
+            }
+            other => Err(Error::field(
+                "terrain.kind",
+                format!("unknown terrain {other:?}; use \"level\", \"slope\" or \"stairs\""),
+            )),
+        }
+    }
+}
+
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct OutputInput {
@@ -92,6 +163,7 @@ pub struct Inputs<'a> {
     pub robot: Option<&'a RobotInput>,
     pub gait: Option<&'a GaitInput>,
     pub sampling: Option<&'a SamplingInput>,
+    pub terrain: Option<&'a TerrainInput>,
 }
 
 /// The shared inputs and the `output.series` switch of a request type.
@@ -104,6 +176,7 @@ macro_rules! shared_inputs {
                     robot: self.robot.as_ref(),
                     gait: self.gait.as_ref(),
                     sampling: self.sampling.as_ref(),
+                    terrain: self.terrain.as_ref(),
                 }
             }
 
@@ -124,6 +197,8 @@ pub struct EvaluateRequest {
     pub robot: Option<RobotInput>,
     pub gait: Option<GaitInput>,
     pub sampling: Option<SamplingInput>,
+    /// The ground walked on (docs/api.md "Terrain"); level by default.
+    pub terrain: Option<TerrainInput>,
     pub hip: Option<HipInput>,
     pub output: Option<OutputInput>,
     /// Also plan a whole walk of this many steady steps (API.md `steps`).
@@ -194,6 +269,8 @@ pub struct PlanRequest {
     pub robot: Option<RobotInput>,
     pub gait: Option<GaitInput>,
     pub sampling: Option<SamplingInput>,
+    /// The ground walked on (docs/api.md "Terrain"); level by default.
+    pub terrain: Option<TerrainInput>,
     pub search: Option<SearchInput>,
     pub output: Option<OutputInput>,
     /// Also plan a whole walk at the best point (API.md `steps`).
@@ -257,7 +334,7 @@ impl PlanRequest {
                 heel_off_delay: plan.hip.heel_off_delay.unwrap_or(model.gait.heel_off_delay),
                 ..model.gait
             };
-            let model = Model::new(model.robot, gait, model.sampling)?;
+            let model = model.with_gait(gait)?;
             let hip = crate::hip::HipTrajectory::two_knot(&model.gait, plan.hip.knots());
             plan.walk = Some(walk_at(&model, &hip, n, self.series())?);
         }
@@ -278,6 +355,8 @@ pub struct OptimiseRequest {
     pub robot: Option<RobotInput>,
     pub gait: Option<GaitInput>,
     pub sampling: Option<SamplingInput>,
+    /// The ground walked on (docs/api.md "Terrain"); level by default.
+    pub terrain: Option<TerrainInput>,
     pub start: Option<HipInput>,
     pub knots_per_phase: Option<u64>,
     pub smoothness_weight: Option<f64>,
@@ -414,7 +493,11 @@ impl Inputs<'_> {
             set(&mut sampling.dt, s.dt);
             set(&mut sampling.contact_tolerance, s.contact_tolerance);
         }
-        Model::new(robot, gait, sampling)
+        let terrain = match self.terrain {
+            None => Terrain::Level,
+            Some(t) => t.resolve(&robot.foot, gait.step_length)?,
+        };
+        Model::on(robot, gait, sampling, terrain)
     }
 }
 

@@ -7,7 +7,7 @@
 
 use super::{
     EvaluateRequest, FootInput, GaitInput, HipInput, LinkInput, OptimiseRequest, OutputInput,
-    PlanRequest, RobotInput, SamplingInput, SearchInput,
+    PlanRequest, RobotInput, SamplingInput, SearchInput, TerrainInput,
 };
 use crate::dynamics::{Actuators, JointPeaks};
 use crate::error::{Error, Result};
@@ -117,6 +117,17 @@ impl From<pb::HipInput> for HipInput {
     }
 }
 
+impl From<pb::TerrainInput> for TerrainInput {
+    fn from(m: pb::TerrainInput) -> Self {
+        TerrainInput {
+            kind: m.kind,
+            angle: m.angle,
+            rise: m.rise,
+            riser_offset: m.riser_offset,
+        }
+    }
+}
+
 impl From<pb::OutputInput> for OutputInput {
     fn from(m: pb::OutputInput) -> Self {
         OutputInput { series: m.series }
@@ -174,6 +185,7 @@ impl TryFrom<pb::EvaluateRequest> for EvaluateRequest {
             hip: m.hip.map(Into::into),
             output: m.output.map(Into::into),
             steps: m.steps,
+            terrain: m.terrain.map(Into::into),
         })
     }
 }
@@ -194,6 +206,7 @@ impl TryFrom<pb::OptimiseRequest> for OptimiseRequest {
             tolerance: m.tolerance,
             output: m.output.map(Into::into),
             steps: m.steps,
+            terrain: m.terrain.map(Into::into),
         })
     }
 }
@@ -210,6 +223,7 @@ impl TryFrom<pb::PlanRequest> for PlanRequest {
             search: m.search.map(TryInto::try_into).transpose()?,
             output: m.output.map(Into::into),
             steps: m.steps,
+            terrain: m.terrain.map(Into::into),
         })
     }
 }
@@ -229,6 +243,7 @@ impl From<&Warning> for pb::Warning {
             code: Some(w.code.to_string()),
             message: Some(w.message.clone()),
             time: w.time,
+            height: w.height,
         }
     }
 }
@@ -260,6 +275,8 @@ impl From<&MarginReport> for pb::MarginReport {
             touchdown_velocity: m.touchdown_velocity.to_vec(),
             foot_model: serde_name(&m.foot_model),
             stride_ends: serde_name(&m.stride_ends),
+            friction_required: Some(m.friction_required),
+            terrain_clearance: m.terrain_clearance,
         }
     }
 }
@@ -395,6 +412,7 @@ impl From<&Series> for pb::Series {
             region_max: s.region_max.clone(),
             margin: s.margin.clone(),
             hip_x: s.hip_x.clone(),
+            hip_z: s.hip_z.clone(),
             left: Some((&s.left).into()),
             right: Some((&s.right).into()),
             joints: Some((&s.joints).into()),

@@ -210,16 +210,24 @@ impl Sqp<'_> {
         let fam = &self.family;
         let n = fam.len();
         let lin = self.stage.linearise(&fam.trajectory(&x.p))?;
-        // J = Σ_order diag(∂x_zmp/∂order) · B_order, with faer.
-        let jac = Mat::from_fn(lin.len(), n, |i, k| {
-            let g = lin[i].zmp_gradient;
-            g[0] * fam.basis[0][(i, k)] + g[1] * fam.basis[1][(i, k)] + g[2] * fam.basis[2][(i, k)]
-        });
+        // J = Σ_order diag(∂x_zmp/∂order) · B_order, with faer; one for each
+        // side of the region (they differ only where the region moves with
+        // the hip, on stairs).
+        let jacobian = |side: fn(&crate::evaluate::Linearisation) -> [f64; 3]| {
+            Mat::from_fn(lin.len(), n, |i, k| {
+                let g = side(&lin[i]);
+                g[0] * fam.basis[0][(i, k)]
+                    + g[1] * fam.basis[1][(i, k)]
+                    + g[2] * fam.basis[2][(i, k)]
+            })
+        };
+        let jac = jacobian(|l| l.lower_gradient);
+        let jac_upper = jacobian(|l| l.upper_gradient);
         let l1 = |i: usize, m: &Mat<f64>| (0..n).map(|k| m[(i, k)].abs()).sum::<f64>();
         // Rows that cannot bind inside the trust region are left out: the
         // model's value is at most U, and a row whose gap stays above U over
         // the whole box never binds.
-        let reach_bound = |i: usize| l1(i, &jac) * radius;
+        let reach_bound = |i: usize| l1(i, &jac).max(l1(i, &jac_upper)) * radius;
         let upper_bound = lin
             .iter()
             .enumerate()
@@ -239,7 +247,8 @@ impl Sqp<'_> {
         }
         qp.q[n] = -1.0;
         let row = |i: usize, sign: f64| {
-            let mut a: Vec<f64> = (0..n).map(|k| sign * jac[(i, k)]).collect();
+            let m = if sign > 0.0 { &jac_upper } else { &jac };
+            let mut a: Vec<f64> = (0..n).map(|k| sign * m[(i, k)]).collect();
             a.push(1.0);
             a
         };
@@ -436,6 +445,7 @@ pub fn optimise_until(
                 given.x_sd, given.x_ed, near.x_sd, near.x_ed
             ),
             time: None,
+            height: None,
         });
     }
     Ok(Optimised {
