@@ -33,11 +33,19 @@ pub enum Error {
         distance: f64,
         min: f64,
         max: f64,
+        /// On a terrain: a hip height that keeps the paper's gait reachable
+        /// (docs/model.md §10), for the message.
+        lower_hip: Option<f64>,
     },
     /// The vertical ground reaction is not positive: the robot would lift off.
     Airborne { time: f64, vertical_force: f64 },
     /// A search found no point that is reachable and on the ground.
-    NoFeasiblePoint { evaluated: usize, infeasible: usize },
+    NoFeasiblePoint {
+        evaluated: usize,
+        infeasible: usize,
+        /// As for `Unreachable`.
+        lower_hip: Option<f64>,
+    },
     /// Nobody waits for the answer any more (its client went away or its
     /// deadline passed), so the work stopped after `evaluated` grid points.
     /// The service never sends it: the client was answered or is gone.
@@ -87,11 +95,15 @@ impl fmt::Display for Error {
                 distance,
                 min,
                 max,
-            } => write!(
-                f,
-                "{leg} leg cannot reach its ankle at t = {time:.6} s: hip-ankle distance \
-                 {distance:.6} m is outside ({min:.6}, {max:.6}) m"
-            ),
+                lower_hip,
+            } => {
+                write!(
+                    f,
+                    "{leg} leg cannot reach its ankle at t = {time:.6} s: hip-ankle distance \
+                     {distance:.6} m is outside ({min:.6}, {max:.6}) m"
+                )?;
+                lower_hint(f, *lower_hip)
+            }
             Error::Airborne {
                 time,
                 vertical_force,
@@ -103,16 +115,45 @@ impl fmt::Display for Error {
             Error::NoFeasiblePoint {
                 evaluated,
                 infeasible,
-            } => write!(
-                f,
-                "no feasible hip trajectory in the search box: all {infeasible} of \
-                 {evaluated} grid points are unreachable or airborne"
-            ),
+                lower_hip,
+            } => {
+                write!(
+                    f,
+                    "no feasible hip trajectory in the search box: all {infeasible} of \
+                     {evaluated} grid points are unreachable or airborne"
+                )?;
+                lower_hint(f, *lower_hip)
+            }
             Error::Cancelled { evaluated } => write!(
                 f,
                 "cancelled after {evaluated} grid points: nobody waits for the answer"
             ),
         }
+    }
+}
+
+/// The advice of docs/model.md §10 when a terrain is out of reach.
+fn lower_hint(f: &mut fmt::Formatter<'_>, lower_hip: Option<f64>) -> fmt::Result {
+    match lower_hip {
+        Some(h) => write!(
+            f,
+            "; this terrain needs a lower gait.hip_height (with the default robot, \
+             {h:.3} m or less keeps the whole search box reachable; docs/terrain.md)"
+        ),
+        None => Ok(()),
+    }
+}
+
+impl Error {
+    /// Adds the terrain's hip-height advice to `unreachable` and
+    /// `no_feasible_point`; other errors pass unchanged.
+    pub fn with_lower_hip(mut self, hip: f64) -> Error {
+        if let Error::Unreachable { lower_hip, .. } | Error::NoFeasiblePoint { lower_hip, .. } =
+            &mut self
+        {
+            *lower_hip = Some(hip);
+        }
+        self
     }
 }
 

@@ -92,6 +92,7 @@ pub fn leg_ik<S: Scalar>(
             distance: l2v.sqrt(),
             min,
             max,
+            lower_hip: None,
         });
     }
     let inv_l = l2.inv_sqrt();

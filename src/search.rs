@@ -185,6 +185,7 @@ pub fn grid_search_until(stage: &Stage, grid: &Grid, stop: Stop) -> Result<Searc
     let (best_margin, i, j) = best.ok_or(Error::NoFeasiblePoint {
         evaluated,
         infeasible,
+        lower_hip: None,
     })?;
     Ok(SearchResult {
         best: HipKnots {
@@ -355,6 +356,7 @@ pub fn plan_with_delays(
             Err(Error::NoFeasiblePoint {
                 evaluated: e,
                 infeasible: i,
+                ..
             }) => {
                 evaluated += e;
                 infeasible += i;
@@ -370,6 +372,7 @@ pub fn plan_with_delays(
     let (found, stage) = best.ok_or(Error::NoFeasiblePoint {
         evaluated,
         infeasible,
+        lower_hip: None,
     })?;
     let gait = stage.model().gait;
     let hip = HipTrajectory::two_knot(&gait, found.best);

@@ -370,6 +370,7 @@ fn check_run_error(e: &Error, fields: &[&str]) {
         Error::NoFeasiblePoint {
             evaluated,
             infeasible,
+            ..
         } => assert!(evaluated > 0 && infeasible == evaluated, "{e:?}"),
         Error::InvalidField { ref field, .. } => {
             assert!(fields.contains(&field.as_str()), "a run refused {e:?}")

@@ -226,7 +226,9 @@ impl EvaluateRequest {
     pub fn run(&self) -> Result<crate::report::Report> {
         let (model, hip) = self.resolve()?;
         let steps = resolve_steps(self.steps)?;
-        let mut report = crate::evaluate::evaluate(&model, hip, self.series())?;
+        level_walk(&model, steps)?;
+        let mut report =
+            crate::evaluate::evaluate(&model, hip, self.series()).map_err(advice(&model))?;
         if let Some(n) = steps {
             let hip = crate::hip::HipTrajectory::two_knot(&model.gait, hip);
             report.walk = Some(walk_at(&model, &hip, n, self.series())?);
@@ -238,6 +240,31 @@ impl EvaluateRequest {
 /// `steps`, checked (API.md: 1 to 1000).
 fn resolve_steps(steps: Option<i64>) -> Result<Option<usize>> {
     steps.map(crate::walk::validate_steps).transpose()
+}
+
+/// Whole walks start and stop on level ground only, so far: on a terrain
+/// `steps` is refused by name rather than answered on the wrong ground.
+fn level_walk(model: &Model, steps: Option<usize>) -> Result<()> {
+    if steps.is_some() && !model.ground.is_level() {
+        return Err(Error::field(
+            "steps",
+            format!(
+                "whole walks are planned on level ground; a {} terrain plans the steady \
+                 steps only (omit steps)",
+                model.terrain.kind()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// On a terrain, `unreachable` and `no_feasible_point` say how low the hip
+/// should go: `0.745 − 1.5·|Δz|` keeps a fig7 gait's whole box reachable
+/// with the default robot (docs/model.md §10).
+fn advice(model: &Model) -> impl Fn(Error) -> Error {
+    let terrain = !model.ground.is_level();
+    let hip = 0.745 - 1.5 * model.ground.rise.abs();
+    move |e| if terrain { e.with_lower_hip(hip) } else { e }
 }
 
 /// The whole walk around the steady hip `hip`.
@@ -320,6 +347,7 @@ impl PlanRequest {
         let (model, grid) = self.resolve()?;
         let delays = self.delays(&model)?;
         let steps = resolve_steps(self.steps)?;
+        level_walk(&model, steps)?;
         let mut plan = crate::search::plan_with_delays(
             &model,
             &grid,
@@ -327,7 +355,8 @@ impl PlanRequest {
             self.map(),
             self.series(),
             stop,
-        )?;
+        )
+        .map_err(advice(&model))?;
         if let Some(n) = steps {
             // The walk uses the best heel-off delay when that was searched.
             let gait = Gait {
@@ -407,7 +436,9 @@ impl OptimiseRequest {
     pub fn run_until(&self, stop: crate::search::Stop) -> Result<crate::optimise::Optimised> {
         let (model, options) = self.resolve()?;
         let steps = resolve_steps(self.steps)?;
-        let mut out = crate::optimise::optimise_until(&model, &options, self.series(), stop)?;
+        level_walk(&model, steps)?;
+        let mut out = crate::optimise::optimise_until(&model, &options, self.series(), stop)
+            .map_err(advice(&model))?;
         if let Some(n) = steps {
             let (t, x): (Vec<f64>, Vec<f64>) = out.hip.knots.iter().map(|k| (k.t, k.x)).unzip();
             let hip = crate::hip::HipTrajectory::through(&model.gait, &t, &x);

@@ -351,6 +351,7 @@ pub fn optimise_until(
                     let near = nearest_feasible(&grid.map, s).ok_or(Error::NoFeasiblePoint {
                         evaluated: grid.evaluated,
                         infeasible: grid.infeasible,
+                        lower_hip: None,
                     })?;
                     restored = Some((s, near, e));
                     near
