@@ -12,4 +12,5 @@ mod limits;
 mod openapi;
 mod optimise;
 mod shutdown;
+mod terrain;
 mod tls;
