@@ -401,3 +401,61 @@ fn unreachable_terrain_says_how_low_the_hip_must_go() {
     .unwrap_err();
     assert_eq!(e.field_name(), Some("steps"));
 }
+
+/// A rolling foot rolls on its own ground line on every terrain: its pivot
+/// neither lifts nor slides, with either stride end.
+#[test]
+fn rolling_feet_roll_on_their_own_ground_line() {
+    for t in [
+        r#"{"kind": "slope", "angle": 0.15}"#,
+        r#"{"kind": "slope", "angle": -0.1}"#,
+        r#"{"kind": "stairs", "rise": 0.1}"#,
+        r#"{"kind": "stairs", "rise": -0.1}"#,
+    ] {
+        for ends in ["clamped", "rest"] {
+            let m = evaluate(&format!(
+                r#"{{"terrain": {t}, "gait": {{"hip_height": 0.6, "foot_model": "rolling",
+                    "stride_ends": "{ends}"}}, "hip": {{"x_sd": 0.15, "x_ed": 0.3}}}}"#
+            ))
+            .margin;
+            assert!(m.pivot_error < 1e-12, "{t} {ends}: {}", m.pivot_error);
+            assert!(m.pivot_slip < 1e-12, "{t} {ends}: {}", m.pivot_slip);
+            assert!(!m.warnings.iter().any(|w| w.code == "pivot_lift"), "{t}");
+        }
+    }
+}
+
+/// `plan` (with the heel-off search) and `optimise` on a terrain: the plan's
+/// margin is `evaluate`'s at its best point, searching `T_h` never loses,
+/// and the optimiser never ends below its start.
+#[test]
+fn plan_and_optimise_on_terrain() {
+    let inputs = r#""preset": "paper-fig7", "gait": {"hip_height": 0.595},
+        "terrain": {"kind": "stairs", "rise": 0.1}"#;
+    let plan = |search: &str| {
+        api::plan_json(format!(r#"{{{inputs}, "search": {{{search}}}}}"#).as_bytes()).unwrap()
+    };
+    let p = plan(r#""resolution": 0.01"#);
+    let e = evaluate(&format!(
+        r#"{{{inputs}, "hip": {{"x_sd": {}, "x_ed": {}}}}}"#,
+        p.hip.x_sd, p.hip.x_ed
+    ));
+    assert_eq!(p.margin.min, e.margin.min);
+    assert!(p.margin.terrain_clearance.is_some());
+    let delays = plan(r#""resolution": 0.01, "heel_off_delay": [0.0, 0.1, 0.05]"#);
+    assert!(delays.hip.heel_off_delay.is_some());
+    assert!(delays.margin.min >= p.margin.min);
+    let o = api::optimise_json(format!(r#"{{{inputs}, "max_iterations": 5}}"#).as_bytes()).unwrap();
+    assert!(
+        o.margin.min >= o.start_margin - 1e-12,
+        "{} < {}",
+        o.margin.min,
+        o.start_margin
+    );
+    let slope = api::optimise_json(
+        br#"{"terrain": {"kind": "slope", "angle": -0.1}, "gait": {"hip_height": 0.65},
+            "knots_per_phase": 1, "max_iterations": 5}"#,
+    )
+    .unwrap();
+    assert!(slope.margin.min >= slope.start_margin - 1e-12);
+}
