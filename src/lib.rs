@@ -28,5 +28,6 @@ pub mod plot;
 pub mod service;
 
 pub use model::error::{Error, Result};
+pub use model::terrain::Terrain;
 pub use model::{Gait, HipKnots, Model, Preset, Robot, Sampling};
 pub use plan::evaluate::{evaluate, Stage};

@@ -68,6 +68,7 @@ impl DesignRequest {
             robot: self.robot.as_ref(),
             gait: self.gait.as_ref(),
             sampling: self.sampling.as_ref(),
+            terrain: None,
         }
     }
 

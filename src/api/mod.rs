@@ -6,6 +6,7 @@
 //! field by its request path. No planning happens here.
 
 use crate::model::error::{Error, Result};
+use crate::model::terrain::Terrain;
 use crate::model::{
     Foot, FootModel, Gait, HipKnots, Link, Model, Preset, Robot, Sampling, StrideEnds,
 };
@@ -80,6 +81,76 @@ pub struct HipInput {
     pub x_ed: Option<f64>,
 }
 
+/// `terrain` (docs/api.md "Terrain"): `kind` is `"level"` (the default),
+/// `"slope"` with `angle`, or `"stairs"` with `rise` and an optional
+/// `riser_offset`; a field of another kind is refused by name.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TerrainInput {
+    pub kind: Option<String>,
+    /// rad, `|angle| ≤ 0.35`, positive uphill (slope)
+    pub angle: Option<f64>,
+    /// m per step, `|rise| ≤ 0.3`, positive up (stairs)
+    pub rise: Option<f64>,
+    /// m from a foothold to the next riser (stairs)
+    pub riser_offset: Option<f64>,
+}
+
+impl TerrainInput {
+    /// The terrain this input names, before the checks that need the robot
+    /// and gait (docs/model.md §10); `riser_offset` defaults on `foot` and
+    /// `step_length`.
+    pub fn resolve(&self, foot: &Foot, step_length: f64) -> Result<Terrain> {
+        let kind = self.kind.as_deref().unwrap_or("level");
+        let refuse = |given: bool, name: &str| {
+            if given {
+                Err(Error::field(
+                    format!("terrain.{name}"),
+                    format!("does not belong to a terrain of kind {kind:?}"),
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        let need = |v: Option<f64>, name: &str| {
+            v.ok_or_else(|| {
+                Error::field(
+                    format!("terrain.{name}"),
+                    format!("is required for a terrain of kind {kind:?}"),
+                )
+            })
+        };
+        match kind {
+            "level" => {
+                refuse(self.angle.is_some(), "angle")?;
+                refuse(self.rise.is_some(), "rise")?;
+                refuse(self.riser_offset.is_some(), "riser_offset")?;
+                Ok(Terrain::Level)
+            }
+            "slope" => {
+                refuse(self.rise.is_some(), "rise")?;
+                refuse(self.riser_offset.is_some(), "riser_offset")?;
+                Ok(Terrain::Slope {
+                    angle: need(self.angle, "angle")?,
+                })
+            }
+            "stairs" => {
+                refuse(self.angle.is_some(), "angle")?;
+                Ok(Terrain::Stairs {
+                    rise: need(self.rise, "rise")?,
+                    riser_offset: self
+                        .riser_offset
+                        .unwrap_or_else(|| Terrain::default_riser_offset(foot, step_length)),
+                })
+            }
+            other => Err(Error::field(
+                "terrain.kind",
+                format!("unknown terrain {other:?}; use \"level\", \"slope\" or \"stairs\""),
+            )),
+        }
+    }
+}
+
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct OutputInput {
@@ -93,6 +164,7 @@ pub struct Inputs<'a> {
     pub robot: Option<&'a RobotInput>,
     pub gait: Option<&'a GaitInput>,
     pub sampling: Option<&'a SamplingInput>,
+    pub terrain: Option<&'a TerrainInput>,
 }
 
 /// The shared inputs and the `output.series` switch of a request type.
@@ -105,6 +177,7 @@ macro_rules! shared_inputs {
                     robot: self.robot.as_ref(),
                     gait: self.gait.as_ref(),
                     sampling: self.sampling.as_ref(),
+                    terrain: self.terrain.as_ref(),
                 }
             }
 
@@ -125,6 +198,8 @@ pub struct EvaluateRequest {
     pub robot: Option<RobotInput>,
     pub gait: Option<GaitInput>,
     pub sampling: Option<SamplingInput>,
+    /// The ground walked on (docs/api.md "Terrain"); level by default.
+    pub terrain: Option<TerrainInput>,
     pub hip: Option<HipInput>,
     pub output: Option<OutputInput>,
     /// Also plan a whole walk of this many steady steps (docs/api.md `steps`).
@@ -152,7 +227,9 @@ impl EvaluateRequest {
     pub fn run(&self) -> Result<crate::plan::evaluate::Report> {
         let (model, hip) = self.resolve()?;
         let steps = resolve_steps(self.steps)?;
-        let mut report = crate::plan::evaluate::evaluate(&model, hip, self.series())?;
+        level_walk(&model, steps)?;
+        let mut report =
+            crate::plan::evaluate::evaluate(&model, hip, self.series()).map_err(advice(&model))?;
         if let Some(n) = steps {
             let hip = crate::motion::hip::HipTrajectory::two_knot(&model.gait, hip);
             report.walk = Some(walk_at(&model, &hip, n, self.series())?);
@@ -164,6 +241,31 @@ impl EvaluateRequest {
 /// `steps`, checked (docs/api.md: 1 to 1000).
 fn resolve_steps(steps: Option<i64>) -> Result<Option<usize>> {
     steps.map(crate::plan::walk::validate_steps).transpose()
+}
+
+/// Whole walks start and stop on level ground only, so far: on a terrain
+/// `steps` is refused by name rather than answered on the wrong ground.
+fn level_walk(model: &Model, steps: Option<usize>) -> Result<()> {
+    if steps.is_some() && !model.ground.is_level() {
+        return Err(Error::field(
+            "steps",
+            format!(
+                "whole walks are planned on level ground; a {} terrain plans the steady \
+                 steps only (omit steps)",
+                model.terrain.kind()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// On a terrain, `unreachable` and `no_feasible_point` say how low the hip
+/// should go: `0.745 − 1.5·|Δz|` keeps a fig7 gait's whole box reachable
+/// with the default robot (docs/model.md §10).
+fn advice(model: &Model) -> impl Fn(Error) -> Error {
+    let terrain = !model.ground.is_level();
+    let hip = 0.745 - 1.5 * model.ground.rise.abs();
+    move |e| if terrain { e.with_lower_hip(hip) } else { e }
 }
 
 /// The whole walk around the steady hip `hip`.
@@ -195,6 +297,8 @@ pub struct PlanRequest {
     pub robot: Option<RobotInput>,
     pub gait: Option<GaitInput>,
     pub sampling: Option<SamplingInput>,
+    /// The ground walked on (docs/api.md "Terrain"); level by default.
+    pub terrain: Option<TerrainInput>,
     pub search: Option<SearchInput>,
     pub output: Option<OutputInput>,
     /// Also plan a whole walk at the best point (docs/api.md `steps`).
@@ -244,6 +348,7 @@ impl PlanRequest {
         let (model, grid) = self.resolve()?;
         let delays = self.delays(&model)?;
         let steps = resolve_steps(self.steps)?;
+        level_walk(&model, steps)?;
         let mut plan = crate::plan::search::plan_with_delays(
             &model,
             &grid,
@@ -251,14 +356,15 @@ impl PlanRequest {
             self.map(),
             self.series(),
             stop,
-        )?;
+        )
+        .map_err(advice(&model))?;
         if let Some(n) = steps {
             // The walk uses the best heel-off delay when that was searched.
             let gait = Gait {
                 heel_off_delay: plan.hip.heel_off_delay.unwrap_or(model.gait.heel_off_delay),
                 ..model.gait
             };
-            let model = Model::new(model.robot, gait, model.sampling)?;
+            let model = model.with_gait(gait)?;
             let hip = crate::motion::hip::HipTrajectory::two_knot(&model.gait, plan.hip.knots());
             plan.walk = Some(walk_at(&model, &hip, n, self.series())?);
         }
@@ -279,6 +385,8 @@ pub struct OptimiseRequest {
     pub robot: Option<RobotInput>,
     pub gait: Option<GaitInput>,
     pub sampling: Option<SamplingInput>,
+    /// The ground walked on (docs/api.md "Terrain"); level by default.
+    pub terrain: Option<TerrainInput>,
     pub start: Option<HipInput>,
     pub knots_per_phase: Option<u64>,
     pub smoothness_weight: Option<f64>,
@@ -336,7 +444,9 @@ impl OptimiseRequest {
     ) -> Result<crate::plan::optimise::Optimised> {
         let (model, options) = self.resolve()?;
         let steps = resolve_steps(self.steps)?;
-        let mut out = crate::plan::optimise::optimise_until(&model, &options, self.series(), stop)?;
+        level_walk(&model, steps)?;
+        let mut out = crate::plan::optimise::optimise_until(&model, &options, self.series(), stop)
+            .map_err(advice(&model))?;
         if let Some(n) = steps {
             let (t, x): (Vec<f64>, Vec<f64>) = out.hip.knots.iter().map(|k| (k.t, k.x)).unzip();
             let hip = crate::motion::hip::HipTrajectory::through(&model.gait, &t, &x);
@@ -422,7 +532,11 @@ impl Inputs<'_> {
             set(&mut sampling.dt, s.dt);
             set(&mut sampling.contact_tolerance, s.contact_tolerance);
         }
-        Model::new(robot, gait, sampling)
+        let terrain = match self.terrain {
+            None => Terrain::Level,
+            Some(t) => t.resolve(&robot.foot, gait.step_length)?,
+        };
+        Model::on(robot, gait, sampling, terrain)
     }
 }
 

@@ -7,8 +7,10 @@
 pub mod error;
 pub mod jet;
 pub mod spline;
+pub mod terrain;
 
 use crate::model::error::{Error, Result};
+use crate::model::terrain::{Ground, Terrain, MAX_RISE, MAX_SLOPE};
 use serde::Serialize;
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -275,20 +277,38 @@ pub struct Model {
     pub sampling: Sampling,
     /// samples per period, `step_period / dt`
     pub samples: usize,
+    /// The ground walked on (docs/model.md §10).
+    pub terrain: Terrain,
+    /// Its geometry for this step length.
+    pub ground: Ground,
 }
 
 impl Model {
     /// Validates every parameter (docs/api.md *Validation*) and fixes `N`.
     pub fn new(robot: Robot, gait: Gait, sampling: Sampling) -> Result<Model> {
+        Model::on(robot, gait, sampling, Terrain::Level)
+    }
+
+    /// [`Model::new`] on a terrain (docs/model.md §10), validated after the
+    /// gait (stairs check the step length, then the riser offset).
+    pub fn on(robot: Robot, gait: Gait, sampling: Sampling, terrain: Terrain) -> Result<Model> {
         validate_robot(&robot)?;
         validate_gait(&gait, &robot)?;
+        terrain.validate(&robot.foot, &gait)?;
         let samples = validate_sampling(&sampling, gait.step_period)?;
         Ok(Model {
             robot,
             gait,
             sampling,
             samples,
+            terrain,
+            ground: terrain.ground(gait.step_length),
         })
+    }
+
+    /// The same robot and sampling with another gait, on the same terrain.
+    pub fn with_gait(&self, gait: Gait) -> Result<Model> {
+        Model::on(self.robot, gait, self.sampling, self.terrain)
     }
 
     /// The paper's search box of eq. 16 for this step length.
@@ -602,5 +622,64 @@ mod tests {
         assert_eq!(bad_dt(0.007), "sampling.dt");
         assert_eq!(bad_dt(1e-12), "sampling.dt");
         assert_eq!(bad_dt(0.9), "sampling.dt");
+    }
+}
+
+/// The terrain's rules that need the robot and the gait (docs/api.md
+/// "Terrain"); here rather than in `terrain.rs`, which knows no robot.
+impl Terrain {
+    /// The default riser offset `(l_af + D_s − l_ab)/2`: the foot's middle
+    /// on its tread.
+    pub fn default_riser_offset(foot: &Foot, step_length: f64) -> f64 {
+        0.5 * (foot.toe_length + step_length - foot.heel_length)
+    }
+
+    /// The rules of docs/api.md "Terrain" that need the robot and gait.
+    pub fn validate(&self, foot: &Foot, gait: &Gait) -> Result<()> {
+        match *self {
+            Terrain::Level => Ok(()),
+            Terrain::Slope { angle } => {
+                if angle.is_finite() && angle.abs() <= MAX_SLOPE {
+                    Ok(())
+                } else {
+                    Err(Error::field(
+                        "terrain.angle",
+                        format!(
+                            "must be a finite angle with |angle| <= {MAX_SLOPE} rad, got {angle}"
+                        ),
+                    ))
+                }
+            }
+            Terrain::Stairs { rise, riser_offset } => {
+                if !(rise.is_finite() && rise.abs() <= MAX_RISE) {
+                    return Err(Error::field(
+                        "terrain.rise",
+                        format!("must be a finite height with |rise| <= {MAX_RISE} m, got {rise}"),
+                    ));
+                }
+                let (toe, heel, d) = (foot.toe_length, foot.heel_length, gait.step_length);
+                if d <= toe + heel {
+                    return Err(Error::field(
+                        "gait.step_length",
+                        format!(
+                            "on stairs every tread must hold a foot: the step length {d} m must \
+                             exceed the foot's length {} m",
+                            toe + heel
+                        ),
+                    ));
+                }
+                if !(riser_offset.is_finite() && riser_offset > toe && riser_offset < d - heel) {
+                    return Err(Error::field(
+                        "terrain.riser_offset",
+                        format!(
+                            "must lie strictly inside ({toe}, {}) m so that the foot fits on its \
+                             tread, got {riser_offset}",
+                            d - heel
+                        ),
+                    ));
+                }
+                Ok(())
+            }
+        }
     }
 }

@@ -2,8 +2,10 @@
 //! the ground, the x span they support, when a roll switches contact, and
 //! how high a swinging foot clears the ground.
 
+use crate::model::jet::Jet2;
+use crate::model::terrain::Ground;
 use crate::model::Foot;
-use crate::motion::foot::{FootPhase, FootState, FootTrajectory};
+use crate::motion::foot::{FootPhase, FootState, FootTrajectory, KNOT_TOLERANCE};
 use crate::motion::zmp::Region;
 
 /// Bracketing grid for contact switches and swing minima [s] (docs/model.md §7).
@@ -37,7 +39,7 @@ pub fn stride_switches(traj: &FootTrajectory, f: &Foot, eps: f64) -> (Vec<f64>, 
     let [th, td, tc, end] = traj.bounds();
     let roll = |point: Point, phase: FootPhase, a: f64, b: f64| {
         let along = point.along(f);
-        let height = |t: f64| traj.spline_state(t, phase).sole_point(f, along).z.v - eps;
+        let height = |t: f64| traj.sole_height(&traj.spline_state(t, phase), along) - eps;
         let (lip, _) = traj.height_bounds(along, a, b, phase);
         sign_changes(&height, a, b, false, lip)
     };
@@ -96,6 +98,102 @@ pub fn contact_region(f: &Foot, eps: f64, s: &FootState, leaving: Option<Point>)
         FootPhase::Swing => {}
     }
     region
+}
+
+/// [`contact_region`] on a terrain (docs/model.md §10): heights along the
+/// ground normal from the foot's own foothold, positions along the ground.
+pub fn contact_region_on(
+    f: &Foot,
+    eps: f64,
+    s: &FootState,
+    leaving: Option<Point>,
+    ground: &Ground,
+    foothold: (f64, f64),
+) -> Region {
+    if ground.is_level() {
+        return contact_region(f, eps, s, leaving);
+    }
+    let at = |p: Jet2| (p.x.v, p.z.v);
+    let (heel, toe) = (at(s.heel(f)), at(s.toe(f)));
+    let counts = |p: Point, q: (f64, f64)| leaving != Some(p) && ground.height(q, foothold) <= eps;
+    let mut region = Region::EMPTY;
+    let mut include = |q: (f64, f64)| region.include(ground.along(q));
+    match s.phase {
+        FootPhase::RestBefore | FootPhase::RestAfter => {
+            include(heel);
+            include(toe);
+        }
+        FootPhase::ToeOff => {
+            include(toe);
+            if counts(Point::Heel, heel) {
+                include(heel);
+            }
+        }
+        FootPhase::HeelStrike => {
+            include(heel);
+            if counts(Point::Toe, toe) {
+                include(toe);
+            }
+        }
+        FootPhase::Swing => {}
+    }
+    region
+}
+
+/// Grid of the terrain clearance [s] (docs/model.md §10).
+const CLEARANCE_GRID: f64 = 1e-4;
+/// Below this a clearance is a collision [m] (docs/model.md §10).
+pub const COLLISION_TOLERANCE: f64 = 1e-9;
+
+/// The smallest vertical gap between the swinging sole and the terrain
+/// (docs/model.md §10): the heel's and toe's heights above the ground under
+/// them and the sole line's above every stair corner between them.
+pub fn sole_gap(traj: &FootTrajectory, f: &Foot, s: &FootState) -> f64 {
+    let ground = traj.ground();
+    let (heel, toe) = (s.heel(f), s.toe(f));
+    let (hx, hz, tx, tz) = (heel.x.v, heel.z.v, toe.x.v, toe.z.v);
+    let mut gap = (hz - ground.surface(hx)).min(tz - ground.surface(tx));
+    for (cx, cz) in ground.corners(hx, tx) {
+        let line = if tx > hx {
+            hz + (tz - hz) * (cx - hx) / (tx - hx)
+        } else {
+            hz.min(tz)
+        };
+        gap = gap.min(line - cz);
+    }
+    gap
+}
+
+/// `terrain_clearance` (docs/model.md §10): the smallest [`sole_gap`] at
+/// the strict-then-weak local minima over the swing's fixed grid
+/// `T_d + i·10⁻⁴ s`, grid values; `None` when there is none.
+pub fn terrain_clearance(traj: &FootTrajectory, f: &Foot) -> Option<f64> {
+    let [_, td, tc, _] = traj.bounds();
+    let gap = |t: f64| {
+        let phase = if t <= tc {
+            FootPhase::Swing
+        } else {
+            FootPhase::HeelStrike
+        };
+        sole_gap(traj, f, &traj.spline_state(t, phase))
+    };
+    let end = tc - KNOT_TOLERANCE;
+    let mut best: Option<f64> = None;
+    let (mut before, mut here) = (gap(td), gap(td + CLEARANCE_GRID));
+    let mut i = 1usize;
+    loop {
+        let t = td + i as f64 * CLEARANCE_GRID;
+        if t >= end {
+            break;
+        }
+        let after = gap(td + (i + 1) as f64 * CLEARANCE_GRID);
+        if here < before && here <= after {
+            best = Some(best.map_or(here, |b: f64| b.min(here)));
+        }
+        (before, here) = (here, after);
+        i += 1;
+    }
+    best
 }
 
 /// Roots of `f` on `[a, b]` where it strictly changes sign between

@@ -13,4 +13,5 @@ mod limits;
 mod openapi;
 mod optimise;
 mod shutdown;
+mod terrain;
 mod tls;
