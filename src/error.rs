@@ -90,7 +90,8 @@ impl fmt::Display for Error {
             } => write!(
                 f,
                 "{leg} leg cannot reach its ankle at t = {time:.6} s: hip-ankle distance \
-                 {distance:.6} m is outside ({min:.6}, {max:.6}) m"
+                 {:.6} m is outside ({min:.6}, {max:.6}) m",
+                Shown(*distance)
             ),
             Error::Airborne {
                 time,
@@ -98,7 +99,8 @@ impl fmt::Display for Error {
             } => write!(
                 f,
                 "the feet would leave the ground at t = {time:.6} s: vertical ground \
-                 reaction {vertical_force:.3} N is not positive"
+                 reaction {:.3} N is not positive",
+                Shown(*vertical_force)
             ),
             Error::NoFeasiblePoint {
                 evaluated,
@@ -117,5 +119,21 @@ impl fmt::Display for Error {
 }
 
 impl std::error::Error for Error {}
+
+/// A number as messages show it: finite ones as `{}` would (precision
+/// included), `NaN` and infinities in words, as no client parses them.
+#[derive(Debug, Clone, Copy)]
+pub struct Shown(pub f64);
+
+impl fmt::Display for Shown {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.0 {
+            v if v.is_finite() => fmt::Display::fmt(&v, f),
+            v if v.is_nan() => f.write_str("not a number"),
+            v if v > 0.0 => f.write_str("beyond the largest double"),
+            _ => f.write_str("beyond the most negative double"),
+        }
+    }
+}
 
 pub type Result<T> = std::result::Result<T, Error>;

@@ -623,7 +623,7 @@ pub fn validate_hip(hip: HipKnots) -> Result<()> {
         if !v.is_finite() {
             return Err(Error::field(
                 name,
-                format!("must be a finite number, got {v}"),
+                format!("must be a finite number, got {}", crate::error::Shown(v)),
             ));
         }
     }

@@ -54,7 +54,7 @@ pub fn status(f: &Failure) -> Status {
     if let Some(v) = f.field().and_then(|s| MetadataValue::try_from(s).ok()) {
         metadata.insert("gaitplan-error-field", v);
     }
-    Status::with_metadata(code, f.to_string(), metadata)
+    crate::grpc_status::with_details(code, f, metadata)
 }
 
 /// The failure behind a status tonic's codec produced while decoding a

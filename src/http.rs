@@ -65,7 +65,10 @@ impl IntoResponse for Failure {
                 .headers_mut()
                 .insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
         }
-        if matches!(self, Failure::TooLarge { .. } | Failure::Unauthorized) {
+        if matches!(
+            self,
+            Failure::TooLarge { .. } | Failure::Unauthorized | Failure::UnsupportedMediaType(_)
+        ) {
             // Answered before the body was read, so the connection cannot
             // be reused: saying so keeps a client from sending its next
             // request on a connection about to close (HTTP/1.1 only; HTTP/2
@@ -132,6 +135,20 @@ fn response_format(headers: &HeaderMap, request: Format) -> Result<Format, Failu
     }
 }
 
+/// A declared length over the limit is refused before any byte is read,
+/// so that a client sending `Expect: 100-continue` is not asked for the
+/// body (the connection then lingers: `linger.rs`).
+fn declared_too_large(headers: &HeaderMap, limit: usize) -> Result<(), Failure> {
+    let declared = headers
+        .get(header::CONTENT_LENGTH)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.trim().parse::<u64>().ok());
+    match declared {
+        Some(n) if n > limit as u64 => Err(Failure::TooLarge { limit }),
+        _ => Ok(()),
+    }
+}
+
 fn body_failure(e: BytesRejection, format: Format, limit: usize) -> Failure {
     if matches!(
         e,
@@ -159,6 +176,7 @@ impl FromRequest<Arc<Shared>> for Negotiated {
     async fn from_request(req: Request, state: &Arc<Shared>) -> Result<Self, Failure> {
         let request = request_format(req.headers())?;
         let response = response_format(req.headers(), request)?;
+        declared_too_large(req.headers(), state.body_limit)?;
         let body = Bytes::from_request(req, state)
             .await
             .map_err(|e| body_failure(e, request, state.body_limit))?;
@@ -347,6 +365,7 @@ impl FromRequest<Arc<Shared>> for Batch {
                 )));
             }
         }
+        declared_too_large(req.headers(), state.body_limit)?;
         let body = Bytes::from_request(req, state)
             .await
             .map_err(|e| body_failure(e, Format::Json, state.body_limit))?;

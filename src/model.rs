@@ -4,7 +4,7 @@
 //! These are the immutable model: a validated `Model` is shared by every
 //! evaluation of a search; per-call state lives elsewhere.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Shown};
 use serde::Serialize;
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -300,7 +300,7 @@ fn finite(field: &str, v: f64) -> Result<f64> {
     } else {
         Err(Error::field(
             field,
-            format!("must be a finite number, got {v}"),
+            format!("must be a finite number, got {}", Shown(v)),
         ))
     }
 }

@@ -5,7 +5,7 @@
 //! point; points run in parallel on rayon's pool, each first checking that
 //! someone still waits for the answer.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Shown};
 use crate::evaluate::Stage;
 use crate::hip::HipTrajectory;
 use crate::model::{HipKnots, Model};
@@ -41,7 +41,7 @@ impl Grid {
         if !(r.is_finite() && r > 0.0) {
             return Err(Error::field(
                 "search.resolution",
-                format!("must be a finite number > 0, got {r}"),
+                format!("must be a finite number > 0, got {}", Shown(r)),
             ));
         }
         for (name, [lo, hi]) in [("search.x_sd", self.x_sd), ("search.x_ed", self.x_ed)] {
@@ -274,7 +274,12 @@ pub fn delay_axis(range: [f64; 3], model: &Model) -> Result<Vec<f64>> {
     if !(range.iter().all(|v| v.is_finite()) && step > 0.0 && from <= to) {
         return Err(Error::field(
             field,
-            format!("must be [from, to, step] with from <= to and step > 0, got {range:?}"),
+            format!(
+                "must be [from, to, step] with from <= to and step > 0, got [{}, {}, {}]",
+                Shown(from),
+                Shown(to),
+                Shown(step)
+            ),
         ));
     }
     if (to - from) / step > MAX_DELAYS as f64 {

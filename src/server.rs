@@ -20,7 +20,6 @@ use crate::api::call::Call;
 use crate::api::failure::Failure;
 use crate::auth::Tokens;
 use crate::metrics::Metrics;
-use axum::serve::ListenerExt;
 use std::future::{Future, IntoFuture};
 use std::io;
 use std::net::SocketAddr;
@@ -380,7 +379,7 @@ fn serve(
 ) -> io::Result<BoxFuture<io::Result<()>>> {
     Ok(match tls {
         None => Box::pin(
-            axum::serve(tcp.tap_io(nodelay), app)
+            axum::serve(crate::linger::LingeringListener::new(tcp, nodelay), app)
                 .with_graceful_shutdown(stop)
                 .into_future(),
         ),

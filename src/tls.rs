@@ -7,6 +7,7 @@
 //! up nobody; a failed handshake is logged at debug level and dropped.
 //! The certificate is read once at start (restart to rotate it).
 
+use crate::linger::Lingering;
 use rustls::pki_types::pem::PemObject;
 use rustls::pki_types::{CertificateDer, PrivateKeyDer};
 use std::io;
@@ -70,7 +71,7 @@ pub fn server_config(cert: &Path, key: &Path) -> io::Result<Arc<rustls::ServerCo
 /// A TCP listener whose connections arrive already through their TLS
 /// handshake, for `axum::serve`.
 pub struct TlsListener {
-    ready: mpsc::Receiver<(TlsStream<TcpStream>, SocketAddr)>,
+    ready: mpsc::Receiver<(TlsStream<Lingering<TcpStream>>, SocketAddr)>,
     local: SocketAddr,
     acceptor: JoinHandle<()>,
 }
@@ -101,7 +102,12 @@ impl TlsListener {
                 tap(&mut stream);
                 let (tls, done) = (tls.clone(), done.clone());
                 tokio::spawn(async move {
-                    match tokio::time::timeout(HANDSHAKE_TIMEOUT, tls.accept(stream)).await {
+                    match tokio::time::timeout(
+                        HANDSHAKE_TIMEOUT,
+                        tls.accept(Lingering::new(stream)),
+                    )
+                    .await
+                    {
                         Ok(Ok(stream)) => {
                             let _ = done.send((stream, peer)).await;
                         }
@@ -127,7 +133,7 @@ impl Drop for TlsListener {
 }
 
 impl axum::serve::Listener for TlsListener {
-    type Io = TlsStream<TcpStream>;
+    type Io = TlsStream<Lingering<TcpStream>>;
     type Addr = SocketAddr;
 
     async fn accept(&mut self) -> (Self::Io, Self::Addr) {

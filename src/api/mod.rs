@@ -15,6 +15,7 @@ use serde::{de::DeserializeOwned, Deserialize, Serialize};
 pub mod call;
 pub mod failure;
 pub mod proto;
+mod strict_json;
 
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -428,15 +429,33 @@ pub fn decode_json<T: DeserializeOwned>(body: &[u8]) -> Result<T> {
         serde_json::from_slice(body).map_err(|e| Error::InvalidJson {
             message: e.to_string(),
         })?;
-    serde_path_to_error::deserialize::<_, T>(value).map_err(|e| {
-        // The root prints as "."; so does a top-level key named ".".
-        let path = if e.path().iter().next().is_none() {
-            String::new()
-        } else {
-            e.path().to_string()
-        };
-        Error::field(path, e.into_inner().to_string())
-    })
+    serde_path_to_error::deserialize::<_, T>(strict_json::Strict(value))
+        .map_err(|e| Error::field(field_path(e.path()), e.into_inner().to_string()))
+}
+
+/// `robot.trunk.mass`, `search.x_sd[1]`; the root is empty and an empty
+/// key is named `""`, so that every field at fault has a name.
+fn field_path(path: &serde_path_to_error::Path) -> String {
+    use serde_path_to_error::Segment;
+    let mut out = String::new();
+    for segment in path.iter() {
+        match segment {
+            Segment::Seq { index } => out.push_str(&format!("[{index}]")),
+            Segment::Map { key } | Segment::Enum { variant: key } => {
+                if !out.is_empty() {
+                    out.push('.');
+                }
+                out.push_str(if key.is_empty() { "\"\"" } else { key });
+            }
+            Segment::Unknown => {
+                if !out.is_empty() {
+                    out.push('.');
+                }
+                out.push('?');
+            }
+        }
+    }
+    out
 }
 
 /// API.md's error body: `{"error": {"code", "message", "field"}}`.

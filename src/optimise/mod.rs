@@ -87,7 +87,7 @@ impl Options {
         if !(w.is_finite() && w >= 0.0) {
             return Err(Error::field(
                 "smoothness_weight",
-                format!("must be >= 0, got {w}"),
+                format!("must be >= 0, got {}", crate::error::Shown(w)),
             ));
         }
         if !(1..=MAX_ITERATIONS).contains(&self.max_iterations) {
@@ -98,14 +98,17 @@ impl Options {
         }
         let t = self.tolerance;
         if !(t.is_finite() && t > 0.0) {
-            return Err(Error::field("tolerance", format!("must be > 0, got {t}")));
+            return Err(Error::field(
+                "tolerance",
+                format!("must be > 0, got {}", crate::error::Shown(t)),
+            ));
         }
         if let Some(s) = self.start {
             for (name, v) in [("start.x_sd", s.x_sd), ("start.x_ed", s.x_ed)] {
                 if !v.is_finite() {
                     return Err(Error::field(
                         name,
-                        format!("must be a finite number, got {v}"),
+                        format!("must be a finite number, got {}", crate::error::Shown(v)),
                     ));
                 }
             }

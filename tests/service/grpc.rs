@@ -1,5 +1,6 @@
 //! gRPC: the Planner's answers equal the library's to the bit, batch
-//! streams, API.md's errors with their metadata, health and reflection.
+//! streams, API.md's errors with their metadata and google.rpc.Status
+//! details, health and reflection.
 
 use crate::common::*;
 use gaitplan::api::proto::pb;
@@ -7,6 +8,7 @@ use serde_json::Value;
 use tokio_stream::StreamExt;
 use tonic::codec::{Codec, DecodeBuf, Decoder, EncodeBuf, Encoder};
 use tonic::{Code, Status};
+use tonic_types::StatusExt;
 
 fn assert_status(s: &Status, code: Code, error: &str, field: Option<&str>) {
     assert_eq!(s.code(), code, "{s:?}");
@@ -22,6 +24,25 @@ fn assert_status(s: &Status, code: Code, error: &str, field: Option<&str>) {
         "{s:?}"
     );
     assert!(!s.message().is_empty());
+    // The same, as google.rpc.Status details.
+    let details = s.get_error_details();
+    let info = details.error_info().expect("an ErrorInfo detail");
+    assert_eq!(
+        (info.reason.as_str(), info.domain.as_str()),
+        (error, "gaitplan"),
+        "{s:?}"
+    );
+    let violations: Vec<(&str, &str)> = details
+        .bad_request()
+        .map(|b| {
+            b.field_violations
+                .iter()
+                .map(|v| (v.field.as_str(), v.description.as_str()))
+                .collect()
+        })
+        .unwrap_or_default();
+    let expected: Vec<(&str, &str)> = field.into_iter().map(|f| (f, s.message())).collect();
+    assert_eq!(violations, expected, "{s:?}");
 }
 
 fn encode<M: prost::Message>(m: &M) -> Value {
