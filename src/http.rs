@@ -459,6 +459,21 @@ async fn openapi(Extension(doc): Extension<Arc<str>>) -> Response {
     ([(header::CONTENT_TYPE, JSON)], doc.to_string()).into_response()
 }
 
+/// The JSON Schema of every request and response body (`json_schema.rs`).
+#[utoipa::path(get, path = "/schema/v1.json", tag = "operations",
+    responses((status = 200, description = "JSON Schema (draft 2020-12) of the request and response bodies", content_type = "application/schema+json")))]
+async fn schema(Extension(schema): Extension<JsonSchema>) -> Response {
+    (
+        [(header::CONTENT_TYPE, "application/schema+json")],
+        schema.0.to_string(),
+    )
+        .into_response()
+}
+
+/// The served JSON Schema document.
+#[derive(Clone)]
+struct JsonSchema(Arc<str>);
+
 async fn not_found(req: Request) -> Failure {
     Failure::NotFound {
         path: req.uri().path().to_string(),
@@ -538,8 +553,13 @@ pub fn router(shared: Arc<Shared>) -> Router {
         .routes(routes!(readyz))
         .routes(routes!(metrics))
         .routes(routes!(openapi))
+        .routes(routes!(schema))
         .split_for_parts();
     let doc: Arc<str> = doc.to_json().expect("the document serialises").into();
+    let schema = crate::json_schema::from_openapi(
+        &serde_json::from_str(&doc).expect("the document is JSON"),
+    );
+    let schema = JsonSchema(schema.to_string().into());
     let router = router
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed);
@@ -556,6 +576,7 @@ pub fn router(shared: Arc<Shared>) -> Router {
         .layer(crate::faults::http_layer())
         .layer(axum::middleware::from_fn_with_state(shared.clone(), track))
         .layer(Extension(doc))
+        .layer(Extension(schema))
         .layer(DefaultBodyLimit::max(shared.body_limit))
         .with_state(shared);
     with_request_ids(router, true)

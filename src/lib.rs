@@ -32,6 +32,7 @@ pub mod grpc_status;
 pub mod hip;
 pub mod http;
 pub mod jet;
+pub mod json_schema;
 pub mod kinematics;
 pub mod linger;
 pub mod metrics;

@@ -12,6 +12,7 @@ mod limits;
 mod linger;
 mod openapi;
 mod optimise;
+mod schema;
 mod shutdown;
 mod strict;
 mod tls;
