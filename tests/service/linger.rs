@@ -16,6 +16,7 @@ const BIG: usize = 64 << 20;
 /// Writes `head` and then `body_len` bytes, all of them, before reading
 /// anything, then reads the answer to its end (as a naive client does).
 fn write_all_then_read(addr: SocketAddr, head: &str, body_len: usize) -> String {
+    let start = Instant::now();
     let mut tcp = TcpStream::connect(addr).unwrap();
     tcp.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
     tcp.write_all(head.as_bytes()).unwrap();
@@ -30,6 +31,11 @@ fn write_all_then_read(addr: SocketAddr, head: &str, body_len: usize) -> String 
     let mut answer = Vec::new();
     tcp.read_to_end(&mut answer)
         .expect("the answer reads to its end");
+    eprintln!(
+        "{} bytes written, then the answer read, in {:?}",
+        body_len,
+        start.elapsed()
+    );
     String::from_utf8_lossy(&answer).into_owned()
 }
 
@@ -152,6 +158,7 @@ async fn lingering_is_bounded_in_time_and_volume() {
         (at - start, written)
     })
     .await;
+    eprintln!("slow client cut off after {elapsed:?} and {written} bytes");
     assert!(
         elapsed >= LINGER_TIME && elapsed < LINGER_TIME + Duration::from_secs(5),
         "closed after {elapsed:?} and {written} bytes"
@@ -167,6 +174,7 @@ async fn lingering_is_bounded_in_time_and_volume() {
         (at - start, written)
     })
     .await;
+    eprintln!("endless client cut off after {elapsed:?} and {written} bytes");
     assert!(
         (LINGER_BYTES..LINGER_BYTES + (64 << 20)).contains(&written),
         "closed after {elapsed:?} and {written} bytes"
