@@ -9,7 +9,9 @@
 #  - a Python grpcio client, its stubs generated from proto/ by
 #    grpcio-tools, calls every Planner method, health and reflection and
 #    decodes the errors' google.rpc.Status details
-#    (tests/contracts/grpc_client.py).
+#    (tests/contracts/grpc_client.py);
+#  - Python's http.client uploads 64 MiB and reads the 413 (lingering
+#    close, tests/contracts/http_client.py).
 # Against a `gaitplan serve` this script starts on free loopback ports and
 # stops. Needs only the package registries (PyPI, npm).
 set -euo pipefail
@@ -92,4 +94,6 @@ mkdir -p "$scratch/stubs"
   --grpc_python_out="$scratch/stubs" gaitplan/v1/planner.proto
 echo "Python grpcio client against $grpc"
 timeout 300 "$venv/bin/python" tests/contracts/grpc_client.py "$scratch/stubs" "$grpc"
+echo "Python http.client: 64 MiB uploads against $http"
+timeout 120 "$venv/bin/python" tests/contracts/http_client.py "$http"
 echo "contracts: OK"
