@@ -98,18 +98,16 @@ fn json_as<T: Request>(data: &[u8]) {
                     assert!(!reason.is_empty(), "{e:?}");
                     let value: serde_json::Value =
                         serde_json::from_slice(data).expect("invalid_field only for valid JSON");
-                    // The root's path is "", as is a key "" at the root
-                    // (`{"": 1}` is refused as an unknown field ``).
+                    // The root's path is ""; an empty key is named `""`
+                    // (`{"": 1}` is refused as the unknown field `""`).
                     assert!(
                         input_paths(&value).contains(field),
                         "decoding names {field:?}, which the body does not hold: {e:?}"
                     );
-                    if field.is_empty() && value.is_object() {
-                        assert!(
-                            value.get("").is_some(),
-                            "no field named for an object: {e:?}"
-                        );
-                    }
+                    assert!(
+                        !(field.is_empty() && value.is_object()),
+                        "no field named for an object: {e:?}"
+                    );
                 }
                 other => panic!("decoding gave a planner error: {other:?}"),
             }
@@ -193,8 +191,9 @@ fn input_paths(v: &serde_json::Value) -> BTreeSet<String> {
         match v {
             serde_json::Value::Object(m) => {
                 for (k, v) in m {
+                    let k = if k.is_empty() { "\"\"" } else { k.as_str() };
                     let p = if prefix.is_empty() {
-                        k.clone()
+                        k.to_string()
                     } else {
                         format!("{prefix}.{k}")
                     };
