@@ -9,7 +9,7 @@ pub mod jet;
 pub mod spline;
 pub mod terrain;
 
-use crate::model::error::{Error, Result};
+use crate::model::error::{Error, Result, Shown};
 use crate::model::terrain::{Ground, Terrain, MAX_RISE, MAX_SLOPE};
 use serde::Serialize;
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -324,7 +324,7 @@ fn finite(field: &str, v: f64) -> Result<f64> {
     } else {
         Err(Error::field(
             field,
-            format!("must be a finite number, got {v}"),
+            format!("must be a finite number, got {}", Shown(v)),
         ))
     }
 }
@@ -524,6 +524,65 @@ fn validate_sampling(s: &Sampling, period: f64) -> Result<usize> {
     Ok(n as usize)
 }
 
+/// The terrain's rules that need the robot and the gait (docs/api.md
+/// "Terrain"); here rather than in `terrain.rs`, which knows no robot.
+impl Terrain {
+    /// The default riser offset `(l_af + D_s − l_ab)/2`: the foot's middle
+    /// on its tread.
+    pub fn default_riser_offset(foot: &Foot, step_length: f64) -> f64 {
+        0.5 * (foot.toe_length + step_length - foot.heel_length)
+    }
+
+    /// The rules of docs/api.md "Terrain" that need the robot and gait.
+    pub fn validate(&self, foot: &Foot, gait: &Gait) -> Result<()> {
+        match *self {
+            Terrain::Level => Ok(()),
+            Terrain::Slope { angle } => {
+                if angle.is_finite() && angle.abs() <= MAX_SLOPE {
+                    Ok(())
+                } else {
+                    Err(Error::field(
+                        "terrain.angle",
+                        format!(
+                            "must be a finite angle with |angle| <= {MAX_SLOPE} rad, got {angle}"
+                        ),
+                    ))
+                }
+            }
+            Terrain::Stairs { rise, riser_offset } => {
+                if !(rise.is_finite() && rise.abs() <= MAX_RISE) {
+                    return Err(Error::field(
+                        "terrain.rise",
+                        format!("must be a finite height with |rise| <= {MAX_RISE} m, got {rise}"),
+                    ));
+                }
+                let (toe, heel, d) = (foot.toe_length, foot.heel_length, gait.step_length);
+                if d <= toe + heel {
+                    return Err(Error::field(
+                        "gait.step_length",
+                        format!(
+                            "on stairs every tread must hold a foot: the step length {d} m must \
+                             exceed the foot's length {} m",
+                            toe + heel
+                        ),
+                    ));
+                }
+                if !(riser_offset.is_finite() && riser_offset > toe && riser_offset < d - heel) {
+                    return Err(Error::field(
+                        "terrain.riser_offset",
+                        format!(
+                            "must lie strictly inside ({toe}, {}) m so that the foot fits on its \
+                             tread, got {riser_offset}",
+                            d - heel
+                        ),
+                    ));
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -622,64 +681,5 @@ mod tests {
         assert_eq!(bad_dt(0.007), "sampling.dt");
         assert_eq!(bad_dt(1e-12), "sampling.dt");
         assert_eq!(bad_dt(0.9), "sampling.dt");
-    }
-}
-
-/// The terrain's rules that need the robot and the gait (docs/api.md
-/// "Terrain"); here rather than in `terrain.rs`, which knows no robot.
-impl Terrain {
-    /// The default riser offset `(l_af + D_s − l_ab)/2`: the foot's middle
-    /// on its tread.
-    pub fn default_riser_offset(foot: &Foot, step_length: f64) -> f64 {
-        0.5 * (foot.toe_length + step_length - foot.heel_length)
-    }
-
-    /// The rules of docs/api.md "Terrain" that need the robot and gait.
-    pub fn validate(&self, foot: &Foot, gait: &Gait) -> Result<()> {
-        match *self {
-            Terrain::Level => Ok(()),
-            Terrain::Slope { angle } => {
-                if angle.is_finite() && angle.abs() <= MAX_SLOPE {
-                    Ok(())
-                } else {
-                    Err(Error::field(
-                        "terrain.angle",
-                        format!(
-                            "must be a finite angle with |angle| <= {MAX_SLOPE} rad, got {angle}"
-                        ),
-                    ))
-                }
-            }
-            Terrain::Stairs { rise, riser_offset } => {
-                if !(rise.is_finite() && rise.abs() <= MAX_RISE) {
-                    return Err(Error::field(
-                        "terrain.rise",
-                        format!("must be a finite height with |rise| <= {MAX_RISE} m, got {rise}"),
-                    ));
-                }
-                let (toe, heel, d) = (foot.toe_length, foot.heel_length, gait.step_length);
-                if d <= toe + heel {
-                    return Err(Error::field(
-                        "gait.step_length",
-                        format!(
-                            "on stairs every tread must hold a foot: the step length {d} m must \
-                             exceed the foot's length {} m",
-                            toe + heel
-                        ),
-                    ));
-                }
-                if !(riser_offset.is_finite() && riser_offset > toe && riser_offset < d - heel) {
-                    return Err(Error::field(
-                        "terrain.riser_offset",
-                        format!(
-                            "must lie strictly inside ({toe}, {}) m so that the foot fits on its \
-                             tread, got {riser_offset}",
-                            d - heel
-                        ),
-                    ));
-                }
-                Ok(())
-            }
-        }
     }
 }

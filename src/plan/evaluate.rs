@@ -213,7 +213,7 @@ impl Stage {
         });
     }
 
-    /// Each foot's part of the stable region of MODEL.md §7 (along the
+    /// Each foot's part of the stable region of docs/model.md §7 (along the
     /// ground, docs/model.md §10); `leaving` is a point that is crossing `ε`
     /// at this instant and so does not count.
     fn contacts(
@@ -638,7 +638,10 @@ pub fn validate_hip(hip: HipKnots) -> Result<()> {
         if !v.is_finite() {
             return Err(Error::field(
                 name,
-                format!("must be a finite number, got {v}"),
+                format!(
+                    "must be a finite number, got {}",
+                    crate::model::error::Shown(v)
+                ),
             ));
         }
     }

@@ -86,6 +86,20 @@ fn response_format(headers: &HeaderMap, request: Format) -> Result<Format, Failu
     }
 }
 
+/// A declared length over the limit is refused before any byte is read,
+/// so that a client sending `Expect: 100-continue` is not asked for the
+/// body (the connection then lingers: `linger.rs`).
+fn declared_too_large(headers: &HeaderMap, limit: usize) -> Result<(), Failure> {
+    let declared = headers
+        .get(header::CONTENT_LENGTH)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.trim().parse::<u64>().ok());
+    match declared {
+        Some(n) if n > limit as u64 => Err(Failure::TooLarge { limit }),
+        _ => Ok(()),
+    }
+}
+
 fn body_failure(e: BytesRejection, format: Format, limit: usize) -> Failure {
     if matches!(
         e,
@@ -113,6 +127,7 @@ impl FromRequest<Arc<Shared>> for Negotiated {
     async fn from_request(req: Request, state: &Arc<Shared>) -> Result<Self, Failure> {
         let request = request_format(req.headers())?;
         let response = response_format(req.headers(), request)?;
+        declared_too_large(req.headers(), state.body_limit)?;
         let body = Bytes::from_request(req, state)
             .await
             .map_err(|e| body_failure(e, request, state.body_limit))?;
@@ -323,6 +338,7 @@ impl FromRequest<Arc<Shared>> for Batch {
                 )));
             }
         }
+        declared_too_large(req.headers(), state.body_limit)?;
         let body = Bytes::from_request(req, state)
             .await
             .map_err(|e| body_failure(e, Format::Json, state.body_limit))?;
@@ -420,6 +436,21 @@ async fn openapi(Extension(doc): Extension<Arc<str>>) -> Response {
     ([(header::CONTENT_TYPE, JSON)], doc.to_string()).into_response()
 }
 
+/// The JSON Schema of every request and response body (`json_schema.rs`).
+#[utoipa::path(get, path = "/schema/v1.json", tag = "operations",
+    responses((status = 200, description = "JSON Schema (draft 2020-12) of the request and response bodies", content_type = "application/schema+json")))]
+async fn schema(Extension(schema): Extension<JsonSchema>) -> Response {
+    (
+        [(header::CONTENT_TYPE, "application/schema+json")],
+        schema.0.to_string(),
+    )
+        .into_response()
+}
+
+/// The served JSON Schema document.
+#[derive(Clone)]
+struct JsonSchema(Arc<str>);
+
 async fn not_found(req: Request) -> Failure {
     Failure::NotFound {
         path: req.uri().path().to_string(),
@@ -471,8 +502,13 @@ pub fn router(shared: Arc<Shared>) -> Router {
         .routes(routes!(readyz))
         .routes(routes!(metrics))
         .routes(routes!(openapi))
+        .routes(routes!(schema))
         .split_for_parts();
     let doc: Arc<str> = doc.to_json().expect("the document serialises").into();
+    let schema = crate::service::json_schema::from_openapi(
+        &serde_json::from_str(&doc).expect("the document is JSON"),
+    );
+    let schema = JsonSchema(schema.to_string().into());
     let router = router
         .merge(crate::service::viewer::router())
         .fallback(not_found)
@@ -490,6 +526,7 @@ pub fn router(shared: Arc<Shared>) -> Router {
         .layer(crate::service::faults::http_layer())
         .layer(axum::middleware::from_fn_with_state(shared.clone(), track))
         .layer(Extension(doc))
+        .layer(Extension(schema))
         .layer(DefaultBodyLimit::max(shared.body_limit))
         .with_state(shared);
     with_request_ids(router, true)

@@ -19,7 +19,6 @@
 use crate::service::auth::Tokens;
 use crate::service::metrics::Metrics;
 pub use crate::service::state::{Cancelled, Shared};
-use axum::serve::ListenerExt;
 use std::future::{Future, IntoFuture};
 use std::io;
 use std::net::SocketAddr;
@@ -262,9 +261,12 @@ fn serve(
 ) -> io::Result<BoxFuture<io::Result<()>>> {
     Ok(match tls {
         None => Box::pin(
-            axum::serve(tcp.tap_io(nodelay), app)
-                .with_graceful_shutdown(stop)
-                .into_future(),
+            axum::serve(
+                crate::service::linger::LingeringListener::new(tcp, nodelay),
+                app,
+            )
+            .with_graceful_shutdown(stop)
+            .into_future(),
         ),
         Some(config) => Box::pin(
             axum::serve(

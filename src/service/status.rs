@@ -49,7 +49,10 @@ impl IntoResponse for Failure {
                 .headers_mut()
                 .insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
         }
-        if matches!(self, Failure::TooLarge { .. } | Failure::Unauthorized) {
+        if matches!(
+            self,
+            Failure::TooLarge { .. } | Failure::Unauthorized | Failure::UnsupportedMediaType(_)
+        ) {
             // Answered before the body was read, so the connection cannot
             // be reused: saying so keeps a client from sending its next
             // request on a connection about to close (HTTP/1.1 only; HTTP/2
@@ -87,5 +90,5 @@ pub fn grpc(f: &Failure) -> Status {
     if let Some(v) = f.field().and_then(|s| MetadataValue::try_from(s).ok()) {
         metadata.insert("gaitplan-error-field", v);
     }
-    Status::with_metadata(code, f.to_string(), metadata)
+    crate::service::grpc_status::with_details(code, f, metadata)
 }
