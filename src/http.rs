@@ -254,6 +254,53 @@ async fn optimise(State(s): State<Arc<Shared>>, body: Negotiated) -> Result<Resp
     Ok(body.encode::<OptimiseRequest>(&out))
 }
 
+/// The planned motion as MJCF, URDF, a ROS 2 JointTrajectory or a CSV
+/// (docs/simulation.md).
+#[utoipa::path(
+    post, path = "/v1/export", tag = "planner",
+    params(
+        ("format" = String, Query, description = "`mjcf`, `urdf`, `joint-trajectory` or `csv`"),
+        ("op" = Option<String>, Query, description = "the request's call: `evaluate` (default), `plan` or `optimise`"),
+    ),
+    request_body(description = "An evaluate, plan or optimise request (JSON)", content(("application/json"))),
+    responses(
+        (status = 200, description = "The exported files", body = crate::export::Export),
+        (status = "4XX", description = "Bad input or a refused call (API.md *Errors*)", body = ErrorBody),
+        (status = "5XX", description = "Shutting down (503) or past the deadline (504)", body = ErrorBody),
+    )
+)]
+async fn export(
+    State(s): State<Arc<Shared>>,
+    uri: axum::http::Uri,
+    body: Negotiated,
+) -> Result<Response, Failure> {
+    let (mut format, mut op) = (None, crate::export::Op::default());
+    for pair in uri
+        .query()
+        .unwrap_or("")
+        .split('&')
+        .filter(|p| !p.is_empty())
+    {
+        match pair.split_once('=').unwrap_or((pair, "")) {
+            ("format", v) => format = Some(crate::export::Format::parse(v, "format")?),
+            ("op", v) => op = crate::export::Op::parse(v, "op")?,
+            _ => {}
+        }
+    }
+    let format = format.ok_or_else(|| {
+        Error::field(
+            "format",
+            "is required: ?format=mjcf|urdf|joint-trajectory|csv",
+        )
+    })?;
+    let out = s
+        .run_blocking(s.deadline, move |_| {
+            crate::export::export_json(op, format, &body.body)
+        })
+        .await??;
+    Ok(axum::Json(out).into_response())
+}
+
 /// One NDJSON line answered: the response, or `{"error": …}`.
 fn answer_line<C: Call>(line: &[u8]) -> (Vec<u8>, u64) {
     let result = api::decode_json::<C>(line).and_then(|req| req.run());
@@ -515,6 +562,7 @@ pub fn router(shared: Arc<Shared>) -> Router {
         .routes(routes!(plan))
         .routes(routes!(optimise))
         .routes(routes!(batch))
+        .routes(routes!(export))
         .routes(routes!(healthz))
         .routes(routes!(readyz))
         .routes(routes!(metrics))

@@ -25,6 +25,7 @@ pub mod batch;
 pub mod dynamics;
 pub mod error;
 pub mod evaluate;
+pub mod export;
 pub mod faults;
 pub mod foot;
 pub mod grpc;

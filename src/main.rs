@@ -61,6 +61,9 @@ enum Command {
         #[arg(long)]
         series: bool,
     },
+    /// Write the planned motion for a simulator or a robot: MJCF, URDF, a ROS 2
+    /// JointTrajectory or a CSV (docs/simulation.md).
+    Export(gaitplan::export::cli::Args),
     /// Serve the API over HTTP and gRPC until SIGTERM or SIGINT (docs/service.md).
     Serve(gaitplan::server::Config),
     /// Answer an NDJSON sweep offline, one response or error line per request
@@ -199,6 +202,7 @@ fn main() -> ExitCode {
     let output = api::OutputInput { series: Some(true) };
     match cli.command {
         Command::Serve(config) => serve(config),
+        Command::Export(args) => gaitplan::export::cli::run(&args),
         Command::Batch(args) => batch(&args),
         Command::Probe(args) => match gaitplan::probe::probe(&args) {
             Ok(_) => ExitCode::SUCCESS,

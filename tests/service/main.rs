@@ -4,6 +4,7 @@
 mod auth;
 mod cancel;
 mod common;
+mod export;
 mod faults;
 mod grpc;
 mod hostile;

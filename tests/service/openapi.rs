@@ -10,6 +10,7 @@ const ROUTES: &[(&str, &str)] = &[
     ("post", "/v1/plan"),
     ("post", "/v1/optimise"),
     ("post", "/v1/batch"),
+    ("post", "/v1/export"),
     ("get", "/healthz"),
     ("get", "/readyz"),
     ("get", "/metrics"),

@@ -1,0 +1,69 @@
+//! `gaitplan export`: the request planned as its call plans it, the files
+//! of the format written into a directory (docs/simulation.md).
+
+use super::{export_json, Format, Op};
+use crate::api::ErrorBody;
+use std::io::Read;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Debug, Clone, PartialEq, clap::Args)]
+pub struct Args {
+    /// `mjcf`, `urdf`, `joint-trajectory` or `csv`.
+    #[arg(long, short)]
+    pub format: String,
+    /// Request JSON file, or `-` for standard input.
+    #[arg(long, short)]
+    pub input: String,
+    /// The directory to write the files into (created if missing).
+    #[arg(long, short)]
+    pub output: PathBuf,
+    /// The call the request is for: `evaluate` (default), `plan` or
+    /// `optimise`.
+    #[arg(long, default_value = "evaluate")]
+    pub op: String,
+}
+
+/// Writes the files (exit 0), or prints docs/api.md's error body on stdout
+/// (exit 2); exit 1 when a file cannot be read or written.
+pub fn run(args: &Args) -> ExitCode {
+    let body = if args.input == "-" {
+        let mut buf = Vec::new();
+        std::io::stdin().read_to_end(&mut buf).map(|_| buf)
+    } else {
+        std::fs::read(&args.input)
+    };
+    let body = match body {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("gaitplan: cannot read {}: {e}", args.input);
+            return ExitCode::from(1);
+        }
+    };
+    let result = Format::parse(&args.format, "format").and_then(|format| {
+        let op = Op::parse(&args.op, "op")?;
+        export_json(op, format, &body)
+    });
+    let export = match result {
+        Ok(x) => x,
+        Err(e) => {
+            let body =
+                serde_json::to_string_pretty(&ErrorBody::from(&e)).expect("errors serialise");
+            println!("{body}");
+            return ExitCode::from(2);
+        }
+    };
+    if let Err(e) = std::fs::create_dir_all(&args.output) {
+        eprintln!("gaitplan: cannot create {}: {e}", args.output.display());
+        return ExitCode::from(1);
+    }
+    for f in &export.files {
+        let path = args.output.join(&f.name);
+        if let Err(e) = std::fs::write(&path, &f.content) {
+            eprintln!("gaitplan: cannot write {}: {e}", path.display());
+            return ExitCode::from(1);
+        }
+        eprintln!("gaitplan: wrote {}", path.display());
+    }
+    ExitCode::SUCCESS
+}

@@ -1,0 +1,297 @@
+//! A planned motion taken out of gaitplan: the robot as MJCF or URDF, the
+//! trajectory as a ROS 2 `JointTrajectory` or a CSV (docs/simulation.md).
+//!
+//! Every sample is the planner's own [`Body`]: joint angles, rates and
+//! accelerations are the exact jets of `docs/model.md §6`, the torques the
+//! inverse dynamics of [`crate::dynamics`], so a simulator replaying the
+//! export sees the very motion whose margin was reported.
+
+pub mod cli;
+pub mod csv;
+pub mod mjcf;
+pub mod trajectory;
+pub mod urdf;
+
+use crate::api::{EvaluateRequest, OptimiseRequest, PlanRequest};
+use crate::dynamics::{joint_torques, Body, LegTorques};
+use crate::error::{Error, Result};
+use crate::foot::Side;
+use crate::hip::HipTrajectory;
+use crate::model::{Gait, Model};
+use crate::walk::Walk;
+use serde::Serialize;
+use std::f64::consts::FRAC_PI_2;
+
+/// The six actuated joints, in the order of every export (docs/api.md joint
+/// names).
+pub const JOINTS: [&str; 6] = [
+    "left_hip",
+    "left_knee",
+    "left_ankle",
+    "right_hip",
+    "right_knee",
+    "right_ankle",
+];
+
+/// What `format` asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    Mjcf,
+    Urdf,
+    JointTrajectory,
+    Csv,
+}
+
+impl Format {
+    /// Parses `format` (named `field` in errors).
+    pub fn parse(name: &str, field: &str) -> Result<Format> {
+        match name {
+            "mjcf" => Ok(Format::Mjcf),
+            "urdf" => Ok(Format::Urdf),
+            "joint-trajectory" => Ok(Format::JointTrajectory),
+            "csv" => Ok(Format::Csv),
+            other => Err(Error::field(
+                field,
+                format!(
+                    "unknown format {other:?}; use \"mjcf\", \"urdf\", \"joint-trajectory\" or \"csv\""
+                ),
+            )),
+        }
+    }
+}
+
+/// Which call's request an export starts from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Op {
+    #[default]
+    Evaluate,
+    Plan,
+    Optimise,
+}
+
+impl Op {
+    pub fn parse(name: &str, field: &str) -> Result<Op> {
+        match name {
+            "evaluate" => Ok(Op::Evaluate),
+            "plan" => Ok(Op::Plan),
+            "optimise" => Ok(Op::Optimise),
+            other => Err(Error::field(
+                field,
+                format!("unknown op {other:?}; use \"evaluate\", \"plan\" or \"optimise\""),
+            )),
+        }
+    }
+}
+
+/// One exported file.
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct File {
+    pub name: String,
+    pub media_type: String,
+    pub content: String,
+}
+
+/// The `export` response: the files of the format asked for.
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct Export {
+    pub files: Vec<File>,
+}
+
+/// One instant of the motion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    pub body: Body,
+    /// Left, right.
+    pub torques: [LegTorques; 2],
+    /// `x_zmp` of eq. 1 [m] (`docs/model.md §7`).
+    pub zmp: f64,
+}
+
+impl Sample {
+    /// `[hip, knee, ankle]` of the left leg then the right: angle, rate,
+    /// acceleration [rad, rad/s, rad/s²] (`docs/model.md §6`).
+    pub fn joints(&self) -> [[f64; 3]; 6] {
+        let [l, r] = self.body.joints();
+        [l.hip, l.knee, l.ankle, r.hip, r.knee, r.ankle].map(|j| [j.v, j.d, j.dd])
+    }
+
+    /// Joint torques [N·m], in [`JOINTS`] order.
+    pub fn efforts(&self) -> [f64; 6] {
+        let [l, r] = self.torques;
+        [l.hip, l.knee, l.ankle, r.hip, r.knee, r.ankle]
+    }
+
+    /// The generalised coordinates of the MJCF model ([`mjcf`]): root x, root
+    /// z, root pitch, then the six joints; with their rates and
+    /// accelerations.
+    pub fn generalised(&self, model: &Model) -> [[f64; 9]; 3] {
+        let hip = self.body.hip;
+        let mut out = [[0.0; 9]; 3];
+        out[0][..3].copy_from_slice(&[hip.x.v, hip.z.v, model.gait.trunk_angle - FRAC_PI_2]);
+        out[1][..3].copy_from_slice(&[hip.x.d, hip.z.d, 0.0]);
+        out[2][..3].copy_from_slice(&[hip.x.dd, hip.z.dd, 0.0]);
+        for (k, j) in self.joints().iter().enumerate() {
+            for (d, v) in j.iter().enumerate() {
+                out[d][3 + k] = *v;
+            }
+        }
+        out
+    }
+}
+
+/// The motion at the samples: one steady period or a whole walk.
+#[derive(Debug, Clone)]
+pub struct Motion {
+    pub model: Model,
+    pub samples: Vec<Sample>,
+    /// Steady steps of the walk, `None` for one steady period.
+    pub steps: Option<usize>,
+}
+
+fn sample(model: &Model, body: Body) -> Result<Sample> {
+    Ok(Sample {
+        torques: joint_torques(model, &body)?,
+        zmp: body.zmp(model)?,
+        body,
+    })
+}
+
+impl Motion {
+    /// The `N + 1` samples of the steady period (`docs/model.md §7`).
+    pub fn steady(model: &Model, hip: &HipTrajectory) -> Result<Motion> {
+        let stage = crate::evaluate::Stage::new(model);
+        let samples = stage
+            .samples()
+            .map(|(t, feet)| sample(model, Body::new(model, hip.eval(t), feet, t)?))
+            .collect::<Result<_>>()?;
+        Ok(Motion {
+            model: *model,
+            samples,
+            steps: None,
+        })
+    }
+
+    /// A whole walk from rest to rest around the steady hip (docs/walk.md),
+    /// sampled every `dt`; the last sample is the walk's end.
+    pub fn walk(model: &Model, hip: &HipTrajectory, steps: usize) -> Result<Motion> {
+        let walk = Walk::new(model, hip, steps);
+        let te = walk.duration();
+        let (tc, n) = (model.gait.step_period, model.samples as f64);
+        let last = (te * n / tc + 1e-6).floor() as usize;
+        let mut samples = Vec::with_capacity(last + 2);
+        let mut times: Vec<f64> = (0..=last).map(|i| tc * i as f64 / n).collect();
+        if times.last().is_some_and(|&t| te - t > 1e-9) {
+            times.push(te);
+        }
+        for (i, &t) in times.iter().enumerate() {
+            let side = if i + 1 == times.len() {
+                Side::Left
+            } else {
+                Side::Right
+            };
+            let body = Body::new(model, walk.hip(t), walk.feet(t, side), t)?;
+            samples.push(sample(model, body)?);
+        }
+        Ok(Motion {
+            model: *model,
+            samples,
+            steps: Some(steps),
+        })
+    }
+
+    /// The files of `format`.
+    pub fn export(&self, format: Format) -> Export {
+        let files = match format {
+            Format::Mjcf => vec![
+                File {
+                    name: mjcf::MODEL_FILE.into(),
+                    media_type: "application/xml".into(),
+                    content: mjcf::model(&self.model),
+                },
+                File {
+                    name: mjcf::TRAJECTORY_FILE.into(),
+                    media_type: "text/csv".into(),
+                    content: mjcf::trajectory(self),
+                },
+            ],
+            Format::Urdf => vec![File {
+                name: "gaitplan.urdf".into(),
+                media_type: "application/xml".into(),
+                content: urdf::document(&self.model.robot),
+            }],
+            Format::JointTrajectory => vec![File {
+                name: "joint_trajectory.json".into(),
+                media_type: "application/json".into(),
+                content: trajectory::json(self),
+            }],
+            Format::Csv => vec![File {
+                name: "joints.csv".into(),
+                media_type: "text/csv".into(),
+                content: csv::joints(self),
+            }],
+        };
+        Export { files }
+    }
+}
+
+/// A request of any planning call, planned as that call plans it; `steps`
+/// turns the steady period into the whole walk.
+pub fn motion(op: Op, body: &[u8]) -> Result<Motion> {
+    use crate::api::decode_json as decode;
+    let check = |s: Option<i64>| s.map(crate::walk::validate_steps).transpose();
+    let (model, hip, steps) = match op {
+        Op::Evaluate => {
+            let req: EvaluateRequest = decode(body)?;
+            let (model, knots) = req.resolve()?;
+            let steps = check(req.steps)?;
+            (model, HipTrajectory::two_knot(&model.gait, knots), steps)
+        }
+        Op::Plan => {
+            let req: PlanRequest = decode(body)?;
+            let (model, steps) = (req.inputs().resolve()?, check(req.steps)?);
+            let plan = PlanRequest {
+                steps: None,
+                output: None,
+                ..req
+            }
+            .run()?;
+            // The best heel-off delay, when that was searched.
+            let gait = Gait {
+                heel_off_delay: plan.hip.heel_off_delay.unwrap_or(model.gait.heel_off_delay),
+                ..model.gait
+            };
+            let model = Model::new(model.robot, gait, model.sampling)?;
+            (
+                model,
+                HipTrajectory::two_knot(&model.gait, plan.hip.knots()),
+                steps,
+            )
+        }
+        Op::Optimise => {
+            let req: OptimiseRequest = decode(body)?;
+            let (model, steps) = (req.inputs().resolve()?, check(req.steps)?);
+            let out = OptimiseRequest {
+                steps: None,
+                output: None,
+                ..req
+            }
+            .run()?;
+            let (t, x): (Vec<f64>, Vec<f64>) = out.hip.knots.iter().map(|k| (k.t, k.x)).unzip();
+            (model, HipTrajectory::through(&model.gait, &t, &x), steps)
+        }
+    };
+    match steps {
+        Some(n) => Motion::walk(&model, &hip, n),
+        None => Motion::steady(&model, &hip),
+    }
+}
+
+/// Runs an export end to end: decode, plan, write the files.
+pub fn export_json(op: Op, format: Format, body: &[u8]) -> Result<Export> {
+    Ok(motion(op, body)?.export(format))
+}
+
+/// Shortest text that parses back to the same `f64`.
+pub(crate) fn num(v: f64) -> String {
+    format!("{v:?}")
+}

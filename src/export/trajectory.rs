@@ -1,0 +1,85 @@
+//! A ROS 2 `trajectory_msgs/JointTrajectory` as JSON: the six joints'
+//! positions, velocities, accelerations and efforts (the inverse dynamics of
+//! [`crate::dynamics`]) at every sample, angles as `docs/model.md §6`.
+
+use super::{Motion, JOINTS};
+use serde::Serialize;
+
+#[derive(Debug, Serialize)]
+struct Time {
+    sec: i32,
+    nanosec: u32,
+}
+
+impl Time {
+    /// `builtin_interfaces/Duration` of `t` ≥ 0 seconds, to the nanosecond.
+    fn of(t: f64) -> Time {
+        let ns = (t * 1e9).round() as i64;
+        Time {
+            sec: (ns / 1_000_000_000) as i32,
+            nanosec: (ns % 1_000_000_000) as u32,
+        }
+    }
+}
+
+#[derive(Debug, Serialize)]
+struct Header {
+    stamp: Time,
+    frame_id: String,
+}
+
+#[derive(Debug, Serialize)]
+struct Point {
+    positions: Vec<f64>,
+    velocities: Vec<f64>,
+    accelerations: Vec<f64>,
+    effort: Vec<f64>,
+    time_from_start: Time,
+}
+
+#[derive(Debug, Serialize)]
+struct JointTrajectory {
+    header: Header,
+    joint_names: Vec<&'static str>,
+    points: Vec<Point>,
+}
+
+/// The message as pretty JSON.
+pub fn json(motion: &Motion) -> String {
+    let points = motion
+        .samples
+        .iter()
+        .map(|s| {
+            let q = s.joints();
+            Point {
+                positions: q.iter().map(|j| j[0]).collect(),
+                velocities: q.iter().map(|j| j[1]).collect(),
+                accelerations: q.iter().map(|j| j[2]).collect(),
+                effort: s.efforts().to_vec(),
+                time_from_start: Time::of(s.body.time),
+            }
+        })
+        .collect();
+    let msg = JointTrajectory {
+        header: Header {
+            stamp: Time { sec: 0, nanosec: 0 },
+            frame_id: String::new(),
+        },
+        joint_names: JOINTS.to_vec(),
+        points,
+    };
+    serde_json::to_string_pretty(&msg).expect("finite numbers serialise")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Time;
+
+    #[test]
+    fn durations_carry_whole_seconds() {
+        let t = Time::of(2.9999999999);
+        assert_eq!((t.sec, t.nanosec), (3, 0));
+        let t = Time::of(1.005);
+        assert_eq!((t.sec, t.nanosec), (1, 5_000_000));
+    }
+}
