@@ -2,7 +2,8 @@
 loaded in MuJoCo, kinematically (inverse dynamics -> ZMP) and dynamically
 (forward simulation on MuJoCo's contact model).
 
-usage: python sim/check.py GAITPLAN_BINARY WORK_DIR
+usage: python sim/check.py GAITPLAN_BINARY WORK_DIR [SVG]
+(SVG: where to draw planned ZMP vs simulated centre of pressure)
 """
 
 import json
@@ -10,7 +11,11 @@ import subprocess
 import sys
 import time
 
+import numpy as np
+
+import dynamic
 import kinematic
+import plot
 
 ZMP_TOLERANCE = 1e-9  # m
 
@@ -33,7 +38,38 @@ def export(gaitplan, work, name, request, fmt="mjcf", op="evaluate"):
     return out
 
 
-def main(gaitplan, work):
+# A plan with a margin of at least +50 mm (paper-fig8 optimised with four
+# knots per phase, +105 mm) and a hip far outside the stable region (-0.51 m),
+# each as a walk of six steady steps.
+WALKING = ("optimise", {"preset": "paper-fig8", "knots_per_phase": 4, "steps": 6})
+FALLING = ("evaluate", {"preset": "paper-fig8", "gait": {"hip_height": 0.68},
+                        "hip": {"x_sd": 0.25, "x_ed": 0.25}, "steps": 6})
+STEP_PERIOD, STEPS = 0.9, 6
+TOLERANCE = 0.10  # trunk height and forward progress, relative to the plan
+
+
+def follows_plan(r, duration):
+    """Walked to the end with trunk height and progress within 10 %."""
+    height = np.abs(r["z"] - r["z_plan"]).max() / r["z_plan"].min()
+    progress = (r["x"][-1] - r["x"][0]) / (r["x_plan"][-1] - r["x_plan"][0])
+    finished = r["t"][-1] >= duration - 1e-9
+    ok = finished and height <= TOLERANCE and abs(progress - 1) <= TOLERANCE
+    return ok, finished, height, progress
+
+
+def cop_errors(r):
+    """CoP - planned ZMP per phase: (phase, RMS, max) [m]."""
+    phases = [("start", 0, 2 * STEP_PERIOD), ("steady", 2 * STEP_PERIOD, (STEPS + 2) * STEP_PERIOD),
+              ("end", (STEPS + 2) * STEP_PERIOD, np.inf)]
+    out = []
+    for name, a, b in phases:
+        inside = (r["t"] >= a) & (r["t"] < b) & np.isfinite(r["cop"])
+        e = r["cop"][inside] - r["zmp"][inside]
+        out.append((name, np.sqrt(np.mean(e**2)), np.abs(e).max()))
+    return out
+
+
+def main(gaitplan, work, svg=None):
     start = time.monotonic()
     failures = []
     print("kinematic: mj_inverse with contacts off, root wrench -> ZMP")
@@ -47,6 +83,28 @@ def main(gaitplan, work):
                   f"max |ZMP - zmp_x| = {err.max():.3e} m {'ok' if ok else 'FAIL'}")
             if not ok:
                 failures.append(f"{case}: ZMP off by {err.max():.3e} m")
+    print(f"dynamic: forward simulation, servos kp {dynamic.KP:g} N m/rad, kv {dynamic.KV:g} "
+          "N m s/rad, plus feed-forward torques")
+    duration = (STEPS + 3) * STEP_PERIOD + 0.18
+    for label, (op, request), expect in [("margin +105 mm (optimised paper-fig8)", WALKING, True),
+                                          ("margin -0.51 m (hip 0.25/0.25, z_h 0.68)", FALLING, False)]:
+        directory = export(gaitplan, work, "walk" if expect else "fall", request, op=op)
+        r = dynamic.simulate(directory)
+        ok, finished, height, progress = follows_plan(r, duration)
+        verdict = "walks the plan" if ok else ("falls" if not finished else "leaves the plan")
+        print(f"  {label}: {verdict} (simulated {r['t'][-1]:.2f} of {duration:.2f} s, "
+              f"trunk height off by {100 * height:.1f} %, progress {100 * progress:.1f} % of plan)")
+        if ok != expect:
+            failures.append(f"{label}: expected to {'walk' if expect else 'fall'}, it {verdict}")
+        if expect:
+            for phase, rms, worst in cop_errors(r):
+                print(f"    CoP - planned ZMP, {phase} phase: RMS {1000 * rms:.1f} mm, max {1000 * worst:.1f} mm")
+            if svg:
+                plot.cop_svg(r, svg)
+            bare = dynamic.simulate(directory, feed_forward=False)
+            ok, finished, _, _ = follows_plan(bare, duration)
+            print(f"    without feed-forward: {'walks' if ok else 'falls' if not finished else 'leaves the plan'}"
+                  f" (simulated {bare['t'][-1]:.2f} s)")
     print(f"MuJoCo check: {time.monotonic() - start:.1f} s")
     if failures:
         print("FAILED:\n  " + "\n  ".join(failures))
@@ -55,4 +113,4 @@ def main(gaitplan, work):
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1], sys.argv[2]))
+    sys.exit(main(*sys.argv[1:4]))

@@ -6,7 +6,9 @@
 //! hip and ankle turn about `−y` (counter-clockwise from `+x` towards `+z`,
 //! the model's angle sense), the knee about `+y` (flexion positive). The
 //! pitch coordinate is `θ_h − π/2`. Masses, centres of mass and the pitch
-//! inertias are the model's; heel and toe carry the contact geoms.
+//! inertias are the model's; heel and toe carry the contact geoms, made
+//! stiff (2 ms, barely penetrating): the plan's feet skim 20 mm above the
+//! ground, and a soft floor sinks the stance foot by millimetres.
 
 use super::{num, Motion, JOINTS};
 use crate::model::{Model, Robot};
@@ -146,7 +148,7 @@ pub fn model(model: &Model) -> String {
   <default>
     <geom contype="0" conaffinity="0" rgba="0.7 0.7 0.8 1"/>
     <default class="contact">
-      <geom type="sphere" size="{}" contype="1" conaffinity="0" condim="3" friction="1 0.005 0.0001" rgba="0.9 0.4 0.2 1"/>
+      <geom type="sphere" size="{}" contype="1" conaffinity="0" condim="3" friction="1 0.005 0.0001" solref="0.002 1" solimp="0.99 0.999 0.0005" rgba="0.9 0.4 0.2 1"/>
     </default>
   </default>
   <worldbody>
