@@ -43,6 +43,7 @@ pub mod search;
 pub mod server;
 pub mod spline;
 pub mod tls;
+pub mod urdf_import;
 pub mod walk;
 pub mod zmp;
 

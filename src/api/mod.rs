@@ -45,6 +45,8 @@ pub struct RobotInput {
     pub shin: Option<LinkInput>,
     pub foot: Option<FootInput>,
     pub gravity: Option<f64>,
+    /// The robot as URDF; the fields above override what it gives.
+    pub urdf: Option<crate::urdf_import::UrdfInput>,
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
@@ -384,7 +386,10 @@ impl Inputs<'_> {
                 })?
                 .gait(),
         };
-        let mut robot = Robot::default();
+        let mut robot = match self.robot.and_then(|r| r.urdf.as_ref()) {
+            Some(u) => crate::urdf_import::robot(u)?,
+            None => Robot::default(),
+        };
         if let Some(r) = self.robot {
             apply_link(&mut robot.trunk, r.trunk.as_ref());
             apply_link(&mut robot.thigh, r.thigh.as_ref());

@@ -61,6 +61,7 @@ impl From<pb::RobotInput> for RobotInput {
             shin: m.shin.map(Into::into),
             foot: m.foot.map(Into::into),
             gravity: m.gravity,
+            urdf: None,
         }
     }
 }

@@ -22,6 +22,24 @@ pub struct Args {
     /// `optimise`.
     #[arg(long, default_value = "evaluate")]
     pub op: String,
+    /// The robot as a URDF file (the request's `robot.urdf.document`).
+    #[arg(long)]
+    pub robot_urdf: Option<PathBuf>,
+}
+
+/// Puts the URDF document into the request as `robot.urdf.document`.
+fn with_urdf(body: Vec<u8>, document: String) -> Vec<u8> {
+    let Ok(serde_json::Value::Object(mut req)) = serde_json::from_slice(&body) else {
+        return body; // not an object: decoding names the problem
+    };
+    let robot = req.entry("robot").or_insert_with(|| serde_json::json!({}));
+    if let Some(robot) = robot.as_object_mut() {
+        let urdf = robot.entry("urdf").or_insert_with(|| serde_json::json!({}));
+        if let Some(urdf) = urdf.as_object_mut() {
+            urdf.insert("document".into(), document.into());
+        }
+    }
+    serde_json::to_vec(&req).expect("JSON values serialise")
 }
 
 /// Writes the files (exit 0), or prints docs/api.md's error body on stdout
@@ -39,6 +57,16 @@ pub fn run(args: &Args) -> ExitCode {
             eprintln!("gaitplan: cannot read {}: {e}", args.input);
             return ExitCode::from(1);
         }
+    };
+    let body = match &args.robot_urdf {
+        None => body,
+        Some(path) => match std::fs::read_to_string(path) {
+            Ok(doc) => with_urdf(body, doc),
+            Err(e) => {
+                eprintln!("gaitplan: cannot read {}: {e}", path.display());
+                return ExitCode::from(1);
+            }
+        },
     };
     let result = Format::parse(&args.format, "format").and_then(|format| {
         let op = Op::parse(&args.op, "op")?;
