@@ -44,7 +44,7 @@ def export(gaitplan, work, name, request, fmt="mjcf", op="evaluate"):
 WALKING = ("optimise", {"preset": "paper-fig8", "knots_per_phase": 4, "steps": 6})
 FALLING = ("evaluate", {"preset": "paper-fig8", "gait": {"hip_height": 0.68},
                         "hip": {"x_sd": 0.25, "x_ed": 0.25}, "steps": 6})
-STEP_PERIOD, STEPS = 0.9, 6
+STEP_PERIOD, DOUBLE_SUPPORT, STEPS = 0.9, 0.18, 6
 TOLERANCE = 0.10  # trunk height and forward progress, relative to the plan
 
 
@@ -59,12 +59,17 @@ def follows_plan(r, duration):
 
 def cop_errors(r):
     """CoP - planned ZMP per phase: (phase, RMS, max) [m]."""
-    phases = [("start", 0, 2 * STEP_PERIOD), ("steady", 2 * STEP_PERIOD, (STEPS + 2) * STEP_PERIOD),
-              ("end", (STEPS + 2) * STEP_PERIOD, np.inf)]
+    phases = [("start phase", 0, 2 * STEP_PERIOD), ("steady phase", 2 * STEP_PERIOD, (STEPS + 2) * STEP_PERIOD),
+              ("end phase", (STEPS + 2) * STEP_PERIOD, np.inf)]
     out = []
     for name, a, b in phases:
         inside = (r["t"] >= a) & (r["t"] < b) & np.isfinite(r["cop"])
         e = r["cop"][inside] - r["zmp"][inside]
+        out.append((name, np.sqrt(np.mean(e**2)), np.abs(e).max()))
+    local = np.mod(r["t"], STEP_PERIOD)
+    double = (local < DOUBLE_SUPPORT + 1e-9) | (local > STEP_PERIOD - 1e-9)
+    for name, inside in [("single support", ~double), ("double support", double)]:
+        e = (r["cop"] - r["zmp"])[inside & np.isfinite(r["cop"])]
         out.append((name, np.sqrt(np.mean(e**2)), np.abs(e).max()))
     return out
 
@@ -85,7 +90,7 @@ def main(gaitplan, work, svg=None):
                 failures.append(f"{case}: ZMP off by {err.max():.3e} m")
     print(f"dynamic: forward simulation, servos kp {dynamic.KP:g} N m/rad, kv {dynamic.KV:g} "
           "N m s/rad, plus feed-forward torques")
-    duration = (STEPS + 3) * STEP_PERIOD + 0.18
+    duration = (STEPS + 3) * STEP_PERIOD + DOUBLE_SUPPORT
     for label, (op, request), expect in [("margin +105 mm (optimised paper-fig8)", WALKING, True),
                                           ("margin -0.51 m (hip 0.25/0.25, z_h 0.68)", FALLING, False)]:
         directory = export(gaitplan, work, "walk" if expect else "fall", request, op=op)
@@ -98,7 +103,7 @@ def main(gaitplan, work, svg=None):
             failures.append(f"{label}: expected to {'walk' if expect else 'fall'}, it {verdict}")
         if expect:
             for phase, rms, worst in cop_errors(r):
-                print(f"    CoP - planned ZMP, {phase} phase: RMS {1000 * rms:.1f} mm, max {1000 * worst:.1f} mm")
+                print(f"    CoP - planned ZMP, {phase}: RMS {1000 * rms:.1f} mm, max {1000 * worst:.1f} mm")
             if svg:
                 plot.cop_svg(r, svg)
             bare = dynamic.simulate(directory, feed_forward=False)
