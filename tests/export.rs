@@ -137,3 +137,51 @@ fn bad_input_names_its_field() {
     .unwrap_err();
     assert_eq!(field_of(e), "steps");
 }
+
+#[test]
+fn the_cli_writes_the_files_and_reads_a_urdf_robot() {
+    let dir = std::env::temp_dir().join(format!("gaitplan-export-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut robot = gaitplan::model::Robot::default();
+    robot.thigh.length = 0.43;
+    robot.foot.toe_length = 0.15;
+    let urdf = dir.join("in.urdf");
+    std::fs::write(&urdf, gaitplan::export::urdf::document(&robot)).unwrap();
+    let req = dir.join("req.json");
+    std::fs::write(&req, FIG8).unwrap();
+    let run = |format: &str, out: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_gaitplan"))
+            .args(["export", "--format", format, "--input"])
+            .arg(&req)
+            .arg("--robot-urdf")
+            .arg(&urdf)
+            .arg("--output")
+            .arg(dir.join(out))
+            .output()
+            .unwrap()
+    };
+    let ok = run("urdf", "out");
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    // The robot read from the URDF is written back as the same robot (to
+    // rounding: lengths are differences of joint positions).
+    let back = std::fs::read_to_string(dir.join("out/gaitplan.urdf")).unwrap();
+    let back = gaitplan::urdf_import::robot(&gaitplan::urdf_import::UrdfInput {
+        document: back,
+        joints: None,
+    })
+    .unwrap();
+    assert!((back.thigh.length - 0.43).abs() < 1e-12);
+    assert!((back.foot.toe_length - 0.15).abs() < 1e-12);
+    assert!((back.shin.length - robot.shin.length).abs() < 1e-12);
+    let bad = run("sdf", "bad");
+    assert_eq!(bad.status.code(), Some(2));
+    let body: Value = serde_json::from_slice(&bad.stdout).unwrap();
+    assert_eq!(body["error"]["field"], "format");
+    assert!(!dir.join("bad").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
