@@ -21,6 +21,7 @@
 
 pub mod api;
 pub mod cli;
+pub mod export;
 pub mod model;
 pub mod motion;
 pub mod plan;

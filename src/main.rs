@@ -65,6 +65,9 @@ enum Command {
     /// docs/api.md design response; `--shard I --shards N` evaluates the
     /// I-th of N slices of the candidates, `--merge` combines the slices.
     Design(gaitplan::cli::design::Args),
+    /// Write the planned motion for a simulator or a robot: MJCF, URDF, a ROS 2
+    /// JointTrajectory or a CSV (docs/simulation.md).
+    Export(gaitplan::cli::export::Args),
     /// Serve the API over HTTP and gRPC until SIGTERM or SIGINT (docs/service.md).
     Serve(gaitplan::service::server::Config),
     /// Answer an NDJSON sweep offline, one response or error line per request
@@ -228,6 +231,7 @@ fn main() -> ExitCode {
     let output = api::OutputInput { series: Some(true) };
     match cli.command {
         Command::Serve(config) => serve(config),
+        Command::Export(args) => gaitplan::cli::export::run(&args),
         Command::Batch(args) => batch(&args),
         Command::Design(args) => design(&args),
         Command::Probe(args) => match gaitplan::cli::probe::probe(&args) {

@@ -6,14 +6,15 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// The layers, lowest first; a folder may use only folders of a lower rank.
-const LAYERS: [(&str, u8); 7] = [
+const LAYERS: [(&str, u8); 8] = [
     ("model", 0),
     ("motion", 1),
     ("plan", 2),
     ("api", 3),
+    ("export", 4),
     ("plot", 4),
-    ("service", 4),
-    ("cli", 5),
+    ("service", 5),
+    ("cli", 6),
 ];
 
 fn src() -> PathBuf {

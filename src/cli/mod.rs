@@ -2,4 +2,5 @@
 
 pub mod batch;
 pub mod design;
+pub mod export;
 pub mod probe;

@@ -8,6 +8,7 @@ pub mod error;
 pub mod jet;
 pub mod spline;
 pub mod terrain;
+pub mod urdf;
 
 use crate::model::error::{Error, Result, Shown};
 use crate::model::terrain::{Ground, Terrain, MAX_RISE, MAX_SLOPE};

@@ -5,6 +5,7 @@ mod auth;
 mod cancel;
 mod common;
 mod design;
+mod export;
 mod faults;
 mod grpc;
 mod hostile;

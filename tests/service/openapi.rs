@@ -11,6 +11,7 @@ const ROUTES: &[(&str, &str)] = &[
     ("post", "/v1/optimise"),
     ("post", "/v1/design"),
     ("post", "/v1/batch"),
+    ("post", "/v1/export"),
     ("get", "/healthz"),
     ("get", "/readyz"),
     ("get", "/metrics"),

@@ -1,0 +1,121 @@
+"""The MuJoCo check of .ci/run (docs/simulation.md): gaitplan's exports
+loaded in MuJoCo, kinematically (inverse dynamics -> ZMP) and dynamically
+(forward simulation on MuJoCo's contact model).
+
+usage: python sim/check.py GAITPLAN_BINARY WORK_DIR [SVG]
+(SVG: where to draw planned ZMP vs simulated centre of pressure)
+"""
+
+import json
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+import dynamic
+import kinematic
+import plot
+
+ZMP_TOLERANCE = 1e-9  # m
+
+# The paper's presets at their 5 mm grid optima (docs/results.md).
+KINEMATIC_CASES = {
+    "paper-fig7": {"preset": "paper-fig7", "hip": {"x_sd": 0.17, "x_ed": 0.30}},
+    "paper-fig8": {"preset": "paper-fig8", "hip": {"x_sd": 0.17, "x_ed": 0.325}},
+}
+
+
+def export(gaitplan, work, name, request, fmt="mjcf", op="evaluate"):
+    """Runs `gaitplan export` on a request; returns the output directory."""
+    path = f"{work}/{name}.json"
+    with open(path, "w") as f:
+        json.dump(request, f)
+    out = f"{work}/{name}-{fmt}"
+    subprocess.run([gaitplan, "export", "--format", fmt, "--op", op,
+                    "--input", path, "--output", out], check=True,
+                   stderr=subprocess.DEVNULL)
+    return out
+
+
+# A plan with a margin of at least +50 mm (paper-fig8 optimised with four
+# knots per phase, +105 mm) and a hip far outside the stable region (-0.51 m),
+# each as a walk of six steady steps.
+WALKING = ("optimise", {"preset": "paper-fig8", "knots_per_phase": 4, "steps": 6})
+FALLING = ("evaluate", {"preset": "paper-fig8", "gait": {"hip_height": 0.68},
+                        "hip": {"x_sd": 0.25, "x_ed": 0.25}, "steps": 6})
+STEP_PERIOD, DOUBLE_SUPPORT, STEPS = 0.9, 0.18, 6
+TOLERANCE = 0.10  # trunk height and forward progress, relative to the plan
+
+
+def follows_plan(r, duration):
+    """Walked to the end with trunk height and progress within 10 %."""
+    height = np.abs(r["z"] - r["z_plan"]).max() / r["z_plan"].min()
+    progress = (r["x"][-1] - r["x"][0]) / (r["x_plan"][-1] - r["x_plan"][0])
+    finished = r["t"][-1] >= duration - 1e-9
+    ok = finished and height <= TOLERANCE and abs(progress - 1) <= TOLERANCE
+    return ok, finished, height, progress
+
+
+def cop_errors(r):
+    """CoP - planned ZMP per phase: (phase, RMS, max) [m]."""
+    phases = [("start phase", 0, 2 * STEP_PERIOD), ("steady phase", 2 * STEP_PERIOD, (STEPS + 2) * STEP_PERIOD),
+              ("end phase", (STEPS + 2) * STEP_PERIOD, np.inf)]
+    out = []
+    for name, a, b in phases:
+        inside = (r["t"] >= a) & (r["t"] < b) & np.isfinite(r["cop"])
+        e = r["cop"][inside] - r["zmp"][inside]
+        out.append((name, np.sqrt(np.mean(e**2)), np.abs(e).max()))
+    local = np.mod(r["t"], STEP_PERIOD)
+    double = (local < DOUBLE_SUPPORT + 1e-9) | (local > STEP_PERIOD - 1e-9)
+    for name, inside in [("single support", ~double), ("double support", double)]:
+        e = (r["cop"] - r["zmp"])[inside & np.isfinite(r["cop"])]
+        out.append((name, np.sqrt(np.mean(e**2)), np.abs(e).max()))
+    return out
+
+
+def main(gaitplan, work, svg=None):
+    start = time.monotonic()
+    failures = []
+    print("kinematic: mj_inverse with contacts off, root wrench -> ZMP")
+    for name, request in KINEMATIC_CASES.items():
+        for label, req in [("steady period", request),
+                           ("walk of 2 steps", {**request, "steps": 2})]:
+            case = f"{name}-{label.split()[0]}"
+            err = kinematic.zmp_errors(export(gaitplan, work, case, req))
+            ok = err.max() <= ZMP_TOLERANCE
+            print(f"  {name} {label}: {len(err)} samples, "
+                  f"max |ZMP - zmp_x| = {err.max():.3e} m {'ok' if ok else 'FAIL'}")
+            if not ok:
+                failures.append(f"{case}: ZMP off by {err.max():.3e} m")
+    print(f"dynamic: forward simulation, servos kp {dynamic.KP:g} N m/rad, kv {dynamic.KV:g} "
+          "N m s/rad, plus feed-forward torques")
+    duration = (STEPS + 3) * STEP_PERIOD + DOUBLE_SUPPORT
+    for label, (op, request), expect in [("margin +105 mm (optimised paper-fig8)", WALKING, True),
+                                          ("margin -0.51 m (hip 0.25/0.25, z_h 0.68)", FALLING, False)]:
+        directory = export(gaitplan, work, "walk" if expect else "fall", request, op=op)
+        r = dynamic.simulate(directory)
+        ok, finished, height, progress = follows_plan(r, duration)
+        verdict = "walks the plan" if ok else ("falls" if not finished else "leaves the plan")
+        print(f"  {label}: {verdict} (simulated {r['t'][-1]:.2f} of {duration:.2f} s, "
+              f"trunk height off by {100 * height:.1f} %, progress {100 * progress:.1f} % of plan)")
+        if ok != expect:
+            failures.append(f"{label}: expected to {'walk' if expect else 'fall'}, it {verdict}")
+        if expect:
+            for phase, rms, worst in cop_errors(r):
+                print(f"    CoP - planned ZMP, {phase}: RMS {1000 * rms:.1f} mm, max {1000 * worst:.1f} mm")
+            if svg:
+                plot.cop_svg(r, svg)
+            bare = dynamic.simulate(directory, feed_forward=False)
+            ok, finished, _, _ = follows_plan(bare, duration)
+            print(f"    without feed-forward: {'walks' if ok else 'falls' if not finished else 'leaves the plan'}"
+                  f" (simulated {bare['t'][-1]:.2f} s)")
+    print(f"MuJoCo check: {time.monotonic() - start:.1f} s")
+    if failures:
+        print("FAILED:\n  " + "\n  ".join(failures))
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(*sys.argv[1:4]))
