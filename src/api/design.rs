@@ -24,7 +24,7 @@ pub struct LimitInput {
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct HipSearchInput {
-    /// Grid resolution [m] (docs/model.md §8).
+    /// Grid resolution (m) (docs/model.md §8).
     pub resolution: Option<f64>,
     /// Optimise each candidate's hip with this many extra knots per phase
     /// (docs/model.md §9).

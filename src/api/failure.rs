@@ -17,7 +17,7 @@ pub enum Failure {
     InvalidProtobuf(String),
     /// The `Content-Type` or `Accept` header names an encoding we do not speak.
     UnsupportedMediaType(String),
-    /// The request body exceeds the configured limit [bytes].
+    /// The request body exceeds the configured limit (bytes).
     TooLarge { limit: usize },
     /// Every planner slot is busy: the call was shed, not queued.
     Overloaded { limit: usize },

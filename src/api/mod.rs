@@ -288,7 +288,7 @@ pub struct SearchInput {
     pub x_sd: Option<[f64; 2]>,
     pub x_ed: Option<[f64; 2]>,
     pub map: Option<bool>,
-    /// `[from, to, step]` [s]: search `gait.heel_off_delay` too.
+    /// `[from, to, step]` (s): search `gait.heel_off_delay` too.
     pub heel_off_delay: Option<[f64; 3]>,
 }
 
@@ -308,7 +308,7 @@ pub struct PlanRequest {
     pub steps: Option<i64>,
 }
 
-/// Default grid resolution of `plan` [m] (docs/model.md §8).
+/// Default grid resolution of `plan` (m) (docs/model.md §8).
 pub const DEFAULT_RESOLUTION: f64 = 0.005;
 
 impl PlanRequest {

@@ -30,13 +30,13 @@ pub const COORDINATES: [&str; 9] = [
     "right_ankle",
 ];
 
-/// Lateral offset of each leg from the trunk's mid-plane [m]. It moves
+/// Lateral offset of each leg from the trunk's mid-plane (m). It moves
 /// nothing in the sagittal plane (every axis is `±y`); it only keeps the legs
 /// apart in the viewer.
 const LEG_OFFSET: f64 = 0.1;
-/// Radius of the heel and toe contact spheres [m]; they touch the sole line.
+/// Radius of the heel and toe contact spheres (m); they touch the sole line.
 const CONTACT_RADIUS: f64 = 0.005;
-/// Simulation step [s].
+/// Simulation step (s).
 const TIMESTEP: f64 = 0.0005;
 
 fn inertial(out: &mut String, pad: &str, pos: [f64; 3], mass: f64, inertia: f64) {

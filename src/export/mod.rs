@@ -102,7 +102,7 @@ pub struct Sample {
     pub body: Body,
     /// Left, right.
     pub torques: [LegTorques; 2],
-    /// `x_zmp` of eq. 1 [m] (`docs/model.md §7`).
+    /// `x_zmp` of eq. 1 (m) (`docs/model.md §7`).
     pub zmp: f64,
 }
 
@@ -114,7 +114,7 @@ impl Sample {
         [l.hip, l.knee, l.ankle, r.hip, r.knee, r.ankle].map(|j| [j.v, j.d, j.dd])
     }
 
-    /// Joint torques [N·m], in [`JOINTS`] order.
+    /// Joint torques (N·m), in [`JOINTS`] order.
     pub fn efforts(&self) -> [f64; 6] {
         let [l, r] = self.torques;
         [l.hip, l.knee, l.ankle, r.hip, r.knee, r.ankle]

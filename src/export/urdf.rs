@@ -12,7 +12,7 @@ use super::num;
 use crate::model::Robot;
 use std::fmt::Write;
 
-/// Lateral offset of the legs [m], as in the MJCF model.
+/// Lateral offset of the legs (m), as in the MJCF model.
 const LEG_OFFSET: f64 = 0.1;
 
 fn link(out: &mut String, name: &str, com: [f64; 3], mass: f64, inertia: f64, extra: &str) {

@@ -23,19 +23,19 @@ pub const MAX_SAMPLES: usize = 100_000;
 // in the ZMP sums, joint torques) stays finite; without them a finite but
 // huge input, such as `robot.gravity` 1.7e308, made the margin NaN or -inf.
 
-/// Largest length [m]: link and foot lengths, `step_length`, `hip_height`,
+/// Largest length (m): link and foot lengths, `step_length`, `hip_height`,
 /// `apex_lift` and `|apex_x|`.
 pub const MAX_LENGTH: f64 = 1e3;
-/// Largest mass [kg].
+/// Largest mass (kg).
 pub const MAX_MASS: f64 = 1e6;
-/// Largest moment of inertia [kg·m²].
+/// Largest moment of inertia (kg·m²).
 pub const MAX_INERTIA: f64 = 1e6;
-/// Largest gravity [m/s²].
+/// Largest gravity (m/s²).
 pub const MAX_GRAVITY: f64 = 1e3;
-/// Shortest step period [s]: the feet's and hip's accelerations grow as
+/// Shortest step period (s): the feet's and hip's accelerations grow as
 /// `1/T_c²`.
 pub const MIN_STEP_PERIOD: f64 = 1e-3;
-/// Longest step period [s] (the slowest static walkers took some 45 s a
+/// Longest step period (s) (the slowest static walkers took some 45 s a
 /// step). Contact switches and swing minima are bracketed on a fixed 0.1 ms
 /// grid (docs/model.md §7), so a stride's cost grows with `T_c`: a 950 s period
 /// with a long, steep foot took over a second to stage, 10⁶ s about 18 s.
@@ -60,11 +60,11 @@ pub struct Link {
 pub struct Foot {
     pub mass: f64,
     pub inertia: f64,
-    /// `l_an`: ankle above the sole [m]
+    /// `l_an`: ankle above the sole (m)
     pub ankle_height: f64,
-    /// `l_ab`: ankle to heel along the sole [m]
+    /// `l_ab`: ankle to heel along the sole (m)
     pub heel_length: f64,
-    /// `l_af`: ankle to toe along the sole [m]
+    /// `l_af`: ankle to toe along the sole (m)
     pub toe_length: f64,
     /// `c_fu`: fraction of the way from heel to toe
     pub com_along: f64,
@@ -161,27 +161,27 @@ pub enum StrideEnds {
 /// Gait parameters of docs/model.md §3 (symbols in the comments).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Gait {
-    /// `D_s` [m]
+    /// `D_s` (m)
     pub step_length: f64,
-    /// `T_c` [s]
+    /// `T_c` (s)
     pub step_period: f64,
-    /// `T_d` [s]
+    /// `T_d` (s)
     pub double_support: f64,
-    /// `T_o` [s], from the step start
+    /// `T_o` (s), from the step start
     pub apex_time: f64,
-    /// `L_ao` [m], from the swing foot's start
+    /// `L_ao` (m), from the swing foot's start
     pub apex_x: f64,
-    /// `H_ao` [m], ankle lift above `l_an`
+    /// `H_ao` (m), ankle lift above `l_an`
     pub apex_lift: f64,
-    /// `q_b` [rad]
+    /// `q_b` (rad)
     pub toe_off_angle: f64,
-    /// `q_f` [rad]
+    /// `q_f` (rad)
     pub heel_strike_angle: f64,
-    /// `z_h` [m]
+    /// `z_h` (m)
     pub hip_height: f64,
-    /// `θ_h` [rad]
+    /// `θ_h` (rad)
     pub trunk_angle: f64,
-    /// `T_h` [s]
+    /// `T_h` (s)
     pub heel_off_delay: f64,
     pub foot_model: FootModel,
     pub stride_ends: StrideEnds,
@@ -213,7 +213,7 @@ impl Default for Gait {
 pub struct Sampling {
     /// s; must divide `step_period`
     pub dt: f64,
-    /// `ε` [m]: a heel or toe this close to the ground counts as contact
+    /// `ε` (m): a heel or toe this close to the ground counts as contact
     pub contact_tolerance: f64,
 }
 
@@ -263,9 +263,9 @@ impl Preset {
 /// forward from the rear ankle `kD_s`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct HipKnots {
-    /// hip x at the start of double support [m]
+    /// hip x at the start of double support (m)
     pub x_sd: f64,
-    /// hip x at the end of double support [m]
+    /// hip x at the end of double support (m)
     pub x_ed: f64,
 }
 

@@ -13,9 +13,9 @@
 use crate::model::jet::{Jet, Jet2, Scalar};
 use serde::Serialize;
 
-/// Steepest slope accepted [rad] (docs/model.md §10).
+/// Steepest slope accepted (rad) (docs/model.md §10).
 pub const MAX_SLOPE: f64 = 0.35;
-/// Highest stair rise accepted [m] (docs/model.md §10).
+/// Highest stair rise accepted (m) (docs/model.md §10).
 pub const MAX_RISE: f64 = 0.3;
 
 /// The ground the robot walks on (docs/api.md "Terrain").
@@ -25,10 +25,10 @@ pub enum Terrain {
     /// `z = 0`.
     #[default]
     Level,
-    /// `z = x·tan α`, `α > 0` uphill in `+x` [rad].
+    /// `z = x·tan α`, `α > 0` uphill in `+x` (rad).
     Slope { angle: f64 },
     /// Treads `z = jH` with the riser from tread `j` to `j + 1` at
-    /// `x = jD_s + d_r` [m]; `H > 0` climbs.
+    /// `x = jD_s + d_r` (m); `H > 0` climbs.
     Stairs { rise: f64, riser_offset: f64 },
 }
 
@@ -82,17 +82,17 @@ impl Terrain {
 /// The geometry of a terrain for one step length (docs/model.md §10).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Ground {
-    /// `σ`: the ground angle at every foothold [rad] (`α` on a slope).
+    /// `σ`: the ground angle at every foothold (rad) (`α` on a slope).
     pub angle: f64,
     pub sin: f64,
     pub cos: f64,
-    /// `Δz`: how much the ground rises per step [m].
+    /// `Δz`: how much the ground rises per step (m).
     pub rise: f64,
     /// `Δz/D_s`: the slope of the line through the footholds.
     pub grade: f64,
-    /// `D_s` [m].
+    /// `D_s` (m).
     pub step: f64,
-    /// The riser offset `d_r` of stairs with a non-zero rise [m].
+    /// The riser offset `d_r` of stairs with a non-zero rise (m).
     pub risers: Option<f64>,
 }
 
@@ -186,7 +186,7 @@ impl Ground {
         }
     }
 
-    /// The ground's height `G(x)` [m], relative to `z_0`.
+    /// The ground's height `G(x)` (m), relative to `z_0`.
     pub fn surface(&self, x: f64) -> f64 {
         match self.risers {
             Some(d_r) => self.tread(x, d_r) * self.rise,

@@ -39,7 +39,7 @@ pub struct JointMap {
     pub right_ankle: Option<String>,
 }
 
-/// Lengths closer than this count as equal [m] (URDF numbers are decimal).
+/// Lengths closer than this count as equal (m) (URDF numbers are decimal).
 const TOLERANCE: f64 = 1e-6;
 const DOCUMENT: &str = "robot.urdf.document";
 

@@ -8,11 +8,11 @@ use crate::model::Foot;
 use crate::motion::foot::{FootPhase, FootState, FootTrajectory, KNOT_TOLERANCE};
 use crate::motion::zmp::Region;
 
-/// Bracketing grid for contact switches and swing minima [s] (docs/model.md §7).
+/// Bracketing grid for contact switches and swing minima (s) (docs/model.md §7).
 const ROOT_GRID: f64 = 1e-4;
 /// Magnitude below which a bracketing value counts as zero (no sign).
 const SIGN_FLOOR: f64 = 1e-12;
-/// Width to which those roots are refined [s].
+/// Width to which those roots are refined (s).
 const ROOT_TOLERANCE: f64 = 1e-9;
 
 /// A heel or a toe.
@@ -140,9 +140,9 @@ pub fn contact_region_on(
     region
 }
 
-/// Grid of the terrain clearance [s] (docs/model.md §10).
+/// Grid of the terrain clearance (s) (docs/model.md §10).
 const CLEARANCE_GRID: f64 = 1e-4;
-/// Below this a clearance is a collision [m] (docs/model.md §10).
+/// Below this a clearance is a collision (m) (docs/model.md §10).
 pub const COLLISION_TOLERANCE: f64 = 1e-9;
 
 /// The smallest vertical gap between the swinging sole and the terrain

@@ -88,7 +88,7 @@ impl Body {
     }
 
     /// Joint angular velocities `[hip, knee, ankle]`, left and right
-    /// [rad/s], from the link rates alone (no angle needs computing).
+    /// (rad/s), from the link rates alone (no angle needs computing).
     pub fn joint_rates(&self) -> [[f64; 3]; 2] {
         [0, 1].map(|k| {
             let (th, sh) = (self.legs[k].thigh.rate(), self.legs[k].shin.rate());
@@ -97,7 +97,7 @@ impl Body {
     }
 
     /// Every link as (mass, inertia, centre of mass, angular acceleration
-    /// [rad/s²]): trunk, then thigh, shin, foot of the left leg, then of the
+    /// (rad/s²)): trunk, then thigh, shin, foot of the left leg, then of the
     /// right.
     pub fn links(&self, model: &Model) -> [(f64, f64, Jet2, f64); 7] {
         let r = &model.robot;
@@ -155,7 +155,7 @@ impl Body {
         }
     }
 
-    /// Total ground reaction force `Σ m_i (a_i − g)` [N].
+    /// Total ground reaction force `Σ m_i (a_i − g)` (N).
     pub fn reaction_force(&self, model: &Model) -> (f64, f64) {
         let g = model.robot.gravity;
         self.links(model)
@@ -166,7 +166,7 @@ impl Body {
     }
 }
 
-/// The ground's force on one foot [N], acting at `(x, z)` with no moment
+/// The ground's force on one foot (N), acting at `(x, z)` with no moment
 /// (`z = 0` on level ground).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Contact {
@@ -251,7 +251,7 @@ pub fn split_reaction(force: (f64, f64), zmp: f64, regions: [Region; 2]) -> [Con
     }
 }
 
-/// Joint torques of one leg [N·m], signed like the joint angles.
+/// Joint torques of one leg (N·m), signed like the joint angles.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LegTorques {
     pub hip: f64,
@@ -283,7 +283,7 @@ impl LegWrenches {
     }
 }
 
-/// A point load on a link: force [N] and where it acts.
+/// A point load on a link: force (N) and where it acts.
 type Load = ((f64, f64), (f64, f64));
 
 /// One link's inertia and motion.
@@ -291,7 +291,7 @@ struct Link<'a> {
     mass: f64,
     inertia: f64,
     com: &'a Jet2,
-    /// `φ̈` [rad/s²]
+    /// `φ̈` (rad/s²)
     angular_acceleration: f64,
 }
 
@@ -401,7 +401,7 @@ pub fn steady_footholds(model: &Model, feet: &[FootState; 2]) -> [(f64, f64); 2]
     [hold(&feet[0], 0.0), hold(&feet[1], 1.0)]
 }
 
-/// Joint torques of both legs [N·m] (left, right).
+/// Joint torques of both legs (N·m) (left, right).
 pub fn joint_torques(model: &Model, body: &Body) -> Result<[LegTorques; 2]> {
     let c = contacts(model, body)?;
     Ok([
@@ -450,9 +450,9 @@ pub struct ActuatorSeries {
 /// What the actuators must deliver (the paper's Fig. 9).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Actuators {
-    /// Largest |torque| per joint over the samples [N·m].
+    /// Largest |torque| per joint over the samples (N·m).
     pub peak_torque: JointPeaks,
-    /// Largest |angular velocity| per joint over the samples [rad/s].
+    /// Largest |angular velocity| per joint over the samples (rad/s).
     pub peak_velocity: JointPeaks,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub series: Option<ActuatorSeries>,

@@ -11,7 +11,7 @@ use crate::model::{Gait, HipKnots};
 #[derive(Debug, Clone, PartialEq)]
 pub struct HipTrajectory {
     y: Spline,
-    /// `D_s / T_c` [m/s]
+    /// `D_s / T_c` (m/s)
     drift: f64,
 }
 

@@ -20,13 +20,13 @@ pub struct Direction<S = f64> {
 }
 
 impl<S: Scalar> Direction<S> {
-    /// `φ̇` [rad/s]
+    /// `φ̇` (rad/s)
     #[inline]
     pub fn rate(&self) -> S {
         self.cos.v * self.sin.d - self.sin.v * self.cos.d
     }
 
-    /// `φ̈` [rad/s²]
+    /// `φ̈` (rad/s²)
     #[inline]
     pub fn acceleration(&self) -> S {
         self.cos.v * self.sin.dd - self.sin.v * self.cos.dd

@@ -57,7 +57,7 @@ impl<S: Scalar> ZmpSums<S> {
         t.abs() / self.den.value()
     }
 
-    /// `x_zmp` [m]; meaningful only when `den > 0`.
+    /// `x_zmp` (m); meaningful only when `den > 0`.
     #[inline]
     pub fn x(&self) -> S {
         self.num / self.den

@@ -70,7 +70,7 @@ pub fn gait_values(gait: &Gait) -> BTreeMap<String, f64> {
         .collect()
 }
 
-/// The peaks of `<joint>_torque` [N·m] and `<joint>_velocity` [rad/s], each
+/// The peaks of `<joint>_torque` (N·m) and `<joint>_velocity` (rad/s), each
 /// the larger of the two legs.
 pub fn peaks(a: &Actuators) -> BTreeMap<String, f64> {
     let (t, v) = (&a.peak_torque, &a.peak_velocity);
@@ -99,13 +99,13 @@ pub fn peaks(a: &Actuators) -> BTreeMap<String, f64> {
 /// How each candidate's hip is found.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum HipSearch {
-    /// The paper's grid over its box at this resolution [m] (§8).
+    /// The paper's grid over its box at this resolution (m) (§8).
     Grid { resolution: f64 },
     /// The optimiser from the 10 mm grid's best point (§9).
     Optimise { knots_per_phase: usize },
 }
 
-/// Default grid resolution of a design [m]: coarser than `plan`'s, so that
+/// Default grid resolution of a design (m): coarser than `plan`'s, so that
 /// a design of a few hundred candidates fits [`MAX_WORK`].
 pub const DEFAULT_RESOLUTION: f64 = 0.025;
 
@@ -299,11 +299,11 @@ pub struct Candidate {
     /// Its nine foot-motion values, by gait field name.
     pub gait: BTreeMap<String, f64>,
     pub hip: DesignHip,
-    /// Stability margin at that hip [m].
+    /// Stability margin at that hip (m).
     pub margin: f64,
-    /// `<joint>_torque` [N·m] and `<joint>_velocity` [rad/s], both legs.
+    /// `<joint>_torque` (N·m) and `<joint>_velocity` (rad/s), both legs.
     pub peaks: BTreeMap<String, f64>,
-    /// docs/model.md §7's swing clearance [m]; absent without a dip.
+    /// docs/model.md §7's swing clearance (m); absent without a dip.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub swing_clearance: Option<f64>,
 }

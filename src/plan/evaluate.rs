@@ -59,7 +59,7 @@ pub struct Stage {
     /// above `ε`.
     pivot_lift: Option<(f64, f64)>,
     jumps: AccelerationJumps,
-    /// Trunk centre of mass relative to the hip in x, and its height [m].
+    /// Trunk centre of mass relative to the hip in x, and its height (m).
     trunk_com: (f64, f64),
 }
 
@@ -326,7 +326,7 @@ impl Stage {
     }
 
     /// Velocity `(ẋ, ż)` of the swing foot's toe as it leaves the ground
-    /// (`T_d⁺`) and of its heel as it lands (`T_c⁻`) [m/s].
+    /// (`T_d⁺`) and of its heel as it lands (`T_c⁻`) (m/s).
     fn measure_contact_velocities(&self) -> ([f64; 2], [f64; 2]) {
         let f = &self.model.robot.foot;
         let g = &self.model.gait;
@@ -582,11 +582,11 @@ impl Stage {
 /// One row of the optimiser's linear margin model.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Linearisation {
-    /// step-local time [s]
+    /// step-local time (s)
     pub t: f64,
-    /// `x_zmp − x_min` [m]
+    /// `x_zmp − x_min` (m)
     pub lower: f64,
-    /// `x_max − x_zmp` [m]
+    /// `x_max − x_zmp` (m)
     pub upper: f64,
     /// `∂x_zmp/∂(x_h, ẋ_h, ẍ_h)` [1, s, s²]
     pub zmp_gradient: [f64; 3],
@@ -595,7 +595,7 @@ pub struct Linearisation {
     /// force (stairs, docs/model.md §10).
     pub lower_gradient: [f64; 3],
     pub upper_gradient: [f64; 3],
-    /// Per leg: hip–ankle distance `ℓ` [m] and `∂ℓ/∂x_h`.
+    /// Per leg: hip–ankle distance `ℓ` (m) and `∂ℓ/∂x_h`.
     pub legs: [(f64, f64); 2],
 }
 

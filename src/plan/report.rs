@@ -34,37 +34,37 @@ pub struct Warning {
 /// The stability report of one steady period.
 #[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct MarginReport {
-    /// Stability margin [m]: the smallest `d(t)` over all evaluation instants.
+    /// Stability margin (m): the smallest `d(t)` over all evaluation instants.
     pub min: f64,
-    /// Where `min` is attained first [s].
+    /// Where `min` is attained first (s).
     pub min_time: f64,
     pub min_kind: InstantKind,
-    /// Mean of `d` over the `N + 1` samples [m].
+    /// Mean of `d` over the `N + 1` samples (m).
     pub mean: f64,
     /// Largest |height| of the pivot (toe in toe-off, heel in heel strike)
-    /// over the samples [m].
+    /// over the samples (m).
     pub pivot_error: f64,
-    /// Largest horizontal slide of the pivot over the samples [m].
+    /// Largest horizontal slide of the pivot over the samples (m).
     pub pivot_slip: f64,
-    /// `(ẋ, ż)` of the swing toe as it leaves the ground (`T_d⁺`) [m/s].
+    /// `(ẋ, ż)` of the swing toe as it leaves the ground (`T_d⁺`) (m/s).
     pub liftoff_velocity: [f64; 2],
-    /// `(ẋ, ż)` of the swing heel as it lands (`T_c⁻`) [m/s].
+    /// `(ẋ, ż)` of the swing heel as it lands (`T_c⁻`) (m/s).
     pub touchdown_velocity: [f64; 2],
     pub foot_model: FootModel,
     pub stride_ends: StrideEnds,
     /// Smallest height of the swing foot's heel or toe at an interior local
-    /// minimum [m]; `None` when there is none.
+    /// minimum (m); `None` when there is none.
     pub swing_clearance: Option<f64>,
     /// Largest `|F_t|/F_n` of the ground force over the evaluation instants:
     /// the friction coefficient the gait needs (docs/model.md §10).
     pub friction_required: f64,
     /// Smallest vertical gap between the swinging sole and the terrain at
-    /// its local minima [m]; `None` when there is none (docs/model.md §10).
+    /// its local minima (m); `None` when there is none (docs/model.md §10).
     pub terrain_clearance: Option<f64>,
-    /// Contact-switch instants [s].
+    /// Contact-switch instants (s).
     pub events: Vec<f64>,
     pub warnings: Vec<Warning>,
-    /// `T_h` used [s].
+    /// `T_h` used (s).
     pub heel_off_delay: f64,
     /// Jumps of the swing foot's `(ẍ_a, z̈_a, θ̈_a)` at the stride's start
     /// and end [m/s², m/s², rad/s²]: the clamped splines start and stop with
@@ -94,15 +94,15 @@ pub struct Series {
     pub region_max: Vec<f64>,
     pub margin: Vec<f64>,
     pub hip_x: Vec<f64>,
-    /// Hip height above the rear foothold `z_k` [m] (docs/model.md §10).
+    /// Hip height above the rear foothold `z_k` (m) (docs/model.md §10).
     pub hip_z: Vec<f64>,
     pub left: FootSeries,
     pub right: FootSeries,
-    /// Joint angles [rad] (docs/model.md §6).
+    /// Joint angles (rad) (docs/model.md §6).
     pub joints: JointSeries,
-    /// Joint angular velocities [rad/s].
+    /// Joint angular velocities (rad/s).
     pub joint_velocities: JointSeries,
-    /// Joint angular accelerations [rad/s²].
+    /// Joint angular accelerations (rad/s²).
     pub joint_accelerations: JointSeries,
 }
 

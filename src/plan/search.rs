@@ -16,7 +16,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 /// Most grid points one search may evaluate (docs/api.md `plan`).
 pub const MAX_GRID_POINTS: usize = 1_000_000;
 
-/// A grid search request over `x_sd × x_ed` [m].
+/// A grid search request over `x_sd × x_ed` (m).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Grid {
     pub resolution: f64,
@@ -118,7 +118,7 @@ pub fn axis([lo, hi]: [f64; 2], r: f64, max: usize) -> Option<Vec<f64>> {
 pub struct MarginMap {
     pub x_sd: Vec<f64>,
     pub x_ed: Vec<f64>,
-    /// `margin[i][j]` for `x_sd[i]`, `x_ed[j]` [m]
+    /// `margin[i][j]` for `x_sd[i]`, `x_ed[j]` (m)
     pub margin: Vec<Vec<Option<f64>>>,
 }
 

@@ -185,13 +185,13 @@ impl Walk {
         self.steps
     }
 
-    /// `t_e = (N+3)T_c + T_d` [s].
+    /// `t_e = (N+3)T_c + T_d` (s).
     pub fn duration(&self) -> f64 {
         let g = &self.model.gait;
         (self.steps as f64 + 3.0) * g.step_period + g.double_support
     }
 
-    /// `[from, to]` of the start, steady and end phases [s].
+    /// `[from, to]` of the start, steady and end phases (s).
     pub fn phases(&self) -> [(Phase, f64, f64); 3] {
         let tc = self.model.gait.step_period;
         let a = 2.0 * tc;
@@ -331,16 +331,16 @@ impl Walk {
 }
 
 /// The margin of one phase of a walk (fields as in the steady report, times
-/// absolute [s], x absolute [m]).
+/// absolute (s), x absolute (m)).
 #[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct PhaseMargin {
-    /// `[from, to]` of the phase [s].
+    /// `[from, to]` of the phase (s).
     pub from: f64,
     pub to: f64,
     pub min: f64,
     pub min_time: f64,
     pub min_kind: InstantKind,
-    /// Mean of `d` over the samples in the phase [m].
+    /// Mean of `d` over the samples in the phase (m).
     pub mean: f64,
     pub pivot_error: f64,
     pub swing_clearance: Option<f64>,
@@ -360,7 +360,7 @@ pub struct WalkMargins {
 #[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct WalkReport {
     pub steps: usize,
-    /// `t_e` [s].
+    /// `t_e` (s).
     pub duration: f64,
     pub margin: WalkMargins,
     /// Peak joint torques and velocities over the whole walk.

@@ -29,7 +29,7 @@ pub const DEFAULT_PLOT_STEPS: i64 = 2;
 /// would crowd the stick figures into an unreadable strip.
 pub const MAX_PLOT_STEPS: usize = 6;
 
-/// Interval between two stick figures of the walk strip [s].
+/// Interval between two stick figures of the walk strip (s).
 const STICK_INTERVAL: f64 = 0.3;
 
 #[derive(Debug)]
@@ -451,7 +451,7 @@ fn ramp(u: f64) -> RGBColor {
     RGBColor(c(0), c(1), c(2))
 }
 
-/// Depth of the heat map's colour scale below the best margin [m]: the map
+/// Depth of the heat map's colour scale below the best margin (m): the map
 /// reaches metres below zero far from the optimum, which would leave no
 /// contrast where it matters.
 const MAP_DEPTH: f64 = 0.25;

@@ -8,7 +8,7 @@ use prometheus::{
 };
 use std::time::Duration;
 
-/// Latency buckets [s]: an evaluation takes milliseconds, a fine plan minutes.
+/// Latency buckets (s): an evaluation takes milliseconds, a fine plan minutes.
 const BUCKETS: &[f64] = &[
     0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 5.0, 10.0, 30.0,
     60.0, 300.0,

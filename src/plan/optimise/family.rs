@@ -108,7 +108,7 @@ impl HipFamily {
         p.iter().zip(&self.times).map(|(x, t)| x - d * t).collect()
     }
 
-    /// `E(p) = ∫ẍ_h² dt` over one period [m²/s³].
+    /// `E(p) = ∫ẍ_h² dt` over one period (m²/s³).
     pub fn acceleration_energy(&self, p: &[f64]) -> f64 {
         let y = self.periodic_part(p);
         let n = y.len();
@@ -121,7 +121,7 @@ impl HipFamily {
         e
     }
 
-    /// RMS hip acceleration over one period [m/s²].
+    /// RMS hip acceleration over one period (m/s²).
     pub fn rms_acceleration(&self, p: &[f64]) -> f64 {
         (self.acceleration_energy(p).max(0.0) / self.gait.step_period).sqrt()
     }

@@ -29,9 +29,9 @@ use serde::Serialize;
 /// Reachability safety factor κ: legs stay below `(1 − κ)` of full stretch
 /// (0.08 mm on the default 0.8 m leg), so the knee never locks.
 pub const REACH_MARGIN: f64 = 1e-4;
-/// Proximal weight ρ on the step [1/m]: keeps each QP strictly convex.
+/// Proximal weight ρ on the step (1/m): keeps each QP strictly convex.
 const PROXIMAL: f64 = 1e-4;
-/// Resolution of the default start's grid [m] (docs/model.md §9).
+/// Resolution of the default start's grid (m) (docs/model.md §9).
 pub const START_RESOLUTION: f64 = 0.01;
 const INITIAL_RADIUS: f64 = 0.005;
 const MAX_RADIUS: f64 = 0.05;
@@ -44,10 +44,10 @@ const ACCEPT_RATIO: f64 = 0.1;
 pub struct Options {
     /// `m`: extra knots per phase (0 is the paper's two-knot family).
     pub knots_per_phase: usize,
-    /// `w` [s³/m] on `∫ẍ_h² dt`.
+    /// `w` (s³/m) on `∫ẍ_h² dt`.
     pub smoothness_weight: f64,
     pub max_iterations: usize,
-    /// Stop when the predicted gain falls below this [m].
+    /// Stop when the predicted gain falls below this (m).
     pub tolerance: f64,
     /// Starting `(x_sd, x_ed)`; `None` for the 10 mm grid's best point.
     pub start: Option<HipKnots>,
@@ -138,11 +138,11 @@ pub enum Status {
 
 #[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Iteration {
-    /// Margin at the iterate after this step [m].
+    /// Margin at the iterate after this step (m).
     pub margin: f64,
-    /// Euclidean length of the step tried [m].
+    /// Euclidean length of the step tried (m).
     pub step: f64,
-    /// Trust radius after this step [m].
+    /// Trust radius after this step (m).
     pub trust_radius: f64,
     pub accepted: bool,
     /// Clarabel's status for this QP.
@@ -151,9 +151,9 @@ pub struct Iteration {
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Knot {
-    /// Step-local time [s].
+    /// Step-local time (s).
     pub t: f64,
-    /// `x_h − kD_s` [m].
+    /// `x_h − kD_s` (m).
     pub x: f64,
 }
 
@@ -172,7 +172,7 @@ pub struct Optimised {
     pub start_margin: f64,
     pub iterations: Vec<Iteration>,
     pub status: Status,
-    /// `√(∫ẍ_h² dt / T_c)` of the result [m/s²].
+    /// `√(∫ẍ_h² dt / T_c)` of the result (m/s²).
     pub hip_rms_acceleration: f64,
     /// Peak joint torques and velocities over the result's period.
     pub actuators: crate::motion::dynamics::Actuators,
