@@ -321,6 +321,38 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
     assert_eq!(status, 200, "{plan}");
     let margin = plan["margin"]["min"].as_f64().unwrap();
     assert_shown(&shown, margin * 1e3, 3, "margin [mm]");
+    // The plan exported as CSV: the files the API's export gives, offered
+    // as downloads.
+    c.find(Locator::Id("export-format"))
+        .await
+        .unwrap()
+        .select_by_value("csv")
+        .await
+        .unwrap();
+    c.find(Locator::Id("run-export"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    let listed = wait_text(&c, "export-files").await;
+    let exported = reqwest::Client::new()
+        .post(format!("{base}/v1/export?format=csv&op=plan"))
+        .header("content-type", "application/json")
+        .body(request.to_string())
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(exported.status().as_u16(), 200);
+    let exported: Value = serde_json::from_slice(&exported.bytes().await.unwrap()).unwrap();
+    let names: Vec<&str> = exported["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["name"].as_str().unwrap())
+        .collect();
+    assert!(!names.is_empty(), "{exported}");
+    assert_eq!(listed.split_whitespace().collect::<Vec<_>>(), names);
     let best = text(&c, "best").await;
     let (x_sd, x_ed) = best.split_once(',').unwrap();
     assert_shown(x_sd, plan["hip"]["x_sd"].as_f64().unwrap(), 4, "x_sd");

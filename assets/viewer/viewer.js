@@ -318,6 +318,8 @@ async function run(op) {
   }
   state.op = op;
   state.response = body;
+  state.request = req;
+  $("run-export").disabled = false;
   $("status").textContent = `${op} answered in ${ms} ms`;
   const blob = new Blob([JSON.stringify(body, null, 2)], { type: "application/json" });
   const a = $("download");
@@ -333,6 +335,46 @@ async function run(op) {
   saveState();
   render();
   if (window.innerWidth <= 800) $("results").scrollIntoView({ block: "start" });
+}
+
+// ---- exports (docs/simulation.md): the last answered call's request, planned
+// again by the server as that call and written in the chosen format
+
+async function exportFiles() {
+  if (!state.request) return;
+  const format = $("export-format").value;
+  const headers = { "Content-Type": "application/json", Accept: "application/json" };
+  const token = input("token").value.trim();
+  if (token) headers.Authorization = "Bearer " + token;
+  const list = $("export-files");
+  list.textContent = "";
+  busy(true, `export ${format}…`);
+  let response, body;
+  try {
+    response = await fetch(`v1/export?format=${encodeURIComponent(format)}&op=${encodeURIComponent(state.op)}`,
+      { method: "POST", headers, body: JSON.stringify(state.request) });
+    body = await response.json();
+  } catch (e) {
+    busy(false, "");
+    showError(`export: the server did not answer (${e.message})`);
+    return;
+  }
+  busy(false, "");
+  $("run-export").disabled = false;
+  if (!response.ok) {
+    const e = body.error || {};
+    showError(`export: HTTP ${response.status} ${e.code}: ${e.message}`);
+    return;
+  }
+  for (const f of body.files) {
+    const a = document.createElement("a");
+    a.href = URL.createObjectURL(new Blob([f.content], { type: f.media_type }));
+    a.download = f.name;
+    a.textContent = f.name;
+    a.className = "export-file";
+    list.append(a, " ");
+  }
+  $("status").textContent = `exported ${body.files.length} file${body.files.length > 1 ? "s" : ""} as ${format}`;
 }
 
 // ---- the answer
@@ -726,7 +768,8 @@ function start() {
   $("inputs").addEventListener("input", edited);
   $("inputs").addEventListener("change", edited);
   $("inputs").addEventListener("submit", (ev) => { ev.preventDefault(); run("plan"); });
-  document.querySelectorAll(".actions button").forEach((b) => b.addEventListener("click", () => run(b.dataset.op)));
+  document.querySelectorAll(".actions button[data-op]").forEach((b) => b.addEventListener("click", () => run(b.dataset.op)));
+  $("run-export").addEventListener("click", exportFiles);
   $("play").addEventListener("click", () => play(!state.playing));
   $("scrub").addEventListener("input", () => {
     const s = series();
