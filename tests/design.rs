@@ -166,6 +166,52 @@ fn a_single_candidate_is_what_plan_and_optimise_give() {
     assert_eq!(c.peaks, design::peaks(&o.actuators));
 }
 
+/// A design on a terrain plans every candidate on that terrain: a single
+/// candidate is `plan` on the same slope or stairs, with its friction and
+/// terrain clearance, and `min_clearance` reads the terrain clearance there.
+#[test]
+fn a_design_on_a_terrain_is_plan_on_that_terrain() {
+    for terrain in [
+        json!({"kind": "slope", "angle": 0.1}),
+        json!({"kind": "stairs", "rise": 0.1}),
+    ] {
+        let gait = json!({"hip_height": 0.6, "apex_lift": 0.16});
+        let d = run(
+            json!({"preset": "paper-fig7", "gait": gait, "terrain": terrain,
+                           "hip_search": {"resolution": 0.01}}),
+        );
+        assert_eq!(d.counts.candidates, 1, "{terrain}");
+        let c = &d.front[0];
+        let body = json!({"preset": "paper-fig7", "gait": gait, "terrain": terrain,
+                          "search": {"resolution": 0.01}});
+        let plan: PlanRequest = decode_json(body.to_string().as_bytes()).unwrap();
+        let plan = plan.run().unwrap();
+        assert_eq!((c.hip.x_sd, c.hip.x_ed), (plan.hip.x_sd, plan.hip.x_ed));
+        assert_eq!(c.margin, plan.margin.min);
+        assert_eq!(c.friction_required, plan.margin.friction_required);
+        assert_eq!(c.terrain_clearance, plan.margin.terrain_clearance);
+        assert_eq!(
+            c.swing_clearance, None,
+            "no swing clearance off level ground"
+        );
+        assert_eq!(c.peaks, design::peaks(&plan.actuators));
+        if terrain["kind"] == "slope" {
+            continue; // no dip of the swing above a uniform slope here
+        }
+        let h = c.terrain_clearance.expect("the swing dips over the stairs");
+        let d = run(
+            json!({"preset": "paper-fig7", "gait": gait, "terrain": terrain,
+                           "min_clearance": h + 1e-3, "hip_search": {"resolution": 0.01}}),
+        );
+        assert_eq!(d.counts.rejected["min_clearance"], 1, "{terrain}");
+        assert!(d.front.is_empty() && d.recommended.is_none());
+    }
+    assert_eq!(
+        field_of(json!({"terrain": {"kind": "slope"}})),
+        "terrain.angle"
+    );
+}
+
 #[test]
 fn invalid_gaits_and_apex_time_follow_the_inputs_rules() {
     // heel_off_delay must stay below double_support (0.18 s).

@@ -4,7 +4,7 @@
 
 use super::call::Call;
 use super::proto::pb;
-use super::{GaitInput, Inputs, RobotInput, SamplingInput};
+use super::{GaitInput, Inputs, RobotInput, SamplingInput, TerrainInput};
 use crate::model::error::{Error, Result};
 use crate::plan::design::{self, Design, HipSearch, JointLimit, Objective, Problem};
 use crate::plan::search::Stop;
@@ -49,6 +49,8 @@ pub struct DesignRequest {
     pub min_clearance: Option<f64>,
     pub objectives: Option<Vec<String>>,
     pub hip_search: Option<HipSearchInput>,
+    /// The ground every candidate walks on (docs/api.md "Terrain").
+    pub terrain: Option<TerrainInput>,
 }
 
 fn finite(v: Option<f64>, field: &str) -> Result<Option<f64>> {
@@ -68,7 +70,7 @@ impl DesignRequest {
             robot: self.robot.as_ref(),
             gait: self.gait.as_ref(),
             sampling: self.sampling.as_ref(),
-            terrain: None,
+            terrain: self.terrain.as_ref(),
         }
     }
 
@@ -272,6 +274,7 @@ impl TryFrom<pb::DesignRequest> for DesignRequest {
                 resolution: h.resolution,
                 knots_per_phase: h.knots_per_phase,
             }),
+            terrain: m.terrain.map(Into::into),
         })
     }
 }
@@ -298,6 +301,8 @@ impl From<&design::Candidate> for pb::DesignCandidate {
             margin: Some(c.margin),
             peaks: c.peaks.clone().into_iter().collect(),
             swing_clearance: c.swing_clearance,
+            terrain_clearance: c.terrain_clearance,
+            friction_required: Some(c.friction_required),
         }
     }
 }

@@ -306,6 +306,12 @@ pub struct Candidate {
     /// docs/model.md §7's swing clearance (m); absent without a dip.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub swing_clearance: Option<f64>,
+    /// docs/model.md §10's terrain clearance (m) on a slope or stairs;
+    /// absent on level ground and without a dip.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub terrain_clearance: Option<f64>,
+    /// docs/model.md §10's `friction_required` at that hip.
+    pub friction_required: f64,
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
@@ -359,7 +365,7 @@ enum Outcome {
 
 /// The hip, margin, peaks and clearance of one foot motion.
 fn evaluate_candidate(problem: &Problem, k: usize, stop: Stop) -> Result<Outcome> {
-    let Ok(model) = Model::new(problem.base.robot, problem.gait(k), problem.base.sampling) else {
+    let Ok(model) = problem.base.with_gait(problem.gait(k)) else {
         return Ok(Outcome::Invalid);
     };
     let infeasible = |e: Error| match e {
@@ -369,6 +375,7 @@ fn evaluate_candidate(problem: &Problem, k: usize, stop: Stop) -> Result<Outcome
         }
         e => Err(e),
     };
+    let level = model.ground.is_level();
     let (hip, margin, clearance, actuators, evaluated) = match problem.hip_search {
         HipSearch::Grid { resolution } => {
             let stage = Stage::new(&model);
@@ -396,7 +403,11 @@ fn evaluate_candidate(problem: &Problem, k: usize, stop: Stop) -> Result<Outcome
             (
                 hip,
                 m.min,
-                m.swing_clearance,
+                (
+                    m.swing_clearance,
+                    m.terrain_clearance.filter(|_| !level),
+                    m.friction_required,
+                ),
                 actuators,
                 found.evaluated + 1,
             )
@@ -419,7 +430,11 @@ fn evaluate_candidate(problem: &Problem, k: usize, stop: Stop) -> Result<Outcome
             (
                 hip,
                 o.margin.min,
-                o.margin.swing_clearance,
+                (
+                    o.margin.swing_clearance,
+                    o.margin.terrain_clearance.filter(|_| !level),
+                    o.margin.friction_required,
+                ),
                 o.actuators,
                 evaluated,
             )
@@ -432,7 +447,9 @@ fn evaluate_candidate(problem: &Problem, k: usize, stop: Stop) -> Result<Outcome
             hip,
             margin,
             peaks: peaks(&actuators),
-            swing_clearance: clearance,
+            swing_clearance: clearance.0,
+            terrain_clearance: clearance.1,
+            friction_required: clearance.2,
         },
         evaluated,
     })
@@ -445,7 +462,14 @@ fn broken(problem: &Problem, c: &Candidate) -> Vec<String> {
     if problem.min_margin.is_some_and(|m| c.margin < m) {
         out.push("min_margin".to_string());
     }
-    if let (Some(min), Some(h)) = (problem.min_clearance, c.swing_clearance) {
+    // The swing clearance on level ground, the terrain clearance on a
+    // slope or stairs (where the swing clearance is not reported).
+    let clearance = if problem.base.ground.is_level() {
+        c.swing_clearance
+    } else {
+        c.terrain_clearance
+    };
+    if let (Some(min), Some(h)) = (problem.min_clearance, clearance) {
         if h < min {
             out.push("min_clearance".to_string());
         }
