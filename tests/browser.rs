@@ -206,19 +206,30 @@ async fn screenshot(c: &Client, name: &str) {
     std::fs::write(artifacts().join(format!("{name}.png")), png).unwrap();
 }
 
+/// The rendered text of the element `id` ("" when there is none), read in
+/// one script call: the page re-renders its summary after every answer, so
+/// a found element can go stale before a separate read of its text (a
+/// StaleElementReference seen once on a loaded CI machine).
 async fn text(c: &Client, id: &str) -> String {
-    c.find(Locator::Id(id)).await.unwrap().text().await.unwrap()
+    c.execute(
+        "const e = document.getElementById(arguments[0]); return e ? e.innerText : '';",
+        vec![serde_json::to_value(id).unwrap()],
+    )
+    .await
+    .unwrap()
+    .as_str()
+    .unwrap_or_default()
+    .trim()
+    .to_string()
 }
 
 /// Waits until the element `id` shows a non-empty text, and returns it.
 async fn wait_text(c: &Client, id: &str) -> String {
     let start = Instant::now();
     loop {
-        if let Ok(e) = c.find(Locator::Id(id)).await {
-            let t = e.text().await.unwrap();
-            if !t.is_empty() {
-                return t;
-            }
+        let t = text(c, id).await;
+        if !t.is_empty() {
+            return t;
         }
         assert!(
             start.elapsed() < Duration::from_secs(60),
