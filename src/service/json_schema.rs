@@ -11,13 +11,15 @@ use serde_json::{json, Value};
 
 /// The bodies the root schema accepts: the requests, the responses and
 /// the error body of `docs/api.md`.
-pub const BODIES: [&str; 7] = [
+pub const BODIES: [&str; 9] = [
     "EvaluateRequest",
     "PlanRequest",
     "OptimiseRequest",
+    "DesignRequest",
     "Report",
     "Plan",
     "Optimised",
+    "Design",
     "ErrorBody",
 ];
 

@@ -21,12 +21,15 @@ ROUTES = {
     "/v1/evaluate": "EvaluateRequest",
     "/v1/plan": "PlanRequest",
     "/v1/optimise": "OptimiseRequest",
+    "/v1/design": "DesignRequest",
     "Planner/Evaluate": "EvaluateRequest",
     "Planner/Plan": "PlanRequest",
     "Planner/Optimise": "OptimiseRequest",
+    "Planner/Design": "DesignRequest",
     "op=evaluate": "EvaluateRequest",
     "op=plan": "PlanRequest",
     "op=optimise": "OptimiseRequest",
+    "op=design": "DesignRequest",
 }
 
 
