@@ -23,6 +23,8 @@ RUN mkdir src && echo 'fn main() {}' > src/main.rs && touch src/lib.rs \
  && rm -rf src
 
 COPY src src
+# The viewer's page, compiled into the binary (src/service/viewer.rs).
+COPY assets assets
 # COPY keeps the context's modification times: make cargo rebuild the crate.
 RUN touch src/main.rs src/lib.rs
 RUN cargo build --release --locked --bin gaitplan
