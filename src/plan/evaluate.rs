@@ -634,7 +634,12 @@ pub fn evaluate(model: &Model, hip: HipKnots, with_series: bool) -> Result<Repor
 
 /// Hip knots must be finite; any finite value is allowed (docs/api.md).
 pub fn validate_hip(hip: HipKnots) -> Result<()> {
-    for (name, v) in [("hip.x_sd", hip.x_sd), ("hip.x_ed", hip.x_ed)] {
+    finite_knots(hip, ["hip.x_sd", "hip.x_ed"])
+}
+
+/// Both knots finite, else an error naming the knot's field in `names`.
+pub(crate) fn finite_knots(knots: HipKnots, names: [&str; 2]) -> Result<()> {
+    for (name, v) in names.into_iter().zip([knots.x_sd, knots.x_ed]) {
         if !v.is_finite() {
             return Err(Error::field(
                 name,

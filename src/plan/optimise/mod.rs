@@ -103,20 +103,10 @@ impl Options {
                 format!("must be > 0, got {}", crate::model::error::Shown(t)),
             ));
         }
-        if let Some(s) = self.start {
-            for (name, v) in [("start.x_sd", s.x_sd), ("start.x_ed", s.x_ed)] {
-                if !v.is_finite() {
-                    return Err(Error::field(
-                        name,
-                        format!(
-                            "must be a finite number, got {}",
-                            crate::model::error::Shown(v)
-                        ),
-                    ));
-                }
-            }
+        match self.start {
+            Some(s) => crate::plan::evaluate::finite_knots(s, ["start.x_sd", "start.x_ed"]),
+            None => Ok(()),
         }
-        Ok(())
     }
 }
 
