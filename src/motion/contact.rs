@@ -167,16 +167,107 @@ pub fn sole_gap(traj: &FootTrajectory, f: &Foot, s: &FootState) -> f64 {
 /// `terrain_clearance` (docs/model.md §10): the smallest [`sole_gap`] at
 /// the strict-then-weak local minima over the swing's fixed grid
 /// `T_d + i·10⁻⁴ s`, grid values; `None` when there is none.
+///
+/// Off stairs the gap is the smaller of the heel's and the toe's height
+/// above the ground line, and a grid minimum of the smaller is a grid
+/// minimum of the one attaining it. Each of the two is therefore walked with
+/// its slope and a bound on its curvature: a stretch where it provably
+/// rises or falls by more than rounding between grid points holds no
+/// minimum of its own, and only the grid points left over are checked
+/// against the gap itself. The result is exactly the dense grid's
+/// ([`terrain_clearance_dense`], which stairs use: their gap jumps at a
+/// nosing).
 pub fn terrain_clearance(traj: &FootTrajectory, f: &Foot) -> Option<f64> {
+    let ground = *traj.ground();
+    if ground.is_stairs() {
+        return terrain_clearance_dense(traj, f);
+    }
     let [_, td, tc, _] = traj.bounds();
-    let gap = |t: f64| {
-        let phase = if t <= tc {
-            FootPhase::Swing
-        } else {
-            FootPhase::HeelStrike
+    let gap = |i: usize| clearance_gap(traj, f, td + i as f64 * CLEARANCE_GRID);
+    // Interior grid points are 1..=last; `last + 1` is only a neighbour.
+    let end = tc - KNOT_TOLERANCE;
+    let inside = |i: usize| td + i as f64 * CLEARANCE_GRID < end;
+    let mut last = ((end - td) / CLEARANCE_GRID).max(0.0) as usize;
+    while last > 0 && !inside(last) {
+        last -= 1;
+    }
+    while inside(last + 1) {
+        last += 1;
+    }
+    if last == 0 {
+        return None;
+    }
+    let mut open = vec![false; last + 1];
+    for along in [-f.heel_length, f.toe_length] {
+        let [(_, x2), (_, z2)] = traj.swing_point_bounds(along, td, tc);
+        // |p̈| of p = z − grade·x, with room for rounding in the bounds.
+        let curvature = (z2 + ground.grade.abs() * x2) * (1.0 + 1e-9) + f64::MIN_POSITIVE;
+        let piece = |i: usize| {
+            let s = traj.spline_state(td + i as f64 * CLEARANCE_GRID, FootPhase::Swing);
+            let p = s.sole_point(f, along);
+            p.z.d - p.x.d * ground.grade
         };
-        sole_gap(traj, f, &traj.spline_state(t, phase))
+        let mut i = 0usize;
+        while i <= last {
+            let slope = piece(i);
+            // Between grid points of the run the piece moves by at least
+            // MONOTONE_SLOPE·grid, far above the rounding of a gap.
+            let room = (slope.abs() - MONOTONE_SLOPE) / curvature;
+            let steps = if room > 0.0 {
+                ((room / CLEARANCE_GRID) * (1.0 - 1e-9)).floor() as usize
+            } else {
+                0
+            };
+            let j = (i + steps).min(last);
+            if j == i {
+                open[i] = true;
+                i += 1;
+                continue;
+            }
+            // Rising: every point after the run's first has a lower
+            // predecessor, so none is a minimum; falling: every point before
+            // the run's last has a lower successor.
+            if slope > 0.0 {
+                open[i] = true;
+            } else {
+                open[j] = true;
+            }
+            i = j;
+            if i == last {
+                break;
+            }
+        }
+    }
+    let mut best: Option<f64> = None;
+    for i in (1..=last).filter(|&i| open[i]) {
+        let here = gap(i);
+        if here < gap(i - 1) && here <= gap(i + 1) {
+            best = Some(best.map_or(here, |b: f64| b.min(here)));
+        }
+    }
+    best
+}
+
+/// Slope (m/s) above which a piece of the gap is taken as monotone between
+/// grid points: it then moves by 10⁻¹⁰ m per 10⁻⁴ s, while a gap is
+/// computed to within 10⁻¹⁵ m.
+const MONOTONE_SLOPE: f64 = 1e-6;
+
+/// [`sole_gap`] at swing time `t` (heel strike past `T_c`).
+fn clearance_gap(traj: &FootTrajectory, f: &Foot, t: f64) -> f64 {
+    let tc = traj.bounds()[2];
+    let phase = if t <= tc {
+        FootPhase::Swing
+    } else {
+        FootPhase::HeelStrike
     };
+    sole_gap(traj, f, &traj.spline_state(t, phase))
+}
+
+/// [`terrain_clearance`] by evaluating every grid point.
+pub fn terrain_clearance_dense(traj: &FootTrajectory, f: &Foot) -> Option<f64> {
+    let [_, td, tc, _] = traj.bounds();
+    let gap = |t: f64| clearance_gap(traj, f, t);
     let end = tc - KNOT_TOLERANCE;
     let mut best: Option<f64> = None;
     let (mut before, mut here) = (gap(td), gap(td + CLEARANCE_GRID));
@@ -273,5 +364,40 @@ mod tests {
             assert!(dense.len() > 5, "{dense:?}");
             assert_eq!(dense, fast);
         }
+    }
+
+    #[test]
+    fn terrain_clearance_is_the_dense_grids() {
+        use crate::model::terrain::Terrain;
+        use crate::model::{FootModel, Preset, Robot, StrideEnds};
+        let robot = Robot::default();
+        let mut found = 0;
+        for preset in [Preset::PaperFig7, Preset::PaperFig8] {
+            for model in [FootModel::Spline, FootModel::Rolling] {
+                for ends in [StrideEnds::Clamped, StrideEnds::Rest] {
+                    for (apex_x, lift) in [(0.2, 0.1), (0.45, 0.0), (0.25, -0.01), (0.5, 0.003)] {
+                        for angle in [0.0, 0.1, -0.15] {
+                            let mut g = preset.gait();
+                            g.foot_model = model;
+                            g.stride_ends = ends;
+                            g.apex_x = apex_x;
+                            g.apex_lift = lift;
+                            let ground = Terrain::Slope { angle }.ground(g.step_length);
+                            let traj = FootTrajectory::on(&robot, &g, &ground);
+                            let fast = terrain_clearance(&traj, &robot.foot);
+                            let dense = terrain_clearance_dense(&traj, &robot.foot);
+                            assert_eq!(
+                                fast.map(f64::to_bits),
+                                dense.map(f64::to_bits),
+                                "{preset:?} {model:?} {ends:?} {apex_x} {lift} {angle}"
+                            );
+                            found += usize::from(dense.is_some());
+                        }
+                    }
+                }
+            }
+        }
+        // Both outcomes occur: some swings have an interior minimum.
+        assert!(found > 5, "{found}");
     }
 }

@@ -381,6 +381,18 @@ impl FootTrajectory {
         }
     }
 
+    /// Bounds over swing times `[a, b]` for the sole point at signed
+    /// distance `along` from below the ankle: `((max |ẋ|, max |ẍ|), (max |ż|,
+    /// max |z̈|))`, from the ankle splines and `|d/dt (n, u)| ≤ |θ̇|`.
+    pub fn swing_point_bounds(&self, along: f64, a: f64, b: f64) -> [(f64, f64); 2] {
+        let (q1, q2) = self.angle.derivative_bounds(a, b);
+        let r = self.foot.ankle_height.hypot(along);
+        let (x1, x2) = self.x.derivative_bounds(a, b);
+        let (z1, z2) = self.z.derivative_bounds(a, b);
+        let turn = (r * q1, r * (q2 + q1 * q1));
+        [(x1 + turn.0, x2 + turn.1), (z1 + turn.0, z2 + turn.1)]
+    }
+
     /// Jumps in `(ẍ_a, z̈_a, θ̈_a)` at the stride's start and end (the foot
     /// rests on the other side): non-zero for clamped ends, zero for rest.
     pub fn acceleration_jumps(&self) -> [[f64; 3]; 2] {
