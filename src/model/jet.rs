@@ -4,15 +4,17 @@
 //! Every kinematic quantity of docs/model.md §6 is a smooth function of the spline
 //! outputs (each already a jet), so carrying `(f, ḟ, f̈)` through the
 //! arithmetic gives exact velocities and accelerations without finite
-//! differences. The jet's entries are any [`Scalar`]: plain `f64`, or a
+//! differences. The jet's entries are any [`Real`]: plain `f64`, or a
 //! [`Dual3`] that also carries exact derivatives with respect to the hip's
-//! `(x_h, ẋ_h, ẍ_h)`, which the optimiser needs for its ZMP Jacobian.
+//! `(x_h, ẋ_h, ẍ_h)`, which the optimiser needs for its ZMP Jacobian, or
+//! [`Lanes`] of several evaluation instants at once, which the search's hot
+//! path needs.
 
 use std::fmt::Debug;
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
 /// The arithmetic a jet's entries need (the leg chain uses only these).
-pub trait Scalar:
+pub trait Real:
     Copy
     + Debug
     + PartialEq
@@ -24,23 +26,106 @@ pub trait Scalar:
     + Mul<f64, Output = Self>
 {
     fn cst(v: f64) -> Self;
-    /// The plain value.
-    fn value(self) -> f64;
     fn sqrt(self) -> Self;
 }
 
-impl Scalar for f64 {
+/// A [`Real`] with one plain value (not a bundle of lanes).
+pub trait Scalar: Real {
+    /// The plain value.
+    fn value(self) -> f64;
+}
+
+impl Real for f64 {
     #[inline]
     fn cst(v: f64) -> Self {
         v
     }
     #[inline]
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
+    }
+}
+
+impl Scalar for f64 {
+    #[inline]
     fn value(self) -> f64 {
         self
     }
-    #[inline]
+}
+
+/// How many evaluation instants [`Lanes`] carries side by side.
+pub const LANES: usize = 4;
+
+/// [`LANES`] plain values computed side by side: each lane sees exactly the
+/// operations an `f64` would, so results are bit-identical to the scalar
+/// path, while the compiler turns every operation into vector instructions.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Lanes(pub [f64; LANES]);
+
+impl Lanes {
+    #[inline(always)]
+    fn zip(self, o: Lanes, f: impl Fn(f64, f64) -> f64) -> Lanes {
+        let (a, b) = (self.0, o.0);
+        Lanes([f(a[0], b[0]), f(a[1], b[1]), f(a[2], b[2]), f(a[3], b[3])])
+    }
+}
+
+impl Add for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn add(self, o: Lanes) -> Lanes {
+        self.zip(o, |a, b| a + b)
+    }
+}
+
+impl Sub for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn sub(self, o: Lanes) -> Lanes {
+        self.zip(o, |a, b| a - b)
+    }
+}
+
+impl Mul for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn mul(self, o: Lanes) -> Lanes {
+        self.zip(o, |a, b| a * b)
+    }
+}
+
+impl Div for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn div(self, o: Lanes) -> Lanes {
+        self.zip(o, |a, b| a / b)
+    }
+}
+
+impl Neg for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn neg(self) -> Lanes {
+        Lanes(self.0.map(|a| -a))
+    }
+}
+
+impl Mul<f64> for Lanes {
+    type Output = Lanes;
+    #[inline(always)]
+    fn mul(self, k: f64) -> Lanes {
+        Lanes(self.0.map(|a| a * k))
+    }
+}
+
+impl Real for Lanes {
+    #[inline(always)]
+    fn cst(v: f64) -> Self {
+        Lanes([v; LANES])
+    }
+    #[inline(always)]
     fn sqrt(self) -> Self {
-        f64::sqrt(self)
+        Lanes(self.0.map(f64::sqrt))
     }
 }
 
@@ -134,19 +219,22 @@ impl Div for Dual3 {
     }
 }
 
-impl Scalar for Dual3 {
+impl Real for Dual3 {
     #[inline]
     fn cst(v: f64) -> Self {
         Dual3 { v, g: [0.0; 3] }
     }
     #[inline]
-    fn value(self) -> f64 {
-        self.v
-    }
-    #[inline]
     fn sqrt(self) -> Self {
         let r = self.v.sqrt();
         self.map(r, 0.5 / r)
+    }
+}
+
+impl Scalar for Dual3 {
+    #[inline]
+    fn value(self) -> f64 {
+        self.v
     }
 }
 
@@ -158,20 +246,20 @@ pub struct Jet<S = f64> {
     pub dd: S,
 }
 
-impl<S: Scalar> Jet<S> {
+impl<S: Real> Jet<S> {
     pub const fn new(v: S, d: S, dd: S) -> Self {
         Jet { v, d, dd }
     }
 
     /// A quantity that does not change with time.
-    #[inline]
+    #[inline(always)]
     pub fn constant(v: f64) -> Self {
         Jet::new(S::cst(v), S::cst(0.0), S::cst(0.0))
     }
 
     /// Applies a scalar function with value `f0`, slope `f1` and curvature
     /// `f2` at `self.v`: `(f∘x)' = f1·ẋ`, `(f∘x)'' = f2·ẋ² + f1·ẍ`.
-    #[inline]
+    #[inline(always)]
     fn chain(self, f0: S, f1: S, f2: S) -> Jet<S> {
         Jet {
             v: f0,
@@ -180,12 +268,12 @@ impl<S: Scalar> Jet<S> {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn scale(self, k: f64) -> Jet<S> {
         Jet::new(self.v * k, self.d * k, self.dd * k)
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn sqrt(self) -> Jet<S> {
         // One square root and one division: 1/u = (1/√u)².
         let r = self.v.sqrt();
@@ -194,14 +282,14 @@ impl<S: Scalar> Jet<S> {
     }
 
     /// `1/√x` with one square root and one division.
-    #[inline]
+    #[inline(always)]
     pub fn inv_sqrt(self) -> Jet<S> {
         let r = S::cst(1.0) / self.v.sqrt();
         let r3 = r * r * r;
         self.chain(r, r3 * -0.5, r3 * r * r * 0.75)
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn recip(self) -> Jet<S> {
         let r = S::cst(1.0) / self.v;
         self.chain(r, -(r * r), r * r * r * 2.0)
@@ -211,7 +299,7 @@ impl<S: Scalar> Jet<S> {
 impl Jet<f64> {
     /// Lifts a plain jet into one whose entries carry (zero) gradients.
     #[inline]
-    pub fn lift<S: Scalar>(self) -> Jet<S> {
+    pub fn lift<S: Real>(self) -> Jet<S> {
         Jet::new(S::cst(self.v), S::cst(self.d), S::cst(self.dd))
     }
 
@@ -257,33 +345,33 @@ impl Jet<f64> {
     }
 }
 
-impl<S: Scalar> Add for Jet<S> {
+impl<S: Real> Add for Jet<S> {
     type Output = Jet<S>;
-    #[inline]
+    #[inline(always)]
     fn add(self, o: Jet<S>) -> Jet<S> {
         Jet::new(self.v + o.v, self.d + o.d, self.dd + o.dd)
     }
 }
 
-impl<S: Scalar> Sub for Jet<S> {
+impl<S: Real> Sub for Jet<S> {
     type Output = Jet<S>;
-    #[inline]
+    #[inline(always)]
     fn sub(self, o: Jet<S>) -> Jet<S> {
         Jet::new(self.v - o.v, self.d - o.d, self.dd - o.dd)
     }
 }
 
-impl<S: Scalar> Neg for Jet<S> {
+impl<S: Real> Neg for Jet<S> {
     type Output = Jet<S>;
-    #[inline]
+    #[inline(always)]
     fn neg(self) -> Jet<S> {
         Jet::new(-self.v, -self.d, -self.dd)
     }
 }
 
-impl<S: Scalar> Mul for Jet<S> {
+impl<S: Real> Mul for Jet<S> {
     type Output = Jet<S>;
-    #[inline]
+    #[inline(always)]
     fn mul(self, o: Jet<S>) -> Jet<S> {
         Jet::new(
             self.v * o.v,
@@ -293,9 +381,9 @@ impl<S: Scalar> Mul for Jet<S> {
     }
 }
 
-impl<S: Scalar> Mul<f64> for Jet<S> {
+impl<S: Real> Mul<f64> for Jet<S> {
     type Output = Jet<S>;
-    #[inline]
+    #[inline(always)]
     fn mul(self, k: f64) -> Jet<S> {
         self.scale(k)
     }
@@ -308,28 +396,28 @@ pub struct Jet2<S = f64> {
     pub z: Jet<S>,
 }
 
-impl<S: Scalar> Jet2<S> {
+impl<S: Real> Jet2<S> {
     pub const fn new(x: Jet<S>, z: Jet<S>) -> Self {
         Jet2 { x, z }
     }
 
     /// `self + r·(cos φ, sin φ)`.
-    #[inline]
+    #[inline(always)]
     pub fn along(self, r: f64, cos: Jet<S>, sin: Jet<S>) -> Jet2<S> {
         Jet2::new(self.x + cos * r, self.z + sin * r)
     }
 }
 
 impl Jet2<f64> {
-    #[inline]
-    pub fn lift<S: Scalar>(self) -> Jet2<S> {
+    #[inline(always)]
+    pub fn lift<S: Real>(self) -> Jet2<S> {
         Jet2::new(self.x.lift(), self.z.lift())
     }
 }
 
-impl<S: Scalar> Sub for Jet2<S> {
+impl<S: Real> Sub for Jet2<S> {
     type Output = Jet2<S>;
-    #[inline]
+    #[inline(always)]
     fn sub(self, o: Jet2<S>) -> Jet2<S> {
         Jet2::new(self.x - o.x, self.z - o.z)
     }

@@ -10,7 +10,7 @@
 //! (docs/model.md erratum 7); the end rows here are derived from `S'(t_1) = s_0`,
 //! `S'(t_n) = s_1`.
 
-use crate::model::jet::Jet;
+use crate::model::jet::{Jet, Lanes, Real, LANES};
 
 /// A cubic spline through `(t_j, f_j)`, C² on `[t_1, t_n]`.
 #[derive(Debug, Clone, PartialEq)]
@@ -192,18 +192,51 @@ impl Spline {
     #[inline]
     pub fn eval_segment(&self, j: usize, t: f64) -> Jet {
         let (t0, t1) = (self.t[j], self.t[j + 1]);
-        let h = t1 - t0;
         let (m0, m1) = (self.m[j], self.m[j + 1]);
         let (f0, f1) = (self.f[j], self.f[j + 1]);
-        let a = t1 - t;
-        let b = t - t0;
-        let v = (m0 * a * a * a + m1 * b * b * b) / (6.0 * h)
-            + (f0 - m0 * h * h / 6.0) * a / h
-            + (f1 - m1 * h * h / 6.0) * b / h;
-        let d = (-m0 * a * a + m1 * b * b) / (2.0 * h) + (f1 - f0) / h - (m1 - m0) * h / 6.0;
-        let dd = (m0 * a + m1 * b) / h;
-        Jet::new(v, d, dd)
+        segment(t0, t1, m0, m1, f0, f1, t)
     }
+
+    /// [`Self::eval`] at [`LANES`] times at once, each lane bit-identical to
+    /// [`Self::eval`] at its time.
+    #[inline(always)]
+    pub fn eval_lanes(&self, t: [f64; LANES]) -> Jet<Lanes> {
+        let mut k = [[0.0; LANES]; 7];
+        for (lane, &t) in t.iter().enumerate() {
+            let t = self.wrap(t);
+            let j = self.segment(t);
+            let c = [
+                self.t[j],
+                self.t[j + 1],
+                self.m[j],
+                self.m[j + 1],
+                self.f[j],
+                self.f[j + 1],
+                t,
+            ];
+            for (row, v) in k.iter_mut().zip(c) {
+                row[lane] = v;
+            }
+        }
+        let [t0, t1, m0, m1, f0, f1, t] = k.map(Lanes);
+        segment(t0, t1, m0, m1, f0, f1, t)
+    }
+}
+
+/// Eq. 18 and its derivatives between knots `t0` and `t1` with values `f`
+/// and second derivatives `m`, on any [`Real`].
+#[inline(always)]
+fn segment<S: Real>(t0: S, t1: S, m0: S, m1: S, f0: S, f1: S, t: S) -> Jet<S> {
+    let six = S::cst(6.0);
+    let h = t1 - t0;
+    let a = t1 - t;
+    let b = t - t0;
+    let v = (m0 * a * a * a + m1 * b * b * b) / (h * 6.0)
+        + (f0 - m0 * h * h / six) * a / h
+        + (f1 - m1 * h * h / six) * b / h;
+    let d = (-m0 * a * a + m1 * b * b) / (h * 2.0) + (f1 - f0) / h - (m1 - m0) * h / six;
+    let dd = (m0 * a + m1 * b) / h;
+    Jet::new(v, d, dd)
 }
 
 impl Spline {

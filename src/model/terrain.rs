@@ -10,7 +10,7 @@
 //! §1–9 exactly (multiplications by 1, additions of 0), so no level number
 //! changes by a bit.
 
-use crate::model::jet::{Jet, Jet2, Scalar};
+use crate::model::jet::{Jet, Jet2, Real};
 use serde::Serialize;
 
 /// Steepest slope accepted (rad) (docs/model.md §10).
@@ -154,8 +154,8 @@ impl Ground {
     /// A point in slope coordinates `(s, ν)`: along the ground and along its
     /// normal (docs/model.md §10). The identity when the ground is not
     /// inclined.
-    #[inline]
-    pub fn to_slope<S: Scalar>(&self, p: &Jet2<S>) -> Jet2<S> {
+    #[inline(always)]
+    pub fn to_slope<S: Real>(&self, p: &Jet2<S>) -> Jet2<S> {
         if self.is_tilted() {
             Jet2::new(
                 p.x.scale(self.cos) + p.z.scale(self.sin),
@@ -177,8 +177,8 @@ impl Ground {
     }
 
     /// The hip's height `z_h + (Δz/D_s)·x_h` above `z_k` (docs/model.md §10).
-    #[inline]
-    pub fn hip_z<S: Scalar>(&self, hip_height: f64, x_h: Jet<S>) -> Jet<S> {
+    #[inline(always)]
+    pub fn hip_z<S: Real>(&self, hip_height: f64, x_h: Jet<S>) -> Jet<S> {
         if self.grade == 0.0 {
             Jet::constant(hip_height)
         } else {

@@ -4,7 +4,7 @@
 //! with `y` a periodic cubic spline of period `T_c`. Then `x_h` is C²,
 //! cubic between knots, and advances exactly `D_s` per period.
 
-use crate::model::jet::Jet;
+use crate::model::jet::{Jet, Lanes, Real, LANES};
 use crate::model::spline::Spline;
 use crate::model::{Gait, HipKnots};
 
@@ -38,6 +38,14 @@ impl HipTrajectory {
     pub fn eval(&self, t: f64) -> Jet {
         let y = self.y.eval(t);
         Jet::new(y.v + self.drift * t, y.d + self.drift, y.dd)
+    }
+
+    /// [`Self::eval`] at [`LANES`] times at once, bit-identical per lane.
+    #[inline(always)]
+    pub fn eval_lanes(&self, t: [f64; LANES]) -> Jet<Lanes> {
+        let y = self.y.eval_lanes(t);
+        let drift = Lanes::cst(self.drift);
+        Jet::new(y.v + drift * Lanes(t), y.d + drift, y.dd)
     }
 }
 

@@ -5,7 +5,7 @@
 //! every output carries its exact first and second time derivative.
 
 use crate::model::error::{Error, Leg};
-use crate::model::jet::{Jet, Jet2, Scalar};
+use crate::model::jet::{Jet, Jet2, Real, Scalar};
 use crate::model::Robot;
 use serde::Serialize;
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -19,7 +19,7 @@ pub struct Direction<S = f64> {
     pub sin: Jet<S>,
 }
 
-impl<S: Scalar> Direction<S> {
+impl<S: Real> Direction<S> {
     /// `φ̇` (rad/s)
     #[inline]
     pub fn rate(&self) -> S {
@@ -27,7 +27,7 @@ impl<S: Scalar> Direction<S> {
     }
 
     /// `φ̈` (rad/s²)
-    #[inline]
+    #[inline(always)]
     pub fn acceleration(&self) -> S {
         self.cos.v * self.sin.dd - self.sin.v * self.cos.dd
     }
@@ -80,13 +80,11 @@ pub fn leg_ik<S: Scalar>(
     leg: Leg,
     time: f64,
 ) -> Result<LegPose<S>, Error> {
-    let (lt, ls) = (robot.thigh.length, robot.shin.length);
-    let d = ankle - hip;
-    let l2 = d.x * d.x + d.z * d.z;
+    let span = Span::between(hip, ankle);
     let (min, max) = robot.reach();
     // Compared squared: no square root on the hot path.
-    let l2v = l2.v.value();
-    if !(l2v > min * min && l2v < max * max) {
+    let l2v = span.l2.v.value();
+    if !within_reach(l2v, min, max) {
         return Err(Error::Unreachable {
             leg,
             time,
@@ -96,6 +94,46 @@ pub fn leg_ik<S: Scalar>(
             lower_hip: None,
         });
     }
+    Ok(leg_pose(robot, hip, ankle, &span))
+}
+
+/// The hip–ankle vector and its squared length, as jets.
+#[derive(Debug, Clone, Copy)]
+pub struct Span<S> {
+    pub d: Jet2<S>,
+    pub l2: Jet<S>,
+}
+
+impl<S: Real> Span<S> {
+    #[inline(always)]
+    pub fn between(hip: Jet2<S>, ankle: Jet2<S>) -> Span<S> {
+        let d = ankle - hip;
+        Span {
+            d,
+            l2: d.x * d.x + d.z * d.z,
+        }
+    }
+}
+
+/// `min < ℓ < max` for the squared distance `l2` (strict: a straight leg is
+/// out of reach).
+#[inline(always)]
+pub fn within_reach(l2: f64, min: f64, max: f64) -> bool {
+    l2 > min * min && l2 < max * max
+}
+
+/// [`leg_ik`] once `span` is known to be within reach: on any [`Real`], so
+/// that several instants can be solved side by side with the same
+/// operations.
+#[inline(always)]
+pub fn leg_pose<S: Real>(
+    robot: &Robot,
+    hip: Jet2<S>,
+    ankle: Jet2<S>,
+    span: &Span<S>,
+) -> LegPose<S> {
+    let (lt, ls) = (robot.thigh.length, robot.shin.length);
+    let (d, l2) = (span.d, span.l2);
     let inv_l = l2.inv_sqrt();
     let (ex, ez) = (d.x * inv_l, d.z * inv_l);
     // Law of cosines for the angle α between thigh and hip–ankle line.
@@ -111,13 +149,13 @@ pub fn leg_ik<S: Scalar>(
         cos: dk.x * (1.0 / ls),
         sin: dk.z * (1.0 / ls),
     };
-    Ok(LegPose {
+    LegPose {
         thigh,
         shin,
         knee,
         thigh_com: hip.along(robot.thigh.com_ratio * lt, thigh.cos, thigh.sin),
         shin_com: knee.along(robot.shin.com_ratio * ls, shin.cos, shin.sin),
-    })
+    }
 }
 
 /// Wraps an angle to (−π, π].

@@ -1,7 +1,7 @@
 //! Zero moment point of the 7-link model and the stable region (docs/model.md §7,
 //! the paper's eq. 1 with its sign and misprint corrected).
 
-use crate::model::jet::{Jet2, Scalar};
+use crate::model::jet::{Jet2, Real, Scalar};
 
 /// Running sums of eq. 1: numerator `Σ m(z̈+g)x − Σ m ẍ z + Σ I φ̈` and
 /// denominator `Σ m(z̈+g)` (the vertical ground reaction).
@@ -17,7 +17,7 @@ pub struct ZmpSums<S = f64> {
 impl ZmpSums<f64> {
     /// Lifts plain sums into sums whose entries carry (zero) gradients.
     #[inline]
-    pub fn lift<S: Scalar>(self) -> ZmpSums<S> {
+    pub fn lift<S: Real>(self) -> ZmpSums<S> {
         ZmpSums {
             num: S::cst(self.num),
             den: S::cst(self.den),
@@ -26,7 +26,7 @@ impl ZmpSums<f64> {
     }
 }
 
-impl<S: Scalar> ZmpSums<S> {
+impl<S: Real> ZmpSums<S> {
     /// Adds one body: mass `m`, inertia `i` about its centre of mass, centre
     /// of mass `com` (jets) and angular acceleration `phi_dd` (CCW).
     #[inline]
@@ -41,7 +41,7 @@ impl<S: Scalar> ZmpSums<S> {
     /// `(s, ν)` and `gravity` is `(g sin α, g cos α)`, so that
     /// `num += m(ν̈ + g cos α)s − m(s̈ + g sin α)ν + Iφ̈`. With `α = 0` this is
     /// [`Self::add`] operation for operation.
-    #[inline]
+    #[inline(always)]
     pub fn add_tilted(&mut self, m: f64, i: f64, com: &Jet2<S>, phi_dd: S, gravity: (f64, f64)) {
         let w = (com.z.dd + S::cst(gravity.1)) * m;
         let along = com.x.dd + S::cst(gravity.0);
@@ -50,17 +50,19 @@ impl<S: Scalar> ZmpSums<S> {
         self.tan = self.tan + along * m;
     }
 
+    /// `x_zmp` (m); meaningful only when `den > 0`.
+    #[inline]
+    pub fn x(&self) -> S {
+        self.num / self.den
+    }
+}
+
+impl<S: Scalar> ZmpSums<S> {
     /// `|F_t| / F_n`: the friction coefficient the ground force needs.
     #[inline]
     pub fn friction(&self) -> f64 {
         let t = self.tan.value();
         t.abs() / self.den.value()
-    }
-
-    /// `x_zmp` (m); meaningful only when `den > 0`.
-    #[inline]
-    pub fn x(&self) -> S {
-        self.num / self.den
     }
 }
 

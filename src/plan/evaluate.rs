@@ -7,7 +7,7 @@
 //! foot trajectories never change with the hip knots.
 
 use crate::model::error::{Error, Leg, Result};
-use crate::model::jet::{Dual3, Jet, Jet2, Scalar};
+use crate::model::jet::{Dual3, Jet, Jet2, Lanes, Real, Scalar, LANES};
 use crate::model::{HipKnots, Model};
 use crate::motion::contact::{
     contact_region_on, stride_clearance, stride_switches, terrain_clearance, Point,
@@ -16,7 +16,7 @@ use crate::motion::contact::{
 use crate::motion::dynamics::{sampled_actuators, Actuators};
 use crate::motion::foot::{FootPhase, FootState, FootTrajectory, Side, KNOT_TOLERANCE};
 use crate::motion::hip::HipTrajectory;
-use crate::motion::kinematics::{joint_angles, leg_ik, LegPose};
+use crate::motion::kinematics::{joint_angles, leg_ik, leg_pose, within_reach, LegPose, Span};
 use crate::motion::zmp::{Region, ZmpSums};
 use crate::plan::report::{AccelerationJumps, InstantKind, MarginReport, Sample, Series, Warning};
 use serde::Serialize;
@@ -61,6 +61,37 @@ pub struct Stage {
     jumps: AccelerationJumps,
     /// Trunk centre of mass relative to the hip in x, and its height (m).
     trunk_com: (f64, f64),
+    /// The instants in order, [`LANES`] at a time (the last block padded
+    /// with copies of the last instant).
+    blocks: Vec<Block>,
+}
+
+/// [`LANES`] consecutive instants' hip-independent inputs, lane by lane.
+#[derive(Debug, Clone)]
+struct Block {
+    t: [f64; LANES],
+    ankles: [Jet2<Lanes>; 2],
+    feet_zmp: ZmpSums<Lanes>,
+}
+
+impl Block {
+    fn of(instants: &[Instant]) -> Block {
+        let at = |k: usize| &instants[k.min(instants.len() - 1)];
+        let lanes = |f: &dyn Fn(&Instant) -> f64| Lanes(std::array::from_fn(|k| f(at(k))));
+        let jet = |f: &dyn Fn(&Instant) -> Jet| {
+            Jet::new(lanes(&|i| f(i).v), lanes(&|i| f(i).d), lanes(&|i| f(i).dd))
+        };
+        let ankle = |k: usize| Jet2::new(jet(&|i| i.feet[k].ankle.x), jet(&|i| i.feet[k].ankle.z));
+        Block {
+            t: std::array::from_fn(|k| at(k).t),
+            ankles: [ankle(0), ankle(1)],
+            feet_zmp: ZmpSums {
+                num: lanes(&|i| i.feet_zmp.num),
+                den: lanes(&|i| i.feet_zmp.den),
+                tan: lanes(&|i| i.feet_zmp.tan),
+            },
+        }
+    }
 }
 
 /// The margin of one hip and where it is attained.
@@ -101,6 +132,7 @@ impl Stage {
                 let reach = model.robot.trunk.com_ratio * model.robot.trunk.length;
                 (reach * c, g.hip_height + reach * s)
             },
+            blocks: Vec::new(),
         };
         let boundaries = [0.0, th, td, tc];
         for i in 0..=n {
@@ -149,6 +181,7 @@ impl Stage {
             };
             a.t.total_cmp(&b.t).then(rank(a.kind).cmp(&rank(b.kind)))
         });
+        stage.blocks = stage.instants.chunks(LANES).map(Block::of).collect();
         stage
     }
 
@@ -343,6 +376,15 @@ impl Stage {
 
     /// Minimum and mean margin of `hip`: no allocation, for searches.
     pub fn margin(&self, hip: &HipTrajectory) -> Result<MarginSummary> {
+        match self.margin_lanes(hip) {
+            Some(m) => Ok(m),
+            None => self.margin_scalar(hip),
+        }
+    }
+
+    /// [`Self::margin`] one instant at a time (the reference the lanes
+    /// reproduce bit for bit, and the path that names a failing instant).
+    pub fn margin_scalar(&self, hip: &HipTrajectory) -> Result<MarginSummary> {
         self.run(hip, |_, _, _, _, _, _| {})
     }
 
@@ -355,12 +397,13 @@ impl Stage {
         });
         let trunk = self.model.gait.trunk_angle;
         let (ground, z_h) = (self.model.ground, self.model.gait.hip_height);
-        let summary = self.run(hip, |inst, hip_x, zmp, region, legs, d| {
-            if let Some(s) = series.as_mut() {
+        let summary = match series.as_mut() {
+            None => self.margin(hip)?,
+            Some(s) => self.run(hip, |inst, hip_x, zmp, region, legs, d| {
                 let hip_z = ground.hip_z(z_h, Jet::constant(hip_x)).v;
                 push_sample(s, inst, (hip_x, hip_z), zmp, region, legs, trunk, d);
-            }
-        })?;
+            })?,
+        };
         let mut warnings = Vec::new();
         if let Some(c) = self.swing_clearance.filter(|&c| c < -COLLISION_TOLERANCE) {
             warnings.push(Warning {
@@ -437,13 +480,43 @@ impl Stage {
         x_h: Jet<S>,
     ) -> Result<(ZmpSums<S>, [LegPose<S>; 2])> {
         let r = &self.model.robot;
-        let g = &self.model.gait;
-        let ground = &self.model.ground;
-        let grav = ground.gravity(r.gravity);
-        let h = Jet2::new(x_h, ground.hip_z(g.hip_height, x_h));
+        let h = self.hip_point(x_h);
         let left = leg_ik(r, h, inst.feet[0].ankle.lift(), Leg::Left, inst.t)?;
         let right = leg_ik(r, h, inst.feet[1].ankle.lift(), Leg::Right, inst.t)?;
-        let mut s = inst.feet_zmp.lift::<S>();
+        let legs = [left, right];
+        let s = self.body_sums(inst.feet_zmp.lift::<S>(), x_h, &legs);
+        // `den` is never NaN here: every input is finite and every pose reachable.
+        if s.den.value() <= 0.0 {
+            return Err(Error::Airborne {
+                time: inst.t,
+                vertical_force: s.den.value(),
+            });
+        }
+        Ok((s, legs))
+    }
+
+    /// The hip joint `(x_h, z_h)` for the hip jet `x_h`.
+    #[inline(always)]
+    fn hip_point<S: Real>(&self, x_h: Jet<S>) -> Jet2<S> {
+        Jet2::new(
+            x_h,
+            self.model.ground.hip_z(self.model.gait.hip_height, x_h),
+        )
+    }
+
+    /// The ZMP sums of every body: the feet's `feet`, the trunk's at hip
+    /// `x_h` and both legs' (on any [`Real`]: one instant or several).
+    #[inline(always)]
+    fn body_sums<S: Real>(
+        &self,
+        feet: ZmpSums<S>,
+        x_h: Jet<S>,
+        legs: &[LegPose<S>; 2],
+    ) -> ZmpSums<S> {
+        let r = &self.model.robot;
+        let ground = &self.model.ground;
+        let grav = ground.gravity(r.gravity);
+        let mut s = feet;
         let trunk = Jet2::new(
             x_h + Jet::constant(self.trunk_com.0),
             ground.hip_z(self.trunk_com.1, x_h),
@@ -455,7 +528,7 @@ impl Stage {
             S::cst(0.0),
             grav,
         );
-        for leg in [&left, &right] {
+        for leg in legs {
             let (th, sh) = (&r.thigh, &r.shin);
             s.add_tilted(
                 th.mass,
@@ -472,14 +545,85 @@ impl Stage {
                 grav,
             );
         }
-        // `den` is never NaN here: every input is finite and every pose reachable.
-        if s.den.value() <= 0.0 {
-            return Err(Error::Airborne {
-                time: inst.t,
-                vertical_force: s.den.value(),
-            });
+        s
+    }
+
+    /// [`Self::margin`] with [`LANES`] instants solved side by side; `None`
+    /// when some instant fails, so that the scalar loop names the first.
+    ///
+    /// Where the processor has AVX the same code is compiled a second time
+    /// for it (one vector instruction per lane operation instead of two);
+    /// no instruction that rounds differently (FMA) is enabled, so both
+    /// builds give the same bits.
+    fn margin_lanes(&self, hip: &HipTrajectory) -> Option<MarginSummary> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the processor was just found to support AVX.
+            return unsafe { self.margin_lanes_avx(hip) };
         }
-        Ok((s, [left, right]))
+        self.margin_lanes_body(hip)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn margin_lanes_avx(&self, hip: &HipTrajectory) -> Option<MarginSummary> {
+        self.margin_lanes_body(hip)
+    }
+
+    #[inline(always)]
+    fn margin_lanes_body(&self, hip: &HipTrajectory) -> Option<MarginSummary> {
+        let r = &self.model.robot;
+        let (min, max) = r.reach();
+        let stairs = self.model.ground.is_stairs();
+        let mut best: Option<(f64, usize)> = None;
+        let mut sum = 0.0;
+        let mut count = 0usize;
+        let mut friction = 0.0f64;
+        for (b, block) in self.blocks.iter().enumerate() {
+            let x_h = hip.eval_lanes(block.t);
+            let h = self.hip_point(x_h);
+            let [left, right] = &block.ankles;
+            let (sl, sr) = (Span::between(h, *left), Span::between(h, *right));
+            let reachable = |s: &Span<Lanes>| s.l2.v.0.iter().all(|&l2| within_reach(l2, min, max));
+            if !(reachable(&sl) && reachable(&sr)) {
+                return None;
+            }
+            let legs = [leg_pose(r, h, *left, &sl), leg_pose(r, h, *right, &sr)];
+            let sums = self.body_sums(block.feet_zmp, x_h, &legs);
+            if sums.den.0.iter().any(|&d| d <= 0.0) {
+                return None;
+            }
+            let zmp = sums.x();
+            let ratio = sums.tan / sums.den;
+            let first = b * LANES;
+            let lanes = (self.instants.len() - first).min(LANES);
+            for k in 0..lanes {
+                let inst = &self.instants[first + k];
+                friction = friction.max(sums.tan.0[k].abs() / sums.den.0[k]);
+                let region = if stairs {
+                    let (min, max) = self.region_for(inst, ratio.0[k]);
+                    Region { min, max }
+                } else {
+                    inst.region
+                };
+                let d = region.margin(zmp.0[k]);
+                if best.is_none_or(|(m, _)| d < m) {
+                    best = Some((d, first + k));
+                }
+                if inst.sample.is_some() {
+                    sum += d;
+                    count += 1;
+                }
+            }
+        }
+        let (min, at) = best.expect("a period has at least two samples");
+        Some(MarginSummary {
+            min,
+            min_time: self.instants[at].t,
+            min_kind: self.instants[at].kind,
+            mean: sum / count as f64,
+            friction_required: friction,
+        })
     }
 
     /// The per-instant loop; `visit` sees each sample's state.
@@ -680,4 +824,27 @@ pub fn steady_actuators(
 /// [`steady_actuators`] on a prepared stage, reusing its feet at the samples.
 pub fn stage_actuators(stage: &Stage, hip: &HipTrajectory, with_series: bool) -> Result<Actuators> {
     sampled_actuators(stage.model(), stage.samples(), hip, with_series)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{Preset, Robot, Sampling};
+
+    /// The portable build of the lanes (the one without AVX) gives the
+    /// scalar loop's bits too; tests/lanes.rs covers the dispatched one.
+    #[test]
+    fn portable_lanes_match_the_scalar_loop() {
+        for preset in [Preset::PaperFig7, Preset::PaperFig8] {
+            let model = Model::new(Robot::default(), preset.gait(), Sampling::default()).unwrap();
+            let stage = Stage::new(&model);
+            for (x_sd, x_ed) in [(0.17, 0.30), (0.1, 0.25), (0.2, 0.35)] {
+                let hip = HipTrajectory::two_knot(&model.gait, HipKnots { x_sd, x_ed });
+                let fast = stage.margin_lanes_body(&hip).unwrap();
+                let slow = stage.margin_scalar(&hip).unwrap();
+                assert_eq!(fast, slow);
+                assert_eq!(fast.mean.to_bits(), slow.mean.to_bits());
+            }
+        }
+    }
 }
