@@ -1,4 +1,4 @@
-//! `optimise` with 0, 1 and 2 extra knots per phase against the paper's
+//! `optimise` with 0, 1, 2 and 16 extra knots per phase against the paper's
 //! grid search at 5 mm and 1 mm, on the paper case (Fig. 7).
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
@@ -21,7 +21,7 @@ fn bench(c: &mut Criterion) {
             b.iter(|| plan(black_box(&m), &grid, false, false).unwrap())
         });
     }
-    for k in [0, 1, 2] {
+    for k in [0, 1, 2, 16] {
         let o = Options {
             knots_per_phase: k,
             ..Options::default()

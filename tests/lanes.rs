@@ -99,3 +99,22 @@ fn far_hips_fail_the_same_way() {
         assert_eq!(format!("{a:?}"), format!("{b:?}"));
     }
 }
+
+#[test]
+fn pruned_best_is_the_grids_best() {
+    use gaitplan::plan::search::{grid_best, grid_search, Grid};
+    for (name, model) in models().into_iter().step_by(3) {
+        let stage = Stage::new(&model);
+        for res in [0.01, 0.023] {
+            let grid = Grid::paper(&model, res);
+            match (grid_best(&stage, &grid), grid_search(&stage, &grid)) {
+                (Ok((knots, margin)), Ok(full)) => {
+                    assert_eq!(knots, full.best, "{name} {res}");
+                    assert_eq!(margin.to_bits(), full.best_margin.to_bits(), "{name} {res}");
+                }
+                (Err(a), Err(b)) => assert_eq!(format!("{a:?}"), format!("{b:?}")),
+                (a, b) => panic!("{name} {res}: {a:?} vs {b:?}"),
+            }
+        }
+    }
+}

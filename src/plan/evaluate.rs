@@ -572,6 +572,32 @@ impl Stage {
 
     #[inline(always)]
     fn margin_lanes_body(&self, hip: &HipTrajectory) -> Option<MarginSummary> {
+        self.lanes_above(hip, f64::NEG_INFINITY)
+    }
+
+    /// The minimum margin of `hip` when it is feasible and above `floor`;
+    /// `None` otherwise, giving up at the first block that brings the
+    /// minimum down to `floor` (a search keeping its best point needs no
+    /// more). The minimum is [`Self::margin`]'s, bit for bit.
+    pub fn margin_above(&self, hip: &HipTrajectory, floor: f64) -> Option<f64> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the processor was just found to support AVX.
+            return unsafe { self.margin_above_avx(hip, floor) };
+        }
+        self.lanes_above(hip, floor).map(|m| m.min)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn margin_above_avx(&self, hip: &HipTrajectory, floor: f64) -> Option<f64> {
+        self.lanes_above(hip, floor).map(|m| m.min)
+    }
+
+    /// The lanes' loop: `None` when an instant fails or the minimum falls to
+    /// `floor` (`−∞`: never).
+    #[inline(always)]
+    fn lanes_above(&self, hip: &HipTrajectory, floor: f64) -> Option<MarginSummary> {
         let r = &self.model.robot;
         let (min, max) = r.reach();
         let stairs = self.model.ground.is_stairs();
@@ -614,6 +640,9 @@ impl Stage {
                     sum += d;
                     count += 1;
                 }
+            }
+            if best.is_some_and(|(m, _)| m <= floor) {
+                return None;
             }
         }
         let (min, at) = best.expect("a period has at least two samples");

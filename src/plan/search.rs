@@ -160,7 +160,7 @@ pub fn grid_search_until(stage: &Stage, grid: &Grid, stop: Stop) -> Result<Searc
             };
             let hip = HipTrajectory::two_knot(&gait, knots);
             done.fetch_add(1, Ordering::Relaxed);
-            Ok(stage.margin(&hip).ok().map(|m| m.min))
+            Ok(stage.margin_above(&hip, f64::NEG_INFINITY))
         })
         .collect();
     let flat = flat.map_err(|()| Error::Cancelled {
@@ -201,6 +201,48 @@ pub fn grid_search_until(stage: &Stage, grid: &Grid, stop: Stop) -> Result<Searc
             margin,
         },
     })
+}
+
+/// The best point of [`grid_search`] (same point, same tie rule) without
+/// its map or counts: each half of the grid is scanned in order on its own
+/// core, and a point is given up as soon as its margin falls to the best
+/// one so far, which it then cannot beat. Without a feasible point this is
+/// [`grid_search`]'s error.
+pub fn grid_best(stage: &Stage, grid: &Grid) -> Result<(HipKnots, f64)> {
+    let (xs, xe) = grid.axes()?;
+    let gait = stage.model().gait;
+    let scan = |range: std::ops::Range<usize>| {
+        let mut best: Option<(f64, usize)> = None;
+        for k in range {
+            let knots = HipKnots {
+                x_sd: xs[k / xe.len()],
+                x_ed: xe[k % xe.len()],
+            };
+            let hip = HipTrajectory::two_knot(&gait, knots);
+            let floor = best.map_or(f64::NEG_INFINITY, |(b, _)| b);
+            if let Some(m) = stage.margin_above(&hip, floor) {
+                best = Some((m, k));
+            }
+        }
+        best
+    };
+    let n = xs.len() * xe.len();
+    let (first, second) = rayon::join(|| scan(0..n / 2), || scan(n / 2..n));
+    // Ties go to the earlier point: the first half's.
+    let best = match (first, second) {
+        (Some(a), Some(b)) => Some(if b.0 > a.0 { b } else { a }),
+        (a, b) => a.or(b),
+    };
+    match best {
+        Some((m, k)) => Ok((
+            HipKnots {
+                x_sd: xs[k / xe.len()],
+                x_ed: xe[k % xe.len()],
+            },
+            m,
+        )),
+        None => grid_search(stage, grid).map(|r| (r.best, r.best_margin)),
+    }
 }
 
 #[cfg(test)]

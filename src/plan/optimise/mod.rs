@@ -21,7 +21,7 @@ use crate::model::error::{Error, Result};
 use crate::model::{HipKnots, Model};
 use crate::plan::evaluate::{Linearisation, Stage};
 use crate::plan::report::{MarginReport, Series, Warning};
-use crate::plan::search::{grid_search, Grid};
+use crate::plan::search::{grid_best, grid_search, Grid};
 use faer::{Col, Mat, Scale};
 use qp::Qp;
 use serde::Serialize;
@@ -354,7 +354,7 @@ pub fn optimise_until(
                 }
             }
         }
-        None => grid_search(&stage, &Grid::paper(model, START_RESOLUTION))?.best,
+        None => grid_best(&stage, &Grid::paper(model, START_RESOLUTION))?.0,
     };
     let times: Vec<f64> = stage.instant_times().collect();
     let family = HipFamily::new(&model.gait, options.knots_per_phase, &times);
