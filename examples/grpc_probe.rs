@@ -9,6 +9,7 @@
 
 use gaitplan::api::proto::pb;
 use gaitplan::api::{EvaluateRequest, HipInput};
+use gaitplan::plan::Job;
 use std::process::ExitCode;
 use std::time::Duration;
 use tonic::transport::Endpoint;
@@ -62,7 +63,8 @@ async fn probe(target: String) -> Result<String, String> {
         }),
         ..Default::default()
     }
-    .run()
+    .job()
+    .and_then(|job| job.run())
     .map_err(|e| format!("the library refuses the request: {e}"))?
     .margin
     .min;

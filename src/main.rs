@@ -2,6 +2,7 @@
 
 use clap::{Parser, Subcommand};
 use gaitplan::api::{self, ErrorBody};
+use gaitplan::plan::Job;
 use serde::Serialize;
 use std::io::{Read, Write};
 use std::path::PathBuf;
@@ -251,7 +252,7 @@ fn main() -> ExitCode {
                     if series {
                         req.output = Some(output);
                     }
-                    req.run()
+                    req.job()?.run()
                 }),
             )
         }
@@ -265,7 +266,7 @@ fn main() -> ExitCode {
                     if series {
                         req.output = Some(output);
                     }
-                    req.run()
+                    req.job()?.run()
                 }),
             )
         }
@@ -291,22 +292,29 @@ fn main() -> ExitCode {
                 }
                 req
             });
-            let code = respond(request.as_ref().map_err(Clone::clone).and_then(|r| r.run()));
-            match (plots, request) {
-                (Some(dir), Ok(req)) if code == ExitCode::SUCCESS => {
-                    match gaitplan::plot::write_figures(&req, &dir) {
-                        Ok(files) => {
-                            for f in files {
-                                eprintln!("gaitplan: wrote {}", f.display());
-                            }
-                            code
+            let Some(dir) = plots else {
+                return respond(request.and_then(|r| r.job()?.run()));
+            };
+            let planned = request.and_then(|r| gaitplan::cli::plots::plan(&r));
+            let code = respond(
+                planned
+                    .as_ref()
+                    .map_err(Clone::clone)
+                    .and_then(|p| p.answer()),
+            );
+            match planned {
+                Ok(planned) if code == ExitCode::SUCCESS => match planned.draw(&dir) {
+                    Ok(files) => {
+                        for f in files {
+                            eprintln!("gaitplan: wrote {}", f.display());
                         }
-                        Err(e) => {
-                            eprintln!("gaitplan: {e}");
-                            ExitCode::from(1)
-                        }
+                        code
                     }
-                }
+                    Err(e) => {
+                        eprintln!("gaitplan: {e}");
+                        ExitCode::from(1)
+                    }
+                },
                 _ => code,
             }
         }

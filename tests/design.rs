@@ -5,6 +5,7 @@
 use gaitplan::api::design::DesignRequest;
 use gaitplan::api::{decode_json, OptimiseRequest, PlanRequest};
 use gaitplan::plan::design::{self, dominates, Candidate, Design, Objective};
+use gaitplan::plan::Job;
 use gaitplan::Error;
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
@@ -16,11 +17,11 @@ fn request(v: Value) -> DesignRequest {
 }
 
 fn run(v: Value) -> Design {
-    request(v).run().expect("a design")
+    request(v).job().and_then(|j| j.run()).expect("a design")
 }
 
 fn field_of(v: Value) -> String {
-    match decode_json::<DesignRequest>(v.to_string().as_bytes()).and_then(|r| r.run()) {
+    match decode_json::<DesignRequest>(v.to_string().as_bytes()).and_then(|r| r.job()?.run()) {
         Err(Error::InvalidField { field, .. }) => field,
         other => panic!("expected invalid_field, got {other:?}"),
     }
@@ -51,7 +52,7 @@ fn planned(gait: &BTreeMap<String, f64>, resolution: f64) -> Option<(f64, BTreeM
             .as_bytes(),
     )
     .unwrap();
-    match req.run() {
+    match req.job().and_then(|j| j.run()) {
         Ok(p) => Some((p.margin.min, design::peaks(&p.actuators))),
         Err(Error::NoFeasiblePoint { .. }) => None,
         Err(e) => panic!("{e}"),
@@ -148,7 +149,7 @@ fn a_single_candidate_is_what_plan_and_optimise_give() {
     assert_eq!(d.counts.candidates, 1);
     let c = &d.front[0];
     let plan: PlanRequest = decode_json(br#"{"preset": "paper-fig8"}"#).unwrap();
-    let plan = plan.run().unwrap();
+    let plan = plan.job().and_then(|j| j.run()).unwrap();
     assert_eq!((c.hip.x_sd, c.hip.x_ed), (plan.hip.x_sd, plan.hip.x_ed));
     assert_eq!(c.margin, plan.margin.min);
     assert_eq!(c.peaks, design::peaks(&plan.actuators));
@@ -158,7 +159,7 @@ fn a_single_candidate_is_what_plan_and_optimise_give() {
     let d = run(json!({"hip_search": {"knots_per_phase": 1}}));
     let c = &d.front[0];
     let o: OptimiseRequest = decode_json(br#"{"knots_per_phase": 1}"#).unwrap();
-    let o = o.run().unwrap();
+    let o = o.job().and_then(|j| j.run()).unwrap();
     assert_eq!(c.margin, o.margin.min);
     assert_eq!((c.hip.x_sd, c.hip.x_ed), (o.hip.x_sd, o.hip.x_ed));
     let knots: Vec<[f64; 2]> = o.hip.knots.iter().map(|k| [k.t, k.x]).collect();
@@ -185,7 +186,7 @@ fn a_design_on_a_terrain_is_plan_on_that_terrain() {
         let body = json!({"preset": "paper-fig7", "gait": gait, "terrain": terrain,
                           "search": {"resolution": 0.01}});
         let plan: PlanRequest = decode_json(body.to_string().as_bytes()).unwrap();
-        let plan = plan.run().unwrap();
+        let plan = plan.job().and_then(|j| j.run()).unwrap();
         assert_eq!((c.hip.x_sd, c.hip.x_ed), (plan.hip.x_sd, plan.hip.x_ed));
         assert_eq!(c.margin, plan.margin.min);
         assert_eq!(c.friction_required, plan.margin.friction_required);

@@ -2,6 +2,7 @@
 //! the planner's own numbers, and bad input names its field.
 
 use gaitplan::export::{export_json, motion, Format, Op};
+use gaitplan::plan::Job;
 use serde_json::Value;
 
 const FIG8: &str = r#"{"preset": "paper-fig8", "hip": {"x_sd": 0.17, "x_ed": 0.325}}"#;
@@ -38,7 +39,7 @@ fn the_csv_has_a_header_and_one_row_per_sample_with_the_report_s_numbers() {
     assert_eq!(lines.len(), 1 + 181);
     // The torques and velocities are those the evaluate report peaks over.
     let req: gaitplan::api::EvaluateRequest = serde_json::from_str(FIG8).unwrap();
-    let report = req.run().unwrap();
+    let report = req.job().and_then(|j| j.run()).unwrap();
     let rows: Vec<Vec<f64>> = lines[1..]
         .iter()
         .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())

@@ -5,6 +5,7 @@ use gaitplan::api::{decode_json, PlanRequest};
 use gaitplan::model::{FootModel, StrideEnds};
 use gaitplan::motion::foot::{FootPhase, FootTrajectory, Side};
 use gaitplan::plan::search::{delay_axis, plan, plan_with_delays, Grid};
+use gaitplan::plan::Job;
 use gaitplan::{evaluate, Gait, HipKnots, Model, Preset, Robot, Sampling};
 
 fn gait(preset: Preset, foot_model: FootModel, stride_ends: StrideEnds) -> Gait {
@@ -172,7 +173,7 @@ fn heel_off_delay_search_is_the_best_of_separate_plans() {
 fn options_are_checked_at_the_door() {
     let bad = |body: &str| {
         let e = decode_json::<PlanRequest>(body.as_bytes())
-            .and_then(|r| r.run())
+            .and_then(|r| r.job()?.run())
             .unwrap_err();
         e.field_name().unwrap().to_string()
     };

@@ -104,7 +104,10 @@ fn write_figures_produces_every_figure_with_its_labels() {
         br#"{"preset": "paper-fig7", "search": {"resolution": 0.025}, "steps": 1}"#,
     )
     .unwrap();
-    let files = gaitplan::plot::write_figures(&req, &dir).unwrap();
+    let files = gaitplan::cli::plots::plan(&req)
+        .unwrap()
+        .draw(&dir)
+        .unwrap();
     assert_eq!(files.len(), EXPECTED.len());
     check_dir(&dir);
     // The ZMP figure names where the minimum is and why.
@@ -164,4 +167,21 @@ fn cli_rejects_an_unknown_preset_with_the_api_error() {
     let body: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(body["error"]["code"], "invalid_field");
     assert_eq!(body["error"]["field"], "preset");
+}
+
+/// One search feeds the figures and the answer: the answer printed with
+/// `--plots` is the plan the request gets without it, whatever it asks for.
+#[test]
+fn the_answer_with_figures_is_the_answer_without() {
+    use gaitplan::plan::Job;
+    for body in [
+        r#"{"preset": "paper-fig8", "search": {"resolution": 0.025}}"#,
+        r#"{"preset": "paper-fig7", "search": {"resolution": 0.025, "map": true}, "output": {"series": true}, "steps": 1}"#,
+    ] {
+        let req: gaitplan::api::PlanRequest = gaitplan::api::decode_json(body.as_bytes()).unwrap();
+        let plain = serde_json::to_string(&req.job().and_then(|j| j.run()).unwrap()).unwrap();
+        let planned = gaitplan::cli::plots::plan(&req).unwrap();
+        let with = serde_json::to_string(&planned.answer().unwrap()).unwrap();
+        assert_eq!(plain, with, "{body}");
+    }
 }

@@ -33,6 +33,7 @@ use gaitplan::model::{
 use gaitplan::motion::hip::HipTrajectory;
 use gaitplan::plan::evaluate::Report;
 use gaitplan::plan::search::{Grid, Plan};
+use gaitplan::plan::Job;
 use serde::Serialize;
 use std::collections::BTreeSet;
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -282,7 +283,7 @@ impl Request for EvaluateRequest {
         if model.samples > CHEAP_SAMPLES || !cheap_steps(self.steps) {
             return;
         }
-        match self.run() {
+        match self.job().and_then(|job| job.run()) {
             Ok(report) => check_report(model, &report, self.series()),
             Err(e) => check_run_error(&e, &["steps"]),
         }
@@ -312,7 +313,7 @@ impl Request for PlanRequest {
         {
             return;
         }
-        match self.run() {
+        match self.job().and_then(|job| job.run()) {
             Ok(plan) => check_plan(model, &plan, xs.len() * xe.len() * tries),
             Err(e) => check_run_error(&e, &["steps"]),
         }

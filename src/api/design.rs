@@ -7,10 +7,8 @@ use super::proto::pb;
 use super::{GaitInput, Inputs, RobotInput, SamplingInput, TerrainInput};
 use crate::model::error::{Error, Result};
 use crate::plan::design::{self, Design, HipSearch, JointLimit, Objective, Problem};
-use crate::plan::search::Stop;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::sync::atomic::AtomicUsize;
 
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -72,6 +70,11 @@ impl DesignRequest {
             sampling: self.sampling.as_ref(),
             terrain: self.terrain.as_ref(),
         }
+    }
+
+    /// The planner job of this request: the validated design problem.
+    pub fn job(&self) -> Result<Problem> {
+        self.resolve()
     }
 
     /// The validated problem, its size bound checked.
@@ -175,22 +178,6 @@ impl DesignRequest {
         problem.check_size()?;
         Ok(problem)
     }
-
-    /// Resolves and runs the whole design.
-    pub fn run(&self) -> Result<Design> {
-        self.run_until(&|| false)
-    }
-
-    /// [`Self::run`], giving up once `stop` returns true.
-    pub fn run_until(&self, stop: Stop) -> Result<Design> {
-        let problem = self.resolve()?;
-        design::design_range(
-            &problem,
-            0..problem.candidates(),
-            stop,
-            &AtomicUsize::new(0),
-        )
-    }
 }
 
 impl Call for DesignRequest {
@@ -198,32 +185,14 @@ impl Call for DesignRequest {
     type Proto = pb::DesignRequest;
     type Output = Design;
     type ProtoOutput = pb::DesignResponse;
+    type Job = Problem;
 
     fn from_proto(msg: pb::DesignRequest) -> Result<Self> {
         msg.try_into()
     }
 
-    fn run(&self) -> Result<Design> {
-        DesignRequest::run(self)
-    }
-
-    fn run_until(&self, stop: Stop) -> Result<Design> {
-        DesignRequest::run_until(self, stop)
-    }
-
-    /// Every hip trajectory tried over all candidates.
-    fn evaluations(result: &Result<Design>) -> u64 {
-        match result {
-            Ok(d) => d.counts.evaluated as u64,
-            Err(Error::Cancelled { evaluated }) => *evaluated as u64,
-            Err(
-                Error::InvalidJson { .. }
-                | Error::InvalidField { .. }
-                | Error::Unreachable { .. }
-                | Error::Airborne { .. }
-                | Error::NoFeasiblePoint { .. },
-            ) => 0,
-        }
+    fn job(&self) -> Result<Problem> {
+        DesignRequest::job(self)
     }
 }
 

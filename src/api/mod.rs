@@ -3,7 +3,9 @@
 //! Every field is optional; values resolve as defaults → `preset` →
 //! explicit fields, with `apex_time` defaulting last to
 //! `(step_period + double_support)/2`. Decoding errors name the offending
-//! field by its request path. No planning happens here.
+//! field by its request path. No planning happens here: a request becomes a
+//! planner job (`crate::plan::job`), and the `*_json` helpers only chain the
+//! two for tools and tests.
 
 use crate::model::error::{Error, Result};
 use crate::model::terrain::Terrain;
@@ -11,6 +13,7 @@ use crate::model::{
     Foot, FootModel, Gait, HipKnots, Link, Model, Preset, Robot, Sampling, StrideEnds,
 };
 use crate::plan::search::Grid;
+use crate::plan::{EvaluateJob, Job, OptimiseJob, Output, PlanJob};
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
 pub mod call;
@@ -226,59 +229,23 @@ impl EvaluateRequest {
         Ok((model, knots))
     }
 
-    /// Resolves, evaluates, and plans the walk when `steps` is given.
-    pub fn run(&self) -> Result<crate::plan::evaluate::Report> {
+    /// The planner job of this request.
+    pub fn job(&self) -> Result<EvaluateJob> {
         let (model, hip) = self.resolve()?;
-        let steps = resolve_steps(self.steps)?;
-        level_walk(&model, steps)?;
-        let mut report =
-            crate::plan::evaluate::evaluate(&model, hip, self.series()).map_err(advice(&model))?;
-        if let Some(n) = steps {
-            let hip = crate::motion::hip::HipTrajectory::two_knot(&model.gait, hip);
-            report.walk = Some(walk_at(&model, &hip, n, self.series())?);
-        }
-        Ok(report)
+        Ok(EvaluateJob {
+            model,
+            hip,
+            output: output(self.series(), self.steps)?,
+        })
     }
 }
 
-/// `steps`, checked (docs/api.md: 1 to 1000).
-fn resolve_steps(steps: Option<i64>) -> Result<Option<usize>> {
-    steps.map(crate::plan::walk::validate_steps).transpose()
-}
-
-/// Whole walks start and stop on level ground only, so far: on a terrain
-/// `steps` is refused by name rather than answered on the wrong ground.
-fn level_walk(model: &Model, steps: Option<usize>) -> Result<()> {
-    if steps.is_some() && !model.ground.is_level() {
-        return Err(Error::field(
-            "steps",
-            format!(
-                "whole walks are planned on level ground; a {} terrain plans the steady \
-                 steps only (omit steps)",
-                model.terrain.kind()
-            ),
-        ));
-    }
-    Ok(())
-}
-
-/// On a terrain, `unreachable` and `no_feasible_point` say how low the hip
-/// should go: `0.745 − 1.5·|Δz|` keeps a fig7 gait's whole box reachable
-/// with the default robot (docs/model.md §10).
-fn advice(model: &Model) -> impl Fn(Error) -> Error {
-    let terrain = !model.ground.is_level();
-    let hip = 0.745 - 1.5 * model.ground.rise.abs();
-    move |e| if terrain { e.with_lower_hip(hip) } else { e }
-}
-
-/// The whole walk around the steady hip `hip`.
-fn walk_at(
-    model: &Model,
-    hip: &crate::motion::hip::HipTrajectory,
-    steps: usize,
-    series: bool,
-) -> Result<crate::plan::walk::WalkReport> {
-    crate::plan::walk::Walk::new(model, hip, steps).evaluate(series)
+/// `output.series` and `steps`, checked (docs/api.md: 1 to 1000 steps).
+fn output(series: bool, steps: Option<i64>) -> Result<Output> {
+    Ok(Output {
+        series,
+        steps: steps.map(crate::plan::walk::validate_steps).transpose()?,
+    })
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
@@ -340,44 +307,23 @@ impl PlanRequest {
         Ok((model, grid))
     }
 
-    /// Resolves, searches, and plans the walk at the best point when
-    /// `steps` is given.
-    pub fn run(&self) -> Result<crate::plan::search::Plan> {
-        self.run_until(&|| false)
-    }
-
-    /// [`Self::run`], giving up once `stop` returns true.
-    pub fn run_until(&self, stop: crate::plan::search::Stop) -> Result<crate::plan::search::Plan> {
+    /// The planner job of this request.
+    pub fn job(&self) -> Result<PlanJob> {
         let (model, grid) = self.resolve()?;
         let delays = self.delays(&model)?;
-        let steps = resolve_steps(self.steps)?;
-        level_walk(&model, steps)?;
-        let mut plan = crate::plan::search::plan_with_delays(
-            &model,
-            &grid,
-            delays.as_deref(),
-            self.map(),
-            self.series(),
-            stop,
-        )
-        .map_err(advice(&model))?;
-        if let Some(n) = steps {
-            // The walk uses the best heel-off delay when that was searched.
-            let gait = Gait {
-                heel_off_delay: plan.hip.heel_off_delay.unwrap_or(model.gait.heel_off_delay),
-                ..model.gait
-            };
-            let model = model.with_gait(gait)?;
-            let hip = crate::motion::hip::HipTrajectory::two_knot(&model.gait, plan.hip.knots());
-            plan.walk = Some(walk_at(&model, &hip, n, self.series())?);
-        }
-        Ok(plan)
+        Ok(PlanJob {
+            model,
+            grid,
+            delays,
+            map: self.map(),
+            output: output(self.series(), self.steps)?,
+        })
     }
 }
 
-/// Runs a `plan` request end to end.
+/// Decodes a JSON `plan` request and runs its job.
 pub fn plan_json(body: &[u8]) -> Result<crate::plan::search::Plan> {
-    decode_json::<PlanRequest>(body)?.run()
+    decode_json::<PlanRequest>(body)?.job()?.run()
 }
 
 /// `POST /v1/optimise`.
@@ -435,33 +381,20 @@ impl OptimiseRequest {
         Ok((model, o))
     }
 
-    /// Resolves, optimises, and plans the walk when `steps` is given.
-    pub fn run(&self) -> Result<crate::plan::optimise::Optimised> {
-        self.run_until(&|| false)
-    }
-
-    /// [`Self::run`], stopping the SQP early once `stop` returns true.
-    pub fn run_until(
-        &self,
-        stop: crate::plan::search::Stop,
-    ) -> Result<crate::plan::optimise::Optimised> {
+    /// The planner job of this request.
+    pub fn job(&self) -> Result<OptimiseJob> {
         let (model, options) = self.resolve()?;
-        let steps = resolve_steps(self.steps)?;
-        level_walk(&model, steps)?;
-        let mut out = crate::plan::optimise::optimise_until(&model, &options, self.series(), stop)
-            .map_err(advice(&model))?;
-        if let Some(n) = steps {
-            let (t, x): (Vec<f64>, Vec<f64>) = out.hip.knots.iter().map(|k| (k.t, k.x)).unzip();
-            let hip = crate::motion::hip::HipTrajectory::through(&model.gait, &t, &x);
-            out.walk = Some(walk_at(&model, &hip, n, self.series())?);
-        }
-        Ok(out)
+        Ok(OptimiseJob {
+            model,
+            options,
+            output: output(self.series(), self.steps)?,
+        })
     }
 }
 
-/// Runs an `optimise` request end to end.
+/// Decodes a JSON `optimise` request and runs its job.
 pub fn optimise_json(body: &[u8]) -> Result<crate::plan::optimise::Optimised> {
-    decode_json::<OptimiseRequest>(body)?.run()
+    decode_json::<OptimiseRequest>(body)?.job()?.run()
 }
 
 fn set(slot: &mut f64, v: Option<f64>) {
@@ -610,7 +543,7 @@ impl From<&Error> for ErrorBody {
     }
 }
 
-/// Runs an `evaluate` request end to end (decode → resolve → evaluate).
+/// Decodes a JSON `evaluate` request and runs its job.
 pub fn evaluate_json(body: &[u8]) -> Result<crate::plan::evaluate::Report> {
-    decode_json::<EvaluateRequest>(body)?.run()
+    decode_json::<EvaluateRequest>(body)?.job()?.run()
 }

@@ -12,6 +12,7 @@
 use crate::api::call::Call;
 use crate::api::design::DesignRequest;
 use crate::api::{self, ErrorBody, EvaluateRequest, OptimiseRequest, PlanRequest};
+use crate::plan::Job;
 use rayon::prelude::*;
 use std::io::{self, IsTerminal, Read, Write};
 use std::num::NonZeroUsize;
@@ -94,7 +95,7 @@ pub struct Answer {
 }
 
 fn answer<C: Call>(line: Line<'_>) -> Answer {
-    let (json, error) = match api::decode_json::<C>(line.text).and_then(|req| req.run()) {
+    let (json, error) = match api::decode_json::<C>(line.text).and_then(|req| req.job()?.run()) {
         Ok(out) => (serde_json::to_vec(&out).expect("responses serialise"), None),
         Err(e) => {
             let body = ErrorBody::from(&e);

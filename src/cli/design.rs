@@ -5,6 +5,7 @@
 use crate::api::design::DesignRequest;
 use crate::api::{decode_json, ErrorBody};
 use crate::plan::design::{design_range, merge, Design, Shard};
+use crate::plan::Job;
 use std::io::{self, IsTerminal, Read, Write};
 use std::num::NonZeroUsize;
 use std::path::PathBuf;
@@ -144,7 +145,12 @@ fn plot(args: &Args, out: &Design, path: &std::path::Path) -> Result<(), Failure
                 hip_search: req.hip_search.clone(),
                 ..DesignRequest::default()
             };
-            if let Some(c) = single.run().map_err(request)?.recommended {
+            if let Some(c) = single
+                .resolve()
+                .and_then(|p| p.run())
+                .map_err(request)?
+                .recommended
+            {
                 papers.push((label, c));
             }
         }

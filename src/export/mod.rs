@@ -13,11 +13,12 @@ pub mod urdf;
 
 use crate::api::{EvaluateRequest, OptimiseRequest, PlanRequest};
 use crate::model::error::{Error, Result};
-use crate::model::{Gait, Model};
+use crate::model::Model;
 use crate::motion::dynamics::{joint_torques, Body, LegTorques};
 use crate::motion::foot::Side;
 use crate::motion::hip::HipTrajectory;
 use crate::plan::walk::Walk;
+use crate::plan::{Job, OptimiseJob, Output, PlanJob};
 use serde::Serialize;
 use std::f64::consts::FRAC_PI_2;
 
@@ -233,50 +234,37 @@ impl Motion {
     }
 }
 
-/// A request of any planning call, planned as that call plans it; `steps`
-/// turns the steady period into the whole walk.
+/// A request of any planning call, planned as that call's job plans it;
+/// `steps` turns the steady period into the whole walk.
 pub fn motion(op: Op, body: &[u8]) -> Result<Motion> {
     use crate::api::decode_json as decode;
-    let check = |s: Option<i64>| s.map(crate::plan::walk::validate_steps).transpose();
+    // The job answers its summary only; the walk is sampled here, densely.
+    let quiet = Output::default();
     let (model, hip, steps) = match op {
         Op::Evaluate => {
-            let req: EvaluateRequest = decode(body)?;
-            let (model, knots) = req.resolve()?;
-            let steps = check(req.steps)?;
-            (model, HipTrajectory::two_knot(&model.gait, knots), steps)
+            let job = decode::<EvaluateRequest>(body)?.job()?;
+            let hip = job.steady_hip();
+            (job.model, hip, job.output.steps)
         }
         Op::Plan => {
-            let req: PlanRequest = decode(body)?;
-            let (model, steps) = (req.inputs().resolve()?, check(req.steps)?);
-            let plan = PlanRequest {
-                steps: None,
-                output: None,
-                ..req
-            }
-            .run()?;
-            // The best heel-off delay, when that was searched.
-            let gait = Gait {
-                heel_off_delay: plan.hip.heel_off_delay.unwrap_or(model.gait.heel_off_delay),
-                ..model.gait
+            let job = decode::<PlanRequest>(body)?.job()?;
+            let steps = job.output.steps;
+            let job = PlanJob {
+                output: quiet,
+                ..job
             };
-            let model = Model::new(model.robot, gait, model.sampling)?;
-            (
-                model,
-                HipTrajectory::two_knot(&model.gait, plan.hip.knots()),
-                steps,
-            )
+            let (model, hip) = job.steady_hip(&job.run()?)?;
+            (model, hip, steps)
         }
         Op::Optimise => {
-            let req: OptimiseRequest = decode(body)?;
-            let (model, steps) = (req.inputs().resolve()?, check(req.steps)?);
-            let out = OptimiseRequest {
-                steps: None,
-                output: None,
-                ..req
-            }
-            .run()?;
-            let (t, x): (Vec<f64>, Vec<f64>) = out.hip.knots.iter().map(|k| (k.t, k.x)).unzip();
-            (model, HipTrajectory::through(&model.gait, &t, &x), steps)
+            let job = decode::<OptimiseRequest>(body)?.job()?;
+            let steps = job.output.steps;
+            let job = OptimiseJob {
+                output: quiet,
+                ..job
+            };
+            let hip = job.steady_hip(&job.run()?);
+            (job.model, hip, steps)
         }
     };
     match steps {

@@ -3,7 +3,10 @@
 
 pub mod design;
 pub mod evaluate;
+pub mod job;
 pub mod optimise;
 pub mod report;
 pub mod search;
 pub mod walk;
+
+pub use job::{EvaluateJob, Job, OptimiseJob, Output, PlanJob};

@@ -2,12 +2,12 @@
 //! SVG backend only, so that no system font is needed (text stays `<text>`
 //! elements that any viewer renders).
 //!
-//! [`write_figures`] plans the request (and both presets for Fig. 9) and
-//! writes one file per figure; every axis carries its quantity and unit.
+//! [`write_figures`] draws planned results (the plan, its walk, both presets
+//! for Fig. 9) into one file per figure; every axis carries its quantity and
+//! unit. It never plans: `gaitplan plan --plots` searches once.
 
 pub mod design;
 
-use crate::api::{OutputInput, PlanRequest, SearchInput};
 use crate::model::Model;
 use crate::motion::dynamics::{Actuators, Body};
 use crate::motion::foot::Side;
@@ -292,7 +292,10 @@ fn nearest(t: &[f64], x: f64) -> usize {
 /// The paper's Fig. 6(d): ZMP and stable region relative to the hip over one
 /// steady period, the minimum marked and explained.
 fn zmp_figure(path: &Path, model: &Model, plan: &Plan) -> Result<(), PlotError> {
-    let s = plan.series.as_ref().expect("plan with series");
+    let s = plan
+        .series
+        .as_ref()
+        .ok_or_else(|| PlotError::Draw("the ZMP figure needs a plan with its series".into()))?;
     let rel = |v: &[f64]| -> Vec<f64> { v.iter().zip(&s.hip_x).map(|(a, h)| a - h).collect() };
     let lines = [
         Line::new("ZMP x_zmp − x_h", &s.t, &rel(&s.zmp_x), RIGHT),
@@ -591,7 +594,15 @@ fn knee_cycle(model: &Model, a: &Actuators, torque: bool) -> Vec<(f64, f64)> {
 }
 
 /// The paper's Fig. 9 for both presets: (a) knee torque, (b) knee velocity.
-fn knee_figure(path: &Path, both: &[(&str, Model, Plan); 2]) -> Result<(), PlotError> {
+fn knee_figure(path: &Path, both: &[(&str, &Model, &Plan); 2]) -> Result<(), PlotError> {
+    if both
+        .iter()
+        .any(|(_, _, plan)| plan.actuators.series.is_none())
+    {
+        return Err(PlotError::Draw(
+            "the knee figure needs plans with their series".into(),
+        ));
+    }
     let root = svg(path, (1500, 620))?;
     let panels = root.split_evenly((1, 2));
     for (panel, torque) in panels.iter().zip([true, false]) {
@@ -709,53 +720,44 @@ fn walk_figures(dir: &Path, walk: &Walk, s: &Series) -> Result<Vec<PathBuf>, Plo
     Ok(out)
 }
 
-/// A copy of `req` asking for the series (and the map when `map`).
-fn with_outputs(req: &PlanRequest, map: bool) -> PlanRequest {
-    let mut r = req.clone();
-    let mut search: SearchInput = r.search.clone().unwrap_or_default();
-    search.map = Some(map);
-    r.search = Some(search);
-    r.output = Some(OutputInput { series: Some(true) });
-    r.steps = None;
-    r
+/// What the figures are drawn from: planned results, never planned again.
+pub struct Figures<'a> {
+    /// The model of the plan, with its best heel-off delay.
+    pub model: &'a Model,
+    /// The plan, searched with the margin map and the series.
+    pub plan: &'a Plan,
+    /// Its steady hip.
+    pub hip: &'a HipTrajectory,
+    /// Steady steps of the walk drawn (at most [`MAX_PLOT_STEPS`]).
+    pub steps: usize,
+    /// Both presets planned alike, for Fig. 9.
+    pub presets: [(&'a str, &'a Model, &'a Plan); 2],
 }
 
-/// Plans `req` and writes every figure into `dir` (created if missing).
-/// Fig. 9 plans both presets with the rest of the request unchanged.
-pub fn write_figures(req: &PlanRequest, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
+/// Writes every figure into `dir` (created if missing).
+pub fn write_figures(figures: &Figures<'_>, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
     std::fs::create_dir_all(dir).map_err(draw_err)?;
-    let main_req = with_outputs(req, true);
-    let (model, _) = main_req.resolve()?;
-    let plan = main_req.run()?;
-    let steps = crate::plan::walk::validate_steps(req.steps.unwrap_or(DEFAULT_PLOT_STEPS))?
-        .min(MAX_PLOT_STEPS);
-    let steady = HipTrajectory::two_knot(&model.gait, plan.hip.knots());
-    let walk = Walk::new(&model, &steady, steps);
+    let Figures {
+        model, plan, hip, ..
+    } = *figures;
+    let walk = Walk::new(model, hip, figures.steps.min(MAX_PLOT_STEPS));
     let report = walk.evaluate(true)?;
     let series = report.series.as_ref().expect("walk with series");
     let mut files = walk_figures(dir, &walk, series)?;
     let path = dir.join("fig6d_zmp_hip_frame.svg");
-    zmp_figure(&path, &model, &plan)?;
+    zmp_figure(&path, model, plan)?;
     files.push(path);
     let path = dir.join("fig7_walk_sticks.svg");
-    stick_figure(&path, &model, &walk)?;
+    stick_figure(&path, model, &walk)?;
     files.push(path);
     let path = dir.join("margin_map.svg");
-    map_figure(
-        &path,
-        &plan,
-        plan.search.map.as_ref().expect("plan with map"),
-    )?;
+    let map = plan.search.map.as_ref().ok_or_else(|| {
+        PlotError::Draw("the margin map figure needs a plan searched with the map".into())
+    })?;
+    map_figure(&path, plan, map)?;
     files.push(path);
-    let both = ["paper-fig7", "paper-fig8"].map(|name| -> crate::Result<_> {
-        let mut r = with_outputs(req, false);
-        r.preset = Some(name.to_string());
-        let (m, _) = r.resolve()?;
-        Ok((name, m, r.run()?))
-    });
-    let [a, b] = both;
     let path = dir.join("fig9_knee.svg");
-    knee_figure(&path, &[a?, b?])?;
+    knee_figure(&path, &figures.presets)?;
     files.push(path);
     Ok(files)
 }

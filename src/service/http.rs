@@ -11,6 +11,7 @@ use crate::api::design::DesignRequest;
 use crate::api::failure::Failure;
 use crate::api::{self, ErrorBody, EvaluateRequest, OptimiseRequest, PlanRequest};
 use crate::model::error::Error;
+use crate::plan::Job;
 use crate::service::layers::with_request_ids;
 use crate::service::metrics::Metrics;
 use crate::service::state::{Cancelled, Shared};
@@ -291,8 +292,8 @@ async fn export(
 
 /// One NDJSON line answered: the response, or `{"error": …}`.
 fn answer_line<C: Call>(line: &[u8]) -> (Vec<u8>, u64) {
-    let result = api::decode_json::<C>(line).and_then(|req| req.run());
-    let evaluations = C::evaluations(&result);
+    let result = api::decode_json::<C>(line).and_then(|req| req.job()?.run());
+    let evaluations = C::Job::evaluations(&result);
     let text = match result {
         Ok(out) => serde_json::to_vec(&out),
         Err(e) => serde_json::to_vec(&ErrorBody::from(&e)),

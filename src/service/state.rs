@@ -3,6 +3,7 @@
 
 use crate::api::call::Call;
 use crate::api::failure::Failure;
+use crate::plan::Job;
 use crate::service::auth::Tokens;
 use crate::service::metrics::Metrics;
 use crate::service::status::PLANNER_SERVICE;
@@ -116,11 +117,13 @@ impl Shared {
         let metrics = self.metrics.clone();
         let result = self
             .run_blocking(deadline, move |cancelled| {
-                let result = req.run_until(&|| cancelled.is_set());
+                let result = req
+                    .job()
+                    .and_then(|job| job.run_until(&|| cancelled.is_set()));
                 if cancelled.is_set() {
                     metrics.cancelled(C::OP);
                 }
-                metrics.evaluations(C::OP, C::evaluations(&result));
+                metrics.evaluations(C::OP, C::Job::evaluations(&result));
                 result
             })
             .await?;

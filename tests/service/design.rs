@@ -6,6 +6,7 @@ use crate::common::*;
 use gaitplan::api::design::DesignRequest;
 use gaitplan::api::proto::pb;
 use gaitplan::plan::design::Design;
+use gaitplan::plan::Job;
 use prost::Message;
 use serde_json::Value;
 
@@ -15,7 +16,8 @@ const DESIGN: &str = r#"{"ranges": {"toe_off_angle": [-0.4, 0.0, 0.2], "apex_lif
 fn library() -> Design {
     gaitplan::api::decode_json::<DesignRequest>(DESIGN.as_bytes())
         .unwrap()
-        .run()
+        .job()
+        .and_then(|j| j.run())
         .unwrap()
 }
 

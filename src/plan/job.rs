@@ -1,0 +1,260 @@
+//! The planner's entry points: a validated model plus what a call asks for,
+//! run to the response it answers with.
+//!
+//! The wire layer (`api`) only decodes a request into a job and encodes what
+//! the job returns; the CLI, the batch runner, the exports, the figures and
+//! both transports run jobs. So "plan the whole walk when `steps` is set",
+//! "walk with the best heel-off delay" and the terrain advice are written
+//! once, here.
+
+use crate::model::error::{Error, Result};
+use crate::model::{Gait, HipKnots, Model};
+use crate::motion::hip::HipTrajectory;
+use crate::plan::design::{design_range, Design, Problem};
+use crate::plan::evaluate::Report;
+use crate::plan::optimise::{optimise_until, Optimised, Options};
+use crate::plan::search::{plan_with_delays, Grid, Plan, Stop};
+use crate::plan::walk::{Walk, WalkReport};
+use std::sync::atomic::AtomicUsize;
+
+/// What an answer carries besides its summary (docs/api.md `output`, `steps`).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Output {
+    /// Time series of the steady period (and of the walk).
+    pub series: bool,
+    /// Also plan a whole walk of this many steady steps.
+    pub steps: Option<usize>,
+}
+
+/// One planner call, ready to run.
+pub trait Job: Send + 'static {
+    type Output: Send + 'static;
+
+    /// Runs the call, giving up once `stop` returns true (nobody waits for
+    /// the answer any more); quick calls never look.
+    fn run_until(&self, stop: Stop) -> Result<Self::Output>;
+
+    /// Runs the call to the end.
+    fn run(&self) -> Result<Self::Output> {
+        self.run_until(&|| false)
+    }
+
+    /// How many hip trajectories the call evaluated (or would have), for
+    /// `/metrics`.
+    fn evaluations(result: &Result<Self::Output>) -> u64;
+}
+
+/// `evaluate`: the report of one given hip.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EvaluateJob {
+    pub model: Model,
+    pub hip: HipKnots,
+    pub output: Output,
+}
+
+impl EvaluateJob {
+    /// The steady hip this job evaluates.
+    pub fn steady_hip(&self) -> HipTrajectory {
+        HipTrajectory::two_knot(&self.model.gait, self.hip)
+    }
+}
+
+impl Job for EvaluateJob {
+    type Output = Report;
+
+    fn run_until(&self, _stop: Stop) -> Result<Report> {
+        level_walk(&self.model, self.output.steps)?;
+        let mut report = crate::plan::evaluate::evaluate(&self.model, self.hip, self.output.series)
+            .map_err(advice(&self.model))?;
+        report.walk = walk(&self.model, &self.steady_hip(), self.output)?;
+        Ok(report)
+    }
+
+    fn evaluations(result: &Result<Report>) -> u64 {
+        match result {
+            Ok(_) | Err(Error::Unreachable { .. } | Error::Airborne { .. }) => 1,
+            Err(
+                Error::InvalidJson { .. }
+                | Error::InvalidField { .. }
+                | Error::NoFeasiblePoint { .. }
+                | Error::Cancelled { .. },
+            ) => 0,
+        }
+    }
+}
+
+/// `plan`: the grid search (with the heel-off delays, when searched).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanJob {
+    pub model: Model,
+    pub grid: Grid,
+    /// The heel-off delays to search too, if asked for.
+    pub delays: Option<Vec<f64>>,
+    /// Return the margin map.
+    pub map: bool,
+    pub output: Output,
+}
+
+impl PlanJob {
+    /// The model and steady hip of a plan's answer: the best knots, with the
+    /// best heel-off delay when that was searched.
+    pub fn steady_hip(&self, plan: &Plan) -> Result<(Model, HipTrajectory)> {
+        let gait = Gait {
+            heel_off_delay: plan
+                .hip
+                .heel_off_delay
+                .unwrap_or(self.model.gait.heel_off_delay),
+            ..self.model.gait
+        };
+        let model = self.model.with_gait(gait)?;
+        let hip = HipTrajectory::two_knot(&model.gait, plan.hip.knots());
+        Ok((model, hip))
+    }
+
+    /// The whole walk `output.steps` asks for around a plan's best point.
+    pub fn walk(&self, plan: &Plan) -> Result<Option<WalkReport>> {
+        level_walk(&self.model, self.output.steps)?;
+        if self.output.steps.is_none() {
+            return Ok(None);
+        }
+        let (model, hip) = self.steady_hip(plan)?;
+        walk(&model, &hip, self.output)
+    }
+}
+
+impl Job for PlanJob {
+    type Output = Plan;
+
+    fn run_until(&self, stop: Stop) -> Result<Plan> {
+        level_walk(&self.model, self.output.steps)?;
+        let mut plan = plan_with_delays(
+            &self.model,
+            &self.grid,
+            self.delays.as_deref(),
+            self.map,
+            self.output.series,
+            stop,
+        )
+        .map_err(advice(&self.model))?;
+        plan.walk = self.walk(&plan)?;
+        Ok(plan)
+    }
+
+    /// Every grid point, plus the best point's full report.
+    fn evaluations(result: &Result<Plan>) -> u64 {
+        match result {
+            Ok(plan) => plan.search.evaluated as u64 + 1,
+            Err(Error::NoFeasiblePoint { evaluated, .. } | Error::Cancelled { evaluated }) => {
+                *evaluated as u64
+            }
+            Err(
+                Error::InvalidJson { .. }
+                | Error::InvalidField { .. }
+                | Error::Unreachable { .. }
+                | Error::Airborne { .. },
+            ) => 0,
+        }
+    }
+}
+
+/// `optimise`: the SQP over the hip family of docs/model.md §9.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OptimiseJob {
+    pub model: Model,
+    pub options: Options,
+    pub output: Output,
+}
+
+impl OptimiseJob {
+    /// The steady hip through the optimised knots.
+    pub fn steady_hip(&self, optimised: &Optimised) -> HipTrajectory {
+        let (t, x): (Vec<f64>, Vec<f64>) = optimised.hip.knots.iter().map(|k| (k.t, k.x)).unzip();
+        HipTrajectory::through(&self.model.gait, &t, &x)
+    }
+}
+
+impl Job for OptimiseJob {
+    type Output = Optimised;
+
+    fn run_until(&self, stop: Stop) -> Result<Optimised> {
+        level_walk(&self.model, self.output.steps)?;
+        let mut out = optimise_until(&self.model, &self.options, self.output.series, stop)
+            .map_err(advice(&self.model))?;
+        if self.output.steps.is_some() {
+            out.walk = walk(&self.model, &self.steady_hip(&out), self.output)?;
+        }
+        Ok(out)
+    }
+
+    /// Every iterate tried and the report of the result (the start grid's
+    /// points are not counted).
+    fn evaluations(result: &Result<Optimised>) -> u64 {
+        match result {
+            Ok(o) => o.iterations.len() as u64 + 2,
+            Err(
+                Error::InvalidJson { .. }
+                | Error::InvalidField { .. }
+                | Error::Unreachable { .. }
+                | Error::Airborne { .. }
+                | Error::NoFeasiblePoint { .. }
+                | Error::Cancelled { .. },
+            ) => 0,
+        }
+    }
+}
+
+impl Job for Problem {
+    type Output = Design;
+
+    fn run_until(&self, stop: Stop) -> Result<Design> {
+        design_range(self, 0..self.candidates(), stop, &AtomicUsize::new(0))
+    }
+
+    /// Every hip trajectory tried over all candidates.
+    fn evaluations(result: &Result<Design>) -> u64 {
+        match result {
+            Ok(d) => d.counts.evaluated as u64,
+            Err(Error::Cancelled { evaluated }) => *evaluated as u64,
+            Err(
+                Error::InvalidJson { .. }
+                | Error::InvalidField { .. }
+                | Error::Unreachable { .. }
+                | Error::Airborne { .. }
+                | Error::NoFeasiblePoint { .. },
+            ) => 0,
+        }
+    }
+}
+
+/// The whole walk around the steady hip, when `output.steps` asks for one.
+fn walk(model: &Model, hip: &HipTrajectory, output: Output) -> Result<Option<WalkReport>> {
+    output
+        .steps
+        .map(|n| Walk::new(model, hip, n).evaluate(output.series))
+        .transpose()
+}
+
+/// Whole walks start and stop on level ground only, so far: on a terrain
+/// `steps` is refused by name rather than answered on the wrong ground.
+fn level_walk(model: &Model, steps: Option<usize>) -> Result<()> {
+    if steps.is_some() && !model.ground.is_level() {
+        return Err(Error::field(
+            "steps",
+            format!(
+                "whole walks are planned on level ground; a {} terrain plans the steady \
+                 steps only (omit steps)",
+                model.terrain.kind()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// On a terrain, `unreachable` and `no_feasible_point` say how low the hip
+/// should go: `0.745 − 1.5·|Δz|` keeps a fig7 gait's whole box reachable
+/// with the default robot (docs/model.md §10).
+fn advice(model: &Model) -> impl Fn(Error) -> Error {
+    let terrain = !model.ground.is_level();
+    let hip = 0.745 - 1.5 * model.ground.rise.abs();
+    move |e| if terrain { e.with_lower_hip(hip) } else { e }
+}
