@@ -14,10 +14,28 @@
 //!
 //! The library is pure computation: [`model::Model`] is the validated,
 //! immutable input; [`plan::evaluate::Stage`] precomputes what does not depend on
-//! the hip; [`plan::evaluate::evaluate`] returns a [`plan::evaluate::Report`].
+//! the hip (the per-call scratch state); [`plan::evaluate::evaluate`] returns a
+//! [`plan::evaluate::Report`].
 //!
-//! `gaitplan serve` puts it on the network ([`service::server`]: HTTP in [`service::http`],
-//! gRPC in [`service::grpc`], wire types in [`api`]); `docs/service.md` shows how.
+//! What a library user needs, at the root:
+//! - the model: [`Model`], [`Robot`], [`Gait`], [`Sampling`], [`Terrain`],
+//!   [`HipKnots`], [`Preset`], and [`Error`];
+//! - the planner's entry points, the jobs of [`plan::job`]: [`EvaluateJob`],
+//!   [`PlanJob`], [`OptimiseJob`] (and the design `Problem`), run with
+//!   [`Job::run`]; [`evaluate`] and [`Stage`] for tight loops;
+//! - the wire: [`api`]'s requests decode into those jobs
+//!   (`EvaluateRequest::job`), their answers serialise as docs/api.md says;
+//! - the service builder: [`service::server::Config`] and
+//!   [`service::server::Server`].
+//!
+//! The domain modules ([`model`], [`motion`], [`plan`]) stay public for
+//! users who build on the pieces (splines, feet, the hip, the ZMP sums);
+//! [`export`] and [`plot`] write files from results; the service's own
+//! machinery is private, and its test-only fault hooks exist only with the
+//! `fault-injection` feature. [`cli`] holds the binary's offline modes.
+//!
+//! `gaitplan serve` puts it on the network ([`service::server`]: HTTP and
+//! gRPC over one planner, wire types in [`api`]); `docs/service.md` shows how.
 
 pub mod api;
 pub mod cli;
@@ -32,3 +50,4 @@ pub use model::error::{Error, Result};
 pub use model::terrain::Terrain;
 pub use model::{Gait, HipKnots, Model, Preset, Robot, Sampling};
 pub use plan::evaluate::{evaluate, Stage};
+pub use plan::{EvaluateJob, Job, OptimiseJob, Output, PlanJob};

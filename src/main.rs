@@ -141,7 +141,7 @@ fn init_tracing(config: &gaitplan::service::server::Config) -> Result<(), String
     // (so JSON logs stay JSON); the catch-panic layer then answers 500.
     std::panic::set_hook(Box::new(|info| {
         let location = info.location().map(ToString::to_string);
-        let message = gaitplan::service::faults::describe(info.payload());
+        let message = gaitplan::service::panics::describe(info.payload());
         tracing::error!(panic = message, location, "panicked");
     }));
     Ok(())

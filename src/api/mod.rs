@@ -18,7 +18,7 @@ use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
 pub mod call;
 pub mod design;
-pub mod failure;
+pub(crate) mod failure;
 pub mod proto;
 mod strict_json;
 

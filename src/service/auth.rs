@@ -124,10 +124,6 @@ impl Tokens {
         self.tokens.len()
     }
 
-    pub fn is_empty(&self) -> bool {
-        self.tokens.is_empty()
-    }
-
     /// Whether `presented` is one of the tokens, in constant time.
     pub fn accepts(&self, presented: &[u8]) -> bool {
         let Some(presented) = Padded::new(presented) else {

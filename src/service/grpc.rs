@@ -339,6 +339,6 @@ pub async fn router(shared: Arc<Shared>) -> axum::Router {
             shared,
             crate::service::layers::auth_grpc,
         ))
-        .layer(crate::service::faults::grpc_layer());
+        .layer(crate::service::panics::grpc_layer());
     crate::service::layers::with_request_ids(routes, false)
 }

@@ -15,7 +15,6 @@ use crate::plan::Job;
 use crate::service::layers::with_request_ids;
 use crate::service::metrics::Metrics;
 use crate::service::state::{Cancelled, Shared};
-pub use crate::service::status::http as status;
 use axum::body::Bytes;
 use axum::extract::rejection::{BytesRejection, FailedToBufferBody};
 use axum::extract::{DefaultBodyLimit, FromRequest, MatchedPath, Request, State};
@@ -572,7 +571,7 @@ pub fn router(shared: Arc<Shared>) -> Router {
             shared.clone(),
             crate::service::layers::auth_http,
         ))
-        .layer(crate::service::faults::http_layer())
+        .layer(crate::service::panics::http_layer())
         .layer(axum::middleware::from_fn_with_state(shared.clone(), track))
         .layer(Extension(doc))
         .layer(Extension(schema))

@@ -1,16 +1,23 @@
 //! `gaitplan serve`: the planner over HTTP and gRPC.
+//!
+//! The public face is [`server`] (its `Config`, `Server::bind`, `run`); the
+//! rest is the service's own machinery. [`linger`] and [`json_schema`] are
+//! public for their constants and the document's bodies, [`panics`] for the
+//! binary's panic hook.
 
-pub mod auth;
-pub mod faults;
-pub mod grpc;
-pub mod grpc_status;
-pub mod http;
+pub(crate) mod auth;
+#[cfg(feature = "fault-injection")]
+pub(crate) mod faults;
+pub(crate) mod grpc;
+pub(crate) mod grpc_status;
+pub(crate) mod http;
 pub mod json_schema;
-pub mod layers;
+pub(crate) mod layers;
 pub mod linger;
-pub mod metrics;
+pub(crate) mod metrics;
+pub mod panics;
 pub mod server;
-pub mod state;
-pub mod status;
-pub mod tls;
-pub mod viewer;
+pub(crate) mod state;
+pub(crate) mod status;
+pub(crate) mod tls;
+pub(crate) mod viewer;
