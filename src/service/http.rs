@@ -11,10 +11,10 @@ use crate::api::design::DesignRequest;
 use crate::api::failure::Failure;
 use crate::api::{self, ErrorBody, EvaluateRequest, OptimiseRequest, PlanRequest};
 use crate::model::error::Error;
+use crate::plan::Job;
 use crate::service::layers::with_request_ids;
 use crate::service::metrics::Metrics;
 use crate::service::state::{Cancelled, Shared};
-pub use crate::service::status::http as status;
 use axum::body::Bytes;
 use axum::extract::rejection::{BytesRejection, FailedToBufferBody};
 use axum::extract::{DefaultBodyLimit, FromRequest, MatchedPath, Request, State};
@@ -291,8 +291,8 @@ async fn export(
 
 /// One NDJSON line answered: the response, or `{"error": …}`.
 fn answer_line<C: Call>(line: &[u8]) -> (Vec<u8>, u64) {
-    let result = api::decode_json::<C>(line).and_then(|req| req.run());
-    let evaluations = C::evaluations(&result);
+    let result = api::decode_json::<C>(line).and_then(|req| req.job()?.run());
+    let evaluations = C::Job::evaluations(&result);
     let text = match result {
         Ok(out) => serde_json::to_vec(&out),
         Err(e) => serde_json::to_vec(&ErrorBody::from(&e)),
@@ -571,7 +571,7 @@ pub fn router(shared: Arc<Shared>) -> Router {
             shared.clone(),
             crate::service::layers::auth_http,
         ))
-        .layer(crate::service::faults::http_layer())
+        .layer(crate::service::panics::http_layer())
         .layer(axum::middleware::from_fn_with_state(shared.clone(), track))
         .layer(Extension(doc))
         .layer(Extension(schema))
