@@ -797,11 +797,15 @@ fn push_sample(
 
 /// Evaluates the paper's two-knot hip `(x_sd, x_ed)` on a validated model.
 pub fn evaluate(model: &Model, hip: HipKnots, with_series: bool) -> Result<Report> {
+    evaluate_on(&Stage::new(model), hip, with_series)
+}
+
+/// [`evaluate`] on a prepared stage.
+pub fn evaluate_on(stage: &Stage, hip: HipKnots, with_series: bool) -> Result<Report> {
     validate_hip(hip)?;
-    let stage = Stage::new(model);
-    let hip = HipTrajectory::two_knot(&model.gait, hip);
+    let hip = HipTrajectory::two_knot(&stage.model().gait, hip);
     let mut report = stage.evaluate(&hip, with_series)?;
-    report.actuators = Some(stage_actuators(&stage, &hip, with_series)?);
+    report.actuators = Some(stage_actuators(stage, &hip, with_series)?);
     Ok(report)
 }
 

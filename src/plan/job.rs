@@ -64,7 +64,8 @@ impl Job for EvaluateJob {
 
     fn run_until(&self, _stop: Stop) -> Result<Report> {
         level_walk(&self.model, self.output.steps)?;
-        let mut report = crate::plan::evaluate::evaluate(&self.model, self.hip, self.output.series)
+        let stage = crate::plan::stages::shared().stage(&self.model);
+        let mut report = crate::plan::evaluate::evaluate_on(&stage, self.hip, self.output.series)
             .map_err(advice(&self.model))?;
         report.walk = walk(&self.model, &self.steady_hip(), self.output)?;
         Ok(report)

@@ -7,6 +7,7 @@ pub mod job;
 pub mod optimise;
 pub mod report;
 pub mod search;
+pub mod stages;
 pub mod walk;
 
 pub use job::{EvaluateJob, Job, OptimiseJob, Output, PlanJob};

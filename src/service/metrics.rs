@@ -22,6 +22,7 @@ pub struct Metrics {
     in_flight: IntGaugeVec,
     evaluations: IntCounterVec,
     cancelled: IntCounterVec,
+    stage_cache: IntCounterVec,
 }
 
 /// Decrements the in-flight gauge when the request ends, however it ends.
@@ -71,6 +72,14 @@ impl Metrics {
             &["op"],
         )
         .expect("valid metric");
+        let stage_cache = IntCounterVec::new(
+            Opts::new(
+                "gaitplan_stage_cache_total",
+                "Prepared stages looked up by evaluate: found (hit) or prepared (miss)",
+            ),
+            &["result"],
+        )
+        .expect("valid metric");
         let registry = Registry::new();
         for m in [
             Box::new(requests.clone()) as Box<dyn prometheus::core::Collector>,
@@ -78,6 +87,7 @@ impl Metrics {
             Box::new(in_flight.clone()),
             Box::new(evaluations.clone()),
             Box::new(cancelled.clone()),
+            Box::new(stage_cache.clone()),
         ] {
             registry.register(m).expect("metric names are unique");
         }
@@ -88,6 +98,7 @@ impl Metrics {
             in_flight,
             evaluations,
             cancelled,
+            stage_cache,
         }
     }
 
@@ -126,6 +137,12 @@ impl Metrics {
 
     /// The Prometheus text exposition format.
     pub fn render(&self) -> String {
+        // The cache counts for itself; the counters catch up here.
+        let (hits, misses) = crate::plan::stages::shared().counts();
+        for (label, n) in [("hit", hits), ("miss", misses)] {
+            let c = self.stage_cache.with_label_values(&[label]);
+            c.inc_by(n.saturating_sub(c.get()));
+        }
         let mut out = Vec::new();
         TextEncoder::new()
             .encode(&self.registry.gather(), &mut out)

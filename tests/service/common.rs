@@ -22,9 +22,9 @@ pub const CHECK_A: &str = include_str!("../data/check_a.json");
 /// A plan that keeps a planner slot busy for about a second.
 pub fn slow_plan() -> String {
     let resolution = if cfg!(debug_assertions) {
-        0.004
+        0.002
     } else {
-        0.0015
+        0.0007
     };
     format!(r#"{{"search": {{"resolution": {resolution}}}}}"#)
 }

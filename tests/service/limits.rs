@@ -79,7 +79,7 @@ async fn an_expired_batch_stops_between_lines() {
     let c = http_client();
     let line = r#"{"search": {"resolution": 0.01}}"#;
     let per_line = library_plan(line)["search"]["evaluated"].as_f64().unwrap() + 1.0;
-    let lines = 40.0;
+    let lines = 200.0;
     let body = format!("{line}\n").repeat(lines as usize);
     let r = c
         .post(s.url("/v1/batch?op=plan"))

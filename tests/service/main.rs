@@ -16,6 +16,7 @@ mod openapi;
 mod optimise;
 mod schema;
 mod shutdown;
+mod stages;
 mod strict;
 mod terrain;
 mod tls;
