@@ -76,21 +76,23 @@ struct Block {
 
 impl Block {
     fn of(instants: &[Instant]) -> Block {
-        let at = |k: usize| &instants[k.min(instants.len() - 1)];
-        let lanes = |f: &dyn Fn(&Instant) -> f64| Lanes(std::array::from_fn(|k| f(at(k))));
-        let jet = |f: &dyn Fn(&Instant) -> Jet| {
-            Jet::new(lanes(&|i| f(i).v), lanes(&|i| f(i).d), lanes(&|i| f(i).dd))
+        let mut b = Block {
+            t: [0.0; LANES],
+            ankles: [Jet2::default(); 2],
+            feet_zmp: ZmpSums::default(),
         };
-        let ankle = |k: usize| Jet2::new(jet(&|i| i.feet[k].ankle.x), jet(&|i| i.feet[k].ankle.z));
-        Block {
-            t: std::array::from_fn(|k| at(k).t),
-            ankles: [ankle(0), ankle(1)],
-            feet_zmp: ZmpSums {
-                num: lanes(&|i| i.feet_zmp.num),
-                den: lanes(&|i| i.feet_zmp.den),
-                tan: lanes(&|i| i.feet_zmp.tan),
-            },
+        for k in 0..LANES {
+            let i = &instants[k.min(instants.len() - 1)];
+            b.t[k] = i.t;
+            for (lanes, foot) in b.ankles.iter_mut().zip(&i.feet) {
+                for (l, a) in [(&mut lanes.x, foot.ankle.x), (&mut lanes.z, foot.ankle.z)] {
+                    (l.v.0[k], l.d.0[k], l.dd.0[k]) = (a.v, a.d, a.dd);
+                }
+            }
+            let (s, f) = (&mut b.feet_zmp, &i.feet_zmp);
+            (s.num.0[k], s.den.0[k], s.tan.0[k]) = (f.num, f.den, f.tan);
         }
+        b
     }
 }
 
