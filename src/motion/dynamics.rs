@@ -351,8 +351,15 @@ pub fn leg_wrenches(model: &Model, body: &Body, k: usize, contact: Contact) -> L
 }
 
 /// The ground contacts of both feet at this instant (docs/model.md §7 contact
-/// sets at a sample, split by [`split_reaction`]).
+/// sets at a sample, split by [`split_reaction`]), the feet standing on the
+/// footholds of the steady step.
 pub fn contacts(model: &Model, body: &Body) -> Result<[Contact; 2]> {
+    contacts_on(model, body, steady_footholds(model, &body.feet))
+}
+
+/// [`contacts`] with the feet on the footholds `holds` (absolute sole
+/// points, as a whole walk places them).
+pub fn contacts_on(model: &Model, body: &Body, holds: [(f64, f64); 2]) -> Result<[Contact; 2]> {
     let f = &model.robot.foot;
     let eps = model.sampling.contact_tolerance;
     let ground = &model.ground;
@@ -372,7 +379,6 @@ pub fn contacts(model: &Model, body: &Body) -> Result<[Contact; 2]> {
     // a projected point has the same line of action as at its contact.
     let force = body.reaction_force(model);
     let r = force.0 / force.1;
-    let holds = steady_footholds(model, &body.feet);
     let regions = [0, 1].map(|k| {
         let mut c = contact_region_on(f, eps, &body.feet[k], None, ground, holds[k]);
         if ground.is_stairs() && c.min <= c.max {
@@ -403,7 +409,16 @@ pub fn steady_footholds(model: &Model, feet: &[FootState; 2]) -> [(f64, f64); 2]
 
 /// Joint torques of both legs (N·m) (left, right).
 pub fn joint_torques(model: &Model, body: &Body) -> Result<[LegTorques; 2]> {
-    let c = contacts(model, body)?;
+    joint_torques_on(model, body, steady_footholds(model, &body.feet))
+}
+
+/// [`joint_torques`] with the feet on the footholds `holds` (a whole walk's).
+pub fn joint_torques_on(
+    model: &Model,
+    body: &Body,
+    holds: [(f64, f64); 2],
+) -> Result<[LegTorques; 2]> {
+    let c = contacts_on(model, body, holds)?;
     Ok([
         leg_wrenches(model, body, 0, c[0]).torques(),
         leg_wrenches(model, body, 1, c[1]).torques(),

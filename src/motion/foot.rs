@@ -110,6 +110,9 @@ pub struct FootTrajectory {
     rest: [(f64, f64); 2],
     /// Toe x during toe-off and heel x during heel strike (on the ground).
     pivots: (f64, f64),
+    /// Index of the foothold the stride lands on: 2 for a stride of §4,
+    /// 1 for a walk's half stride.
+    landing: f64,
     /// The same pivots with their heights `(x, z)`.
     pivot_points: [(f64, f64); 2],
 }
@@ -163,6 +166,18 @@ impl FootTrajectory {
     /// ankles over the footholds along the ground normal, the apex above
     /// the ground under it.
     pub fn on(robot: &Robot, gait: &Gait, ground: &Ground) -> FootTrajectory {
+        FootTrajectory::landing_on(robot, gait, ground, 2.0)
+    }
+
+    /// A stride from `P_0` to `P_landing` on `ground` (`landing` 2: the
+    /// stride of [`Self::on`]; 1: a walk's half stride, docs/walk.md), the
+    /// apex on stairs above the higher of the treads of `P_0` and `P_1`.
+    pub fn landing_on(
+        robot: &Robot,
+        gait: &Gait,
+        ground: &Ground,
+        landing: f64,
+    ) -> FootTrajectory {
         let f = robot.foot;
         let g = gait;
         let (th, td, to, tc) = (
@@ -173,7 +188,7 @@ impl FootTrajectory {
         );
         let end = tc + td;
         let sigma = ground.angle;
-        let (start, finish) = (ground.foothold(0.0), ground.foothold(2.0));
+        let (start, finish) = (ground.foothold(0.0), ground.foothold(landing));
         let l_an = f.ankle_height;
         // Ankle over a foothold along n(σ); level: (x, l_an).
         let over = |p: (f64, f64)| (p.0 - l_an * ground.sin, p.1 + l_an * ground.cos);
@@ -239,6 +254,7 @@ impl FootTrajectory {
             rest,
             pivots,
             pivot_points,
+            landing,
         }
     }
 
@@ -248,11 +264,11 @@ impl FootTrajectory {
     }
 
     /// The foothold a foot in `phase` stands on: `P_0` before the swing,
-    /// `P_2` after it (stride coordinates).
+    /// `P_2` after it (`P_1` for a half stride) (stride coordinates).
     pub fn foothold(&self, phase: FootPhase) -> (f64, f64) {
         match phase {
             FootPhase::RestBefore | FootPhase::ToeOff => self.ground.foothold(0.0),
-            _ => self.ground.foothold(2.0),
+            _ => self.ground.foothold(self.landing),
         }
     }
 

@@ -20,13 +20,23 @@
 //! the steady hip's value, velocity and acceleration. Six end conditions and
 //! six continuity conditions fix its twelve coefficients, so the whole hip
 //! is C² from standing to standing.
+//!
+//! On a terrain (docs/model.md §10) the same construction stands on the
+//! footholds `P_j = (jD_s, jΔz)`: the feet start on `P_0` and end on
+//! `P_{N+2}` (on stairs the first and the last tread), every stride is the
+//! terrain's stride moved by whole footholds, and the hip keeps its height
+//! above the footholds' line, `z_h + (Δz/D_s)·x_h`, so it is C² in `z` too.
 
 use crate::model::error::Result;
 use crate::model::jet::{Jet, Jet2};
 use crate::model::spline::solve_dense;
+use crate::model::terrain::Ground;
 use crate::model::{Gait, Model};
-use crate::motion::contact::{contact_region, stride_clearance, stride_switches, Point};
-use crate::motion::dynamics::{joint_torques, ActuatorSeries, Actuators, Body};
+use crate::motion::contact::{
+    contact_region_on, stride_clearance, stride_switches, terrain_clearance, Point,
+    COLLISION_TOLERANCE,
+};
+use crate::motion::dynamics::{joint_torques_on, ActuatorSeries, Actuators, Body};
 use crate::motion::foot::{FootPhase, FootState, FootTrajectory, Side, KNOT_TOLERANCE};
 use crate::motion::hip::HipTrajectory;
 use crate::motion::zmp::Region;
@@ -133,11 +143,12 @@ pub struct Walk {
     half: FootTrajectory,
 }
 
-/// The hip's x at rest above feet side by side at `x_foot`: the middle of
-/// the soles, `x_foot + (l_af − l_ab)/2`.
+/// The hip's x at rest above feet side by side on the foothold at
+/// `x_foot`: straight above the middle of the soles, `x_foot + (l_af −
+/// l_ab)/2·cos σ`.
 fn rest_hip(model: &Model, x_foot: f64) -> f64 {
     let f = &model.robot.foot;
-    x_foot + 0.5 * (f.toe_length - f.heel_length)
+    x_foot + 0.5 * (f.toe_length - f.heel_length) * model.ground.cos
 }
 
 impl Walk {
@@ -162,13 +173,15 @@ impl Walk {
             [j.v, j.d, j.dd],
             [rest_hip(model, (n + 2.0) * d), 0.0, 0.0],
         );
-        let half = FootTrajectory::new(
+        // The half stride lands one foothold on, its apex x halved.
+        let half = FootTrajectory::landing_on(
             &model.robot,
             &Gait {
-                step_length: 0.5 * d,
                 apex_x: 0.5 * g.apex_x,
                 ..*g
             },
+            &model.ground,
+            1.0,
         );
         Walk {
             model: *model,
@@ -176,7 +189,7 @@ impl Walk {
             steady: steady.clone(),
             start,
             end,
-            full: FootTrajectory::new(&model.robot, g),
+            full: FootTrajectory::on(&model.robot, g, &model.ground),
             half,
         }
     }
@@ -240,46 +253,60 @@ impl Walk {
         (&self.start, &self.end)
     }
 
-    /// Stride `j`: its trajectory and start x, or `None` when there is none.
+    /// The terrain the walk is on.
+    fn ground(&self) -> &Ground {
+        &self.model.ground
+    }
+
+    /// Stride `j`: its trajectory and the index of the foothold it starts
+    /// from, or `None` when there is none.
     fn stride(&self, j: i64) -> Option<(&FootTrajectory, f64)> {
-        let d = self.model.gait.step_length;
         let last = self.steps as i64 + 2;
         match j {
             0 => Some((&self.half, 0.0)),
-            j if j >= 1 && j < last => Some((&self.full, (j - 1) as f64 * d)),
-            j if j == last => Some((&self.half, (j - 1) as f64 * d)),
+            j if j >= 1 && j < last => Some((&self.full, (j - 1) as f64)),
+            j if j == last => Some((&self.half, (j - 1) as f64)),
             _ => None,
         }
     }
 
-    /// The state of the foot that makes stride `j`, `tau` after `jT_c`; a
-    /// missing stride stands flat where that foot is: `0` before the walk,
-    /// `(N+2)D_s` after it.
-    fn stride_state(&self, j: i64, tau: f64, side: Side) -> FootState {
+    /// The state of the foot that makes stride `j`, `tau` after `jT_c`, and
+    /// the foothold it stands on (absolute; the landing one in the air); a
+    /// missing stride stands flat where that foot is: on `P_0` before the
+    /// walk, on `P_{N+2}` after it.
+    fn stride_state(&self, j: i64, tau: f64, side: Side) -> (FootState, (f64, f64)) {
+        let ground = self.ground();
         match self.stride(j) {
-            Some((traj, x0)) => {
+            Some((traj, from)) => {
                 let mut s = traj.state(tau, side);
+                let (x0, z0) = ground.foothold(from);
                 s.ankle.x = s.ankle.x + Jet::constant(x0);
-                s
+                if z0 != 0.0 {
+                    s.ankle.z = s.ankle.z + Jet::constant(z0);
+                }
+                let (hx, hz) = traj.foothold(s.phase);
+                (s, (hx + x0, hz + z0))
             }
             None => {
-                let x = if j < 0 {
+                let hold = ground.foothold(if j < 0 {
                     0.0
                 } else {
-                    (self.steps as f64 + 2.0) * self.model.gait.step_length
-                };
-                FootState {
+                    self.steps as f64 + 2.0
+                });
+                let l_an = self.model.robot.foot.ankle_height;
+                let state = FootState {
                     ankle: Jet2::new(
-                        Jet::constant(x),
-                        Jet::constant(self.model.robot.foot.ankle_height),
+                        Jet::constant(hold.0 - l_an * ground.sin),
+                        Jet::constant(hold.1 + l_an * ground.cos),
                     ),
-                    angle: Jet::constant(0.0),
+                    angle: Jet::constant(ground.angle),
                     phase: if j < 0 {
                         FootPhase::RestAfter
                     } else {
                         FootPhase::RestBefore
                     },
-                }
+                };
+                (state, hold)
             }
         }
     }
@@ -300,16 +327,28 @@ impl Walk {
         (j as i64).clamp(0, self.steps as i64 + 3)
     }
 
-    /// Left and right foot at walk time `t`, absolute x.
+    /// Left and right foot at walk time `t`, absolute x and z.
     pub fn feet(&self, t: f64, side: Side) -> [FootState; 2] {
+        self.feet_on(t, side).0
+    }
+
+    /// [`Self::feet`] with the footholds they stand on (absolute sole
+    /// points `P_j`; a swinging foot's is where it lands), and the height of
+    /// the step's rear foothold, whose tread plane the ZMP is taken on, on
+    /// stairs.
+    pub fn feet_on(&self, t: f64, side: Side) -> ([FootState; 2], [(f64, f64); 2], f64) {
         let tc = self.model.gait.step_period;
         let j = self.step_at(t, side);
         let rear = self.stride_state(j, t - j as f64 * tc, side);
         let front = self.stride_state(j - 1, t - (j - 1) as f64 * tc, side);
+        // Step j's rear foot leaves P_{j−1} (P_0 in steps 0 and 1); after
+        // the last stride both feet stand on P_{N+2}.
+        let from = (j - 1).clamp(0, self.steps as i64 + 2);
+        let z_ref = self.ground().foothold(from as f64).1;
         if j % 2 == 0 {
-            [rear, front]
+            ([rear.0, front.0], [rear.1, front.1], z_ref)
         } else {
-            [front, rear]
+            ([front.0, rear.0], [front.1, rear.1], z_ref)
         }
     }
 
@@ -495,7 +534,6 @@ impl Walk {
     pub fn evaluate(&self, with_series: bool) -> Result<WalkReport> {
         let model = &self.model;
         let f = &model.robot.foot;
-        let eps = model.sampling.contact_tolerance;
         let instants = self.instants();
         let mut series = with_series.then(Series::default);
         let mut actuators = Actuators {
@@ -505,28 +543,30 @@ impl Walk {
         // (instant, phase, d) for every instant; pivot errors per phase.
         let mut scored = Vec::with_capacity(instants.len());
         let mut pivot = [0.0f64; 3];
+        let ground = self.ground();
         for inst in &instants {
-            let feet = self.feet(inst.t, inst.side);
+            let (feet, holds, z_ref) = self.feet_on(inst.t, inst.side);
             let body = Body::new(model, self.hip(inst.t), feet, inst.t)?;
-            let zmp = body.zmp(model)?;
-            let mut region = Region::EMPTY;
-            for (k, s) in feet.iter().enumerate() {
-                let own = inst.leaving.filter(|&(i, _)| i == k).map(|(_, p)| p);
-                region.merge(contact_region(f, eps, s, own));
-            }
+            let (zmp, region) = self.zmp_and_region(&body, &holds, z_ref, inst.leaving)?;
             let d = region.margin(zmp);
             let phase = self.phase_of(inst.t, inst.side);
             scored.push((inst, phase, d));
             if inst.sample {
                 let p = &mut pivot[phase as usize];
-                for s in &feet {
-                    match s.phase {
-                        FootPhase::ToeOff => *p = p.max(s.toe(f).z.v.abs()),
-                        FootPhase::HeelStrike => *p = p.max(s.heel(f).z.v.abs()),
-                        _ => {}
-                    }
+                for (s, &hold) in feet.iter().zip(&holds) {
+                    let point = match s.phase {
+                        FootPhase::ToeOff => s.toe(f),
+                        FootPhase::HeelStrike => s.heel(f),
+                        _ => continue,
+                    };
+                    let h = if ground.is_level() {
+                        point.z.v
+                    } else {
+                        ground.height((point.x.v, point.z.v), hold)
+                    };
+                    *p = p.max(h.abs());
                 }
-                actuators.record(inst.t, &body, &joint_torques(model, &body)?);
+                actuators.record(inst.t, &body, &joint_torques_on(model, &body, holds)?);
                 if let Some(s) = series.as_mut() {
                     s.push(Sample {
                         t: inst.t,
@@ -541,10 +581,22 @@ impl Walk {
                 }
             }
         }
-        let clearance = [
-            stride_clearance(&self.half, &model.robot.foot),
-            stride_clearance(&self.full, &model.robot.foot),
-        ];
+        // docs/model.md §10: the swing clearance is level ground's; on a
+        // terrain the sole's gap to the ground and the stairs' nosings.
+        let clearance = [&self.half, &self.full].map(|traj| {
+            if ground.is_level() {
+                stride_clearance(traj, &model.robot.foot)
+            } else {
+                None
+            }
+        });
+        let gaps = [&self.half, &self.full].map(|traj| {
+            if ground.is_level() {
+                None
+            } else {
+                terrain_clearance(traj, &model.robot.foot)
+            }
+        });
         let phases = self.phases();
         let report = |which: Option<Phase>| {
             let inside = |p: Phase| which.is_none_or(|w| w == p);
@@ -565,19 +617,34 @@ impl Walk {
                 None => (0.0, self.duration()),
             };
             // Stride j swings inside step j: steps 0, 1 start, N+2 end.
-            let swing = match which {
-                Some(Phase::Start) => clearance[0].into_iter().chain(clearance[1]).collect(),
-                Some(Phase::Steady) => clearance[1].into_iter().collect(),
-                Some(Phase::End) => clearance[0].into_iter().collect(),
-                None => clearance.iter().flatten().copied().collect::<Vec<_>>(),
-            }
-            .into_iter()
-            .fold(None, |b: Option<f64>, h| Some(b.map_or(h, |b| b.min(h))));
+            let lowest = |c: &[Option<f64>; 2]| {
+                match which {
+                    Some(Phase::Start) => c[0].into_iter().chain(c[1]).collect(),
+                    Some(Phase::Steady) => c[1].into_iter().collect(),
+                    Some(Phase::End) => c[0].into_iter().collect(),
+                    None => c.iter().flatten().copied().collect::<Vec<_>>(),
+                }
+                .into_iter()
+                .fold(None, |b: Option<f64>, h| Some(b.map_or(h, |b| b.min(h))))
+            };
+            let swing = lowest(&clearance);
             let mut warnings = Vec::new();
             if let Some(c) = swing.filter(|&c| c < 0.0) {
                 warnings.push(Warning {
                     code: "swing_collision",
                     message: format!("the swing foot goes {:.4} m below the ground", -c),
+                    time: None,
+                    height: None,
+                });
+            }
+            if let Some(c) = lowest(&gaps).filter(|&c| c < -COLLISION_TOLERANCE) {
+                warnings.push(Warning {
+                    code: "terrain_collision",
+                    message: format!(
+                        "the swing foot goes {:.4} m into the ground or a stair's nosing (a \
+                         higher apex_lift or another apex_x clears it)",
+                        -c
+                    ),
                     time: None,
                     height: None,
                 });
@@ -614,6 +681,60 @@ impl Walk {
             actuators,
             series,
         })
+    }
+}
+
+impl Walk {
+    /// The ZMP and the stable region of one instant (docs/model.md §7 and
+    /// §10) in absolute coordinates: on level ground `x`; on a slope the
+    /// distance along it from `P_0`; on stairs `x` on the rear foot's tread
+    /// plane `z = z_ref`, every contact projected onto it along the ground
+    /// force. `leaving` is a point crossing `ε` at this instant, which does
+    /// not count.
+    pub fn zmp_and_region(
+        &self,
+        body: &Body,
+        holds: &[(f64, f64); 2],
+        z_ref: f64,
+        leaving: Option<(usize, Point)>,
+    ) -> Result<(f64, Region)> {
+        let model = &self.model;
+        let (f, eps, ground) = (
+            &model.robot.foot,
+            model.sampling.contact_tolerance,
+            self.ground(),
+        );
+        let spans = [0, 1].map(|k| {
+            let own = leaving.filter(|&(i, _)| i == k).map(|(_, p)| p);
+            contact_region_on(f, eps, &body.feet[k], own, ground, holds[k])
+        });
+        let mut region = Region::EMPTY;
+        if !ground.is_stairs() {
+            for c in spans {
+                region.merge(c);
+            }
+            return Ok((body.zmp(model)?, region));
+        }
+        // On the plane z = z_ref the ZMP and each projected contact move by
+        // r·z_ref from their values on z = 0, r = F_x/F_z.
+        let s = body.zmp_sums(model);
+        if s.den <= 0.0 {
+            return Err(crate::model::error::Error::Airborne {
+                time: body.time,
+                vertical_force: s.den,
+            });
+        }
+        let r = s.tan / s.den;
+        for (c, hold) in spans.iter().zip(holds) {
+            if c.min <= c.max {
+                let shift = r * (hold.1 - z_ref);
+                region.merge(Region {
+                    min: c.min - shift,
+                    max: c.max - shift,
+                });
+            }
+        }
+        Ok(((s.num + s.tan * z_ref) / s.den, region))
     }
 }
 
