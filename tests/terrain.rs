@@ -395,12 +395,18 @@ fn unreachable_terrain_says_how_low_the_hip_must_go() {
     // Level messages are unchanged.
     let e = api::evaluate_json(br#"{"hip": {"x_sd": 2.0, "x_ed": 0.3}}"#).unwrap_err();
     assert!(!e.to_string().contains("hip_height"), "{e}");
-    // Whole walks are level only so far, refused by name on a terrain.
-    let e = api::evaluate_json(
-        br#"{"terrain": {"kind": "slope", "angle": 0.1}, "steps": 2, "hip": {"x_sd": 0.1, "x_ed": 0.3}}"#,
-    )
-    .unwrap_err();
-    assert_eq!(e.field_name(), Some("steps"));
+    // Whole walks are answered on a terrain, their steady phase the
+    // steady margin.
+    let r = evaluate(
+        r#"{"terrain": {"kind": "slope", "angle": 0.1}, "gait": {"hip_height": 0.6},
+            "steps": 2, "hip": {"x_sd": 0.15, "x_ed": 0.28}}"#,
+    );
+    close(
+        "walk",
+        r.walk.unwrap().margin.steady.min,
+        r.margin.min,
+        1e-9,
+    );
 }
 
 /// A rolling foot rolls on its own ground line on every terrain: its pivot

@@ -68,7 +68,10 @@ fn walks_start_and_end_standing_on_the_terrain() {
         let g = &m.ground;
         let f = &m.robot.foot;
         // The limits from outside the walk: the robot standing.
-        for (t, side, j) in [(0.0, Side::Left, 0.0), (te, Side::Right, steps as f64 + 2.0)] {
+        for (t, side, j) in [
+            (0.0, Side::Left, 0.0),
+            (te, Side::Right, steps as f64 + 2.0),
+        ] {
             let (feet, holds, _) = w.feet_on(t, side);
             let p = g.foothold(j);
             for (s, hold) in feet.iter().zip(holds) {
@@ -225,18 +228,20 @@ fn steady_steps_equal_the_core_terrain_evaluation_moved_by_footholds() {
             }
         }
         let st = &rep.margin.steady;
-        close(st.min, core.margin.min, 1e-9, &format!("{name}: steady margin"));
+        close(
+            st.min,
+            core.margin.min,
+            1e-9,
+            &format!("{name}: steady margin"),
+        );
         assert_eq!(st.min_kind, core.margin.min_kind, "{name}");
         assert_eq!(st.events.len(), steps * core.margin.events.len(), "{name}");
         assert_eq!(st.swing_clearance, None, "{name}: level ground's only");
-        let collides = |w: &[gaitplan::plan::report::Warning]| {
-            w.iter().any(|w| w.code == "terrain_collision")
-        };
+        let collides =
+            |w: &[gaitplan::plan::report::Warning]| w.iter().any(|w| w.code == "terrain_collision");
         assert_eq!(
             collides(&st.warnings),
-            core.margin
-                .terrain_clearance
-                .is_some_and(|c| c < -1e-9),
+            core.margin.terrain_clearance.is_some_and(|c| c < -1e-9),
             "{name}: the steady strides' collisions"
         );
     }

@@ -230,7 +230,6 @@ impl EvaluateRequest {
     pub fn run(&self) -> Result<crate::plan::evaluate::Report> {
         let (model, hip) = self.resolve()?;
         let steps = resolve_steps(self.steps)?;
-        level_walk(&model, steps)?;
         let mut report =
             crate::plan::evaluate::evaluate(&model, hip, self.series()).map_err(advice(&model))?;
         if let Some(n) = steps {
@@ -244,22 +243,6 @@ impl EvaluateRequest {
 /// `steps`, checked (docs/api.md: 1 to 1000).
 fn resolve_steps(steps: Option<i64>) -> Result<Option<usize>> {
     steps.map(crate::plan::walk::validate_steps).transpose()
-}
-
-/// Whole walks start and stop on level ground only, so far: on a terrain
-/// `steps` is refused by name rather than answered on the wrong ground.
-fn level_walk(model: &Model, steps: Option<usize>) -> Result<()> {
-    if steps.is_some() && !model.ground.is_level() {
-        return Err(Error::field(
-            "steps",
-            format!(
-                "whole walks are planned on level ground; a {} terrain plans the steady \
-                 steps only (omit steps)",
-                model.terrain.kind()
-            ),
-        ));
-    }
-    Ok(())
 }
 
 /// On a terrain, `unreachable` and `no_feasible_point` say how low the hip
@@ -278,7 +261,9 @@ fn walk_at(
     steps: usize,
     series: bool,
 ) -> Result<crate::plan::walk::WalkReport> {
-    crate::plan::walk::Walk::new(model, hip, steps).evaluate(series)
+    crate::plan::walk::Walk::new(model, hip, steps)
+        .evaluate(series)
+        .map_err(advice(model))
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
@@ -351,7 +336,6 @@ impl PlanRequest {
         let (model, grid) = self.resolve()?;
         let delays = self.delays(&model)?;
         let steps = resolve_steps(self.steps)?;
-        level_walk(&model, steps)?;
         let mut plan = crate::plan::search::plan_with_delays(
             &model,
             &grid,
@@ -447,7 +431,6 @@ impl OptimiseRequest {
     ) -> Result<crate::plan::optimise::Optimised> {
         let (model, options) = self.resolve()?;
         let steps = resolve_steps(self.steps)?;
-        level_walk(&model, steps)?;
         let mut out = crate::plan::optimise::optimise_until(&model, &options, self.series(), stop)
             .map_err(advice(&model))?;
         if let Some(n) = steps {

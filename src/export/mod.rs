@@ -14,7 +14,7 @@ pub mod urdf;
 use crate::api::{EvaluateRequest, OptimiseRequest, PlanRequest};
 use crate::model::error::{Error, Result};
 use crate::model::{Gait, Model};
-use crate::motion::dynamics::{joint_torques, Body, LegTorques};
+use crate::motion::dynamics::{joint_torques, joint_torques_on, Body, LegTorques};
 use crate::motion::foot::Side;
 use crate::motion::hip::HipTrajectory;
 use crate::plan::walk::Walk;
@@ -188,8 +188,16 @@ impl Motion {
             } else {
                 Side::Right
             };
-            let body = Body::new(model, walk.hip(t), walk.feet(t, side), t)?;
-            samples.push(sample(model, body)?);
+            // On a terrain the feet stand on the walk's footholds, and the
+            // ZMP is the walk's (along the slope from P_0, or on the step's
+            // rear tread on stairs).
+            let (feet, holds, z_ref) = walk.feet_on(t, side);
+            let body = Body::new(model, walk.hip(t), feet, t)?;
+            samples.push(Sample {
+                torques: joint_torques_on(model, &body, holds)?,
+                zmp: walk.zmp_and_region(&body, &holds, z_ref, None)?.0,
+                body,
+            });
         }
         Ok(Motion {
             model: *model,

@@ -172,12 +172,7 @@ impl FootTrajectory {
     /// A stride from `P_0` to `P_landing` on `ground` (`landing` 2: the
     /// stride of [`Self::on`]; 1: a walk's half stride, docs/walk.md), the
     /// apex on stairs above the higher of the treads of `P_0` and `P_1`.
-    pub fn landing_on(
-        robot: &Robot,
-        gait: &Gait,
-        ground: &Ground,
-        landing: f64,
-    ) -> FootTrajectory {
+    pub fn landing_on(robot: &Robot, gait: &Gait, ground: &Ground, landing: f64) -> FootTrajectory {
         let f = robot.foot;
         let g = gait;
         let (th, td, to, tc) = (

@@ -288,11 +288,7 @@ impl Walk {
                 (s, (hx + x0, hz + z0))
             }
             None => {
-                let hold = ground.foothold(if j < 0 {
-                    0.0
-                } else {
-                    self.steps as f64 + 2.0
-                });
+                let hold = ground.foothold(if j < 0 { 0.0 } else { self.steps as f64 + 2.0 });
                 let l_an = self.model.robot.foot.ankle_height;
                 let state = FootState {
                     ankle: Jet2::new(

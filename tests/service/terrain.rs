@@ -1,6 +1,7 @@
 //! Terrain (docs/api.md "Terrain") through every transport: both presets
 //! on slopes and stairs of ±0.1 give the library's report, to the bit, from
-//! the CLI, HTTP JSON, HTTP protobuf and gRPC.
+//! the CLI, HTTP JSON, HTTP protobuf and gRPC; whole walks on a slope and
+//! down stairs too.
 
 use crate::common::*;
 use gaitplan::api::proto::pb;
@@ -24,6 +25,13 @@ fn requests() -> Vec<String> {
                     "hip": {{"x_sd": 0.15, "x_ed": 0.3}}, "output": {{"series": true}}}}"#
             ));
         }
+    }
+    // Whole walks on a terrain.
+    for t in [TERRAINS[0], TERRAINS[3]] {
+        out.push(format!(
+            r#"{{"preset": "paper-fig7", "gait": {{"hip_height": 0.6}}, "terrain": {t},
+                "steps": 1, "hip": {{"x_sd": 0.15, "x_ed": 0.3}}, "output": {{"series": true}}}}"#
+        ));
     }
     out
 }
