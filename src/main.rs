@@ -69,6 +69,9 @@ enum Command {
     /// Write the planned motion for a simulator or a robot: MJCF, URDF, a ROS 2
     /// JointTrajectory or a CSV (docs/simulation.md).
     Export(gaitplan::cli::export::Args),
+    /// Sweep both presets over slopes and stairs (docs/terrain.md): prints
+    /// the best margin, friction and hip height per terrain as JSON.
+    TerrainSweep(gaitplan::cli::sweep::Args),
     /// Serve the API over HTTP and gRPC until SIGTERM or SIGINT (docs/service.md).
     Serve(gaitplan::service::server::Config),
     /// Answer an NDJSON sweep offline, one response or error line per request
@@ -233,6 +236,7 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Serve(config) => serve(config),
         Command::Export(args) => gaitplan::cli::export::run(&args),
+        Command::TerrainSweep(args) => gaitplan::cli::sweep::run(&args),
         Command::Batch(args) => batch(&args),
         Command::Design(args) => design(&args),
         Command::Probe(args) => match gaitplan::cli::probe::probe(&args) {

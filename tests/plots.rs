@@ -185,3 +185,136 @@ fn the_answer_with_figures_is_the_answer_without() {
         assert_eq!(plain, with, "{body}");
     }
 }
+
+/// The longest black polyline of an SVG, in points: the ground profile of
+/// the stick figure.
+fn longest_black_path(path: &Path) -> usize {
+    let raw = std::fs::read_to_string(path).unwrap();
+    let doc = roxmltree::Document::parse(&raw).unwrap();
+    doc.descendants()
+        .filter(|n| n.has_tag_name("polyline") && n.attribute("stroke") == Some("#000000"))
+        .map(|n| {
+            n.attribute("points")
+                .unwrap_or("")
+                .split_whitespace()
+                .count()
+        })
+        .max()
+        .unwrap_or(0)
+}
+
+/// On stairs the stick figure walks over treads and risers, and the ZMP
+/// figure says on which plane its ZMP is taken; on a slope, along it.
+#[test]
+fn terrain_plots_draw_the_ground_and_name_it() {
+    for (terrain, title, zmp_note, min_points) in [
+        (
+            r#"{"kind": "stairs", "rise": 0.1}"#,
+            "stairs of 0.1 m",
+            "(on the rear tread)",
+            // Two points per riser crossed (three in a walk of one step),
+            // and the two ends.
+            8,
+        ),
+        (
+            r#"{"kind": "slope", "angle": 0.1}"#,
+            "slope 0.1 rad",
+            "(along it)",
+            2,
+        ),
+    ] {
+        let dir = scratch("terrain");
+        let body = format!(
+            r#"{{"preset": "paper-fig7", "terrain": {terrain}, "gait": {{"hip_height": 0.6}},
+                "search": {{"resolution": 0.025}}, "steps": 1}}"#
+        );
+        let req: gaitplan::api::PlanRequest = gaitplan::api::decode_json(body.as_bytes()).unwrap();
+        gaitplan::cli::plots::plan(&req)
+            .unwrap()
+            .draw(&dir)
+            .unwrap();
+        check_dir(&dir);
+        let sticks = dir.join("fig7_walk_sticks.svg");
+        assert!(svg_text(&sticks).contains(title), "{terrain}");
+        assert!(longest_black_path(&sticks) >= min_points, "{terrain}");
+        let zmp = svg_text(&dir.join("fig6d_zmp_hip_frame.svg"));
+        assert!(zmp.contains(zmp_note), "{terrain}: {zmp}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    // Level ground keeps its flat line and plain titles.
+    let dir = scratch("level");
+    let req: gaitplan::api::PlanRequest =
+        gaitplan::api::decode_json(br#"{"search": {"resolution": 0.025}, "steps": 1}"#).unwrap();
+    gaitplan::cli::plots::plan(&req)
+        .unwrap()
+        .draw(&dir)
+        .unwrap();
+    let sticks = dir.join("fig7_walk_sticks.svg");
+    assert!(!svg_text(&sticks).contains("stairs"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The terrain sweep: both presets over every slope and stair of the
+/// figure, the level rows of both kinds equal, and the figure with its
+/// panels, legends and notes; the CLI prints the same sweep.
+#[test]
+fn terrain_sweep_figure_and_command() {
+    use gaitplan::plan::sweep::{terrain_sweep, ANGLES, RISES};
+    let sweeps = terrain_sweep(0.05).unwrap();
+    assert_eq!(sweeps.len(), 2);
+    for s in &sweeps {
+        assert_eq!(s.rows.len(), ANGLES.len() + RISES.len());
+        let level: Vec<_> = s.rows.iter().filter(|r| r.value == 0.0).collect();
+        assert_eq!(level.len(), 2);
+        assert_eq!(level[0].best, level[1].best, "{}", s.preset);
+        for r in &s.rows {
+            // Raising the apex is only tried where the swing hits a stair,
+            // and what it finds does not.
+            assert_eq!(r.clearing_lift.is_some(), r.cleared.is_some());
+            if let Some(c) = r.cleared {
+                assert!(r.best.collides && !c.collides, "{} {}", s.preset, r.value);
+            }
+            assert!(r.hip_lowered >= 0.0);
+        }
+    }
+    // paper-fig8's 2 cm apex hits the stairs going up.
+    let fig8 = &sweeps[1];
+    assert!(fig8
+        .rows
+        .iter()
+        .filter(|r| r.kind == "stairs" && r.value > 0.0)
+        .all(|r| r.best.collides));
+
+    let dir = scratch("sweep");
+    let out = Command::new(env!("CARGO_BIN_EXE_gaitplan"))
+        .args(["terrain-sweep", "--resolution", "0.05", "--plots"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let printed: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(printed, serde_json::to_value(&sweeps).unwrap());
+    let text = svg_text(&dir.join("terrain_sweep.svg"));
+    for label in [
+        "slope angle α [rad] (+ = uphill)",
+        "stair rise H [m] (+ = up)",
+        "best margin d [mm]",
+        "friction_required |F_t|/F_n",
+        "paper-fig7 (margin, apex_lift 0.16 m)",
+        "paper-fig8, apex_lift raised to clear the stairs",
+        "hollow marker",
+        "apex_lift that clears the stairs",
+    ] {
+        assert!(text.contains(label), "terrain_sweep.svg lacks {label:?}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    let bad = Command::new(env!("CARGO_BIN_EXE_gaitplan"))
+        .args(["terrain-sweep", "--resolution", "0"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+}

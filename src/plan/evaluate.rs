@@ -156,6 +156,12 @@ impl Stage {
         &self.model
     }
 
+    /// The swing sole's smallest gap to the terrain (docs/model.md §10);
+    /// it does not depend on the hip.
+    pub fn terrain_clearance(&self) -> Option<f64> {
+        self.terrain_clearance
+    }
+
     /// Both feet at step-local `t` (left: rear then swinging; right: front).
     fn feet_at(&self, t: f64, side: Side) -> [FootState; 2] {
         let d = self.model.gait.step_length;

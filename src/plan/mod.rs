@@ -1,5 +1,5 @@
 //! The planner's operations: evaluate one hip, search the grid, optimise,
-//! plan a whole walk.
+//! plan a whole walk, sweep the terrains.
 
 pub mod design;
 pub mod evaluate;
@@ -7,6 +7,7 @@ pub mod job;
 pub mod optimise;
 pub mod report;
 pub mod search;
+pub mod sweep;
 pub mod walk;
 
 pub use job::{EvaluateJob, Job, OptimiseJob, Output, PlanJob};

@@ -7,6 +7,7 @@
 //! unit. It never plans: `gaitplan plan --plots` searches once.
 
 pub mod design;
+pub mod terrain;
 
 use crate::model::Model;
 use crate::motion::dynamics::{Actuators, Body};
@@ -296,7 +297,16 @@ fn zmp_figure(path: &Path, model: &Model, plan: &Plan) -> Result<(), PlotError> 
         .series
         .as_ref()
         .ok_or_else(|| PlotError::Draw("the ZMP figure needs a plan with its series".into()))?;
-    let rel = |v: &[f64]| -> Vec<f64> { v.iter().zip(&s.hip_x).map(|(a, h)| a - h).collect() };
+    // The hip's position along the ground (its x off a slope), so that on
+    // a slope ZMP and hip are both measured along it.
+    let ground = &model.ground;
+    let hip: Vec<f64> = s
+        .hip_x
+        .iter()
+        .zip(&s.hip_z)
+        .map(|(&x, &z)| ground.along((x, z)))
+        .collect();
+    let rel = |v: &[f64]| -> Vec<f64> { v.iter().zip(&hip).map(|(a, h)| a - h).collect() };
     let lines = [
         Line::new("ZMP x_zmp − x_h", &s.t, &rel(&s.zmp_x), RIGHT),
         Line::new("stable region x_min − x_h", &s.t, &rel(&s.region_min), LEFT).dashed(),
@@ -306,7 +316,7 @@ fn zmp_figure(path: &Path, model: &Model, plan: &Plan) -> Result<(), PlotError> 
     let i = nearest(&s.t, m.min_time);
     let mark = (
         m.min_time,
-        s.zmp_x[i] - s.hip_x[i],
+        s.zmp_x[i] - hip[i],
         format!(
             "min d = {:.2} mm at t = {:.4} s (min_kind {})\n{}",
             m.min * 1e3,
@@ -326,8 +336,10 @@ fn zmp_figure(path: &Path, model: &Model, plan: &Plan) -> Result<(), PlotError> 
     line_panel(
         &root,
         &format!(
-            "(d) ZMP in the hip frame, steady period at (x_sd, x_ed) = ({:.3}, {:.3}) m",
-            plan.hip.x_sd, plan.hip.x_ed
+            "(d) ZMP in the hip frame, steady period at (x_sd, x_ed) = ({:.3}, {:.3}) m{}",
+            plan.hip.x_sd,
+            plan.hip.x_ed,
+            terrain_note(model)
         ),
         "time in the step t − kT_c [s]",
         "x relative to the hip [m]",
@@ -338,8 +350,35 @@ fn zmp_figure(path: &Path, model: &Model, plan: &Plan) -> Result<(), PlotError> 
     root.present().map_err(draw_err)
 }
 
+/// The terrain named in a title (nothing on level ground).
+fn terrain_note(model: &Model) -> String {
+    match model.terrain {
+        _ if model.ground.is_level() => String::new(),
+        crate::model::terrain::Terrain::Slope { angle } => {
+            format!(", slope {angle} rad (along it)")
+        }
+        crate::model::terrain::Terrain::Stairs { rise, .. } => {
+            format!(", stairs of {rise} m (on the rear tread)")
+        }
+        crate::model::terrain::Terrain::Level => String::new(),
+    }
+}
+
+/// The ground's profile from `x0` to `x1` (docs/model.md §10): a line on
+/// level ground and slopes, treads and risers on stairs.
+fn ground_profile(model: &Model, x0: f64, x1: f64) -> Vec<(f64, f64)> {
+    let g = &model.ground;
+    let mut pts = vec![(x0, g.surface(x0))];
+    for (cx, _) in g.corners(x0, x1) {
+        pts.push((cx, g.surface(cx - 1e-9)));
+        pts.push((cx, g.surface(cx)));
+    }
+    pts.push((x1, g.surface(x1)));
+    pts
+}
+
 /// The walk strip (the paper's Fig. 7/8): stick figures every
-/// [`STICK_INTERVAL`], left leg blue, right leg red.
+/// [`STICK_INTERVAL`], left leg blue, right leg red, over the ground.
 fn stick_figure(path: &Path, model: &Model, walk: &Walk) -> Result<(), PlotError> {
     let r = &model.robot;
     let g = &model.gait;
@@ -354,23 +393,28 @@ fn stick_figure(path: &Path, model: &Model, walk: &Walk) -> Result<(), PlotError
     }
     let x_end = (walk.steps() as f64 + 2.0) * g.step_length + r.foot.toe_length;
     let (x0, x1) = (-r.foot.heel_length - 0.1, x_end + 0.1);
-    let top = g.hip_height + r.trunk.length + 0.1;
+    let profile = ground_profile(model, x0, x1);
+    let (low, high) = profile
+        .iter()
+        .fold((0.0f64, 0.0f64), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    let (bottom, top) = (low - 0.05, high + g.hip_height + r.trunk.length + 0.1);
     let width = 1800u32;
-    let height = ((width as f64 - 120.0) * (top + 0.05) / (x1 - x0)) as u32 + 140;
+    let height = ((width as f64 - 120.0) * (top - bottom) / (x1 - x0)) as u32 + 140;
     let root = svg(path, (width, height.max(360)))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(
             format!(
-                "Walk of {} steady steps, a stick figure every {:.2} s (blue: left leg, red: right leg)",
+                "Walk of {} steady steps, a stick figure every {:.2} s (blue: left leg, red: right leg){}",
                 walk.steps(),
-                STICK_INTERVAL
+                STICK_INTERVAL,
+                terrain_note(model).replace(" (along it)", "").replace(" (on the rear tread)", "")
             ),
             (FONT, 22),
         )
         .margin(12)
         .x_label_area_size(48)
         .y_label_area_size(60)
-        .build_cartesian_2d(x0..x1, -0.05..top)
+        .build_cartesian_2d(x0..x1, bottom..top)
         .map_err(draw_err)?;
     chart
         .configure_mesh()
@@ -383,7 +427,7 @@ fn stick_figure(path: &Path, model: &Model, walk: &Walk) -> Result<(), PlotError
         .map_err(draw_err)?;
     chart
         .draw_series(std::iter::once(PathElement::new(
-            vec![(x0, 0.0), (x1, 0.0)],
+            profile,
             BLACK.stroke_width(2),
         )))
         .map_err(draw_err)?;
