@@ -29,6 +29,10 @@ enum Command {
         /// Include the time series (same as `output.series: true`).
         #[arg(long)]
         series: bool,
+        /// The robot as a URDF file (the request's `robot.urdf.document`,
+        /// docs/simulation.md "Import").
+        #[arg(long)]
+        robot_urdf: Option<PathBuf>,
     },
     /// Search the hip knots on a grid (the paper's eq. 17): prints the docs/api.md
     /// plan response.
@@ -51,6 +55,10 @@ enum Command {
         /// Also write the SVG figures (paper Fig. 6-9, margin map) here.
         #[arg(long)]
         plots: Option<PathBuf>,
+        /// The robot as a URDF file (the request's `robot.urdf.document`,
+        /// docs/simulation.md "Import").
+        #[arg(long)]
+        robot_urdf: Option<PathBuf>,
     },
     /// Refine the hip knots with the Clarabel SQP: prints the docs/api.md
     /// optimise response.
@@ -61,6 +69,10 @@ enum Command {
         /// Include the time series of the result.
         #[arg(long)]
         series: bool,
+        /// The robot as a URDF file (the request's `robot.urdf.document`,
+        /// docs/simulation.md "Import").
+        #[arg(long)]
+        robot_urdf: Option<PathBuf>,
     },
     /// Choose the foot motion for the robot's actuators: prints the
     /// docs/api.md design response; `--shard I --shards N` evaluates the
@@ -115,6 +127,11 @@ fn respond<T: Serialize>(result: gaitplan::Result<T>) -> ExitCode {
         }
         _ => code,
     }
+}
+
+/// The request at `input`, with the robot of a `--robot-urdf` file.
+fn read_request(input: &str, urdf: Option<PathBuf>) -> Result<Vec<u8>, ExitCode> {
+    gaitplan::cli::export::robot_urdf(read_body(input)?, urdf.as_deref())
 }
 
 fn read_body(input: &str) -> Result<Vec<u8>, ExitCode> {
@@ -246,8 +263,12 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         },
-        Command::Evaluate { input, series } => {
-            let body = match read_body(&input) {
+        Command::Evaluate {
+            input,
+            series,
+            robot_urdf,
+        } => {
+            let body = match read_request(&input, robot_urdf) {
                 Ok(b) => b,
                 Err(code) => return code,
             };
@@ -260,8 +281,12 @@ fn main() -> ExitCode {
                 }),
             )
         }
-        Command::Optimise { input, series } => {
-            let body = match read_body(&input) {
+        Command::Optimise {
+            input,
+            series,
+            robot_urdf,
+        } => {
+            let body = match read_request(&input, robot_urdf) {
                 Ok(b) => b,
                 Err(code) => return code,
             };
@@ -279,16 +304,22 @@ fn main() -> ExitCode {
             preset,
             series,
             plots,
+            robot_urdf,
         } => {
-            let request = match (input, preset) {
-                (Some(input), _) => match read_body(&input) {
-                    Ok(b) => api::decode_json::<api::PlanRequest>(&b),
-                    Err(code) => return code,
-                },
-                (None, preset) => Ok(api::PlanRequest {
-                    preset,
-                    ..api::PlanRequest::default()
-                }),
+            let body = match (input, preset) {
+                (Some(input), _) => read_request(&input, robot_urdf),
+                (None, preset) => {
+                    let req = match preset {
+                        Some(p) => serde_json::json!({ "preset": p }),
+                        None => serde_json::json!({}),
+                    };
+                    let body = serde_json::to_vec(&req).expect("requests serialise");
+                    gaitplan::cli::export::robot_urdf(body, robot_urdf.as_deref())
+                }
+            };
+            let request = match body {
+                Ok(b) => api::decode_json::<api::PlanRequest>(&b),
+                Err(code) => return code,
             };
             let request = request.map(|mut req| {
                 if series {

@@ -186,3 +186,118 @@ fn the_cli_writes_the_files_and_reads_a_urdf_robot() {
     assert!(!dir.join("bad").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `--robot-urdf FILE` on evaluate, plan and optimise gives the answer of
+/// the same request with the document in `robot.urdf`; a URDF that does not
+/// fit is the 422 naming its element.
+#[test]
+fn evaluate_plan_and_optimise_read_a_urdf_robot_from_the_cli() {
+    let dir = std::env::temp_dir().join(format!("gaitplan-urdf-cli-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut robot = gaitplan::model::Robot::default();
+    robot.thigh.length = 0.43;
+    let document = gaitplan::export::urdf::document(&robot);
+    let urdf = dir.join("in.urdf");
+    std::fs::write(&urdf, &document).unwrap();
+    let cli = |args: &[&str], req: &str, file: &std::path::Path| {
+        let path = dir.join("req.json");
+        std::fs::write(&path, req).unwrap();
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_gaitplan"));
+        c.args(args);
+        if !req.is_empty() {
+            c.arg("--input").arg(&path);
+        }
+        let out = c.arg("--robot-urdf").arg(file).output().unwrap();
+        (
+            out.status.code(),
+            serde_json::from_slice::<Value>(&out.stdout).unwrap(),
+        )
+    };
+    let with_doc = |req: &str| {
+        let mut v: Value = serde_json::from_str(req).unwrap();
+        v["robot"] = serde_json::json!({"urdf": {"document": document}});
+        v.to_string()
+    };
+    let evaluate = r#"{"preset": "paper-fig8", "hip": {"x_sd": 0.17, "x_ed": 0.32}}"#;
+    let plan = r#"{"preset": "paper-fig8", "search": {"resolution": 0.05}}"#;
+    let optimise = r#"{"preset": "paper-fig8", "max_iterations": 3}"#;
+    let want = |cmd: &str, req: &str| {
+        let body = with_doc(req);
+        match cmd {
+            "evaluate" => serde_json::to_value(
+                gaitplan::api::decode_json::<gaitplan::api::EvaluateRequest>(body.as_bytes())
+                    .unwrap()
+                    .job()
+                    .unwrap()
+                    .run()
+                    .unwrap(),
+            ),
+            "plan" => serde_json::to_value(
+                gaitplan::api::decode_json::<gaitplan::api::PlanRequest>(body.as_bytes())
+                    .unwrap()
+                    .job()
+                    .unwrap()
+                    .run()
+                    .unwrap(),
+            ),
+            _ => serde_json::to_value(
+                gaitplan::api::decode_json::<gaitplan::api::OptimiseRequest>(body.as_bytes())
+                    .unwrap()
+                    .job()
+                    .unwrap()
+                    .run()
+                    .unwrap(),
+            ),
+        }
+        .unwrap()
+    };
+    for (cmd, req) in [
+        ("evaluate", evaluate),
+        ("plan", plan),
+        ("optimise", optimise),
+    ] {
+        let (code, got) = cli(&[cmd], req, &urdf);
+        assert_eq!(code, Some(0), "{cmd}: {got}");
+        assert_eq!(got, want(cmd, req), "{cmd}");
+    }
+    // plan --preset with a URDF robot.
+    let (code, got) = cli(&["plan", "--preset", "paper-fig8"], "", &urdf);
+    assert_eq!(code, Some(0), "{got}");
+    assert_eq!(
+        got["hip"],
+        want("plan", r#"{"preset": "paper-fig8"}"#)["hip"]
+    );
+    // The thigh of the file, not the default one, is planned with.
+    let default = serde_json::to_value(
+        gaitplan::api::decode_json::<gaitplan::api::EvaluateRequest>(evaluate.as_bytes())
+            .unwrap()
+            .job()
+            .unwrap()
+            .run()
+            .unwrap(),
+    )
+    .unwrap();
+    assert_ne!(want("evaluate", evaluate)["margin"], default["margin"]);
+    // A file that cannot be read: exit 1.
+    let missing = std::process::Command::new(env!("CARGO_BIN_EXE_gaitplan"))
+        .args(["plan", "--preset", "paper-fig8", "--robot-urdf"])
+        .arg(dir.join("missing.urdf"))
+        .output()
+        .unwrap();
+    assert_eq!(missing.status.code(), Some(1));
+    // A URDF that does not fit: 422 naming the element.
+    let bad = dir.join("bad.urdf");
+    std::fs::write(&bad, document.replace("left_knee", "left_kneecap")).unwrap();
+    let (code, body) = cli(&["evaluate"], evaluate, &bad);
+    assert_eq!(code, Some(2));
+    assert_eq!(body["error"]["code"], "invalid_field");
+    assert!(
+        body["error"]["field"]
+            .as_str()
+            .unwrap()
+            .starts_with("robot.urdf"),
+        "{body}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

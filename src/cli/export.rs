@@ -27,8 +27,9 @@ pub struct Args {
     pub robot_urdf: Option<PathBuf>,
 }
 
-/// Puts the URDF document into the request as `robot.urdf.document`.
-fn with_urdf(body: Vec<u8>, document: String) -> Vec<u8> {
+/// Puts the URDF document into the request as `robot.urdf.document` (the
+/// `--robot-urdf FILE` of every planning command).
+pub fn with_urdf(body: Vec<u8>, document: String) -> Vec<u8> {
     let Ok(serde_json::Value::Object(mut req)) = serde_json::from_slice(&body) else {
         return body; // not an object: decoding names the problem
     };
@@ -40,6 +41,21 @@ fn with_urdf(body: Vec<u8>, document: String) -> Vec<u8> {
         }
     }
     serde_json::to_vec(&req).expect("JSON values serialise")
+}
+
+/// `body` with the URDF file at `path` as its robot, if one is given;
+/// exit 1 when the file cannot be read.
+pub fn robot_urdf(body: Vec<u8>, path: Option<&std::path::Path>) -> Result<Vec<u8>, ExitCode> {
+    match path {
+        None => Ok(body),
+        Some(path) => match std::fs::read_to_string(path) {
+            Ok(doc) => Ok(with_urdf(body, doc)),
+            Err(e) => {
+                eprintln!("gaitplan: cannot read {}: {e}", path.display());
+                Err(ExitCode::from(1))
+            }
+        },
+    }
 }
 
 /// Writes the files (exit 0), or prints docs/api.md's error body on stdout
@@ -58,15 +74,9 @@ pub fn run(args: &Args) -> ExitCode {
             return ExitCode::from(1);
         }
     };
-    let body = match &args.robot_urdf {
-        None => body,
-        Some(path) => match std::fs::read_to_string(path) {
-            Ok(doc) => with_urdf(body, doc),
-            Err(e) => {
-                eprintln!("gaitplan: cannot read {}: {e}", path.display());
-                return ExitCode::from(1);
-            }
-        },
+    let body = match robot_urdf(body, args.robot_urdf.as_deref()) {
+        Ok(b) => b,
+        Err(code) => return code,
     };
     let result = Format::parse(&args.format, "format").and_then(|format| {
         let op = Op::parse(&args.op, "op")?;
