@@ -62,7 +62,17 @@ impl From<pb::RobotInput> for RobotInput {
             shin: m.shin.map(Into::into),
             foot: m.foot.map(Into::into),
             gravity: m.gravity,
-            urdf: None,
+            urdf: m.urdf.map(|u| crate::model::urdf::UrdfInput {
+                document: u.document,
+                joints: u.joints.map(|j| crate::model::urdf::JointMap {
+                    left_hip: j.left_hip,
+                    left_knee: j.left_knee,
+                    left_ankle: j.left_ankle,
+                    right_hip: j.right_hip,
+                    right_knee: j.right_knee,
+                    right_ankle: j.right_ankle,
+                }),
+            }),
         }
     }
 }

@@ -90,3 +90,70 @@ async fn an_unfit_urdf_is_a_422_naming_the_field() {
         }
     }
 }
+
+/// The robot as URDF over gRPC and HTTP protobuf (`RobotInput.urdf`): the
+/// report is the library's for the same JSON request, and an unfit URDF is
+/// the invalid argument naming its element, as in JSON.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_urdf_robot_over_grpc_gives_the_library_s_report() {
+    use gaitplan::api::proto::pb;
+    use prost::Message;
+    let s = start_default().await;
+    let mut planner = s.planner().await;
+    let mut robot = gaitplan::model::Robot::default();
+    robot.thigh.length = 0.43;
+    let doc = serde_json::to_string(&gaitplan::export::urdf::document(&robot)).unwrap();
+    let body = format!(
+        r#"{{"preset": "paper-fig8", "hip": {{"x_sd": 0.17, "x_ed": 0.325}},
+            "robot": {{"urdf": {{"document": {doc}, "joints": {{"left_knee": "left_knee"}}}}}}}}"#
+    );
+    let library = library_evaluate(&body);
+    let got = planner
+        .evaluate(to_typed::<pb::EvaluateRequest>(
+            &body,
+            "gaitplan.v1.EvaluateRequest",
+        ))
+        .await
+        .unwrap()
+        .into_inner();
+    assert_same(
+        &protobuf_to_json(&got.encode_to_vec(), "gaitplan.v1.EvaluateResponse"),
+        &as_protobuf_json(&library),
+        "gRPC urdf",
+    );
+    for (urdf, field) in [
+        (
+            r#"{"document": "<robot name=\"x\"><link"}"#.to_string(),
+            "robot.urdf.document",
+        ),
+        (
+            format!(r#"{{"document": {doc}, "joints": {{"left_knee": "l_knee"}}}}"#),
+            "robot.urdf.joints.left_knee",
+        ),
+    ] {
+        let body = format!(
+            r#"{{"preset": "paper-fig8", "hip": {{"x_sd": 0.17, "x_ed": 0.325}}, "robot": {{"urdf": {urdf}}}}}"#
+        );
+        let status = planner
+            .evaluate(to_typed::<pb::EvaluateRequest>(
+                &body,
+                "gaitplan.v1.EvaluateRequest",
+            ))
+            .await
+            .unwrap_err();
+        assert_eq!(status.code(), tonic::Code::InvalidArgument, "{urdf}");
+        assert_eq!(error_code(&status), "invalid_field");
+        let got = status
+            .metadata()
+            .get("gaitplan-error-field")
+            .unwrap()
+            .to_str()
+            .unwrap();
+        assert!(got.starts_with(field), "gRPC: {got} for {field}");
+        assert_eq!(
+            got,
+            library_evaluate_error(&body)["error"]["field"],
+            "gRPC and JSON name the same element"
+        );
+    }
+}
