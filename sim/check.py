@@ -26,6 +26,31 @@ KINEMATIC_CASES = {
 }
 
 
+# Terrain cases (docs/terrain.md's check values): paper-fig7 on a slope of
+# 0.1 rad, and up stairs of 0.1 m at hip height 0.595 m; the exported MJCF
+# stands on the same ground.
+SLOPE = 0.1
+RISE = 0.1
+TERRAIN_CASES = {
+    "paper-fig7 slope 0.1 rad": (
+        {"preset": "paper-fig7", "terrain": {"kind": "slope", "angle": SLOPE},
+         "hip": {"x_sd": 0.17, "x_ed": 0.30}}, SLOPE, 0.0),
+    "paper-fig7 stairs 0.1 m": (
+        {"preset": "paper-fig7", "gait": {"hip_height": 0.595},
+         "terrain": {"kind": "stairs", "rise": RISE},
+         "hip": {"x_sd": 0.145, "x_ed": 0.28}}, 0.0, RISE),
+}
+
+
+def rear_tread(rise, steps):
+    """The height of the step's rear foothold at walk time t (docs/walk.md
+    §6): P_(j-1) in step j, P_0 in steps 0 and 1, P_(N+2) after the last
+    stride; one steady period stands on P_0."""
+    if steps is None:
+        return lambda t: 0.0
+    return lambda t: rise * min(max(np.floor(t / STEP_PERIOD + 1e-9) - 1, 0), steps + 2)
+
+
 def export(gaitplan, work, name, request, fmt="mjcf", op="evaluate"):
     """Runs `gaitplan export` on a request; returns the output directory."""
     path = f"{work}/{name}.json"
@@ -83,6 +108,17 @@ def main(gaitplan, work, svg=None):
                            ("walk of 2 steps", {**request, "steps": 2})]:
             case = f"{name}-{label.split()[0]}"
             err = kinematic.zmp_errors(export(gaitplan, work, case, req))
+            ok = err.max() <= ZMP_TOLERANCE
+            print(f"  {name} {label}: {len(err)} samples, "
+                  f"max |ZMP - zmp_x| = {err.max():.3e} m {'ok' if ok else 'FAIL'}")
+            if not ok:
+                failures.append(f"{case}: ZMP off by {err.max():.3e} m")
+    for name, (request, slope, rise) in TERRAIN_CASES.items():
+        for label, steps in [("steady period", None), ("walk of 2 steps", 2)]:
+            req = request if steps is None else {**request, "steps": steps}
+            case = f"{name.replace(' ', '-')}-{label.split()[0]}"
+            err = kinematic.zmp_errors(export(gaitplan, work, case, req), slope,
+                                       rear_tread(rise, steps))
             ok = err.max() <= ZMP_TOLERANCE
             print(f"  {name} {label}: {len(err)} samples, "
                   f"max |ZMP - zmp_x| = {err.max():.3e} m {'ok' if ok else 'FAIL'}")

@@ -301,3 +301,55 @@ fn evaluate_plan_and_optimise_read_a_urdf_robot_from_the_cli() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The MJCF stands on the request's ground: the floor tilted by the slope's
+/// angle, or one box per tread with its top at the tread's height and its
+/// ends at the risers.
+#[test]
+fn the_mjcf_stands_on_the_terrain() {
+    let files = |body: &str| export_json(Op::Evaluate, Format::Mjcf, body.as_bytes()).unwrap();
+    let xml = |e: gaitplan::export::Export| e.files[0].content.clone();
+    let level = xml(files(FIG8));
+    assert!(level.contains(r#"<geom name="floor" type="plane" size="0 0 0.05" contype"#));
+    let slope = xml(files(
+        r#"{"preset": "paper-fig8", "terrain": {"kind": "slope", "angle": 0.1},
+            "hip": {"x_sd": 0.17, "x_ed": 0.325}}"#,
+    ));
+    assert!(slope.contains(r#"euler="0 -0.1 0""#), "{slope}");
+    let stairs = xml(files(
+        r#"{"preset": "paper-fig8", "terrain": {"kind": "stairs", "rise": 0.1},
+            "gait": {"hip_height": 0.6}, "steps": 1, "hip": {"x_sd": 0.17, "x_ed": 0.3}}"#,
+    ));
+    assert!(!stairs.contains("floor"));
+    let doc = roxmltree::Document::parse(&stairs).unwrap();
+    let treads: Vec<_> = doc
+        .descendants()
+        .filter(|n| n.attribute("name").is_some_and(|n| n.starts_with("tread_")))
+        .collect();
+    // Footholds 0 ..= N + 2 and two more on either side.
+    assert_eq!(treads.len(), 3 + 1 + 4);
+    for t in treads {
+        let j: f64 = t.attribute("name").unwrap()[6..].parse().unwrap();
+        let v = |a: &str| -> Vec<f64> {
+            t.attribute(a)
+                .unwrap()
+                .split(' ')
+                .map(|x| x.parse().unwrap())
+                .collect()
+        };
+        let (pos, size) = (v("pos"), v("size"));
+        assert!(
+            (pos[2] + size[2] - 0.1 * j).abs() < 1e-12,
+            "top of tread {j}"
+        );
+        let riser = 0.5 * j + 0.265;
+        assert!(
+            (pos[0] + size[0] - riser).abs() < 1e-12,
+            "riser after tread {j}"
+        );
+        assert!(
+            (pos[0] - size[0] - (riser - 0.5)).abs() < 1e-12,
+            "riser before {j}"
+        );
+    }
+}

@@ -134,8 +134,46 @@ fn leg(out: &mut String, r: &Robot, side: &str, y: f64) {
     let _ = writeln!(out, "{p}    </body>\n{p}  </body>\n{p}</body>");
 }
 
-/// The MJCF document of the model's robot.
-pub fn model(model: &Model) -> String {
+/// The ground of docs/model.md §10: a plane (tilted by the slope's angle
+/// about `y`), or on stairs one box per tread, its top at the tread's height,
+/// for the footholds `first ..= last`.
+fn ground(model: &Model, first: i64, last: i64) -> String {
+    let g = &model.ground;
+    let look = r#"contype="1" conaffinity="1" rgba="0.8 0.85 0.8 1""#;
+    let Some(d_r) = g.risers else {
+        // A plane's normal is its local z; turning it by −α about y gives
+        // n(α) = (−sin α, 0, cos α).
+        let tilt = if g.is_tilted() {
+            format!(r#" euler="0 {} 0""#, num(-g.angle))
+        } else {
+            String::new()
+        };
+        return format!(r#"    <geom name="floor" type="plane" size="0 0 0.05"{tilt} {look}/>"#);
+    };
+    // Tread j: x from x_r(j − 1) to x_r(j), top at jH, down to below the
+    // lowest tread.
+    let bottom = (first as f64 * g.rise).min(last as f64 * g.rise) - 1.0;
+    let mut out = String::new();
+    for j in first..=last {
+        let j = j as f64;
+        let (a, b) = ((j - 1.0) * g.step + d_r, j * g.step + d_r);
+        let top = j * g.rise;
+        let _ = writeln!(
+            out,
+            r#"    <geom name="tread_{}" type="box" pos="{} 0 {}" size="{} 0.5 {}" {look}/>"#,
+            j as i64,
+            num(0.5 * (a + b)),
+            num(0.5 * (top + bottom)),
+            num(0.5 * (b - a)),
+            num(0.5 * (top - bottom))
+        );
+    }
+    out.trim_end().to_string()
+}
+
+/// The MJCF document of the model's robot, on its terrain for a motion over
+/// the footholds `0 ..= last` (2 for one steady period, `N + 2` for a walk).
+pub fn model(model: &Model, last: i64) -> String {
     let r = &model.robot;
     let mut out = String::new();
     let _ = writeln!(
@@ -153,14 +191,15 @@ pub fn model(model: &Model) -> String {
   </default>
   <worldbody>
     <light pos="0 -3 3" dir="0 1 -1" directional="true"/>
-    <geom name="floor" type="plane" size="0 0 0.05" contype="1" conaffinity="1" rgba="0.8 0.85 0.8 1"/>
+{}
     <body name="trunk">
       <joint name="root_x" type="slide" axis="1 0 0"/>
       <joint name="root_z" type="slide" axis="0 0 1"/>
       <joint name="root_pitch" type="hinge" axis="0 -1 0"/>"#,
         num(TIMESTEP),
         num(-r.gravity),
-        num(CONTACT_RADIUS)
+        num(CONTACT_RADIUS),
+        ground(model, -2, last + 2)
     );
     inertial(
         &mut out,

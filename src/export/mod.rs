@@ -214,7 +214,7 @@ impl Motion {
                 File {
                     name: mjcf::MODEL_FILE.into(),
                     media_type: "application/xml".into(),
-                    content: mjcf::model(&self.model),
+                    content: mjcf::model(&self.model, self.steps.map_or(2, |n| n as i64 + 2)),
                 },
                 File {
                     name: mjcf::TRAJECTORY_FILE.into(),
