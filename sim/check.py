@@ -99,6 +99,15 @@ def cop_errors(r):
     return out
 
 
+def cop_against_motion(r):
+    """CoP - the simulated motion's own ZMP, steady phase: (median, RMS) [m]."""
+    inside = ((r["t"] >= 2 * STEP_PERIOD) & (r["t"] < (STEPS + 2) * STEP_PERIOD)
+              & np.isfinite(r["cop"]) & np.isfinite(r["motion_zmp"]))
+    e = (r["cop"] - r["motion_zmp"])[inside]
+    f = (r["motion_zmp"] - r["zmp"])[inside]
+    return np.median(np.abs(e)), np.sqrt(np.mean(e**2)), np.median(np.abs(f))
+
+
 def main(gaitplan, work, svg=None):
     start = time.monotonic()
     failures = []
@@ -140,6 +149,10 @@ def main(gaitplan, work, svg=None):
         if expect:
             for phase, rms, worst in cop_errors(r):
                 print(f"    CoP - planned ZMP, {phase}: RMS {1000 * rms:.1f} mm, max {1000 * worst:.1f} mm")
+            median, rms, off = cop_against_motion(r)
+            print(f"    CoP - the simulated motion's own ZMP, steady phase: median {1000 * median:.2f} mm, "
+                  f"RMS {1000 * rms:.1f} mm; that ZMP - planned: median {1000 * off:.1f} mm")
+            print(f"    windows with no loaded contact: {int(np.sum(~np.isfinite(r['cop'])))} of {len(r['cop'])}")
             if svg:
                 plot.cop_svg(r, svg)
             bare = dynamic.simulate(directory, feed_forward=False)

@@ -40,8 +40,8 @@ def hermite(t, ts, q, v):
     return pos, vel
 
 
-def centre_of_pressure(model, data):
-    """x of the centre of pressure of the floor contacts, or None."""
+def contact_load(model, data):
+    """Normal force of the floor contacts and its moment about x = 0."""
     force = np.zeros(6)
     fz = moment = 0.0
     for i in range(data.ncon):
@@ -49,7 +49,17 @@ def centre_of_pressure(model, data):
         normal = force[0]  # the floor's normal is +z: the contact frame's x
         fz += normal
         moment += normal * data.contact[i].pos[0]
-    return moment / fz if fz > 1e-9 else None
+    return fz, moment
+
+
+def motion_zmp(model, data, scratch):
+    """The ZMP of the simulated motion itself: mj_inverse of its own state
+    and accelerations with contacts off (as the kinematic check does for the
+    plan), with the vertical reaction it needs."""
+    scratch.qpos[:], scratch.qvel[:], scratch.qacc[:] = data.qpos, data.qvel, data.qacc
+    mujoco.mj_inverse(model, scratch)
+    fx, fz, moment = scratch.qfrc_inverse[:3]
+    return data.qpos[0] + (moment - data.qpos[1] * fx) / fz, fz
 
 
 def simulate(directory, feed_forward=True):
@@ -65,8 +75,16 @@ def simulate(directory, feed_forward=True):
     mujoco.mj_forward(model, data)
     dt = model.opt.timestep
     per_sample = int(round((ts[1] - ts[0]) / dt))
-    record = {"t": [], "x": [], "z": [], "x_plan": [], "z_plan": [], "cop": [], "zmp": []}
+    record = {"t": [], "x": [], "z": [], "x_plan": [], "z_plan": [], "cop": [], "zmp": [],
+              "motion_zmp": []}
+    bare = with_servos(directory)
+    bare.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    scratch = mujoco.MjData(bare)
     for k in range(len(ts) - 1):
+        # Over the window to ts[k + 1]: the contacts' normal force and moment,
+        # and the simulated motion's own ZMP weighted by the reaction it needs.
+        load = np.zeros(2)
+        own = np.zeros(2)
         for i in range(per_sample):
             t = ts[k] + i * dt
             ref, ref_vel = hermite(t, ts, qpos[:, 3:], qvel[:, 3:])
@@ -75,14 +93,18 @@ def simulate(directory, feed_forward=True):
             data.ctrl[:6] = ff + KV * ref_vel
             data.ctrl[6:] = ref
             mujoco.mj_step(model, data)
-        # Now at ts[k + 1]: the state after the step, the contact forces of it.
-        mujoco.mj_forward(model, data)
+            load += contact_load(model, data)
+            x, fz = motion_zmp(bare, data, scratch)
+            own += (x * fz, fz)
+        # Now at ts[k + 1]: the window's centre of pressure (force-weighted
+        # over its steps, so contact chatter within it averages out).
         record["t"].append(ts[k + 1])
         record["x"].append(data.qpos[0])
         record["z"].append(data.qpos[1])
         record["x_plan"].append(qpos[k + 1, 0])
         record["z_plan"].append(qpos[k + 1, 1])
-        record["cop"].append(centre_of_pressure(model, data))
+        record["cop"].append(load[1] / load[0] if load[0] > 1e-9 else None)
+        record["motion_zmp"].append(own[0] / own[1] if own[1] > 1e-9 else None)
         record["zmp"].append(table["zmp_x"][k + 1])
         if not np.isfinite(data.qpos).all() or data.qpos[1] < 0.2:
             break
