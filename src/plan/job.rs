@@ -63,7 +63,6 @@ impl Job for EvaluateJob {
     type Output = Report;
 
     fn run_until(&self, _stop: Stop) -> Result<Report> {
-        level_walk(&self.model, self.output.steps)?;
         let stage = crate::plan::stages::shared().stage(&self.model);
         let mut report = crate::plan::evaluate::evaluate_on(&stage, self.hip, self.output.series)
             .map_err(advice(&self.model))?;
@@ -114,7 +113,6 @@ impl PlanJob {
 
     /// The whole walk `output.steps` asks for around a plan's best point.
     pub fn walk(&self, plan: &Plan) -> Result<Option<WalkReport>> {
-        level_walk(&self.model, self.output.steps)?;
         if self.output.steps.is_none() {
             return Ok(None);
         }
@@ -127,7 +125,6 @@ impl Job for PlanJob {
     type Output = Plan;
 
     fn run_until(&self, stop: Stop) -> Result<Plan> {
-        level_walk(&self.model, self.output.steps)?;
         let mut plan = plan_with_delays(
             &self.model,
             &self.grid,
@@ -178,7 +175,6 @@ impl Job for OptimiseJob {
     type Output = Optimised;
 
     fn run_until(&self, stop: Stop) -> Result<Optimised> {
-        level_walk(&self.model, self.output.steps)?;
         let mut out = optimise_until(&self.model, &self.options, self.output.series, stop)
             .map_err(advice(&self.model))?;
         if self.output.steps.is_some() {
@@ -231,24 +227,12 @@ impl Job for Problem {
 fn walk(model: &Model, hip: &HipTrajectory, output: Output) -> Result<Option<WalkReport>> {
     output
         .steps
-        .map(|n| Walk::new(model, hip, n).evaluate(output.series))
+        .map(|n| {
+            Walk::new(model, hip, n)
+                .evaluate(output.series)
+                .map_err(advice(model))
+        })
         .transpose()
-}
-
-/// Whole walks start and stop on level ground only, so far: on a terrain
-/// `steps` is refused by name rather than answered on the wrong ground.
-fn level_walk(model: &Model, steps: Option<usize>) -> Result<()> {
-    if steps.is_some() && !model.ground.is_level() {
-        return Err(Error::field(
-            "steps",
-            format!(
-                "whole walks are planned on level ground; a {} terrain plans the steady \
-                 steps only (omit steps)",
-                model.terrain.kind()
-            ),
-        ));
-    }
-    Ok(())
 }
 
 /// On a terrain, `unreachable` and `no_feasible_point` say how low the hip
