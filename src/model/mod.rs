@@ -6,6 +6,7 @@
 
 pub mod error;
 pub mod jet;
+pub mod lateral;
 pub mod spline;
 pub mod terrain;
 pub mod urdf;

@@ -100,6 +100,32 @@ pub fn contact_region(f: &Foot, eps: f64, s: &FootState, leaving: Option<Point>)
     region
 }
 
+/// The heel and toe of one foot that count as contact points under
+/// docs/model.md §7's rules on level ground; `leaving` is a point crossing
+/// `ε` at this instant, which does not count. The lateral plane widens each
+/// into its two sole corners (docs/model.md §11).
+pub fn contact_points(f: &Foot, eps: f64, s: &FootState, leaving: Option<Point>) -> Vec<Point> {
+    let counts = |p: Point| leaving != Some(p) && s.sole_point(f, p.along(f)).z.v <= eps;
+    match s.phase {
+        FootPhase::RestBefore | FootPhase::RestAfter => vec![Point::Heel, Point::Toe],
+        FootPhase::ToeOff => {
+            let mut v = vec![Point::Toe];
+            if counts(Point::Heel) {
+                v.push(Point::Heel);
+            }
+            v
+        }
+        FootPhase::HeelStrike => {
+            let mut v = vec![Point::Heel];
+            if counts(Point::Toe) {
+                v.push(Point::Toe);
+            }
+            v
+        }
+        FootPhase::Swing => Vec::new(),
+    }
+}
+
 /// [`contact_region`] on a terrain (docs/model.md §10): heights along the
 /// ground normal from the foot's own foothold, positions along the ground.
 pub fn contact_region_on(

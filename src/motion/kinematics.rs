@@ -151,6 +151,20 @@ pub struct JointSeries {
     pub right_hip: Vec<f64>,
     pub right_knee: Vec<f64>,
     pub right_ankle: Vec<f64>,
+    /// The lateral plane's joints (docs/model.md §11); empty in the
+    /// sagittal model.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub left_hip_yaw: Vec<f64>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub left_hip_roll: Vec<f64>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub left_ankle_roll: Vec<f64>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub right_hip_yaw: Vec<f64>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub right_hip_roll: Vec<f64>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub right_ankle_roll: Vec<f64>,
 }
 
 #[cfg(test)]

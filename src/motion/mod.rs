@@ -6,4 +6,7 @@ pub mod dynamics;
 pub mod foot;
 pub mod hip;
 pub mod kinematics;
+pub mod polygon;
+pub mod spatial;
+pub mod sway;
 pub mod zmp;

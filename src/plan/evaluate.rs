@@ -38,6 +38,8 @@ struct Instant {
     /// (docs/model.md §10).
     contacts: [Region; 2],
     treads: [f64; 2],
+    /// The heel or toe crossing `ε` at a contact switch (it does not count).
+    leaving: Option<(usize, Point)>,
 }
 
 /// The hip-independent part of an evaluation: build once per model.
@@ -210,6 +212,7 @@ impl Stage {
             region,
             contacts,
             treads: [holds[0].1, holds[1].1],
+            leaving,
         });
     }
 
@@ -361,6 +364,12 @@ impl Stage {
                 push_sample(s, inst, (hip_x, hip_z), zmp, region, legs, trunk, d);
             }
         })?;
+        Ok(self.report(summary, series))
+    }
+
+    /// The report of a margin found on this stage: the hip-independent
+    /// measures and warnings with `summary` and the series.
+    pub(crate) fn report(&self, summary: MarginSummary, series: Option<Series>) -> Report {
         let mut warnings = Vec::new();
         if let Some(c) = self.swing_clearance.filter(|&c| c < -COLLISION_TOLERANCE) {
             warnings.push(Warning {
@@ -398,7 +407,7 @@ impl Stage {
                 height: Some(h),
             });
         }
-        Ok(Report {
+        Report {
             margin: MarginReport {
                 min: summary.min,
                 min_time: summary.min_time,
@@ -417,11 +426,13 @@ impl Stage {
                 warnings,
                 heel_off_delay: self.model.gait.heel_off_delay,
                 acceleration_jumps: self.jumps,
+                sagittal_min: None,
+                lateral_min: None,
             },
             series,
             actuators: None,
             walk: None,
-        })
+        }
     }
 
     /// The ZMP at one instant for the hip jet `x_h` (any scalar: plain, or
@@ -531,6 +542,17 @@ impl Stage {
             .map(|i| (i.t, i.feet))
     }
 
+    /// Every evaluation instant in order, as the lateral plane reads it.
+    pub(crate) fn instants(&self) -> impl Iterator<Item = InstantView<'_>> + '_ {
+        self.instants.iter().map(|i| InstantView {
+            t: i.t,
+            kind: i.kind,
+            sample: i.sample,
+            feet: &i.feet,
+            leaving: i.leaving,
+        })
+    }
+
     /// Step-local times of every evaluation instant, in order.
     pub fn instant_times(&self) -> impl Iterator<Item = f64> + '_ {
         self.instants.iter().map(|i| i.t)
@@ -577,6 +599,18 @@ impl Stage {
             })
             .collect()
     }
+}
+
+/// One evaluation instant's hip-independent state (docs/model.md §7).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct InstantView<'a> {
+    pub t: f64,
+    pub kind: InstantKind,
+    pub sample: Option<usize>,
+    /// Left (rear, then swinging) and right (front) foot, step-local x.
+    pub feet: &'a [FootState; 2],
+    /// The foot and point crossing `ε` here, which does not count.
+    pub leaving: Option<(usize, Point)>,
 }
 
 /// One row of the optimiser's linear margin model.

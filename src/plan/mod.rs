@@ -6,4 +6,5 @@ pub mod evaluate;
 pub mod optimise;
 pub mod report;
 pub mod search;
+pub mod spatial;
 pub mod walk;

@@ -70,6 +70,14 @@ pub struct MarginReport {
     /// and end [m/s², m/s², rad/s²]: the clamped splines start and stop with
     /// non-zero acceleration.
     pub acceleration_jumps: AccelerationJumps,
+    /// With the lateral plane (docs/model.md §11): the smallest
+    /// `min(x_zmp − x_min, x_max − x_zmp)` over the support polygon's x
+    /// extent (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sagittal_min: Option<f64>,
+    /// The same over the polygon's y extent (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lateral_min: Option<f64>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
@@ -104,6 +112,16 @@ pub struct Series {
     pub joint_velocities: JointSeries,
     /// Joint angular accelerations (rad/s²).
     pub joint_accelerations: JointSeries,
+    /// With the lateral plane (docs/model.md §11): `y_zmp` (m).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub zmp_y: Vec<f64>,
+    /// Lateral hip position `y_h` (m).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub hip_y: Vec<f64>,
+    /// The support polygon per sample: `[x, y]` vertices counter-clockwise
+    /// from the smallest `(x, y)`.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub region: Vec<Vec<[f64; 2]>>,
 }
 
 /// One sample of a series, as the steady evaluation and the walk see it.

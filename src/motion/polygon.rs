@@ -1,0 +1,129 @@
+//! The support polygon of docs/model.md §11: the convex hull of the sole
+//! corners in contact, and the signed distance of the ZMP to its boundary.
+//!
+//! The hull can be degenerate: one heel or toe edge alone is a segment, and
+//! the signed distance of a segment or a point is minus the distance to it
+//! (nothing is strictly inside a figure without area).
+
+use serde::Serialize;
+
+/// A convex polygon: vertices counter-clockwise, starting from the smallest
+/// `(x, y)` (lexicographic), no collinear vertices. One vertex is a point,
+/// two a segment, none the empty region.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Polygon {
+    pub vertices: Vec<[f64; 2]>,
+}
+
+#[inline]
+fn turn(o: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+}
+
+/// Distance from `p` to the segment `ab`.
+fn to_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let len2 = dx * dx + dy * dy;
+    let s = if len2 > 0.0 {
+        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p[0] - a[0] - s * dx).hypot(p[1] - a[1] - s * dy)
+}
+
+impl Polygon {
+    /// The convex hull of `points` (Andrew's monotone chain; collinear and
+    /// repeated points dropped).
+    pub fn hull(points: &[[f64; 2]]) -> Polygon {
+        let mut p = points.to_vec();
+        p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+        p.dedup();
+        if p.len() <= 2 {
+            return Polygon { vertices: p };
+        }
+        let mut chain: Vec<[f64; 2]> = Vec::with_capacity(2 * p.len());
+        // Lower hull left to right, then upper hull right to left: the
+        // result runs counter-clockwise from the smallest point.
+        for pass in [&p[..], &p.iter().rev().copied().collect::<Vec<_>>()[..]] {
+            let base = chain.len();
+            for &q in pass {
+                while chain.len() >= base + 2
+                    && turn(chain[chain.len() - 2], chain[chain.len() - 1], q) <= 0.0
+                {
+                    chain.pop();
+                }
+                chain.push(q);
+            }
+            chain.pop();
+        }
+        Polygon { vertices: chain }
+    }
+
+    /// Signed distance of `p` to the boundary: the distance to the nearest
+    /// edge inside, minus the distance to the polygon outside.
+    pub fn signed_distance(&self, p: [f64; 2]) -> f64 {
+        let v = &self.vertices;
+        match v.len() {
+            0 => f64::NEG_INFINITY,
+            1 => -(p[0] - v[0][0]).hypot(p[1] - v[0][1]),
+            2 => -to_segment(p, v[0], v[1]),
+            n => {
+                let mut inside = true;
+                let mut edge = f64::INFINITY;
+                for i in 0..n {
+                    let (a, b) = (v[i], v[(i + 1) % n]);
+                    if turn(a, b, p) < 0.0 {
+                        inside = false;
+                    }
+                    edge = edge.min(to_segment(p, a, b));
+                }
+                if inside {
+                    edge
+                } else {
+                    -edge
+                }
+            }
+        }
+    }
+
+    /// `[x_min, x_max]` and `[y_min, y_max]` of the vertices.
+    pub fn extent(&self) -> [[f64; 2]; 2] {
+        let mut e = [[f64::INFINITY, f64::NEG_INFINITY]; 2];
+        for q in &self.vertices {
+            for k in 0..2 {
+                e[k][0] = e[k][0].min(q[k]);
+                e[k][1] = e[k][1].max(q[k]);
+            }
+        }
+        e
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hull_is_ccw_from_the_smallest_point_without_collinear_vertices() {
+        let pts = [
+            [1.0, 1.0],
+            [0.0, 0.0],
+            [1.0, 0.0],
+            [0.5, 0.0],
+            [0.0, 1.0],
+            [0.5, 0.5],
+            [0.0, 0.5],
+            [1.0, 1.0],
+        ];
+        let h = Polygon::hull(&pts);
+        assert_eq!(
+            h.vertices,
+            vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
+        );
+        let line = Polygon::hull(&[[0.0, 0.0], [2.0, 0.0], [1.0, 0.0]]);
+        assert_eq!(line.vertices, vec![[0.0, 0.0], [2.0, 0.0]]);
+        let dot = Polygon::hull(&[[0.3, 0.2], [0.3, 0.2]]);
+        assert_eq!(dot.vertices, vec![[0.3, 0.2]]);
+    }
+}

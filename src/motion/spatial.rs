@@ -1,0 +1,409 @@
+//! The spatial leg and the 3-D ZMP of docs/model.md §11.
+//!
+//! Points and link axes are 3-vectors of jets, so every position, frame,
+//! angular velocity and angular acceleration carries its exact time
+//! derivatives: with the frame's unit axes `e_i`, `ω = ½ Σ e_i × ė_i` and
+//! `ω̇ = ½ Σ e_i × ë_i` (because `ė_i = ω × e_i`), the same `[ω]× = ṘRᵀ`
+//! without finite differences. In the planar case (no lateral motion) the
+//! chain is docs/model.md §6's.
+
+use crate::model::error::{Error, Leg};
+use crate::model::jet::Jet;
+use crate::model::lateral::Inertia3;
+use crate::model::Robot;
+use std::ops::{Add, Neg, Sub};
+
+/// A point or direction in space whose coordinates are jets.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Vec3 {
+    pub x: Jet,
+    pub y: Jet,
+    pub z: Jet,
+}
+
+type V = [f64; 3];
+
+#[inline]
+fn cross(a: V, b: V) -> V {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+#[inline]
+fn dot(a: V, b: V) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+impl Vec3 {
+    pub const fn new(x: Jet, y: Jet, z: Jet) -> Vec3 {
+        Vec3 { x, y, z }
+    }
+
+    /// A fixed point.
+    pub fn constant(p: V) -> Vec3 {
+        Vec3::new(
+            Jet::constant(p[0]),
+            Jet::constant(p[1]),
+            Jet::constant(p[2]),
+        )
+    }
+
+    #[inline]
+    pub fn scale(self, k: f64) -> Vec3 {
+        Vec3::new(self.x * k, self.y * k, self.z * k)
+    }
+
+    /// Times a scalar jet.
+    #[inline]
+    pub fn times(self, k: Jet) -> Vec3 {
+        Vec3::new(self.x * k, self.y * k, self.z * k)
+    }
+
+    #[inline]
+    pub fn dot(self, o: Vec3) -> Jet {
+        self.x * o.x + self.y * o.y + self.z * o.z
+    }
+
+    #[inline]
+    pub fn cross(self, o: Vec3) -> Vec3 {
+        Vec3::new(
+            self.y * o.z - self.z * o.y,
+            self.z * o.x - self.x * o.z,
+            self.x * o.y - self.y * o.x,
+        )
+    }
+
+    /// The values, the velocities and the accelerations as plain vectors.
+    #[inline]
+    pub fn value(&self) -> V {
+        [self.x.v, self.y.v, self.z.v]
+    }
+    #[inline]
+    pub fn rate(&self) -> V {
+        [self.x.d, self.y.d, self.z.d]
+    }
+    #[inline]
+    pub fn acceleration(&self) -> V {
+        [self.x.dd, self.y.dd, self.z.dd]
+    }
+}
+
+impl Add for Vec3 {
+    type Output = Vec3;
+    #[inline]
+    fn add(self, o: Vec3) -> Vec3 {
+        Vec3::new(self.x + o.x, self.y + o.y, self.z + o.z)
+    }
+}
+
+impl Sub for Vec3 {
+    type Output = Vec3;
+    #[inline]
+    fn sub(self, o: Vec3) -> Vec3 {
+        Vec3::new(self.x - o.x, self.y - o.y, self.z - o.z)
+    }
+}
+
+impl Neg for Vec3 {
+    type Output = Vec3;
+    #[inline]
+    fn neg(self) -> Vec3 {
+        Vec3::new(-self.x, -self.y, -self.z)
+    }
+}
+
+/// A link's orientation: its unit axes in world coordinates (the columns of
+/// `R`), as jets.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Frame {
+    pub x: Vec3,
+    pub y: Vec3,
+    pub z: Vec3,
+}
+
+impl Frame {
+    /// A frame rotated by `−φ` about the world's `y` (a planar link at CCW
+    /// angle `φ` in docs/model.md §1's sense maps `x` to `(cos φ, 0, sin φ)`).
+    pub fn pitched(phi: Jet) -> Frame {
+        let (s, c) = phi.sin_cos();
+        let zero = Jet::constant(0.0);
+        Frame {
+            x: Vec3::new(c, zero, s),
+            y: Vec3::new(zero, Jet::constant(1.0), zero),
+            z: Vec3::new(-s, zero, c),
+        }
+    }
+
+    /// `R` as rows of plain values.
+    pub fn matrix(&self) -> [V; 3] {
+        let (x, y, z) = (self.x.value(), self.y.value(), self.z.value());
+        [[x[0], y[0], z[0]], [x[1], y[1], z[1]], [x[2], y[2], z[2]]]
+    }
+
+    /// Angular velocity `ω` in world axes (rad/s).
+    pub fn omega(&self) -> V {
+        self.half_sum(|e| cross(e.value(), e.rate()))
+    }
+
+    /// Angular acceleration `ω̇` in world axes (rad/s²).
+    pub fn omega_dot(&self) -> V {
+        self.half_sum(|e| cross(e.value(), e.acceleration()))
+    }
+
+    fn half_sum(&self, f: impl Fn(&Vec3) -> V) -> V {
+        let (a, b, c) = (f(&self.x), f(&self.y), f(&self.z));
+        [0, 1, 2].map(|i| 0.5 * (a[i] + b[i] + c[i]))
+    }
+
+    /// `Rᵀ v`: world to link axes.
+    fn in_link_axes(&self, v: V) -> V {
+        [
+            dot(self.x.value(), v),
+            dot(self.y.value(), v),
+            dot(self.z.value(), v),
+        ]
+    }
+
+    /// `R v`: link to world axes.
+    fn in_world_axes(&self, v: V) -> V {
+        let (x, y, z) = (self.x.value(), self.y.value(), self.z.value());
+        [0, 1, 2].map(|i| x[i] * v[0] + y[i] * v[1] + z[i] * v[2])
+    }
+
+    /// `L̇ = I^w ω̇ + ω × I^w ω` about the centre of mass, in world axes, for
+    /// the link inertia `diag(I_roll, I_pitch, I_yaw)` (computed in link
+    /// axes, where the inertia is diagonal, and rotated back).
+    pub fn momentum_rate(&self, inertia: &Inertia3) -> V {
+        let i = inertia.diagonal();
+        let w = self.in_link_axes(self.omega());
+        let wd = self.in_link_axes(self.omega_dot());
+        let iw = [0, 1, 2].map(|k| i[k] * w[k]);
+        let gyro = cross(w, iw);
+        self.in_world_axes([0, 1, 2].map(|k| i[k] * wd[k] + gyro[k]))
+    }
+
+    /// `Aᵀ B` as jets: the orientation of `other` seen from `self`.
+    pub fn relative(&self, other: &Frame) -> [[Jet; 3]; 3] {
+        let a = [self.x, self.y, self.z];
+        let b = [other.x, other.y, other.z];
+        [0, 1, 2].map(|i| [0, 1, 2].map(|j| a[i].dot(b[j])))
+    }
+}
+
+/// One spatial leg solved (docs/model.md §11).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpatialLeg {
+    pub hip: Vec3,
+    pub knee: Vec3,
+    pub ankle: Vec3,
+    /// Knee axis `k`: perpendicular to the foot's forward axis and to the
+    /// hip–ankle line, `k_y > 0`.
+    pub axis: Vec3,
+    pub thigh: Frame,
+    pub shin: Frame,
+    pub thigh_com: Vec3,
+    pub shin_com: Vec3,
+}
+
+/// Solves the 6-DoF leg from the hip joint, the ankle and the foot's pitch
+/// `θ_a` (the foot is level across). Fails with [`Error::Unreachable`]
+/// unless `|l_th − l_sh| < ℓ < l_th + l_sh` strictly, or when the hip–ankle
+/// line lies along the foot (no knee axis).
+pub fn spatial_leg(
+    robot: &Robot,
+    hip: Vec3,
+    ankle: Vec3,
+    foot_angle: Jet,
+    leg: Leg,
+    time: f64,
+) -> Result<SpatialLeg, Error> {
+    let (lt, ls) = (robot.thigh.length, robot.shin.length);
+    let v = hip - ankle;
+    let l2 = v.dot(v);
+    let (min, max) = robot.reach();
+    let unreachable = || Error::Unreachable {
+        leg,
+        time,
+        distance: l2.v.sqrt(),
+        min,
+        max,
+        lower_hip: None,
+    };
+    if !(l2.v > min * min && l2.v < max * max) {
+        return Err(unreachable());
+    }
+    let inv_l = l2.inv_sqrt();
+    let d = v.times(inv_l);
+    let (s, c) = foot_angle.sin_cos();
+    let forward = Vec3::new(c, Jet::constant(0.0), s);
+    let mut normal = d.cross(forward);
+    if normal.y.v < 0.0 {
+        normal = -normal;
+    }
+    let n2 = normal.dot(normal);
+    if n2.v <= 1e-24 || n2.v.is_nan() {
+        return Err(unreachable());
+    }
+    let axis = normal.times(n2.inv_sqrt());
+    let p = axis.cross(d);
+    // Law of cosines at the ankle, between the hip–ankle line and the shin.
+    let cos_b = (l2 + Jet::constant(ls * ls - lt * lt)) * inv_l * (0.5 / ls);
+    let sin_b = (Jet::constant(1.0) - cos_b * cos_b).sqrt();
+    let shin_z = d.times(cos_b) + p.times(sin_b);
+    let knee = ankle + shin_z.scale(ls);
+    let thigh_z = (hip - knee).scale(1.0 / lt);
+    let frame = |z: Vec3| Frame {
+        x: axis.cross(z),
+        y: axis,
+        z,
+    };
+    Ok(SpatialLeg {
+        hip,
+        knee,
+        ankle,
+        axis,
+        thigh: frame(thigh_z),
+        shin: frame(shin_z),
+        thigh_com: hip + (knee - hip).scale(robot.thigh.com_ratio),
+        shin_com: knee + (ankle - knee).scale(robot.shin.com_ratio),
+    })
+}
+
+/// The six joint angles of one leg (docs/model.md §11), with derivatives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpatialJoints {
+    pub hip_yaw: Jet,
+    pub hip_roll: Jet,
+    pub hip: Jet,
+    pub knee: Jet,
+    pub ankle: Jet,
+    pub ankle_roll: Jet,
+}
+
+/// Decomposes `R_trunkᵀ R_thigh = R_z(yaw) R_x(roll) R_y(−hip)`,
+/// `R_thighᵀ R_shin = R_y(knee)` and `R_shinᵀ R_foot = R_y(−ankle)
+/// R_x(ankle_roll)`; `hip_roll` lies in [−π/2, π/2], the others are wrapped
+/// to (−π, π].
+pub fn spatial_joints(trunk: &Frame, leg: &SpatialLeg, foot: &Frame) -> SpatialJoints {
+    let wrap = |j: Jet| Jet::new(crate::motion::kinematics::wrap_angle(j.v), j.d, j.dd);
+    let h = trunk.relative(&leg.thigh);
+    // Third row (−cos r sin c, sin r, cos r cos c), second column
+    // (−sin y cos r, cos y cos r, sin r), with c = −hip.
+    let across = (h[2][0] * h[2][0] + h[2][2] * h[2][2]).sqrt();
+    let roll = Jet::atan2(h[2][1], across);
+    let yaw = Jet::atan2(-h[0][1], h[1][1]);
+    let pitch = Jet::atan2(-h[2][0], h[2][2]);
+    let k = leg.thigh.relative(&leg.shin);
+    let knee = Jet::atan2(k[0][2], k[0][0]);
+    // R_y(c) R_x(b): first row (cos c, sin c sin b, sin c cos b), second row
+    // (0, cos b, −sin b), third row (−sin c, cos c sin b, cos c cos b).
+    let a = leg.shin.relative(foot);
+    let ankle_roll = Jet::atan2(-a[1][2], a[1][1]);
+    let ankle_pitch = Jet::atan2(-a[2][0], a[0][0]);
+    SpatialJoints {
+        hip_yaw: wrap(yaw),
+        hip_roll: roll,
+        hip: wrap(-pitch),
+        knee: wrap(knee),
+        ankle: wrap(-ankle_pitch),
+        ankle_roll: wrap(ankle_roll),
+    }
+}
+
+/// Running sums of docs/model.md §11's ZMP: numerators of `x_zmp` and
+/// `y_zmp`, the vertical force `Σ m(z̈ + g)` and the horizontal force.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sums3 {
+    pub num_x: f64,
+    pub num_y: f64,
+    pub den: f64,
+    pub fx: f64,
+    pub fy: f64,
+}
+
+impl Sums3 {
+    /// Adds one body of mass `m` with centre of mass `com` and rate of
+    /// angular momentum `l_dot` about it (world axes).
+    #[inline]
+    pub fn add(&mut self, m: f64, com: &Vec3, l_dot: V, g: f64) {
+        let w = (com.z.dd + g) * m;
+        self.num_x += w * com.x.v - com.x.dd * com.z.v * m - l_dot[1];
+        self.num_y += w * com.y.v - com.y.dd * com.z.v * m + l_dot[0];
+        self.den += w;
+        self.fx += com.x.dd * m;
+        self.fy += com.y.dd * m;
+    }
+
+    #[inline]
+    pub fn merged(mut self, o: &Sums3) -> Sums3 {
+        self.num_x += o.num_x;
+        self.num_y += o.num_y;
+        self.den += o.den;
+        self.fx += o.fx;
+        self.fy += o.fy;
+        self
+    }
+
+    /// `(x_zmp, y_zmp)`; meaningful only when `den > 0`.
+    #[inline]
+    pub fn zmp(&self) -> [f64; 2] {
+        [self.num_x / self.den, self.num_y / self.den]
+    }
+
+    /// `√(F_x² + F_y²)/F_z`: the friction the ground force needs.
+    #[inline]
+    pub fn friction(&self) -> f64 {
+        self.fx.hypot(self.fy) / self.den
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn path(t: f64) -> (Vec3, Vec3, Jet) {
+        let tj = Jet::new(t, 1.0, 0.0);
+        let hip = Vec3::new(
+            tj * 0.5 + (tj * 3.0).sin() * 0.02,
+            (tj * 2.0).sin() * 0.04 + Jet::constant(0.1),
+            Jet::constant(0.75) + (tj * 4.0).cos() * 0.01,
+        );
+        let ankle = Vec3::new(
+            (tj * 2.0).cos() * 0.2 + tj * 0.5,
+            Jet::constant(0.1),
+            (tj * 5.0).sin() * 0.05 + Jet::constant(0.15),
+        );
+        (hip, ankle, (tj * 1.7).sin() * 0.3)
+    }
+
+    #[test]
+    fn frame_rates_match_central_differences() {
+        let r = Robot::default();
+        let leg = |t: f64| {
+            let (h, a, q) = path(t);
+            spatial_leg(&r, h, a, q, Leg::Left, t).unwrap()
+        };
+        let h = 1e-5;
+        for &t in &[0.1, 0.37, 0.8] {
+            let (lo, mid, hi) = (leg(t - h), leg(t), leg(t + h));
+            // ω from the differences of R: [ω]× ≈ (R(t+h) − R(t−h))/2h · Rᵀ.
+            let (a, m, b) = (lo.shin.matrix(), mid.shin.matrix(), hi.shin.matrix());
+            let rd = |i: usize, j: usize| (b[i][j] - a[i][j]) / (2.0 * h);
+            let w = |i: usize, j: usize| (0..3).map(|k| rd(i, k) * m[j][k]).sum::<f64>();
+            let fd = [w(2, 1), w(0, 2), w(1, 0)];
+            let om = mid.shin.omega();
+            for k in 0..3 {
+                assert!((om[k] - fd[k]).abs() < 1e-6, "{k}: {} vs {}", om[k], fd[k]);
+            }
+            let (wl, wh) = (lo.thigh.omega(), hi.thigh.omega());
+            let wd = mid.thigh.omega_dot();
+            for k in 0..3 {
+                let fd = (wh[k] - wl[k]) / (2.0 * h);
+                assert!((wd[k] - fd).abs() < 1e-5 * (1.0 + fd.abs()), "{k}");
+            }
+        }
+    }
+}

@@ -1,0 +1,312 @@
+//! One steady period in 3-D (docs/model.md §11): the spatial legs, the ZMP
+//! `(x, y)`, the support polygon and its signed-distance margin.
+//!
+//! [`SpatialStage`] reuses the sagittal [`Stage`]'s evaluation instants and
+//! feet (the lateral plane changes neither) and adds what the lateral plane
+//! needs that does not depend on the hip: each instant's support polygon and
+//! the feet's share of the ZMP sums. The sagittal evaluation is untouched;
+//! this one is used only when a request carries `lateral`.
+
+use crate::model::error::{Error, Leg, Result};
+use crate::model::jet::Jet;
+use crate::model::lateral::{Lateral, LateralKnots};
+use crate::model::{HipKnots, Model};
+use crate::motion::contact::contact_points;
+use crate::motion::foot::FootState;
+use crate::motion::hip::HipTrajectory;
+use crate::motion::kinematics::JointAngles;
+use crate::motion::polygon::Polygon;
+use crate::motion::spatial::{
+    spatial_joints, spatial_leg, Frame, SpatialJoints, SpatialLeg, Sums3, Vec3,
+};
+use crate::motion::sway::Sway;
+use crate::motion::zmp::Region;
+use crate::plan::evaluate::{MarginSummary, Report, Stage};
+use crate::plan::report::{InstantKind, Sample, Series};
+use std::f64::consts::FRAC_PI_2;
+
+/// One evaluation instant with its hip-independent 3-D state.
+#[derive(Debug, Clone)]
+struct SpatialInstant {
+    t: f64,
+    kind: InstantKind,
+    sample: Option<usize>,
+    feet: [FootState; 2],
+    /// The feet's share of the ZMP sums.
+    feet_sums: Sums3,
+    polygon: Polygon,
+    /// `[[x_min, x_max], [y_min, y_max]]` of the polygon.
+    extent: [[f64; 2]; 2],
+}
+
+/// The margins of one hip in 3-D.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpatialSummary {
+    /// `margin.min` is the 3-D signed distance's minimum.
+    pub margin: MarginSummary,
+    pub sagittal_min: f64,
+    pub lateral_min: f64,
+}
+
+/// Everything one instant's hip gives, for the series.
+struct Solved {
+    hip: [f64; 3],
+    zmp: [f64; 2],
+    legs: [SpatialLeg; 2],
+}
+
+/// The hip-independent part of a 3-D evaluation: build once per model.
+#[derive(Debug, Clone)]
+pub struct SpatialStage {
+    stage: Stage,
+    lateral: Lateral,
+    instants: Vec<SpatialInstant>,
+    /// Trunk centre of mass relative to the hip in x, and its height (m).
+    trunk_com: (f64, f64),
+    trunk_frame: Frame,
+}
+
+impl SpatialStage {
+    /// Fails on a non-level terrain: the lateral plane is defined on level
+    /// ground only (field `terrain`).
+    pub fn new(model: &Model, lateral: &Lateral) -> Result<SpatialStage> {
+        if !model.ground.is_level() {
+            return Err(Error::field(
+                "terrain",
+                format!(
+                    "the lateral plane is modelled on level ground only, got a {} terrain",
+                    model.terrain.kind()
+                ),
+            ));
+        }
+        let stage = Stage::new(model);
+        let r = &model.robot;
+        let f = &r.foot;
+        let eps = model.sampling.contact_tolerance;
+        let side_y = [0.5 * lateral.step_width, -0.5 * lateral.step_width];
+        let half = 0.5 * lateral.foot_width;
+        let instants = stage
+            .instants()
+            .map(|i| {
+                let mut feet_sums = Sums3::default();
+                let mut corners = Vec::with_capacity(8);
+                for (k, s) in i.feet.iter().enumerate() {
+                    let c = s.com(f);
+                    let com = Vec3::new(c.x, Jet::constant(side_y[k]), c.z);
+                    // Pitch about the foot's own principal y axis: `ω = −θ̇ ŷ`,
+                    // so `L̇ = −I_pitch θ̈ ŷ` exactly (no gyroscopic part).
+                    let l_dot = [0.0, -lateral.inertias.foot.pitch * s.angle.dd, 0.0];
+                    feet_sums.add(f.mass, &com, l_dot, r.gravity);
+                    let own = i.leaving.filter(|&(j, _)| j == k).map(|(_, p)| p);
+                    for p in contact_points(f, eps, s, own) {
+                        let x = s.sole_point(f, p.along(f)).x.v;
+                        corners.push([x, side_y[k] - half]);
+                        corners.push([x, side_y[k] + half]);
+                    }
+                }
+                let polygon = Polygon::hull(&corners);
+                SpatialInstant {
+                    t: i.t,
+                    kind: i.kind,
+                    sample: i.sample,
+                    feet: *i.feet,
+                    feet_sums,
+                    extent: polygon.extent(),
+                    polygon,
+                }
+            })
+            .collect();
+        let g = &model.gait;
+        let (s, c) = g.trunk_angle.sin_cos();
+        let reach = r.trunk.com_ratio * r.trunk.length;
+        Ok(SpatialStage {
+            stage,
+            lateral: *lateral,
+            instants,
+            trunk_com: (reach * c, g.hip_height + reach * s),
+            trunk_frame: Frame::pitched(Jet::constant(g.trunk_angle - FRAC_PI_2)),
+        })
+    }
+
+    pub fn model(&self) -> &Model {
+        self.stage.model()
+    }
+
+    pub fn lateral(&self) -> &Lateral {
+        &self.lateral
+    }
+
+    /// The ZMP sums and both legs at one instant.
+    fn solve(&self, inst: &SpatialInstant, x_h: Jet, y_h: Jet) -> Result<(Sums3, Solved)> {
+        let model = self.stage.model();
+        let r = &model.robot;
+        let lat = &self.lateral;
+        let g = r.gravity;
+        let z_h = Jet::constant(model.gait.hip_height);
+        let side_y = [0.5 * lat.step_width, -0.5 * lat.step_width];
+        let hip_y = [0.5 * lat.hip_width, -0.5 * lat.hip_width];
+        let mut sums = inst.feet_sums;
+        let trunk = Vec3::new(
+            x_h + Jet::constant(self.trunk_com.0),
+            y_h,
+            Jet::constant(self.trunk_com.1),
+        );
+        // The trunk does not rotate: no angular momentum change.
+        sums.add(r.trunk.mass, &trunk, [0.0; 3], g);
+        let leg = |k: usize, side: Leg| {
+            let foot = &inst.feet[k];
+            let hip = Vec3::new(x_h, y_h + Jet::constant(hip_y[k]), z_h);
+            let ankle = Vec3::new(foot.ankle.x, Jet::constant(side_y[k]), foot.ankle.z);
+            spatial_leg(r, hip, ankle, foot.angle, side, inst.t)
+        };
+        let legs = [leg(0, Leg::Left)?, leg(1, Leg::Right)?];
+        let inertia = &lat.inertias;
+        for l in &legs {
+            sums.add(
+                r.thigh.mass,
+                &l.thigh_com,
+                l.thigh.momentum_rate(&inertia.thigh),
+                g,
+            );
+            sums.add(
+                r.shin.mass,
+                &l.shin_com,
+                l.shin.momentum_rate(&inertia.shin),
+                g,
+            );
+        }
+        if sums.den <= 0.0 {
+            return Err(Error::Airborne {
+                time: inst.t,
+                vertical_force: sums.den,
+            });
+        }
+        Ok((
+            sums,
+            Solved {
+                hip: [x_h.v, y_h.v, z_h.v],
+                zmp: sums.zmp(),
+                legs,
+            },
+        ))
+    }
+
+    /// The per-instant loop; `visit` sees each sample.
+    fn run(
+        &self,
+        hip: &HipTrajectory,
+        sway: &Sway,
+        mut visit: impl FnMut(&SpatialInstant, &Solved, f64),
+    ) -> Result<SpatialSummary> {
+        let mut best: Option<(f64, f64, InstantKind)> = None;
+        let (mut sagittal, mut lateral) = (f64::INFINITY, f64::INFINITY);
+        let (mut sum, mut count, mut friction) = (0.0, 0usize, 0.0f64);
+        for inst in &self.instants {
+            let (sums, solved) = self.solve(inst, hip.eval(inst.t), sway.eval(inst.t))?;
+            let [x, y] = solved.zmp;
+            let d = inst.polygon.signed_distance(solved.zmp);
+            let [ex, ey] = inst.extent;
+            sagittal = sagittal.min((x - ex[0]).min(ex[1] - x));
+            lateral = lateral.min((y - ey[0]).min(ey[1] - y));
+            friction = friction.max(sums.friction());
+            if best.is_none_or(|(b, _, _)| d < b) {
+                best = Some((d, inst.t, inst.kind));
+            }
+            if inst.sample.is_some() {
+                sum += d;
+                count += 1;
+                visit(inst, &solved, d);
+            }
+        }
+        let (min, min_time, min_kind) = best.expect("a period has at least two samples");
+        Ok(SpatialSummary {
+            margin: MarginSummary {
+                min,
+                min_time,
+                min_kind,
+                mean: sum / count as f64,
+                friction_required: friction,
+            },
+            sagittal_min: sagittal,
+            lateral_min: lateral,
+        })
+    }
+
+    /// The 3-D margins of one hip: no series, for searches.
+    pub fn margin(&self, hip: &HipTrajectory, sway: &Sway) -> Result<SpatialSummary> {
+        self.run(hip, sway, |_, _, _| {})
+    }
+
+    /// The full report, with the series on request.
+    pub fn evaluate(&self, hip: &HipTrajectory, sway: &Sway, with_series: bool) -> Result<Report> {
+        let mut series = with_series.then(Series::default);
+        let summary = self.run(hip, sway, |inst, solved, d| {
+            if let Some(s) = series.as_mut() {
+                push_sample(s, inst, solved, &self.trunk_frame, d);
+            }
+        })?;
+        let mut report = self.stage.report(summary.margin, series);
+        report.margin.sagittal_min = Some(summary.sagittal_min);
+        report.margin.lateral_min = Some(summary.lateral_min);
+        Ok(report)
+    }
+}
+
+fn push_sample(s: &mut Series, inst: &SpatialInstant, solved: &Solved, trunk: &Frame, d: f64) {
+    let [ex, _] = inst.extent;
+    let joints =
+        [0, 1].map(|k| spatial_joints(trunk, &solved.legs[k], &Frame::pitched(inst.feet[k].angle)));
+    let pitch = |j: &SpatialJoints| JointAngles {
+        hip: j.hip,
+        knee: j.knee,
+        ankle: j.ankle,
+    };
+    s.push(Sample {
+        t: inst.t,
+        hip_x: solved.hip[0],
+        hip_z: solved.hip[2],
+        zmp: solved.zmp[0],
+        region: Region {
+            min: ex[0],
+            max: ex[1],
+        },
+        margin: d,
+        feet: &inst.feet,
+        joints: joints.each_ref().map(pitch),
+    });
+    s.zmp_y.push(solved.zmp[1]);
+    s.hip_y.push(solved.hip[1]);
+    s.region.push(inst.polygon.vertices.clone());
+    let [l, r] = &joints;
+    for (series, pick) in [
+        (&mut s.joints, (|j: Jet| j.v) as fn(Jet) -> f64),
+        (&mut s.joint_velocities, |j: Jet| j.d),
+        (&mut s.joint_accelerations, |j: Jet| j.dd),
+    ] {
+        series.left_hip_yaw.push(pick(l.hip_yaw));
+        series.left_hip_roll.push(pick(l.hip_roll));
+        series.left_ankle_roll.push(pick(l.ankle_roll));
+        series.right_hip_yaw.push(pick(r.hip_yaw));
+        series.right_hip_roll.push(pick(r.hip_roll));
+        series.right_ankle_roll.push(pick(r.ankle_roll));
+    }
+}
+
+/// Evaluates the two-knot hip `(x_sd, x_ed)` with the lateral knots
+/// `(y_s, y_e)` on a validated model (docs/model.md §11).
+pub fn evaluate_lateral(
+    model: &Model,
+    lateral: &Lateral,
+    hip: HipKnots,
+    sway: LateralKnots,
+    with_series: bool,
+) -> Result<Report> {
+    crate::plan::evaluate::validate_hip(hip)?;
+    sway.validate(["hip.y_s", "hip.y_e"])?;
+    let stage = SpatialStage::new(model, lateral)?;
+    stage.evaluate(
+        &HipTrajectory::two_knot(&model.gait, hip),
+        &Sway::two_knot(&model.gait, sway),
+        with_series,
+    )
+}
