@@ -45,6 +45,7 @@ async fn probe(target: String) -> Result<String, String> {
             hip: Some(pb::HipInput {
                 x_sd: Some(X_SD),
                 x_ed: Some(X_ED),
+                ..Default::default()
             }),
             ..Default::default()
         })
@@ -60,6 +61,7 @@ async fn probe(target: String) -> Result<String, String> {
         hip: Some(HipInput {
             x_sd: Some(X_SD),
             x_ed: Some(X_ED),
+            ..Default::default()
         }),
         ..Default::default()
     }

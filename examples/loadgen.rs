@@ -89,6 +89,7 @@ fn evaluate_message(json: &str) -> pb::EvaluateRequest {
         hip: Some(pb::HipInput {
             x_sd: hip.x_sd,
             x_ed: hip.x_ed,
+            ..Default::default()
         }),
         ..Default::default()
     }

@@ -393,7 +393,8 @@ fn check_report(model: &Model, r: &Report, series: bool) {
         "{:?}",
         m.events
     );
-    assert!(r.actuators.is_some());
+    // The actuators are the sagittal model's; the lateral plane has none yet.
+    assert_eq!(r.actuators.is_some(), m.lateral_min.is_none());
     assert_eq!(r.series.is_some(), series);
     if let Some(s) = &r.series {
         assert_eq!(s.t.len(), model.samples + 1);

@@ -8,6 +8,7 @@
 //! two for tools and tests.
 
 use crate::model::error::{Error, Result};
+use crate::model::lateral::{InertiaOverrides, Lateral, LateralKnots, LateralSpec, LinkOverrides};
 use crate::model::terrain::Terrain;
 use crate::model::{
     Foot, FootModel, Gait, HipKnots, Link, Model, Preset, Robot, Sampling, StrideEnds,
@@ -29,6 +30,10 @@ pub struct LinkInput {
     pub mass: Option<f64>,
     pub inertia: Option<f64>,
     pub com_ratio: Option<f64>,
+    /// kg·m² about the link's own x axis (docs/api.md "The lateral plane")
+    pub inertia_roll: Option<f64>,
+    /// kg·m² about the link's own z axis
+    pub inertia_yaw: Option<f64>,
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
@@ -41,6 +46,10 @@ pub struct FootInput {
     pub toe_length: Option<f64>,
     pub com_along: Option<f64>,
     pub com_below: Option<f64>,
+    /// kg·m² about the foot's own x axis (docs/api.md "The lateral plane")
+    pub inertia_roll: Option<f64>,
+    /// kg·m² about the foot's own z axis
+    pub inertia_yaw: Option<f64>,
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
@@ -85,6 +94,91 @@ pub struct SamplingInput {
 pub struct HipInput {
     pub x_sd: Option<f64>,
     pub x_ed: Option<f64>,
+    /// Lateral knots (m), only with `lateral` (docs/api.md "The lateral plane").
+    pub y_s: Option<f64>,
+    pub y_e: Option<f64>,
+}
+
+/// `lateral` (docs/api.md "The lateral plane"): its presence switches the
+/// model to 3-D; every width is optional.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LateralInput {
+    /// m between the hip joints, default 0.2
+    pub hip_width: Option<f64>,
+    /// m, sole width, default 0.1
+    pub foot_width: Option<f64>,
+    /// m between the ankles, default `hip_width`, at least `foot_width`
+    pub step_width: Option<f64>,
+}
+
+/// The lateral plane of a request and its validation (docs/api.md "The
+/// lateral plane"): the widths, the inertia overrides (checked even without
+/// `lateral`), level ground only, and lateral knots only with `lateral`.
+fn resolve_lateral(
+    model: &Model,
+    lateral: Option<&LateralInput>,
+    robot: Option<&RobotInput>,
+    hip: Option<&HipInput>,
+) -> Result<Option<Lateral>> {
+    let overrides = inertia_overrides(robot);
+    crate::model::lateral::resolve_inertias(&model.robot, overrides)?;
+    let Some(l) = lateral else {
+        if let Some(h) = hip {
+            for (v, name) in [(h.y_s, "hip.y_s"), (h.y_e, "hip.y_e")] {
+                if v.is_some() {
+                    return Err(Error::field(
+                        name,
+                        "lateral hip knots need the lateral plane: add \"lateral\": {}",
+                    ));
+                }
+            }
+        }
+        return Ok(None);
+    };
+    if !model.ground.is_level() {
+        return Err(Error::field(
+            "terrain",
+            format!(
+                "the lateral plane is modelled on level ground only, got a {} terrain",
+                model.terrain.kind()
+            ),
+        ));
+    }
+    let spec = LateralSpec {
+        hip_width: l.hip_width,
+        foot_width: l.foot_width,
+        step_width: l.step_width,
+    };
+    Lateral::new(&model.robot, spec, overrides).map(Some)
+}
+
+/// The lateral knots of `hip`, each defaulting as docs/model.md §11 says.
+fn lateral_knots(lateral: &Lateral, hip: Option<&HipInput>) -> Result<LateralKnots> {
+    let d = lateral.default_knots();
+    let knots = LateralKnots {
+        y_s: hip.and_then(|h| h.y_s).unwrap_or(d.y_s),
+        y_e: hip.and_then(|h| h.y_e).unwrap_or(d.y_e),
+    };
+    knots.validate(["hip.y_s", "hip.y_e"])?;
+    Ok(knots)
+}
+
+fn inertia_overrides(robot: Option<&RobotInput>) -> LinkOverrides {
+    let link = |l: Option<&LinkInput>| InertiaOverrides {
+        roll: l.and_then(|l| l.inertia_roll),
+        yaw: l.and_then(|l| l.inertia_yaw),
+    };
+    let r = robot.cloned().unwrap_or_default();
+    LinkOverrides {
+        trunk: link(r.trunk.as_ref()),
+        thigh: link(r.thigh.as_ref()),
+        shin: link(r.shin.as_ref()),
+        foot: InertiaOverrides {
+            roll: r.foot.as_ref().and_then(|f| f.inertia_roll),
+            yaw: r.foot.as_ref().and_then(|f| f.inertia_yaw),
+        },
+    }
 }
 
 /// `terrain` (docs/api.md "Terrain"): `kind` is `"level"` (the default),
@@ -210,11 +304,20 @@ pub struct EvaluateRequest {
     pub output: Option<OutputInput>,
     /// Also plan a whole walk of this many steady steps (docs/api.md `steps`).
     pub steps: Option<i64>,
+    /// The lateral plane (docs/api.md "The lateral plane"): 3-D when given.
+    pub lateral: Option<LateralInput>,
 }
 
 impl EvaluateRequest {
-    /// The validated model and hip knots of this request.
+    /// The validated model and hip knots of this request (the lateral plane
+    /// checked too).
     pub fn resolve(&self) -> Result<(Model, HipKnots)> {
+        self.resolve_spatial().map(|(model, hip, _)| (model, hip))
+    }
+
+    /// The validated model, hip knots, and the lateral plane with its knots
+    /// when `lateral` is given.
+    pub fn resolve_spatial(&self) -> Result<(Model, HipKnots, Option<(Lateral, LateralKnots)>)> {
         let model = self.inputs().resolve()?;
         let hip = self
             .hip
@@ -226,16 +329,25 @@ impl EvaluateRequest {
             x_ed: need(hip.x_ed, "hip.x_ed")?,
         };
         crate::plan::evaluate::validate_hip(knots)?;
-        Ok((model, knots))
+        let lateral = resolve_lateral(
+            &model,
+            self.lateral.as_ref(),
+            self.robot.as_ref(),
+            self.hip.as_ref(),
+        )?
+        .map(|l| lateral_knots(&l, self.hip.as_ref()).map(|k| (l, k)))
+        .transpose()?;
+        Ok((model, knots, lateral))
     }
 
     /// The planner job of this request.
     pub fn job(&self) -> Result<EvaluateJob> {
-        let (model, hip) = self.resolve()?;
+        let (model, hip, lateral) = self.resolve_spatial()?;
         Ok(EvaluateJob {
             model,
             hip,
             output: output(self.series(), self.steps)?,
+            lateral,
         })
     }
 }

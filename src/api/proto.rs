@@ -6,8 +6,8 @@
 //! as `f64`, never reformatted, so protobuf and JSON carry the same bits.
 
 use super::{
-    EvaluateRequest, FootInput, GaitInput, HipInput, LinkInput, OptimiseRequest, OutputInput,
-    PlanRequest, RobotInput, SamplingInput, SearchInput, TerrainInput,
+    EvaluateRequest, FootInput, GaitInput, HipInput, LateralInput, LinkInput, OptimiseRequest,
+    OutputInput, PlanRequest, RobotInput, SamplingInput, SearchInput, TerrainInput,
 };
 use crate::model::error::{Error, Result};
 use crate::motion::dynamics::{Actuators, JointPeaks};
@@ -36,6 +36,8 @@ impl From<pb::LinkInput> for LinkInput {
             mass: m.mass,
             inertia: m.inertia,
             com_ratio: m.com_ratio,
+            inertia_roll: m.inertia_roll,
+            inertia_yaw: m.inertia_yaw,
         }
     }
 }
@@ -50,6 +52,8 @@ impl From<pb::FootInput> for FootInput {
             toe_length: m.toe_length,
             com_along: m.com_along,
             com_below: m.com_below,
+            inertia_roll: m.inertia_roll,
+            inertia_yaw: m.inertia_yaw,
         }
     }
 }
@@ -115,6 +119,18 @@ impl From<pb::HipInput> for HipInput {
         HipInput {
             x_sd: m.x_sd,
             x_ed: m.x_ed,
+            y_s: m.y_s,
+            y_e: m.y_e,
+        }
+    }
+}
+
+impl From<pb::LateralInput> for LateralInput {
+    fn from(m: pb::LateralInput) -> Self {
+        LateralInput {
+            hip_width: m.hip_width,
+            foot_width: m.foot_width,
+            step_width: m.step_width,
         }
     }
 }
@@ -188,6 +204,7 @@ impl TryFrom<pb::EvaluateRequest> for EvaluateRequest {
             output: m.output.map(Into::into),
             steps: m.steps,
             terrain: m.terrain.map(Into::into),
+            lateral: m.lateral.map(Into::into),
         })
     }
 }
@@ -279,6 +296,8 @@ impl From<&MarginReport> for pb::MarginReport {
             stride_ends: serde_name(&m.stride_ends),
             friction_required: Some(m.friction_required),
             terrain_clearance: m.terrain_clearance,
+            sagittal_min: m.sagittal_min,
+            lateral_min: m.lateral_min,
         }
     }
 }
@@ -401,6 +420,12 @@ impl From<&JointSeries> for pb::JointSeries {
             right_hip: j.right_hip.clone(),
             right_knee: j.right_knee.clone(),
             right_ankle: j.right_ankle.clone(),
+            left_hip_yaw: j.left_hip_yaw.clone(),
+            left_hip_roll: j.left_hip_roll.clone(),
+            left_ankle_roll: j.left_ankle_roll.clone(),
+            right_hip_yaw: j.right_hip_yaw.clone(),
+            right_hip_roll: j.right_hip_roll.clone(),
+            right_ankle_roll: j.right_ankle_roll.clone(),
         }
     }
 }
@@ -420,6 +445,16 @@ impl From<&Series> for pb::Series {
             joints: Some((&s.joints).into()),
             joint_velocities: Some((&s.joint_velocities).into()),
             joint_accelerations: Some((&s.joint_accelerations).into()),
+            zmp_y: s.zmp_y.clone(),
+            hip_y: s.hip_y.clone(),
+            region: s
+                .region
+                .iter()
+                .map(|p| pb::Polygon {
+                    x: p.iter().map(|v| v[0]).collect(),
+                    y: p.iter().map(|v| v[1]).collect(),
+                })
+                .collect(),
         }
     }
 }

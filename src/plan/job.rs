@@ -8,12 +8,14 @@
 //! once, here.
 
 use crate::model::error::{Error, Result};
+use crate::model::lateral::{Lateral, LateralKnots};
 use crate::model::{Gait, HipKnots, Model};
 use crate::motion::hip::HipTrajectory;
 use crate::plan::design::{design_range, Design, Problem};
 use crate::plan::evaluate::Report;
 use crate::plan::optimise::{optimise_until, Optimised, Options};
 use crate::plan::search::{plan_with_delays, Grid, Plan, Stop};
+use crate::plan::spatial::evaluate_lateral;
 use crate::plan::walk::{Walk, WalkReport};
 use std::sync::atomic::AtomicUsize;
 
@@ -50,6 +52,8 @@ pub struct EvaluateJob {
     pub model: Model,
     pub hip: HipKnots,
     pub output: Output,
+    /// The lateral plane and its knots: evaluate in 3-D (docs/model.md §11).
+    pub lateral: Option<(Lateral, LateralKnots)>,
 }
 
 impl EvaluateJob {
@@ -64,6 +68,10 @@ impl Job for EvaluateJob {
 
     fn run_until(&self, _stop: Stop) -> Result<Report> {
         level_walk(&self.model, self.output.steps)?;
+        if let Some((lateral, knots)) = &self.lateral {
+            sagittal_walk(self.output.steps)?;
+            return evaluate_lateral(&self.model, lateral, self.hip, *knots, self.output.series);
+        }
         let mut report = crate::plan::evaluate::evaluate(&self.model, self.hip, self.output.series)
             .map_err(advice(&self.model))?;
         report.walk = walk(&self.model, &self.steady_hip(), self.output)?;
@@ -245,6 +253,19 @@ fn level_walk(model: &Model, steps: Option<usize>) -> Result<()> {
                  steps only (omit steps)",
                 model.terrain.kind()
             ),
+        ));
+    }
+    Ok(())
+}
+
+/// Whole walks are sagittal so far: with the lateral plane `steps` is
+/// refused by name rather than answered without the sway.
+fn sagittal_walk(steps: Option<usize>) -> Result<()> {
+    if steps.is_some() {
+        return Err(Error::field(
+            "steps",
+            "whole walks are planned in the sagittal plane; with lateral the steady steps \
+             are planned only (omit steps)",
         ));
     }
     Ok(())

@@ -170,6 +170,7 @@ async fn no_message_prints_nan_or_infinity() {
             hip: Some(pb::HipInput {
                 x_sd: Some(x_sd),
                 x_ed: Some(0.33),
+                ..Default::default()
             }),
             ..Default::default()
         };
