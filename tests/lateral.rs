@@ -283,13 +283,12 @@ fn zmp_equals_a_newton_euler_ground_wrench_with_anisotropic_inertias() {
             let (p1, h1) = momentum(&at(t + h));
             let com: [f64; 3] = {
                 let b = at(t);
-                let mut c = [0.0; 3];
-                for (mass, pos, _, _) in &b {
-                    for k in 0..3 {
-                        c[k] += mass * pos.value()[k] / total;
-                    }
-                }
-                c
+                [0, 1, 2].map(|k| {
+                    b.iter()
+                        .map(|(mass, pos, _, _)| mass * pos.value()[k])
+                        .sum::<f64>()
+                        / total
+                })
             };
             let fz = (p1[2] - p0[2]) / (2.0 * h) + total * g;
             let gravity_moment = cross(com, [0.0, 0.0, total * g]);

@@ -14,6 +14,7 @@ use crate::model::{
     Foot, FootModel, Gait, HipKnots, Link, Model, Preset, Robot, Sampling, StrideEnds,
 };
 use crate::plan::search::Grid;
+use crate::plan::spatial::LateralHip;
 use crate::plan::{EvaluateJob, Job, OptimiseJob, Output, PlanJob};
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
@@ -317,7 +318,7 @@ impl EvaluateRequest {
 
     /// The validated model, hip knots, and the lateral plane with its knots
     /// when `lateral` is given.
-    pub fn resolve_spatial(&self) -> Result<(Model, HipKnots, Option<(Lateral, LateralKnots)>)> {
+    pub fn resolve_spatial(&self) -> Result<(Model, HipKnots, Option<LateralHip>)> {
         let model = self.inputs().resolve()?;
         let hip = self
             .hip

@@ -8,14 +8,13 @@
 //! once, here.
 
 use crate::model::error::{Error, Result};
-use crate::model::lateral::{Lateral, LateralKnots};
 use crate::model::{Gait, HipKnots, Model};
 use crate::motion::hip::HipTrajectory;
 use crate::plan::design::{design_range, Design, Problem};
 use crate::plan::evaluate::Report;
 use crate::plan::optimise::{optimise_until, Optimised, Options};
 use crate::plan::search::{plan_with_delays, Grid, Plan, Stop};
-use crate::plan::spatial::evaluate_lateral;
+use crate::plan::spatial::{evaluate_lateral, LateralHip};
 use crate::plan::walk::{Walk, WalkReport};
 use std::sync::atomic::AtomicUsize;
 
@@ -53,7 +52,7 @@ pub struct EvaluateJob {
     pub hip: HipKnots,
     pub output: Output,
     /// The lateral plane and its knots: evaluate in 3-D (docs/model.md §11).
-    pub lateral: Option<(Lateral, LateralKnots)>,
+    pub lateral: Option<LateralHip>,
 }
 
 impl EvaluateJob {

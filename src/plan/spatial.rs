@@ -25,6 +25,9 @@ use crate::plan::evaluate::{MarginSummary, Report, Stage};
 use crate::plan::report::{InstantKind, Sample, Series};
 use std::f64::consts::FRAC_PI_2;
 
+/// The lateral plane of a call and its lateral hip knots.
+pub type LateralHip = (Lateral, LateralKnots);
+
 /// One evaluation instant with its hip-independent 3-D state.
 #[derive(Debug, Clone)]
 struct SpatialInstant {
