@@ -10,6 +10,7 @@ mod faults;
 mod grpc;
 mod hostile;
 mod http;
+mod lateral;
 mod limits;
 mod linger;
 mod openapi;

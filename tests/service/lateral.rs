@@ -1,0 +1,180 @@
+//! The lateral plane (docs/api.md "The lateral plane") through every
+//! transport: 3-D reports are the library's, to the bit, from the CLI, HTTP
+//! JSON, HTTP protobuf and gRPC, and bad lateral input is the same 422.
+
+use crate::common::*;
+use gaitplan::api::proto::pb;
+use prost::Message;
+use serde_json::Value;
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+fn requests() -> Vec<String> {
+    let mut out = Vec::new();
+    for preset in ["paper-fig7", "paper-fig8"] {
+        for (lateral, hip) in [
+            (r#"{}"#, r#""x_sd": 0.17, "x_ed": 0.325"#),
+            (
+                r#"{"hip_width": 0.2, "foot_width": 0.1, "step_width": 0.2}"#,
+                r#""x_sd": 0.17, "x_ed": 0.325, "y_s": -0.025, "y_e": 0.03"#,
+            ),
+            (
+                r#"{"hip_width": 0.18, "foot_width": 0.12, "step_width": 0.24}"#,
+                r#""x_sd": 0.15, "x_ed": 0.3, "y_s": 0.0, "y_e": 0.0"#,
+            ),
+        ] {
+            out.push(format!(
+                r#"{{"preset": "{preset}", "lateral": {lateral}, "hip": {{{hip}}},
+                    "robot": {{"thigh": {{"inertia_roll": 0.2, "inertia_yaw": 0.02}},
+                               "foot": {{"inertia_yaw": 0.015}}}},
+                    "output": {{"series": true}}}}"#
+            ));
+        }
+    }
+    out
+}
+
+/// JSON's `[[x, y], …]` polygons as protobuf's `{"x": […], "y": […]}`.
+fn polygons_as_protobuf(mut v: Value) -> Value {
+    if let Some(region) = v["series"]["region"].as_array_mut() {
+        for p in region.iter_mut() {
+            let vertices = p.as_array().unwrap();
+            let axis = |k: usize| Value::Array(vertices.iter().map(|q| q[k].clone()).collect());
+            *p = serde_json::json!({"x": axis(0), "y": axis(1)});
+        }
+    }
+    v
+}
+
+fn cli_evaluate(body: &str) -> Value {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gaitplan"))
+        .args(["evaluate", "--input", "-"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(body.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "{body}");
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn lateral_reports_are_identical_on_every_transport() {
+    let s = start_default().await;
+    let c = http_client();
+    let mut planner = s.planner().await;
+    for body in requests() {
+        let library = library_evaluate(&body);
+        assert!(library["margin"]["lateral_min"].is_number(), "{body}");
+        assert_eq!(library["series"]["region"].as_array().unwrap().len(), 181);
+        assert_same(&cli_evaluate(&body), &library, &format!("CLI {body}"));
+
+        let r = c
+            .post(s.url("/v1/evaluate"))
+            .header("content-type", "application/json")
+            .body(body.clone())
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status(), 200, "{body}");
+        assert_bytes(
+            &r.bytes().await.unwrap(),
+            &library_evaluate_bytes(&body),
+            &format!("HTTP JSON {body}"),
+        );
+
+        let want_pb = as_protobuf_json(&polygons_as_protobuf(library.clone()));
+        let r = c
+            .post(s.url("/v1/evaluate"))
+            .header("content-type", PROTOBUF)
+            .header("accept", PROTOBUF)
+            .body(json_to_protobuf(&body, "gaitplan.v1.EvaluateRequest"))
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status(), 200, "{body}");
+        assert_same(
+            &protobuf_to_json(&r.bytes().await.unwrap(), "gaitplan.v1.EvaluateResponse"),
+            &want_pb,
+            &format!("HTTP protobuf {body}"),
+        );
+
+        let got = planner
+            .evaluate(to_typed::<pb::EvaluateRequest>(
+                &body,
+                "gaitplan.v1.EvaluateRequest",
+            ))
+            .await
+            .unwrap()
+            .into_inner();
+        assert_same(
+            &protobuf_to_json(&got.encode_to_vec(), "gaitplan.v1.EvaluateResponse"),
+            &want_pb,
+            &format!("gRPC {body}"),
+        );
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bad_lateral_input_is_422_naming_the_field_on_every_transport() {
+    let s = start_default().await;
+    let c = http_client();
+    let mut planner = s.planner().await;
+    let hip = r#""x_sd": 0.15, "x_ed": 0.3"#;
+    for (body, field) in [
+        (
+            format!(r#"{{"lateral": {{"foot_width": 0}}, "hip": {{{hip}}}}}"#),
+            "lateral.foot_width",
+        ),
+        (
+            format!(r#"{{"lateral": {{"step_width": 0.05}}, "hip": {{{hip}}}}}"#),
+            "lateral.step_width",
+        ),
+        (format!(r#"{{"hip": {{{hip}, "y_s": 0.01}}}}"#), "hip.y_s"),
+        (
+            format!(
+                r#"{{"lateral": {{}}, "terrain": {{"kind": "slope", "angle": 0.1}},
+                     "hip": {{{hip}}}}}"#
+            ),
+            "terrain",
+        ),
+    ] {
+        for ct in ["application/json", PROTOBUF] {
+            let payload = if ct == PROTOBUF {
+                json_to_protobuf(&body, "gaitplan.v1.EvaluateRequest")
+            } else {
+                body.clone().into_bytes()
+            };
+            let r = c
+                .post(s.url("/v1/evaluate"))
+                .header("content-type", ct)
+                .header("accept", "application/json")
+                .body(payload)
+                .send()
+                .await
+                .unwrap();
+            assert_eq!(r.status(), 422, "{body} as {ct}");
+            let e: Value = serde_json::from_slice(&r.bytes().await.unwrap()).unwrap();
+            assert_eq!(e["error"]["field"], field, "{body} as {ct}");
+        }
+        let status = planner
+            .evaluate(to_typed::<pb::EvaluateRequest>(
+                &body,
+                "gaitplan.v1.EvaluateRequest",
+            ))
+            .await
+            .unwrap_err();
+        assert_eq!(status.code(), tonic::Code::InvalidArgument, "{body}");
+        assert_eq!(
+            status.metadata().get("gaitplan-error-field").unwrap(),
+            field,
+            "{body}"
+        );
+    }
+}
