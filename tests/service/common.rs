@@ -184,8 +184,40 @@ pub fn protobuf_to_json(bytes: &[u8], message: &str) -> Value {
         .use_proto_field_name(true)
         .skip_default_fields(false)
         .stringify_64_bit_integers(false);
-    msg.serialize_with_options(serde_json::value::Serializer, &options)
-        .unwrap()
+    let mut v = msg
+        .serialize_with_options(serde_json::value::Serializer, &options)
+        .unwrap();
+    drop_empty_lateral(&mut v);
+    v
+}
+
+/// Series keys of the lateral plane (docs/api.md "The lateral plane"). The
+/// JSON answer leaves them out when empty (the sagittal model), and proto3
+/// cannot tell an empty repeated field from an absent one, so here an empty
+/// one is absent too.
+const LATERAL_ONLY: [&str; 9] = [
+    "zmp_y",
+    "hip_y",
+    "region",
+    "left_hip_yaw",
+    "left_hip_roll",
+    "left_ankle_roll",
+    "right_hip_yaw",
+    "right_hip_roll",
+    "right_ankle_roll",
+];
+
+fn drop_empty_lateral(v: &mut Value) {
+    match v {
+        Value::Object(m) => {
+            m.retain(|k, v| {
+                !(LATERAL_ONLY.contains(&k.as_str()) && v.as_array().is_some_and(Vec::is_empty))
+            });
+            m.values_mut().for_each(drop_empty_lateral);
+        }
+        Value::Array(a) => a.iter_mut().for_each(drop_empty_lateral),
+        _ => {}
+    }
 }
 
 /// The library's JSON as protobuf's JSON mapping shows it: no nulls (an
