@@ -20,8 +20,9 @@ fn turn(o: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
 }
 
-/// Distance from `p` to the segment `ab`.
-fn to_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+/// Squared distance from `p` to the segment `ab`.
+#[inline]
+fn to_segment2(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
     let len2 = dx * dx + dy * dy;
     let s = if len2 > 0.0 {
@@ -29,7 +30,8 @@ fn to_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     } else {
         0.0
     };
-    (p[0] - a[0] - s * dx).hypot(p[1] - a[1] - s * dy)
+    let (ex, ey) = (p[0] - a[0] - s * dx, p[1] - a[1] - s * dy);
+    ex * ex + ey * ey
 }
 
 impl Polygon {
@@ -66,8 +68,8 @@ impl Polygon {
         let v = &self.vertices;
         match v.len() {
             0 => f64::NEG_INFINITY,
-            1 => -(p[0] - v[0][0]).hypot(p[1] - v[0][1]),
-            2 => -to_segment(p, v[0], v[1]),
+            1 => -to_segment2(p, v[0], v[0]).sqrt(),
+            2 => -to_segment2(p, v[0], v[1]).sqrt(),
             n => {
                 let mut inside = true;
                 let mut edge = f64::INFINITY;
@@ -76,12 +78,12 @@ impl Polygon {
                     if turn(a, b, p) < 0.0 {
                         inside = false;
                     }
-                    edge = edge.min(to_segment(p, a, b));
+                    edge = edge.min(to_segment2(p, a, b));
                 }
                 if inside {
-                    edge
+                    edge.sqrt()
                 } else {
-                    -edge
+                    -edge.sqrt()
                 }
             }
         }

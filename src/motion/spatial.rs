@@ -356,7 +356,7 @@ impl Sums3 {
     /// `√(F_x² + F_y²)/F_z`: the friction the ground force needs.
     #[inline]
     pub fn friction(&self) -> f64 {
-        self.fx.hypot(self.fy) / self.den
+        (self.fx * self.fx + self.fy * self.fy).sqrt() / self.den
     }
 }
 

@@ -1,0 +1,47 @@
+//! What the lateral plane costs (docs/model.md §11): one hip's margin on a
+//! prepared stage, sagittal against 3-D (spatial legs, frame rates, support
+//! polygon), and the stages themselves, at fig8's check hip.
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use gaitplan::model::lateral::{Lateral, LateralKnots, LateralSpec, LinkOverrides};
+use gaitplan::motion::hip::HipTrajectory;
+use gaitplan::motion::sway::Sway;
+use gaitplan::plan::spatial::SpatialStage;
+use gaitplan::{HipKnots, Model, Preset, Robot, Sampling, Stage};
+
+fn bench(c: &mut Criterion) {
+    let hip = HipKnots {
+        x_sd: 0.17,
+        x_ed: 0.325,
+    };
+    let knots = LateralKnots {
+        y_s: -0.025,
+        y_e: 0.03,
+    };
+    let m = Model::new(Robot::default(), Preset::PaperFig8.gait(), Sampling::default()).unwrap();
+    let l = Lateral::new(&m.robot, LateralSpec::default(), LinkOverrides::default()).unwrap();
+    let planar = Stage::new(&m);
+    let spatial = SpatialStage::new(&m, &l).unwrap();
+    c.bench_function("lateral/margin/sagittal", |b| {
+        b.iter(|| {
+            let h = HipTrajectory::two_knot(&m.gait, black_box(hip));
+            planar.margin(&h).unwrap()
+        })
+    });
+    c.bench_function("lateral/margin/3d", |b| {
+        b.iter(|| {
+            let h = HipTrajectory::two_knot(&m.gait, black_box(hip));
+            let s = Sway::two_knot(&m.gait, black_box(knots));
+            spatial.margin(&h, &s).unwrap()
+        })
+    });
+    c.bench_function("lateral/stage/sagittal", |b| {
+        b.iter(|| Stage::new(black_box(&m)))
+    });
+    c.bench_function("lateral/stage/3d", |b| {
+        b.iter(|| SpatialStage::new(black_box(&m), &l).unwrap())
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
