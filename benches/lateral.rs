@@ -18,7 +18,12 @@ fn bench(c: &mut Criterion) {
         y_s: -0.025,
         y_e: 0.03,
     };
-    let m = Model::new(Robot::default(), Preset::PaperFig8.gait(), Sampling::default()).unwrap();
+    let m = Model::new(
+        Robot::default(),
+        Preset::PaperFig8.gait(),
+        Sampling::default(),
+    )
+    .unwrap();
     let l = Lateral::new(&m.robot, LateralSpec::default(), LinkOverrides::default()).unwrap();
     let planar = Stage::new(&m);
     let spatial = SpatialStage::new(&m, &l).unwrap();

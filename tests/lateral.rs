@@ -602,3 +602,83 @@ fn bad_lateral_input_names_the_field() {
         r#"{{"lateral": {{}}, "terrain": {{"kind": "level"}}, {hip}}}"#
     ));
 }
+
+fn plan_of(body: &str) -> Value {
+    serde_json::to_value(gaitplan::api::plan_answer_json(body.as_bytes()).unwrap()).unwrap()
+}
+
+#[test]
+fn the_decoupled_plan_grids_sagittal_then_lateral() {
+    let p = plan_of(
+        r#"{"preset": "paper-fig8", "lateral": {}, "search": {"resolution": 0.01, "map": true}}"#,
+    );
+    let s = &p["search"];
+    assert_eq!(s["evaluated"], 26 * 26);
+    assert_eq!(s["lateral"]["evaluated"], 21 * 21);
+    // Stage 1's best is the largest sagittal_min of its map (first on ties).
+    let best = |map: &Value| {
+        let mut b: Option<(f64, usize, usize)> = None;
+        for (i, row) in map.as_array().unwrap().iter().enumerate() {
+            for (j, m) in row.as_array().unwrap().iter().enumerate() {
+                if let Some(m) = m.as_f64() {
+                    if b.is_none_or(|(v, _, _)| m > v) {
+                        b = Some((m, i, j));
+                    }
+                }
+            }
+        }
+        b.unwrap()
+    };
+    let (_, i, j) = best(&s["map"]["margin"]);
+    assert_eq!(p["hip"]["x_sd"], s["map"]["x_sd"][i]);
+    assert_eq!(p["hip"]["x_ed"], s["map"]["x_ed"][j]);
+    let (lat, k, l) = best(&s["lateral"]["map"]["margin"]);
+    assert_eq!(p["hip"]["y_s"], s["lateral"]["map"]["y_s"][k]);
+    assert_eq!(p["hip"]["y_e"], s["lateral"]["map"]["y_e"][l]);
+    assert_eq!(p["margin"]["lateral_min"].as_f64().unwrap(), lat);
+    // The answer's report is evaluate's at the best point.
+    let h = &p["hip"];
+    let e = json(&format!(
+        r#"{{"preset": "paper-fig8", "lateral": {{}}, "hip": {{"x_sd": {}, "x_ed": {},
+            "y_s": {}, "y_e": {}}}}}"#,
+        h["x_sd"], h["x_ed"], h["y_s"], h["y_e"]
+    ));
+    assert_eq!(e["margin"], p["margin"]);
+    // Bad lateral ranges name their field; x knots are searched, not given.
+    for (body, field) in [
+        (
+            r#"{"lateral": {}, "search": {"y_s": [0.1, -0.1]}}"#,
+            "search.y_s",
+        ),
+        (r#"{"search": {"y_e": [-0.1, 0.1]}}"#, "search.y_e"),
+        (r#"{"lateral": {}, "hip": {"x_sd": 0.1}}"#, "hip.x_sd"),
+        (r#"{"hip": {"y_s": 0.01}}"#, "hip.y_s"),
+        (
+            r#"{"lateral": {}, "search": {"heel_off_delay": [0, 0.05, 0.01]}}"#,
+            "search.heel_off_delay",
+        ),
+    ] {
+        match gaitplan::api::plan_answer_json(body.as_bytes()) {
+            Err(e @ Error::InvalidField { .. }) => {
+                assert_eq!(e.field_name(), Some(field), "{body}")
+            }
+            other => panic!("{body}: {other:?}"),
+        }
+    }
+}
+
+/// The decoupled 5 mm plans of both presets (the README's table).
+#[test]
+#[ignore = "prints the results table; a few seconds"]
+fn decoupled_plan_table() {
+    for preset in ["paper-fig7", "paper-fig8"] {
+        let p = plan_of(&format!(r#"{{"preset": "{preset}", "lateral": {{}}}}"#));
+        println!(
+            "{preset}: hip {} margin {:.4} mm sagittal {:.4} lateral {:.4}",
+            p["hip"],
+            p["margin"]["min"].as_f64().unwrap() * 1e3,
+            p["margin"]["sagittal_min"].as_f64().unwrap() * 1e3,
+            p["margin"]["lateral_min"].as_f64().unwrap() * 1e3
+        );
+    }
+}

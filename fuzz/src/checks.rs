@@ -33,7 +33,7 @@ use gaitplan::model::{
 use gaitplan::motion::hip::HipTrajectory;
 use gaitplan::plan::evaluate::Report;
 use gaitplan::plan::search::{Grid, Plan};
-use gaitplan::plan::Job;
+use gaitplan::plan::{Job, PlanAnswer};
 use serde::Serialize;
 use std::collections::BTreeSet;
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -313,8 +313,13 @@ impl Request for PlanRequest {
         {
             return;
         }
-        match self.job().and_then(|job| job.run()) {
-            Ok(plan) => check_plan(model, &plan, xs.len() * xe.len() * tries),
+        match self.call_job().and_then(|job| job.run()) {
+            Ok(PlanAnswer::Sagittal(plan)) => check_plan(model, &plan, xs.len() * xe.len() * tries),
+            Ok(PlanAnswer::Lateral(plan)) => {
+                assert_finite(&plan);
+                assert_eq!(plan.search.evaluated, xs.len() * xe.len());
+                assert!(plan.margin.lateral_min.is_some());
+            }
             Err(e) => check_run_error(&e, &["steps"]),
         }
     }

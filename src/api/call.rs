@@ -10,8 +10,7 @@ use super::{EvaluateRequest, OptimiseRequest, PlanRequest};
 use crate::model::error::Result;
 use crate::plan::evaluate::Report;
 use crate::plan::optimise::Optimised;
-use crate::plan::search::Plan;
-use crate::plan::{EvaluateJob, Job, OptimiseJob, PlanJob};
+use crate::plan::{EvaluateJob, Job, OptimiseJob, PlanAnswer, PlanCallJob};
 use serde::{de::DeserializeOwned, Serialize};
 
 pub trait Call: DeserializeOwned + Send + 'static {
@@ -48,16 +47,16 @@ impl Call for EvaluateRequest {
 impl Call for PlanRequest {
     const OP: &'static str = "plan";
     type Proto = pb::PlanRequest;
-    type Output = Plan;
+    type Output = PlanAnswer;
     type ProtoOutput = pb::PlanResponse;
-    type Job = PlanJob;
+    type Job = PlanCallJob;
 
     fn from_proto(msg: pb::PlanRequest) -> Result<Self> {
         msg.try_into()
     }
 
-    fn job(&self) -> Result<PlanJob> {
-        PlanRequest::job(self)
+    fn job(&self) -> Result<PlanCallJob> {
+        PlanRequest::call_job(self)
     }
 }
 

@@ -14,8 +14,8 @@ use crate::model::{
     Foot, FootModel, Gait, HipKnots, Link, Model, Preset, Robot, Sampling, StrideEnds,
 };
 use crate::plan::search::Grid;
-use crate::plan::spatial::LateralHip;
-use crate::plan::{EvaluateJob, Job, OptimiseJob, Output, PlanJob};
+use crate::plan::spatial::{LateralHip, LateralSearch};
+use crate::plan::{EvaluateJob, Job, LateralPlanJob, OptimiseJob, Output, PlanCallJob, PlanJob};
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
 pub mod call;
@@ -370,6 +370,10 @@ pub struct SearchInput {
     pub map: Option<bool>,
     /// `[from, to, step]` (s): search `gait.heel_off_delay` too.
     pub heel_off_delay: Option<[f64; 3]>,
+    /// Lateral ranges (m) of the decoupled plan's stage 2, default
+    /// `[−W/2, W/2]` each (docs/api.md "The lateral plane").
+    pub y_s: Option<[f64; 2]>,
+    pub y_e: Option<[f64; 2]>,
 }
 
 /// `POST /v1/plan`.
@@ -386,6 +390,10 @@ pub struct PlanRequest {
     pub output: Option<OutputInput>,
     /// Also plan a whole walk at the best point (docs/api.md `steps`).
     pub steps: Option<i64>,
+    /// The lateral plane: plan in 3-D (docs/api.md "The lateral plane").
+    pub lateral: Option<LateralInput>,
+    /// Stage 1's fixed lateral knots `y_s`, `y_e` (only with `lateral`).
+    pub hip: Option<HipInput>,
 }
 
 /// Default grid resolution of `plan` (m) (docs/model.md §8).
@@ -417,26 +425,108 @@ impl PlanRequest {
             grid.x_ed = r;
         }
         grid.axes()?;
+        self.lateral_search(&model)?;
         Ok((model, grid))
     }
 
     /// The planner job of this request.
+    /// The sagittal planner job of this request (figures and exports
+    /// use it); with `lateral` see [`Self::call_job`].
     pub fn job(&self) -> Result<PlanJob> {
+        match self.call_job()? {
+            PlanCallJob::Sagittal(job) => Ok(job),
+            PlanCallJob::Lateral(_) => Err(Error::field(
+                "lateral",
+                "figures and exports are sagittal so far; omit lateral",
+            )),
+        }
+    }
+
+    /// The planner job of this request: sagittal, or the decoupled 3-D
+    /// plan with `lateral`.
+    pub fn call_job(&self) -> Result<PlanCallJob> {
         let (model, grid) = self.resolve()?;
         let delays = self.delays(&model)?;
-        Ok(PlanJob {
-            model,
-            grid,
-            delays,
-            map: self.map(),
-            output: output(self.series(), self.steps)?,
+        let output = output(self.series(), self.steps)?;
+        Ok(match self.lateral_search(&model)? {
+            Some(search) => PlanCallJob::Lateral(LateralPlanJob {
+                model,
+                grid,
+                search,
+                map: self.map(),
+                output,
+            }),
+            None => PlanCallJob::Sagittal(PlanJob {
+                model,
+                grid,
+                delays,
+                map: self.map(),
+                output,
+            }),
         })
+    }
+
+    /// The decoupled plan's lateral plane, fixed knots and ranges; `hip`
+    /// holds only the lateral knots here.
+    fn lateral_search(&self, model: &Model) -> Result<Option<LateralSearch>> {
+        if let Some(h) = &self.hip {
+            for (v, name) in [(h.x_sd, "hip.x_sd"), (h.x_ed, "hip.x_ed")] {
+                if v.is_some() {
+                    return Err(Error::field(
+                        name,
+                        "plan searches x_sd and x_ed (search.x_sd, search.x_ed); its hip \
+                         holds the fixed lateral knots y_s, y_e only",
+                    ));
+                }
+            }
+        }
+        let search = self.search.clone().unwrap_or_default();
+        let Some(lateral) = resolve_lateral(
+            model,
+            self.lateral.as_ref(),
+            self.robot.as_ref(),
+            self.hip.as_ref(),
+        )?
+        else {
+            for (v, name) in [(search.y_s, "search.y_s"), (search.y_e, "search.y_e")] {
+                if v.is_some() {
+                    return Err(Error::field(name, "lateral ranges need \"lateral\""));
+                }
+            }
+            return Ok(None);
+        };
+        if search.heel_off_delay.is_some() {
+            return Err(Error::field(
+                "search.heel_off_delay",
+                "is searched in the sagittal plane only; omit it with lateral",
+            ));
+        }
+        let knots = lateral_knots(&lateral, self.hip.as_ref())?;
+        let b = lateral.search_box();
+        let out = LateralSearch {
+            lateral,
+            knots,
+            y_s: search.y_s.unwrap_or(b),
+            y_e: search.y_e.unwrap_or(b),
+        };
+        out.axes(
+            self.search
+                .as_ref()
+                .and_then(|s| s.resolution)
+                .unwrap_or(DEFAULT_RESOLUTION),
+        )?;
+        Ok(Some(out))
     }
 }
 
-/// Decodes a JSON `plan` request and runs its job.
+/// Decodes a JSON `plan` request and runs its sagittal job.
 pub fn plan_json(body: &[u8]) -> Result<crate::plan::search::Plan> {
     decode_json::<PlanRequest>(body)?.job()?.run()
+}
+
+/// Decodes a JSON `plan` request and runs its job, sagittal or 3-D.
+pub fn plan_answer_json(body: &[u8]) -> Result<crate::plan::PlanAnswer> {
+    decode_json::<PlanRequest>(body)?.call_job()?.run()
 }
 
 /// `POST /v1/optimise`.

@@ -243,6 +243,12 @@ pub fn motion(op: Op, body: &[u8]) -> Result<Motion> {
     let (model, hip, steps) = match op {
         Op::Evaluate => {
             let job = decode::<EvaluateRequest>(body)?.job()?;
+            if job.lateral.is_some() {
+                return Err(crate::model::error::Error::field(
+                    "lateral",
+                    "exports are sagittal so far; omit lateral",
+                ));
+            }
             let hip = job.steady_hip();
             (job.model, hip, job.output.steps)
         }

@@ -14,8 +14,11 @@ use crate::plan::design::{design_range, Design, Problem};
 use crate::plan::evaluate::Report;
 use crate::plan::optimise::{optimise_until, Optimised, Options};
 use crate::plan::search::{plan_with_delays, Grid, Plan, Stop};
-use crate::plan::spatial::{evaluate_lateral, LateralHip};
+use crate::plan::spatial::{
+    evaluate_lateral, plan_lateral, LateralHip, LateralPlan, LateralSearch,
+};
 use crate::plan::walk::{Walk, WalkReport};
+use serde::Serialize;
 use std::sync::atomic::AtomicUsize;
 
 /// What an answer carries besides its summary (docs/api.md `output`, `steps`).
@@ -102,6 +105,15 @@ pub struct PlanJob {
     pub output: Output,
 }
 
+/// A `plan` answer: sagittal, or 3-D with the lateral plane.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+#[allow(clippy::large_enum_variant)] // one per call, moved once
+pub enum PlanAnswer {
+    Sagittal(Plan),
+    Lateral(LateralPlan),
+}
+
 impl PlanJob {
     /// The model and steady hip of a plan's answer: the best knots, with the
     /// best heel-off delay when that was searched.
@@ -160,6 +172,71 @@ impl Job for PlanJob {
                 | Error::Unreachable { .. }
                 | Error::Airborne { .. },
             ) => 0,
+        }
+    }
+}
+
+/// `plan` with the lateral plane: the decoupled 3-D method (docs/model.md
+/// §11).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LateralPlanJob {
+    pub model: Model,
+    pub grid: Grid,
+    pub search: LateralSearch,
+    /// Return both stages' margin maps.
+    pub map: bool,
+    pub output: Output,
+}
+
+impl Job for LateralPlanJob {
+    type Output = LateralPlan;
+
+    fn run_until(&self, stop: Stop) -> Result<LateralPlan> {
+        sagittal_walk(self.output.steps)?;
+        plan_lateral(
+            &self.model,
+            &self.grid,
+            &self.search,
+            self.map,
+            self.output.series,
+            stop,
+        )
+    }
+
+    /// Both stages' grid points, plus the best point's full report.
+    fn evaluations(result: &Result<LateralPlan>) -> u64 {
+        match result {
+            Ok(p) => (p.search.evaluated + p.search.lateral.evaluated) as u64 + 1,
+            Err(Error::NoFeasiblePoint { evaluated, .. } | Error::Cancelled { evaluated }) => {
+                *evaluated as u64
+            }
+            Err(_) => 0,
+        }
+    }
+}
+
+/// What a `plan` call runs: sagittal, or 3-D with `lateral`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PlanCallJob {
+    Sagittal(PlanJob),
+    Lateral(LateralPlanJob),
+}
+
+impl Job for PlanCallJob {
+    type Output = PlanAnswer;
+
+    fn run_until(&self, stop: Stop) -> Result<PlanAnswer> {
+        match self {
+            PlanCallJob::Sagittal(j) => j.run_until(stop).map(PlanAnswer::Sagittal),
+            PlanCallJob::Lateral(j) => j.run_until(stop).map(PlanAnswer::Lateral),
+        }
+    }
+
+    fn evaluations(result: &Result<PlanAnswer>) -> u64 {
+        match result {
+            Ok(PlanAnswer::Sagittal(p)) => PlanJob::evaluations(&Ok(p.clone())),
+            Ok(PlanAnswer::Lateral(p)) => LateralPlanJob::evaluations(&Ok(p.clone())),
+            Err(e) => PlanJob::evaluations(&Err(e.clone())),
         }
     }
 }

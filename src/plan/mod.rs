@@ -10,4 +10,6 @@ pub mod search;
 pub mod spatial;
 pub mod walk;
 
-pub use job::{EvaluateJob, Job, OptimiseJob, Output, PlanJob};
+pub use job::{
+    EvaluateJob, Job, LateralPlanJob, OptimiseJob, Output, PlanAnswer, PlanCallJob, PlanJob,
+};

@@ -22,8 +22,12 @@ use crate::motion::spatial::{
 use crate::motion::sway::Sway;
 use crate::motion::zmp::Region;
 use crate::plan::evaluate::{MarginSummary, Report, Stage};
-use crate::plan::report::{InstantKind, Sample, Series};
+use crate::plan::report::{InstantKind, MarginReport, Sample, Series};
+use crate::plan::search::{Grid, MarginMap, Stop};
+use rayon::prelude::*;
+use serde::Serialize;
 use std::f64::consts::FRAC_PI_2;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// The lateral plane of a call and its lateral hip knots.
 pub type LateralHip = (Lateral, LateralKnots);
@@ -312,4 +316,215 @@ pub fn evaluate_lateral(
         &Sway::two_knot(&model.gait, sway),
         with_series,
     )
+}
+
+/// The lateral search box and the fixed knots of the decoupled plan
+/// (docs/model.md §11).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LateralSearch {
+    pub lateral: Lateral,
+    /// Stage 1's fixed lateral knots.
+    pub knots: LateralKnots,
+    /// Stage 2's ranges (m), on the sagittal grid's resolution.
+    pub y_s: [f64; 2],
+    pub y_e: [f64; 2],
+}
+
+impl LateralSearch {
+    /// Both lateral axes of `resolution`, checked as the sagittal ones are.
+    pub fn axes(&self, resolution: f64) -> Result<(Vec<f64>, Vec<f64>)> {
+        Grid {
+            resolution,
+            x_sd: self.y_s,
+            x_ed: self.y_e,
+        }
+        .axes()
+        .map_err(|e| match e {
+            Error::InvalidField { field, reason } => Error::InvalidField {
+                field: field.replace("x_sd", "y_s").replace("x_ed", "y_e"),
+                reason,
+            },
+            other => other,
+        })
+    }
+}
+
+/// The lateral stage's map: `margin[i][j]` (its `lateral_min`) for `y_s[i]`,
+/// `y_e[j]`, `None` where unreachable or airborne.
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct LateralMap {
+    pub y_s: Vec<f64>,
+    pub y_e: Vec<f64>,
+    pub margin: Vec<Vec<Option<f64>>>,
+}
+
+/// Stage 2's counts and map (`search.lateral`).
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct LateralSummary {
+    pub evaluated: usize,
+    pub infeasible: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub map: Option<LateralMap>,
+}
+
+/// Stage 1's counts and map, with stage 2's.
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct LateralSearchSummary {
+    pub evaluated: usize,
+    pub infeasible: usize,
+    pub resolution: f64,
+    /// Stage 1's map of `sagittal_min`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub map: Option<MarginMap>,
+    pub lateral: LateralSummary,
+}
+
+/// The best point of both stages.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct LateralPlanHip {
+    pub x_sd: f64,
+    pub x_ed: f64,
+    pub y_s: f64,
+    pub y_e: f64,
+}
+
+/// The `plan` response with the lateral plane (docs/api.md "The lateral
+/// plane"): both pairs of knots, the 3-D report and both stages' counts.
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct LateralPlan {
+    pub hip: LateralPlanHip,
+    pub margin: MarginReport,
+    pub search: LateralSearchSummary,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub series: Option<Series>,
+}
+
+/// One grid of two knots scored in parallel: `score` gives the objective
+/// and a tie-breaker (larger wins) or `None` for an infeasible point. Ties
+/// of both go to the first point in order. Returns the map of objectives,
+/// the best indices and the infeasible count.
+type Scored = (Vec<Vec<Option<f64>>>, Option<(usize, usize)>, usize);
+
+fn score_grid(
+    a: &[f64],
+    b: &[f64],
+    stop: Stop,
+    score: impl Fn(f64, f64) -> Option<(f64, f64)> + Sync,
+) -> Result<Scored> {
+    let done = AtomicUsize::new(0);
+    let flat: std::result::Result<Vec<Option<(f64, f64)>>, ()> = (0..a.len() * b.len())
+        .into_par_iter()
+        .map(|k| {
+            if stop() {
+                return Err(());
+            }
+            done.fetch_add(1, Ordering::Relaxed);
+            Ok(score(a[k / b.len()], b[k % b.len()]))
+        })
+        .collect();
+    let flat = flat.map_err(|()| Error::Cancelled {
+        evaluated: done.into_inner(),
+    })?;
+    let mut best: Option<((f64, f64), usize)> = None;
+    let mut infeasible = 0;
+    for (k, s) in flat.iter().enumerate() {
+        match *s {
+            None => infeasible += 1,
+            Some(s) => {
+                if best.is_none_or(|(b, _)| s.0 > b.0 || (s.0 == b.0 && s.1 > b.1)) {
+                    best = Some((s, k));
+                }
+            }
+        }
+    }
+    let map = flat
+        .chunks(b.len())
+        .map(|row| row.iter().map(|s| s.map(|s| s.0)).collect())
+        .collect();
+    Ok((
+        map,
+        best.map(|(_, k)| (k / b.len(), k % b.len())),
+        infeasible,
+    ))
+}
+
+/// The paper's decoupled method in 3-D (docs/model.md §11): stage 1 grids
+/// `(x_sd, x_ed)` on `sagittal_min` with the lateral knots fixed, stage 2
+/// grids `(y_s, y_e)` on `lateral_min` (ties: the larger 3-D margin) at
+/// stage 1's best point; then the full 3-D report of the result.
+pub fn plan_lateral(
+    model: &Model,
+    grid: &Grid,
+    search: &LateralSearch,
+    with_map: bool,
+    with_series: bool,
+    stop: Stop,
+) -> Result<LateralPlan> {
+    let (xs, xe) = grid.axes()?;
+    let (ys, ye) = search.axes(grid.resolution)?;
+    search.knots.validate(["hip.y_s", "hip.y_e"])?;
+    let stage = SpatialStage::new(model, &search.lateral)?;
+    let gait = &model.gait;
+    let fixed = Sway::two_knot(gait, search.knots);
+    let (map, best, infeasible) = score_grid(&xs, &xe, stop, |x_sd, x_ed| {
+        let hip = HipTrajectory::two_knot(gait, HipKnots { x_sd, x_ed });
+        stage
+            .margin(&hip, &fixed)
+            .ok()
+            .map(|m| (m.sagittal_min, 0.0))
+    })?;
+    let evaluated = xs.len() * xe.len();
+    let no_point = |evaluated, infeasible| Error::NoFeasiblePoint {
+        evaluated,
+        infeasible,
+        lower_hip: None,
+    };
+    let (i, j) = best.ok_or(no_point(evaluated, infeasible))?;
+    let knots = HipKnots {
+        x_sd: xs[i],
+        x_ed: xe[j],
+    };
+    let hip = HipTrajectory::two_knot(gait, knots);
+    let (lateral_map, best, lateral_infeasible) = score_grid(&ys, &ye, stop, |y_s, y_e| {
+        let sway = Sway::two_knot(gait, LateralKnots { y_s, y_e });
+        stage
+            .margin(&hip, &sway)
+            .ok()
+            .map(|m| (m.lateral_min, m.margin.min))
+    })?;
+    let (k, l) = best.ok_or(no_point(ys.len() * ye.len(), lateral_infeasible))?;
+    let sway = LateralKnots {
+        y_s: ys[k],
+        y_e: ye[l],
+    };
+    let report = stage.evaluate(&hip, &Sway::two_knot(gait, sway), with_series)?;
+    Ok(LateralPlan {
+        hip: LateralPlanHip {
+            x_sd: knots.x_sd,
+            x_ed: knots.x_ed,
+            y_s: sway.y_s,
+            y_e: sway.y_e,
+        },
+        margin: report.margin,
+        search: LateralSearchSummary {
+            evaluated,
+            infeasible,
+            resolution: grid.resolution,
+            map: with_map.then(|| MarginMap {
+                x_sd: xs.clone(),
+                x_ed: xe.clone(),
+                margin: map,
+            }),
+            lateral: LateralSummary {
+                evaluated: ys.len() * ye.len(),
+                infeasible: lateral_infeasible,
+                map: with_map.then(|| LateralMap {
+                    y_s: ys.clone(),
+                    y_e: ye.clone(),
+                    margin: lateral_map,
+                }),
+            },
+        },
+        series: report.series,
+    })
 }
