@@ -178,3 +178,54 @@ async fn bad_lateral_input_is_422_naming_the_field_on_every_transport() {
         );
     }
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn lateral_plans_are_identical_on_every_transport() {
+    let s = start_default().await;
+    let c = http_client();
+    let mut planner = s.planner().await;
+    let body = r#"{"preset": "paper-fig8", "lateral": {"step_width": 0.22},
+        "hip": {"y_s": -0.02, "y_e": 0.02},
+        "search": {"resolution": 0.02, "map": true, "y_s": [-0.06, 0.0], "y_e": [0.0, 0.06]},
+        "output": {"series": true}}"#;
+    let library = gaitplan::api::plan_answer_json(body.as_bytes()).unwrap();
+    let bytes = serde_json::to_vec(&library).unwrap();
+    let library: Value = serde_json::from_slice(&bytes).unwrap();
+    assert!(library["search"]["lateral"]["map"]["margin"].is_array());
+
+    let r = c
+        .post(s.url("/v1/plan"))
+        .header("content-type", "application/json")
+        .body(body)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    assert_bytes(&r.bytes().await.unwrap(), &bytes, "HTTP JSON plan");
+
+    let want_pb = as_protobuf_json(&polygons_as_protobuf(library));
+    let r = c
+        .post(s.url("/v1/plan"))
+        .header("content-type", PROTOBUF)
+        .header("accept", PROTOBUF)
+        .body(json_to_protobuf(body, "gaitplan.v1.PlanRequest"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    assert_same(
+        &protobuf_to_json(&r.bytes().await.unwrap(), "gaitplan.v1.PlanResponse"),
+        &want_pb,
+        "HTTP protobuf plan",
+    );
+    let got = planner
+        .plan(to_typed::<pb::PlanRequest>(body, "gaitplan.v1.PlanRequest"))
+        .await
+        .unwrap()
+        .into_inner();
+    assert_same(
+        &protobuf_to_json(&got.encode_to_vec(), "gaitplan.v1.PlanResponse"),
+        &want_pb,
+        "gRPC plan",
+    );
+}
