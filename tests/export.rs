@@ -186,3 +186,170 @@ fn the_cli_writes_the_files_and_reads_a_urdf_robot() {
     assert!(!dir.join("bad").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `--robot-urdf FILE` on evaluate, plan and optimise gives the answer of
+/// the same request with the document in `robot.urdf`; a URDF that does not
+/// fit is the 422 naming its element.
+#[test]
+fn evaluate_plan_and_optimise_read_a_urdf_robot_from_the_cli() {
+    let dir = std::env::temp_dir().join(format!("gaitplan-urdf-cli-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut robot = gaitplan::model::Robot::default();
+    robot.thigh.length = 0.43;
+    let document = gaitplan::export::urdf::document(&robot);
+    let urdf = dir.join("in.urdf");
+    std::fs::write(&urdf, &document).unwrap();
+    let cli = |args: &[&str], req: &str, file: &std::path::Path| {
+        let path = dir.join("req.json");
+        std::fs::write(&path, req).unwrap();
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_gaitplan"));
+        c.args(args);
+        if !req.is_empty() {
+            c.arg("--input").arg(&path);
+        }
+        let out = c.arg("--robot-urdf").arg(file).output().unwrap();
+        (
+            out.status.code(),
+            serde_json::from_slice::<Value>(&out.stdout).unwrap(),
+        )
+    };
+    let with_doc = |req: &str| {
+        let mut v: Value = serde_json::from_str(req).unwrap();
+        v["robot"] = serde_json::json!({"urdf": {"document": document}});
+        v.to_string()
+    };
+    let evaluate = r#"{"preset": "paper-fig8", "hip": {"x_sd": 0.17, "x_ed": 0.32}}"#;
+    let plan = r#"{"preset": "paper-fig8", "search": {"resolution": 0.05}}"#;
+    let optimise = r#"{"preset": "paper-fig8", "max_iterations": 3}"#;
+    let want = |cmd: &str, req: &str| {
+        let body = with_doc(req);
+        match cmd {
+            "evaluate" => serde_json::to_value(
+                gaitplan::api::decode_json::<gaitplan::api::EvaluateRequest>(body.as_bytes())
+                    .unwrap()
+                    .job()
+                    .unwrap()
+                    .run()
+                    .unwrap(),
+            ),
+            "plan" => serde_json::to_value(
+                gaitplan::api::decode_json::<gaitplan::api::PlanRequest>(body.as_bytes())
+                    .unwrap()
+                    .job()
+                    .unwrap()
+                    .run()
+                    .unwrap(),
+            ),
+            _ => serde_json::to_value(
+                gaitplan::api::decode_json::<gaitplan::api::OptimiseRequest>(body.as_bytes())
+                    .unwrap()
+                    .job()
+                    .unwrap()
+                    .run()
+                    .unwrap(),
+            ),
+        }
+        .unwrap()
+    };
+    for (cmd, req) in [
+        ("evaluate", evaluate),
+        ("plan", plan),
+        ("optimise", optimise),
+    ] {
+        let (code, got) = cli(&[cmd], req, &urdf);
+        assert_eq!(code, Some(0), "{cmd}: {got}");
+        assert_eq!(got, want(cmd, req), "{cmd}");
+    }
+    // plan --preset with a URDF robot.
+    let (code, got) = cli(&["plan", "--preset", "paper-fig8"], "", &urdf);
+    assert_eq!(code, Some(0), "{got}");
+    assert_eq!(
+        got["hip"],
+        want("plan", r#"{"preset": "paper-fig8"}"#)["hip"]
+    );
+    // The thigh of the file, not the default one, is planned with.
+    let default = serde_json::to_value(
+        gaitplan::api::decode_json::<gaitplan::api::EvaluateRequest>(evaluate.as_bytes())
+            .unwrap()
+            .job()
+            .unwrap()
+            .run()
+            .unwrap(),
+    )
+    .unwrap();
+    assert_ne!(want("evaluate", evaluate)["margin"], default["margin"]);
+    // A file that cannot be read: exit 1.
+    let missing = std::process::Command::new(env!("CARGO_BIN_EXE_gaitplan"))
+        .args(["plan", "--preset", "paper-fig8", "--robot-urdf"])
+        .arg(dir.join("missing.urdf"))
+        .output()
+        .unwrap();
+    assert_eq!(missing.status.code(), Some(1));
+    // A URDF that does not fit: 422 naming the element.
+    let bad = dir.join("bad.urdf");
+    std::fs::write(&bad, document.replace("left_knee", "left_kneecap")).unwrap();
+    let (code, body) = cli(&["evaluate"], evaluate, &bad);
+    assert_eq!(code, Some(2));
+    assert_eq!(body["error"]["code"], "invalid_field");
+    assert!(
+        body["error"]["field"]
+            .as_str()
+            .unwrap()
+            .starts_with("robot.urdf"),
+        "{body}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The MJCF stands on the request's ground: the floor tilted by the slope's
+/// angle, or one box per tread with its top at the tread's height and its
+/// ends at the risers.
+#[test]
+fn the_mjcf_stands_on_the_terrain() {
+    let files = |body: &str| export_json(Op::Evaluate, Format::Mjcf, body.as_bytes()).unwrap();
+    let xml = |e: gaitplan::export::Export| e.files[0].content.clone();
+    let level = xml(files(FIG8));
+    assert!(level.contains(r#"<geom name="floor" type="plane" size="0 0 0.05" contype"#));
+    let slope = xml(files(
+        r#"{"preset": "paper-fig8", "terrain": {"kind": "slope", "angle": 0.1},
+            "hip": {"x_sd": 0.17, "x_ed": 0.325}}"#,
+    ));
+    assert!(slope.contains(r#"euler="0 -0.1 0""#), "{slope}");
+    let stairs = xml(files(
+        r#"{"preset": "paper-fig8", "terrain": {"kind": "stairs", "rise": 0.1},
+            "gait": {"hip_height": 0.6}, "steps": 1, "hip": {"x_sd": 0.17, "x_ed": 0.3}}"#,
+    ));
+    assert!(!stairs.contains("floor"));
+    let doc = roxmltree::Document::parse(&stairs).unwrap();
+    let treads: Vec<_> = doc
+        .descendants()
+        .filter(|n| n.attribute("name").is_some_and(|n| n.starts_with("tread_")))
+        .collect();
+    // Footholds 0 ..= N + 2 and two more on either side.
+    assert_eq!(treads.len(), 3 + 1 + 4);
+    for t in treads {
+        let j: f64 = t.attribute("name").unwrap()[6..].parse().unwrap();
+        let v = |a: &str| -> Vec<f64> {
+            t.attribute(a)
+                .unwrap()
+                .split(' ')
+                .map(|x| x.parse().unwrap())
+                .collect()
+        };
+        let (pos, size) = (v("pos"), v("size"));
+        assert!(
+            (pos[2] + size[2] - 0.1 * j).abs() < 1e-12,
+            "top of tread {j}"
+        );
+        let riser = 0.5 * j + 0.265;
+        assert!(
+            (pos[0] + size[0] - riser).abs() < 1e-12,
+            "riser after tread {j}"
+        );
+        assert!(
+            (pos[0] - size[0] - (riser - 0.5)).abs() < 1e-12,
+            "riser before {j}"
+        );
+    }
+}

@@ -69,7 +69,6 @@ impl Job for EvaluateJob {
     type Output = Report;
 
     fn run_until(&self, _stop: Stop) -> Result<Report> {
-        level_walk(&self.model, self.output.steps)?;
         if let Some((lateral, knots)) = &self.lateral {
             sagittal_walk(self.output.steps)?;
             return evaluate_lateral(&self.model, lateral, self.hip, *knots, self.output.series);
@@ -132,7 +131,6 @@ impl PlanJob {
 
     /// The whole walk `output.steps` asks for around a plan's best point.
     pub fn walk(&self, plan: &Plan) -> Result<Option<WalkReport>> {
-        level_walk(&self.model, self.output.steps)?;
         if self.output.steps.is_none() {
             return Ok(None);
         }
@@ -145,7 +143,6 @@ impl Job for PlanJob {
     type Output = Plan;
 
     fn run_until(&self, stop: Stop) -> Result<Plan> {
-        level_walk(&self.model, self.output.steps)?;
         let mut plan = plan_with_delays(
             &self.model,
             &self.grid,
@@ -261,7 +258,6 @@ impl Job for OptimiseJob {
     type Output = Optimised;
 
     fn run_until(&self, stop: Stop) -> Result<Optimised> {
-        level_walk(&self.model, self.output.steps)?;
         let mut out = optimise_until(&self.model, &self.options, self.output.series, stop)
             .map_err(advice(&self.model))?;
         if self.output.steps.is_some() {
@@ -314,24 +310,12 @@ impl Job for Problem {
 fn walk(model: &Model, hip: &HipTrajectory, output: Output) -> Result<Option<WalkReport>> {
     output
         .steps
-        .map(|n| Walk::new(model, hip, n).evaluate(output.series))
+        .map(|n| {
+            Walk::new(model, hip, n)
+                .evaluate(output.series)
+                .map_err(advice(model))
+        })
         .transpose()
-}
-
-/// Whole walks start and stop on level ground only, so far: on a terrain
-/// `steps` is refused by name rather than answered on the wrong ground.
-fn level_walk(model: &Model, steps: Option<usize>) -> Result<()> {
-    if steps.is_some() && !model.ground.is_level() {
-        return Err(Error::field(
-            "steps",
-            format!(
-                "whole walks are planned on level ground; a {} terrain plans the steady \
-                 steps only (omit steps)",
-                model.terrain.kind()
-            ),
-        ));
-    }
-    Ok(())
 }
 
 /// Whole walks are sagittal so far: with the lateral plane `steps` is

@@ -1,5 +1,5 @@
 //! The planner's operations: evaluate one hip, search the grid, optimise,
-//! plan a whole walk.
+//! plan a whole walk, sweep the terrains.
 
 pub mod design;
 pub mod evaluate;
@@ -8,6 +8,7 @@ pub mod optimise;
 pub mod report;
 pub mod search;
 pub mod spatial;
+pub mod sweep;
 pub mod walk;
 
 pub use job::{
