@@ -8,12 +8,14 @@
 //! two for tools and tests.
 
 use crate::model::error::{Error, Result};
+use crate::model::lateral::{InertiaOverrides, Lateral, LateralKnots, LateralSpec, LinkOverrides};
 use crate::model::terrain::Terrain;
 use crate::model::{
     Foot, FootModel, Gait, HipKnots, Link, Model, Preset, Robot, Sampling, StrideEnds,
 };
 use crate::plan::search::Grid;
-use crate::plan::{EvaluateJob, Job, OptimiseJob, Output, PlanJob};
+use crate::plan::spatial::{LateralHip, LateralSearch};
+use crate::plan::{EvaluateJob, Job, LateralPlanJob, OptimiseJob, Output, PlanCallJob, PlanJob};
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
 pub mod call;
@@ -29,6 +31,10 @@ pub struct LinkInput {
     pub mass: Option<f64>,
     pub inertia: Option<f64>,
     pub com_ratio: Option<f64>,
+    /// kg·m² about the link's own x axis (docs/api.md "The lateral plane")
+    pub inertia_roll: Option<f64>,
+    /// kg·m² about the link's own z axis
+    pub inertia_yaw: Option<f64>,
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
@@ -41,6 +47,10 @@ pub struct FootInput {
     pub toe_length: Option<f64>,
     pub com_along: Option<f64>,
     pub com_below: Option<f64>,
+    /// kg·m² about the foot's own x axis (docs/api.md "The lateral plane")
+    pub inertia_roll: Option<f64>,
+    /// kg·m² about the foot's own z axis
+    pub inertia_yaw: Option<f64>,
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
@@ -85,6 +95,91 @@ pub struct SamplingInput {
 pub struct HipInput {
     pub x_sd: Option<f64>,
     pub x_ed: Option<f64>,
+    /// Lateral knots (m), only with `lateral` (docs/api.md "The lateral plane").
+    pub y_s: Option<f64>,
+    pub y_e: Option<f64>,
+}
+
+/// `lateral` (docs/api.md "The lateral plane"): its presence switches the
+/// model to 3-D; every width is optional.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LateralInput {
+    /// m between the hip joints, default 0.2
+    pub hip_width: Option<f64>,
+    /// m, sole width, default 0.1
+    pub foot_width: Option<f64>,
+    /// m between the ankles, default `hip_width`, at least `foot_width`
+    pub step_width: Option<f64>,
+}
+
+/// The lateral plane of a request and its validation (docs/api.md "The
+/// lateral plane"): the widths, the inertia overrides (checked even without
+/// `lateral`), level ground only, and lateral knots only with `lateral`.
+fn resolve_lateral(
+    model: &Model,
+    lateral: Option<&LateralInput>,
+    robot: Option<&RobotInput>,
+    hip: Option<&HipInput>,
+) -> Result<Option<Lateral>> {
+    let overrides = inertia_overrides(robot);
+    crate::model::lateral::resolve_inertias(&model.robot, overrides)?;
+    let Some(l) = lateral else {
+        if let Some(h) = hip {
+            for (v, name) in [(h.y_s, "hip.y_s"), (h.y_e, "hip.y_e")] {
+                if v.is_some() {
+                    return Err(Error::field(
+                        name,
+                        "lateral hip knots need the lateral plane: add \"lateral\": {}",
+                    ));
+                }
+            }
+        }
+        return Ok(None);
+    };
+    if !model.ground.is_level() {
+        return Err(Error::field(
+            "terrain",
+            format!(
+                "the lateral plane is modelled on level ground only, got a {} terrain",
+                model.terrain.kind()
+            ),
+        ));
+    }
+    let spec = LateralSpec {
+        hip_width: l.hip_width,
+        foot_width: l.foot_width,
+        step_width: l.step_width,
+    };
+    Lateral::new(&model.robot, spec, overrides).map(Some)
+}
+
+/// The lateral knots of `hip`, each defaulting as docs/model.md §11 says.
+fn lateral_knots(lateral: &Lateral, hip: Option<&HipInput>) -> Result<LateralKnots> {
+    let d = lateral.default_knots();
+    let knots = LateralKnots {
+        y_s: hip.and_then(|h| h.y_s).unwrap_or(d.y_s),
+        y_e: hip.and_then(|h| h.y_e).unwrap_or(d.y_e),
+    };
+    knots.validate(["hip.y_s", "hip.y_e"])?;
+    Ok(knots)
+}
+
+fn inertia_overrides(robot: Option<&RobotInput>) -> LinkOverrides {
+    let link = |l: Option<&LinkInput>| InertiaOverrides {
+        roll: l.and_then(|l| l.inertia_roll),
+        yaw: l.and_then(|l| l.inertia_yaw),
+    };
+    let r = robot.cloned().unwrap_or_default();
+    LinkOverrides {
+        trunk: link(r.trunk.as_ref()),
+        thigh: link(r.thigh.as_ref()),
+        shin: link(r.shin.as_ref()),
+        foot: InertiaOverrides {
+            roll: r.foot.as_ref().and_then(|f| f.inertia_roll),
+            yaw: r.foot.as_ref().and_then(|f| f.inertia_yaw),
+        },
+    }
 }
 
 /// `terrain` (docs/api.md "Terrain"): `kind` is `"level"` (the default),
@@ -210,11 +305,20 @@ pub struct EvaluateRequest {
     pub output: Option<OutputInput>,
     /// Also plan a whole walk of this many steady steps (docs/api.md `steps`).
     pub steps: Option<i64>,
+    /// The lateral plane (docs/api.md "The lateral plane"): 3-D when given.
+    pub lateral: Option<LateralInput>,
 }
 
 impl EvaluateRequest {
-    /// The validated model and hip knots of this request.
+    /// The validated model and hip knots of this request (the lateral plane
+    /// checked too).
     pub fn resolve(&self) -> Result<(Model, HipKnots)> {
+        self.resolve_spatial().map(|(model, hip, _)| (model, hip))
+    }
+
+    /// The validated model, hip knots, and the lateral plane with its knots
+    /// when `lateral` is given.
+    pub fn resolve_spatial(&self) -> Result<(Model, HipKnots, Option<LateralHip>)> {
         let model = self.inputs().resolve()?;
         let hip = self
             .hip
@@ -226,16 +330,25 @@ impl EvaluateRequest {
             x_ed: need(hip.x_ed, "hip.x_ed")?,
         };
         crate::plan::evaluate::validate_hip(knots)?;
-        Ok((model, knots))
+        let lateral = resolve_lateral(
+            &model,
+            self.lateral.as_ref(),
+            self.robot.as_ref(),
+            self.hip.as_ref(),
+        )?
+        .map(|l| lateral_knots(&l, self.hip.as_ref()).map(|k| (l, k)))
+        .transpose()?;
+        Ok((model, knots, lateral))
     }
 
     /// The planner job of this request.
     pub fn job(&self) -> Result<EvaluateJob> {
-        let (model, hip) = self.resolve()?;
+        let (model, hip, lateral) = self.resolve_spatial()?;
         Ok(EvaluateJob {
             model,
             hip,
             output: output(self.series(), self.steps)?,
+            lateral,
         })
     }
 }
@@ -257,6 +370,10 @@ pub struct SearchInput {
     pub map: Option<bool>,
     /// `[from, to, step]` (s): search `gait.heel_off_delay` too.
     pub heel_off_delay: Option<[f64; 3]>,
+    /// Lateral ranges (m) of the decoupled plan's stage 2, default
+    /// `[−W/2, W/2]` each (docs/api.md "The lateral plane").
+    pub y_s: Option<[f64; 2]>,
+    pub y_e: Option<[f64; 2]>,
 }
 
 /// `POST /v1/plan`.
@@ -273,6 +390,10 @@ pub struct PlanRequest {
     pub output: Option<OutputInput>,
     /// Also plan a whole walk at the best point (docs/api.md `steps`).
     pub steps: Option<i64>,
+    /// The lateral plane: plan in 3-D (docs/api.md "The lateral plane").
+    pub lateral: Option<LateralInput>,
+    /// Stage 1's fixed lateral knots `y_s`, `y_e` (only with `lateral`).
+    pub hip: Option<HipInput>,
 }
 
 /// Default grid resolution of `plan` (m) (docs/model.md §8).
@@ -304,26 +425,108 @@ impl PlanRequest {
             grid.x_ed = r;
         }
         grid.axes()?;
+        self.lateral_search(&model)?;
         Ok((model, grid))
     }
 
     /// The planner job of this request.
+    /// The sagittal planner job of this request (figures and exports
+    /// use it); with `lateral` see [`Self::call_job`].
     pub fn job(&self) -> Result<PlanJob> {
+        match self.call_job()? {
+            PlanCallJob::Sagittal(job) => Ok(job),
+            PlanCallJob::Lateral(_) => Err(Error::field(
+                "lateral",
+                "figures and exports are sagittal so far; omit lateral",
+            )),
+        }
+    }
+
+    /// The planner job of this request: sagittal, or the decoupled 3-D
+    /// plan with `lateral`.
+    pub fn call_job(&self) -> Result<PlanCallJob> {
         let (model, grid) = self.resolve()?;
         let delays = self.delays(&model)?;
-        Ok(PlanJob {
-            model,
-            grid,
-            delays,
-            map: self.map(),
-            output: output(self.series(), self.steps)?,
+        let output = output(self.series(), self.steps)?;
+        Ok(match self.lateral_search(&model)? {
+            Some(search) => PlanCallJob::Lateral(LateralPlanJob {
+                model,
+                grid,
+                search,
+                map: self.map(),
+                output,
+            }),
+            None => PlanCallJob::Sagittal(PlanJob {
+                model,
+                grid,
+                delays,
+                map: self.map(),
+                output,
+            }),
         })
+    }
+
+    /// The decoupled plan's lateral plane, fixed knots and ranges; `hip`
+    /// holds only the lateral knots here.
+    fn lateral_search(&self, model: &Model) -> Result<Option<LateralSearch>> {
+        if let Some(h) = &self.hip {
+            for (v, name) in [(h.x_sd, "hip.x_sd"), (h.x_ed, "hip.x_ed")] {
+                if v.is_some() {
+                    return Err(Error::field(
+                        name,
+                        "plan searches x_sd and x_ed (search.x_sd, search.x_ed); its hip \
+                         holds the fixed lateral knots y_s, y_e only",
+                    ));
+                }
+            }
+        }
+        let search = self.search.clone().unwrap_or_default();
+        let Some(lateral) = resolve_lateral(
+            model,
+            self.lateral.as_ref(),
+            self.robot.as_ref(),
+            self.hip.as_ref(),
+        )?
+        else {
+            for (v, name) in [(search.y_s, "search.y_s"), (search.y_e, "search.y_e")] {
+                if v.is_some() {
+                    return Err(Error::field(name, "lateral ranges need \"lateral\""));
+                }
+            }
+            return Ok(None);
+        };
+        if search.heel_off_delay.is_some() {
+            return Err(Error::field(
+                "search.heel_off_delay",
+                "is searched in the sagittal plane only; omit it with lateral",
+            ));
+        }
+        let knots = lateral_knots(&lateral, self.hip.as_ref())?;
+        let b = lateral.search_box();
+        let out = LateralSearch {
+            lateral,
+            knots,
+            y_s: search.y_s.unwrap_or(b),
+            y_e: search.y_e.unwrap_or(b),
+        };
+        out.axes(
+            self.search
+                .as_ref()
+                .and_then(|s| s.resolution)
+                .unwrap_or(DEFAULT_RESOLUTION),
+        )?;
+        Ok(Some(out))
     }
 }
 
-/// Decodes a JSON `plan` request and runs its job.
+/// Decodes a JSON `plan` request and runs its sagittal job.
 pub fn plan_json(body: &[u8]) -> Result<crate::plan::search::Plan> {
     decode_json::<PlanRequest>(body)?.job()?.run()
+}
+
+/// Decodes a JSON `plan` request and runs its job, sagittal or 3-D.
+pub fn plan_answer_json(body: &[u8]) -> Result<crate::plan::PlanAnswer> {
+    decode_json::<PlanRequest>(body)?.call_job()?.run()
 }
 
 /// `POST /v1/optimise`.

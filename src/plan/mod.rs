@@ -7,8 +7,11 @@ pub mod job;
 pub mod optimise;
 pub mod report;
 pub mod search;
+pub mod spatial;
 pub mod stages;
 pub mod sweep;
 pub mod walk;
 
-pub use job::{EvaluateJob, Job, OptimiseJob, Output, PlanJob};
+pub use job::{
+    EvaluateJob, Job, LateralPlanJob, OptimiseJob, Output, PlanAnswer, PlanCallJob, PlanJob,
+};
