@@ -445,3 +445,76 @@ impl Binary {
         panic!("the server does not exit");
     }
 }
+
+/// `gaitplan evaluate` on `body`, its answer parsed.
+pub fn cli_evaluate(body: &str) -> Value {
+    use std::io::Write;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gaitplan"))
+        .args(["evaluate", "--input", "-"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(body.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "{body}");
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// The `evaluate` of `body` over HTTP JSON (the library's bytes), HTTP
+/// protobuf and gRPC (both `want_pb`, the library's answer as protobuf JSON).
+pub async fn assert_evaluate_on_the_network(
+    s: &Running,
+    planner: &mut pb::planner_client::PlannerClient<Channel>,
+    body: &str,
+    want_pb: &Value,
+) {
+    let c = http_client();
+    let r = c
+        .post(s.url("/v1/evaluate"))
+        .header("content-type", "application/json")
+        .body(body.to_string())
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200, "{body}");
+    assert_bytes(
+        &r.bytes().await.unwrap(),
+        &library_evaluate_bytes(body),
+        &format!("HTTP JSON {body}"),
+    );
+
+    let r = c
+        .post(s.url("/v1/evaluate"))
+        .header("content-type", PROTOBUF)
+        .header("accept", PROTOBUF)
+        .body(json_to_protobuf(body, "gaitplan.v1.EvaluateRequest"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200, "{body}");
+    assert_same(
+        &protobuf_to_json(&r.bytes().await.unwrap(), "gaitplan.v1.EvaluateResponse"),
+        want_pb,
+        &format!("HTTP protobuf {body}"),
+    );
+
+    let got = planner
+        .evaluate(to_typed::<pb::EvaluateRequest>(
+            body,
+            "gaitplan.v1.EvaluateRequest",
+        ))
+        .await
+        .unwrap()
+        .into_inner();
+    assert_same(
+        &protobuf_to_json(&got.encode_to_vec(), "gaitplan.v1.EvaluateResponse"),
+        want_pb,
+        &format!("gRPC {body}"),
+    );
+}

@@ -6,8 +6,6 @@ use crate::common::*;
 use gaitplan::api::proto::pb;
 use prost::Message;
 use serde_json::Value;
-use std::io::Write;
-use std::process::{Command, Stdio};
 
 fn requests() -> Vec<String> {
     let mut out = Vec::new();
@@ -46,28 +44,9 @@ fn polygons_as_protobuf(mut v: Value) -> Value {
     v
 }
 
-fn cli_evaluate(body: &str) -> Value {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_gaitplan"))
-        .args(["evaluate", "--input", "-"])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(body.as_bytes())
-        .unwrap();
-    let out = child.wait_with_output().unwrap();
-    assert!(out.status.success(), "{body}");
-    serde_json::from_slice(&out.stdout).unwrap()
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn lateral_reports_are_identical_on_every_transport() {
     let s = start_default().await;
-    let c = http_client();
     let mut planner = s.planner().await;
     for body in requests() {
         let library = library_evaluate(&body);
@@ -75,49 +54,8 @@ async fn lateral_reports_are_identical_on_every_transport() {
         assert_eq!(library["series"]["region"].as_array().unwrap().len(), 181);
         assert_same(&cli_evaluate(&body), &library, &format!("CLI {body}"));
 
-        let r = c
-            .post(s.url("/v1/evaluate"))
-            .header("content-type", "application/json")
-            .body(body.clone())
-            .send()
-            .await
-            .unwrap();
-        assert_eq!(r.status(), 200, "{body}");
-        assert_bytes(
-            &r.bytes().await.unwrap(),
-            &library_evaluate_bytes(&body),
-            &format!("HTTP JSON {body}"),
-        );
-
         let want_pb = as_protobuf_json(&polygons_as_protobuf(library.clone()));
-        let r = c
-            .post(s.url("/v1/evaluate"))
-            .header("content-type", PROTOBUF)
-            .header("accept", PROTOBUF)
-            .body(json_to_protobuf(&body, "gaitplan.v1.EvaluateRequest"))
-            .send()
-            .await
-            .unwrap();
-        assert_eq!(r.status(), 200, "{body}");
-        assert_same(
-            &protobuf_to_json(&r.bytes().await.unwrap(), "gaitplan.v1.EvaluateResponse"),
-            &want_pb,
-            &format!("HTTP protobuf {body}"),
-        );
-
-        let got = planner
-            .evaluate(to_typed::<pb::EvaluateRequest>(
-                &body,
-                "gaitplan.v1.EvaluateRequest",
-            ))
-            .await
-            .unwrap()
-            .into_inner();
-        assert_same(
-            &protobuf_to_json(&got.encode_to_vec(), "gaitplan.v1.EvaluateResponse"),
-            &want_pb,
-            &format!("gRPC {body}"),
-        );
+        assert_evaluate_on_the_network(&s, &mut planner, &body, &want_pb).await;
     }
 }
 
