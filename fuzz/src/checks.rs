@@ -22,8 +22,9 @@
 use arbitrary::Unstructured;
 use gaitplan::api::call::Call;
 use gaitplan::api::{
-    decode_json, EvaluateRequest, FootInput, GaitInput, HipInput, LinkInput, OptimiseRequest,
-    OutputInput, PlanRequest, RobotInput, SamplingInput, SearchInput,
+    decode_json, EvaluateRequest, FootInput, GaitInput, HipInput, LateralInput, LinkInput,
+    OptimiseRequest, OutputInput, PlanRequest, RobotInput, SamplingInput, SearchInput,
+    TerrainInput,
 };
 use gaitplan::model::error::Error;
 use gaitplan::model::{
@@ -233,6 +234,8 @@ fn schema_of<T: Default + Serialize>() -> BTreeSet<String> {
             "hip" | "start" => keys::<HipInput>(),
             "output" => keys::<OutputInput>(),
             "search" => keys::<SearchInput>(),
+            "terrain" => keys::<TerrainInput>(),
+            "lateral" => keys::<LateralInput>(),
             _ => return None,
         })
     }
