@@ -295,7 +295,7 @@ fn main() -> ExitCode {
                     if series {
                         req.output = Some(output);
                     }
-                    req.job()?.run()
+                    req.call_job()?.run()
                 }),
             )
         }

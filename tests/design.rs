@@ -164,7 +164,7 @@ fn a_single_candidate_is_what_plan_and_optimise_give() {
     assert_eq!((c.hip.x_sd, c.hip.x_ed), (o.hip.x_sd, o.hip.x_ed));
     let knots: Vec<[f64; 2]> = o.hip.knots.iter().map(|k| [k.t, k.x]).collect();
     assert_eq!(c.hip.knots.as_deref(), Some(&knots[..]));
-    assert_eq!(c.peaks, design::peaks(&o.actuators));
+    assert_eq!(c.peaks, design::peaks(o.actuators.as_ref().unwrap()));
 }
 
 /// A design on a terrain plans every candidate on that terrain: a single

@@ -214,7 +214,7 @@ fn bad_options_name_their_field() {
     for (o, field) in [
         (
             Options {
-                knots_per_phase: 25,
+                knots_per_phase: 33,
                 ..Options::default()
             },
             "knots_per_phase",

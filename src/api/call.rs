@@ -72,6 +72,6 @@ impl Call for OptimiseRequest {
     }
 
     fn job(&self) -> Result<OptimiseJob> {
-        OptimiseRequest::job(self)
+        OptimiseRequest::call_job(self)
     }
 }

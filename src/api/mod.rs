@@ -122,14 +122,26 @@ fn resolve_lateral(
     robot: Option<&RobotInput>,
     hip: Option<&HipInput>,
 ) -> Result<Option<Lateral>> {
+    resolve_lateral_at(model, lateral, robot, hip, "hip")
+}
+
+/// [`resolve_lateral`] with the lateral knots in the object `at` (`hip`,
+/// or `start` for `optimise`).
+fn resolve_lateral_at(
+    model: &Model,
+    lateral: Option<&LateralInput>,
+    robot: Option<&RobotInput>,
+    hip: Option<&HipInput>,
+    at: &str,
+) -> Result<Option<Lateral>> {
     let overrides = inertia_overrides(robot);
     crate::model::lateral::resolve_inertias(&model.robot, overrides)?;
     let Some(l) = lateral else {
         if let Some(h) = hip {
-            for (v, name) in [(h.y_s, "hip.y_s"), (h.y_e, "hip.y_e")] {
+            for (v, name) in [(h.y_s, "y_s"), (h.y_e, "y_e")] {
                 if v.is_some() {
                     return Err(Error::field(
-                        name,
+                        format!("{at}.{name}"),
                         "lateral hip knots need the lateral plane: add \"lateral\": {}",
                     ));
                 }
@@ -156,12 +168,17 @@ fn resolve_lateral(
 
 /// The lateral knots of `hip`, each defaulting as docs/model.md §11 says.
 fn lateral_knots(lateral: &Lateral, hip: Option<&HipInput>) -> Result<LateralKnots> {
+    lateral_knots_at(lateral, hip, "hip")
+}
+
+/// [`lateral_knots`] of the object `at`.
+fn lateral_knots_at(lateral: &Lateral, hip: Option<&HipInput>, at: &str) -> Result<LateralKnots> {
     let d = lateral.default_knots();
     let knots = LateralKnots {
         y_s: hip.and_then(|h| h.y_s).unwrap_or(d.y_s),
         y_e: hip.and_then(|h| h.y_e).unwrap_or(d.y_e),
     };
-    knots.validate(["hip.y_s", "hip.y_e"])?;
+    knots.validate([&format!("{at}.y_s"), &format!("{at}.y_e")])?;
     Ok(knots)
 }
 
@@ -547,11 +564,24 @@ pub struct OptimiseRequest {
     pub output: Option<OutputInput>,
     /// Also plan a whole walk around the optimised hip (docs/api.md `steps`).
     pub steps: Option<i64>,
+    /// The lateral plane: optimise the x and y knots together on the 3-D
+    /// margin (docs/api.md "The lateral plane"); `start` may then carry
+    /// `y_s`, `y_e`.
+    pub lateral: Option<LateralInput>,
 }
 
 impl OptimiseRequest {
     /// The validated model and optimiser options.
     pub fn resolve(&self) -> Result<(Model, crate::plan::optimise::Options)> {
+        self.resolve_spatial()
+            .map(|(model, options, _)| (model, options))
+    }
+
+    /// The validated model, optimiser options, and the lateral plane with
+    /// the start's lateral knots when `lateral` is given.
+    pub fn resolve_spatial(
+        &self,
+    ) -> Result<(Model, crate::plan::optimise::Options, Option<LateralHip>)> {
         let model = self.inputs().resolve()?;
         let mut o = crate::plan::optimise::Options::default();
         let small = |v: u64, name: &str, max: usize| {
@@ -581,23 +611,47 @@ impl OptimiseRequest {
             });
         }
         o.validate()?;
-        Ok((model, o))
+        let lateral = resolve_lateral_at(
+            &model,
+            self.lateral.as_ref(),
+            self.robot.as_ref(),
+            self.start.as_ref(),
+            "start",
+        )?
+        .map(|l| lateral_knots_at(&l, self.start.as_ref(), "start").map(|k| (l, k)))
+        .transpose()?;
+        Ok((model, o, lateral))
     }
 
-    /// The planner job of this request.
+    /// The sagittal planner job of this request (exports use it); with
+    /// `lateral` see [`Self::call_job`].
     pub fn job(&self) -> Result<OptimiseJob> {
-        let (model, options) = self.resolve()?;
+        let job = self.call_job()?;
+        if job.lateral.is_some() {
+            return Err(Error::field(
+                "lateral",
+                "exports of a 3-D optimise are not available; omit lateral",
+            ));
+        }
+        Ok(job)
+    }
+
+    /// The planner job of this request: sagittal, or the joint x and y
+    /// optimisation with `lateral`.
+    pub fn call_job(&self) -> Result<OptimiseJob> {
+        let (model, options, lateral) = self.resolve_spatial()?;
         Ok(OptimiseJob {
             model,
             options,
             output: output(self.series(), self.steps)?,
+            lateral,
         })
     }
 }
 
 /// Decodes a JSON `optimise` request and runs its job.
 pub fn optimise_json(body: &[u8]) -> Result<crate::plan::optimise::Optimised> {
-    decode_json::<OptimiseRequest>(body)?.job()?.run()
+    decode_json::<OptimiseRequest>(body)?.call_job()?.run()
 }
 
 fn set(slot: &mut f64, v: Option<f64>) {

@@ -240,6 +240,7 @@ impl TryFrom<pb::OptimiseRequest> for OptimiseRequest {
             output: m.output.map(Into::into),
             steps: m.steps,
             terrain: m.terrain.map(Into::into),
+            lateral: m.lateral.map(Into::into),
         })
     }
 }
@@ -394,6 +395,18 @@ impl From<&Optimised> for pb::OptimiseResponse {
                         x: Some(k.x),
                     })
                     .collect(),
+                y_s: o.hip.y_s,
+                y_e: o.hip.y_e,
+                y_knots: o
+                    .hip
+                    .y_knots
+                    .iter()
+                    .flatten()
+                    .map(|k| pb::LateralKnot {
+                        t: Some(k.t),
+                        y: Some(k.y),
+                    })
+                    .collect(),
             }),
             margin: Some((&o.margin).into()),
             start_margin: Some(o.start_margin),
@@ -410,7 +423,8 @@ impl From<&Optimised> for pb::OptimiseResponse {
                 .collect(),
             status: serde_name(&o.status),
             hip_rms_acceleration: Some(o.hip_rms_acceleration),
-            actuators: Some((&o.actuators).into()),
+            lateral_rms_acceleration: o.lateral_rms_acceleration,
+            actuators: o.actuators.as_ref().map(Into::into),
             series: o.series.as_ref().map(Into::into),
             walk: o.walk.as_ref().map(Into::into),
         }

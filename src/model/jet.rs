@@ -129,100 +129,107 @@ impl Real for Lanes {
     }
 }
 
-/// A value with its gradient with respect to three parameters (forward mode).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Dual3 {
+/// A value with its gradient with respect to `N` parameters (forward mode).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dual<const N: usize> {
     pub v: f64,
-    pub g: [f64; 3],
+    pub g: [f64; N],
 }
 
-impl Dual3 {
+/// The sagittal optimiser's parameters: the hip's `(x_h, ẋ_h, ẍ_h)`.
+pub type Dual3 = Dual<3>;
+/// The 3-D optimiser's parameters: `(x_h, ẋ_h, ẍ_h, y_h, ẏ_h, ÿ_h)`.
+pub type Dual6 = Dual<6>;
+
+impl<const N: usize> Default for Dual<N> {
+    fn default() -> Self {
+        Dual::cst(0.0)
+    }
+}
+
+impl<const N: usize> Dual<N> {
     /// The `k`-th parameter itself, with value `v`.
-    pub fn seed(v: f64, k: usize) -> Dual3 {
-        let mut g = [0.0; 3];
+    pub fn seed(v: f64, k: usize) -> Dual<N> {
+        let mut g = [0.0; N];
         g[k] = 1.0;
-        Dual3 { v, g }
+        Dual { v, g }
     }
 
     #[inline]
-    fn map(self, v: f64, slope: f64) -> Dual3 {
-        Dual3 {
+    fn map(self, v: f64, slope: f64) -> Dual<N> {
+        Dual {
             v,
             g: self.g.map(|x| x * slope),
         }
     }
-}
 
-impl Add for Dual3 {
-    type Output = Dual3;
     #[inline]
-    fn add(self, o: Dual3) -> Dual3 {
-        Dual3 {
-            v: self.v + o.v,
-            g: [self.g[0] + o.g[0], self.g[1] + o.g[1], self.g[2] + o.g[2]],
+    fn zip(self, o: Dual<N>, v: f64, f: impl Fn(f64, f64) -> f64) -> Dual<N> {
+        Dual {
+            v,
+            g: std::array::from_fn(|k| f(self.g[k], o.g[k])),
         }
     }
 }
 
-impl Sub for Dual3 {
-    type Output = Dual3;
+impl<const N: usize> Add for Dual<N> {
+    type Output = Dual<N>;
     #[inline]
-    fn sub(self, o: Dual3) -> Dual3 {
-        Dual3 {
-            v: self.v - o.v,
-            g: [self.g[0] - o.g[0], self.g[1] - o.g[1], self.g[2] - o.g[2]],
-        }
+    fn add(self, o: Dual<N>) -> Dual<N> {
+        self.zip(o, self.v + o.v, |a, b| a + b)
     }
 }
 
-impl Neg for Dual3 {
-    type Output = Dual3;
+impl<const N: usize> Sub for Dual<N> {
+    type Output = Dual<N>;
     #[inline]
-    fn neg(self) -> Dual3 {
+    fn sub(self, o: Dual<N>) -> Dual<N> {
+        self.zip(o, self.v - o.v, |a, b| a - b)
+    }
+}
+
+impl<const N: usize> Neg for Dual<N> {
+    type Output = Dual<N>;
+    #[inline]
+    fn neg(self) -> Dual<N> {
         self.map(-self.v, -1.0)
     }
 }
 
 // Product and quotient rules are what these impls are for.
 #[allow(clippy::suspicious_arithmetic_impl)]
-impl Mul for Dual3 {
-    type Output = Dual3;
+impl<const N: usize> Mul for Dual<N> {
+    type Output = Dual<N>;
     #[inline]
-    fn mul(self, o: Dual3) -> Dual3 {
-        let g = |k: usize| self.g[k] * o.v + self.v * o.g[k];
-        Dual3 {
-            v: self.v * o.v,
-            g: [g(0), g(1), g(2)],
-        }
+    fn mul(self, o: Dual<N>) -> Dual<N> {
+        let (a, b) = (self.v, o.v);
+        self.zip(o, a * b, |x, y| x * b + a * y)
     }
 }
 
-impl Mul<f64> for Dual3 {
-    type Output = Dual3;
+impl<const N: usize> Mul<f64> for Dual<N> {
+    type Output = Dual<N>;
     #[inline]
-    fn mul(self, k: f64) -> Dual3 {
+    fn mul(self, k: f64) -> Dual<N> {
         self.map(self.v * k, k)
     }
 }
 
 #[allow(clippy::suspicious_arithmetic_impl)]
-impl Div for Dual3 {
-    type Output = Dual3;
+impl<const N: usize> Div for Dual<N> {
+    type Output = Dual<N>;
     #[inline]
-    fn div(self, o: Dual3) -> Dual3 {
+    fn div(self, o: Dual<N>) -> Dual<N> {
         let q = self.v / o.v;
-        let g = |k: usize| (self.g[k] - q * o.g[k]) / o.v;
-        Dual3 {
-            v: q,
-            g: [g(0), g(1), g(2)],
-        }
+        let d = o.v;
+        self.zip(o, q, |x, y| (x - q * y) / d)
     }
 }
 
-impl Real for Dual3 {
+impl<const N: usize> Real for Dual<N> {
     #[inline]
     fn cst(v: f64) -> Self {
-        Dual3 { v, g: [0.0; 3] }
+        Dual { v, g: [0.0; N] }
     }
     #[inline]
     fn sqrt(self) -> Self {
@@ -231,7 +238,7 @@ impl Real for Dual3 {
     }
 }
 
-impl Scalar for Dual3 {
+impl<const N: usize> Scalar for Dual<N> {
     #[inline]
     fn value(self) -> f64 {
         self.v

@@ -89,6 +89,43 @@ impl Polygon {
         }
     }
 
+    /// The half-planes `n·p ≥ c` (unit inward `n`) whose smallest gap
+    /// `n·p − c` is the signed distance inside the polygon, and a bound on
+    /// it from above outside: for the optimiser's linear margin model. A
+    /// segment gives its line from both sides, a point the four axis
+    /// directions (so the smallest gap is minus the larger coordinate
+    /// distance).
+    pub fn half_planes(&self) -> Vec<([f64; 2], f64)> {
+        let v = &self.vertices;
+        let plane = |a: [f64; 2], b: [f64; 2]| {
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            let len = dx.hypot(dy);
+            let n = [-dy / len, dx / len];
+            (n, n[0] * a[0] + n[1] * a[1])
+        };
+        match v.len() {
+            0 => Vec::new(),
+            1 => {
+                let [x, y] = v[0];
+                vec![
+                    ([1.0, 0.0], x),
+                    ([-1.0, 0.0], -x),
+                    ([0.0, 1.0], y),
+                    ([0.0, -1.0], -y),
+                ]
+            }
+            n => (0..n)
+                .filter(|&i| n > 2 || i == 0)
+                .flat_map(|i| {
+                    let (a, b) = (v[i], v[(i + 1) % n]);
+                    let first = plane(a, b);
+                    let back = (n == 2).then(|| plane(b, a));
+                    std::iter::once(first).chain(back)
+                })
+                .collect(),
+        }
+    }
+
     /// `[x_min, x_max]` and `[y_min, y_max]` of the vertices.
     pub fn extent(&self) -> [[f64; 2]; 2] {
         let mut e = [[f64::INFINITY, f64::NEG_INFINITY]; 2];
@@ -105,6 +142,33 @@ impl Polygon {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The smallest half-plane gap is the signed distance inside, and at
+    /// least it outside; a segment and a point bound it by their lines.
+    #[test]
+    fn half_planes_give_the_signed_distance_inside() {
+        let gap = |poly: &Polygon, p: [f64; 2]| {
+            poly.half_planes()
+                .iter()
+                .map(|(n, c)| n[0] * p[0] + n[1] * p[1] - c)
+                .fold(f64::INFINITY, f64::min)
+        };
+        let square = Polygon::hull(&[[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [0.0, 1.0]]);
+        for p in [[0.5, 0.5], [1.9, 0.2], [1.0, 0.99]] {
+            assert!((gap(&square, p) - square.signed_distance(p)).abs() < 1e-15);
+        }
+        for p in [[3.0, 0.5], [-1.0, -1.0], [1.0, 1.5]] {
+            assert!(gap(&square, p) >= square.signed_distance(p) - 1e-15);
+            assert!(gap(&square, p) < 0.0);
+        }
+        let segment = Polygon::hull(&[[0.0, 0.0], [1.0, 0.0]]);
+        assert_eq!(segment.half_planes().len(), 2);
+        assert!((gap(&segment, [0.5, 0.25]) + 0.25).abs() < 1e-15);
+        assert!(gap(&segment, [0.5, 0.0]).abs() < 1e-15);
+        let point = Polygon::hull(&[[1.0, 2.0]]);
+        assert!((gap(&point, [1.5, 1.0]) + 1.0).abs() < 1e-15);
+        assert!(Polygon::default().half_planes().is_empty());
+    }
 
     #[test]
     fn hull_is_ccw_from_the_smallest_point_without_collinear_vertices() {

@@ -8,23 +8,25 @@
 //! chain is docs/model.md §6's.
 
 use crate::model::error::{Error, Leg};
-use crate::model::jet::Jet;
+use crate::model::jet::{Jet, Real, Scalar};
 use crate::model::lateral::Inertia3;
 use crate::model::Robot;
 use std::ops::{Add, Neg, Sub};
 
-/// A point or direction in space whose coordinates are jets.
+/// A point or direction in space whose coordinates are jets. The jets'
+/// entries are plain values, or [`Real`]s that also carry derivatives with
+/// respect to the hip (the 3-D optimiser's gradients).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Vec3 {
-    pub x: Jet,
-    pub y: Jet,
-    pub z: Jet,
+pub struct Vec3<S = f64> {
+    pub x: Jet<S>,
+    pub y: Jet<S>,
+    pub z: Jet<S>,
 }
 
-type V = [f64; 3];
+type V<S = f64> = [S; 3];
 
 #[inline]
-fn cross(a: V, b: V) -> V {
+fn cross<S: Real>(a: V<S>, b: V<S>) -> V<S> {
     [
         a[1] * b[2] - a[2] * b[1],
         a[2] * b[0] - a[0] * b[2],
@@ -33,17 +35,17 @@ fn cross(a: V, b: V) -> V {
 }
 
 #[inline]
-fn dot(a: V, b: V) -> f64 {
+fn dot<S: Real>(a: V<S>, b: V<S>) -> S {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-impl Vec3 {
-    pub const fn new(x: Jet, y: Jet, z: Jet) -> Vec3 {
+impl<S: Real> Vec3<S> {
+    pub const fn new(x: Jet<S>, y: Jet<S>, z: Jet<S>) -> Vec3<S> {
         Vec3 { x, y, z }
     }
 
     /// A fixed point.
-    pub fn constant(p: V) -> Vec3 {
+    pub fn constant(p: [f64; 3]) -> Vec3<S> {
         Vec3::new(
             Jet::constant(p[0]),
             Jet::constant(p[1]),
@@ -52,23 +54,23 @@ impl Vec3 {
     }
 
     #[inline]
-    pub fn scale(self, k: f64) -> Vec3 {
+    pub fn scale(self, k: f64) -> Vec3<S> {
         Vec3::new(self.x * k, self.y * k, self.z * k)
     }
 
     /// Times a scalar jet.
     #[inline]
-    pub fn times(self, k: Jet) -> Vec3 {
+    pub fn times(self, k: Jet<S>) -> Vec3<S> {
         Vec3::new(self.x * k, self.y * k, self.z * k)
     }
 
     #[inline]
-    pub fn dot(self, o: Vec3) -> Jet {
+    pub fn dot(self, o: Vec3<S>) -> Jet<S> {
         self.x * o.x + self.y * o.y + self.z * o.z
     }
 
     #[inline]
-    pub fn cross(self, o: Vec3) -> Vec3 {
+    pub fn cross(self, o: Vec3<S>) -> Vec3<S> {
         Vec3::new(
             self.y * o.z - self.z * o.y,
             self.z * o.x - self.x * o.z,
@@ -78,39 +80,47 @@ impl Vec3 {
 
     /// The values, the velocities and the accelerations as plain vectors.
     #[inline]
-    pub fn value(&self) -> V {
+    pub fn value(&self) -> V<S> {
         [self.x.v, self.y.v, self.z.v]
     }
     #[inline]
-    pub fn rate(&self) -> V {
+    pub fn rate(&self) -> V<S> {
         [self.x.d, self.y.d, self.z.d]
     }
     #[inline]
-    pub fn acceleration(&self) -> V {
+    pub fn acceleration(&self) -> V<S> {
         [self.x.dd, self.y.dd, self.z.dd]
     }
 }
 
-impl Add for Vec3 {
-    type Output = Vec3;
+impl Vec3<f64> {
+    /// The same vector with entries that carry (zero) hip derivatives.
     #[inline]
-    fn add(self, o: Vec3) -> Vec3 {
+    pub fn lift<S: Real>(self) -> Vec3<S> {
+        Vec3::new(self.x.lift(), self.y.lift(), self.z.lift())
+    }
+}
+
+impl<S: Real> Add for Vec3<S> {
+    type Output = Vec3<S>;
+    #[inline]
+    fn add(self, o: Vec3<S>) -> Vec3<S> {
         Vec3::new(self.x + o.x, self.y + o.y, self.z + o.z)
     }
 }
 
-impl Sub for Vec3 {
-    type Output = Vec3;
+impl<S: Real> Sub for Vec3<S> {
+    type Output = Vec3<S>;
     #[inline]
-    fn sub(self, o: Vec3) -> Vec3 {
+    fn sub(self, o: Vec3<S>) -> Vec3<S> {
         Vec3::new(self.x - o.x, self.y - o.y, self.z - o.z)
     }
 }
 
-impl Neg for Vec3 {
-    type Output = Vec3;
+impl<S: Real> Neg for Vec3<S> {
+    type Output = Vec3<S>;
     #[inline]
-    fn neg(self) -> Vec3 {
+    fn neg(self) -> Vec3<S> {
         Vec3::new(-self.x, -self.y, -self.z)
     }
 }
@@ -118,13 +128,13 @@ impl Neg for Vec3 {
 /// A link's orientation: its unit axes in world coordinates (the columns of
 /// `R`), as jets.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Frame {
-    pub x: Vec3,
-    pub y: Vec3,
-    pub z: Vec3,
+pub struct Frame<S = f64> {
+    pub x: Vec3<S>,
+    pub y: Vec3<S>,
+    pub z: Vec3<S>,
 }
 
-impl Frame {
+impl Frame<f64> {
     /// A frame rotated by `−φ` about the world's `y` (a planar link at CCW
     /// angle `φ` in docs/model.md §1's sense maps `x` to `(cos φ, 0, sin φ)`).
     pub fn pitched(phi: Jet) -> Frame {
@@ -143,48 +153,6 @@ impl Frame {
         [[x[0], y[0], z[0]], [x[1], y[1], z[1]], [x[2], y[2], z[2]]]
     }
 
-    /// Angular velocity `ω` in world axes (rad/s).
-    pub fn omega(&self) -> V {
-        self.half_sum(|e| cross(e.value(), e.rate()))
-    }
-
-    /// Angular acceleration `ω̇` in world axes (rad/s²).
-    pub fn omega_dot(&self) -> V {
-        self.half_sum(|e| cross(e.value(), e.acceleration()))
-    }
-
-    fn half_sum(&self, f: impl Fn(&Vec3) -> V) -> V {
-        let (a, b, c) = (f(&self.x), f(&self.y), f(&self.z));
-        [0, 1, 2].map(|i| 0.5 * (a[i] + b[i] + c[i]))
-    }
-
-    /// `Rᵀ v`: world to link axes.
-    fn in_link_axes(&self, v: V) -> V {
-        [
-            dot(self.x.value(), v),
-            dot(self.y.value(), v),
-            dot(self.z.value(), v),
-        ]
-    }
-
-    /// `R v`: link to world axes.
-    fn in_world_axes(&self, v: V) -> V {
-        let (x, y, z) = (self.x.value(), self.y.value(), self.z.value());
-        [0, 1, 2].map(|i| x[i] * v[0] + y[i] * v[1] + z[i] * v[2])
-    }
-
-    /// `L̇ = I^w ω̇ + ω × I^w ω` about the centre of mass, in world axes, for
-    /// the link inertia `diag(I_roll, I_pitch, I_yaw)` (computed in link
-    /// axes, where the inertia is diagonal, and rotated back).
-    pub fn momentum_rate(&self, inertia: &Inertia3) -> V {
-        let i = inertia.diagonal();
-        let w = self.in_link_axes(self.omega());
-        let wd = self.in_link_axes(self.omega_dot());
-        let iw = [0, 1, 2].map(|k| i[k] * w[k]);
-        let gyro = cross(w, iw);
-        self.in_world_axes([0, 1, 2].map(|k| i[k] * wd[k] + gyro[k]))
-    }
-
     /// `Aᵀ B` as jets: the orientation of `other` seen from `self`.
     pub fn relative(&self, other: &Frame) -> [[Jet; 3]; 3] {
         let a = [self.x, self.y, self.z];
@@ -193,33 +161,77 @@ impl Frame {
     }
 }
 
+impl<S: Real> Frame<S> {
+    /// Angular velocity `ω` in world axes (rad/s).
+    pub fn omega(&self) -> V<S> {
+        self.half_sum(|e| cross(e.value(), e.rate()))
+    }
+
+    /// Angular acceleration `ω̇` in world axes (rad/s²).
+    pub fn omega_dot(&self) -> V<S> {
+        self.half_sum(|e| cross(e.value(), e.acceleration()))
+    }
+
+    fn half_sum(&self, f: impl Fn(&Vec3<S>) -> V<S>) -> V<S> {
+        let (a, b, c) = (f(&self.x), f(&self.y), f(&self.z));
+        [0, 1, 2].map(|i| (a[i] + b[i] + c[i]) * 0.5)
+    }
+
+    /// `Rᵀ v`: world to link axes.
+    fn in_link_axes(&self, v: V<S>) -> V<S> {
+        [
+            dot(self.x.value(), v),
+            dot(self.y.value(), v),
+            dot(self.z.value(), v),
+        ]
+    }
+
+    /// `R v`: link to world axes.
+    fn in_world_axes(&self, v: V<S>) -> V<S> {
+        let (x, y, z) = (self.x.value(), self.y.value(), self.z.value());
+        [0, 1, 2].map(|i| x[i] * v[0] + y[i] * v[1] + z[i] * v[2])
+    }
+
+    /// `L̇ = I^w ω̇ + ω × I^w ω` about the centre of mass, in world axes, for
+    /// the link inertia `diag(I_roll, I_pitch, I_yaw)` (computed in link
+    /// axes, where the inertia is diagonal, and rotated back).
+    pub fn momentum_rate(&self, inertia: &Inertia3) -> V<S> {
+        let i = inertia.diagonal();
+        let w = self.in_link_axes(self.omega());
+        let wd = self.in_link_axes(self.omega_dot());
+        let iw = [0, 1, 2].map(|k| w[k] * i[k]);
+        let gyro = cross(w, iw);
+        self.in_world_axes([0, 1, 2].map(|k| wd[k] * i[k] + gyro[k]))
+    }
+}
+
 /// One spatial leg solved (docs/model.md §11).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SpatialLeg {
-    pub hip: Vec3,
-    pub knee: Vec3,
-    pub ankle: Vec3,
+pub struct SpatialLeg<S = f64> {
+    pub hip: Vec3<S>,
+    pub knee: Vec3<S>,
+    pub ankle: Vec3<S>,
     /// Knee axis `k`: perpendicular to the foot's forward axis and to the
     /// hip–ankle line, `k_y > 0`.
-    pub axis: Vec3,
-    pub thigh: Frame,
-    pub shin: Frame,
-    pub thigh_com: Vec3,
-    pub shin_com: Vec3,
+    pub axis: Vec3<S>,
+    pub thigh: Frame<S>,
+    pub shin: Frame<S>,
+    pub thigh_com: Vec3<S>,
+    pub shin_com: Vec3<S>,
 }
 
 /// Solves the 6-DoF leg from the hip joint, the ankle and the foot's pitch
 /// `θ_a` (the foot is level across). Fails with [`Error::Unreachable`]
 /// unless `|l_th − l_sh| < ℓ < l_th + l_sh` strictly, or when the hip–ankle
 /// line lies along the foot (no knee axis).
-pub fn spatial_leg(
+pub fn spatial_leg<S: Scalar>(
     robot: &Robot,
-    hip: Vec3,
-    ankle: Vec3,
+    hip: Vec3<S>,
+    ankle: Vec3<S>,
     foot_angle: Jet,
     leg: Leg,
     time: f64,
-) -> Result<SpatialLeg, Error> {
+) -> Result<SpatialLeg<S>, Error> {
     let (lt, ls) = (robot.thigh.length, robot.shin.length);
     let v = hip - ankle;
     let l2 = v.dot(v);
@@ -227,24 +239,24 @@ pub fn spatial_leg(
     let unreachable = || Error::Unreachable {
         leg,
         time,
-        distance: l2.v.sqrt(),
+        distance: l2.v.value().sqrt(),
         min,
         max,
         lower_hip: None,
     };
-    if !(l2.v > min * min && l2.v < max * max) {
+    if !(l2.v.value() > min * min && l2.v.value() < max * max) {
         return Err(unreachable());
     }
     let inv_l = l2.inv_sqrt();
     let d = v.times(inv_l);
     let (s, c) = foot_angle.sin_cos();
-    let forward = Vec3::new(c, Jet::constant(0.0), s);
+    let forward = Vec3::new(c, Jet::constant(0.0), s).lift();
     let mut normal = d.cross(forward);
-    if normal.y.v < 0.0 {
+    if normal.y.v.value() < 0.0 {
         normal = -normal;
     }
     let n2 = normal.dot(normal);
-    if n2.v <= 1e-24 || n2.v.is_nan() {
+    if n2.v.value() <= 1e-24 || n2.v.value().is_nan() {
         return Err(unreachable());
     }
     let axis = normal.times(n2.inv_sqrt());
@@ -255,7 +267,7 @@ pub fn spatial_leg(
     let shin_z = d.times(cos_b) + p.times(sin_b);
     let knee = ankle + shin_z.scale(ls);
     let thigh_z = (hip - knee).scale(1.0 / lt);
-    let frame = |z: Vec3| Frame {
+    let frame = |z: Vec3<S>| Frame {
         x: axis.cross(z),
         y: axis,
         z,
@@ -316,47 +328,61 @@ pub fn spatial_joints(trunk: &Frame, leg: &SpatialLeg, foot: &Frame) -> SpatialJ
 /// Running sums of docs/model.md §11's ZMP: numerators of `x_zmp` and
 /// `y_zmp`, the vertical force `Σ m(z̈ + g)` and the horizontal force.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Sums3 {
-    pub num_x: f64,
-    pub num_y: f64,
-    pub den: f64,
-    pub fx: f64,
-    pub fy: f64,
+pub struct Sums3<S = f64> {
+    pub num_x: S,
+    pub num_y: S,
+    pub den: S,
+    pub fx: S,
+    pub fy: S,
 }
 
-impl Sums3 {
+impl<S: Real> Sums3<S> {
     /// Adds one body of mass `m` with centre of mass `com` and rate of
     /// angular momentum `l_dot` about it (world axes).
     #[inline]
-    pub fn add(&mut self, m: f64, com: &Vec3, l_dot: V, g: f64) {
-        let w = (com.z.dd + g) * m;
-        self.num_x += w * com.x.v - com.x.dd * com.z.v * m - l_dot[1];
-        self.num_y += w * com.y.v - com.y.dd * com.z.v * m + l_dot[0];
-        self.den += w;
-        self.fx += com.x.dd * m;
-        self.fy += com.y.dd * m;
+    pub fn add(&mut self, m: f64, com: &Vec3<S>, l_dot: V<S>, g: f64) {
+        let w = (com.z.dd + S::cst(g)) * m;
+        self.num_x = self.num_x + (w * com.x.v - com.x.dd * com.z.v * m - l_dot[1]);
+        self.num_y = self.num_y + (w * com.y.v - com.y.dd * com.z.v * m + l_dot[0]);
+        self.den = self.den + w;
+        self.fx = self.fx + com.x.dd * m;
+        self.fy = self.fy + com.y.dd * m;
     }
 
     #[inline]
-    pub fn merged(mut self, o: &Sums3) -> Sums3 {
-        self.num_x += o.num_x;
-        self.num_y += o.num_y;
-        self.den += o.den;
-        self.fx += o.fx;
-        self.fy += o.fy;
+    pub fn merged(mut self, o: &Sums3<S>) -> Sums3<S> {
+        self.num_x = self.num_x + o.num_x;
+        self.num_y = self.num_y + o.num_y;
+        self.den = self.den + o.den;
+        self.fx = self.fx + o.fx;
+        self.fy = self.fy + o.fy;
         self
     }
 
     /// `(x_zmp, y_zmp)`; meaningful only when `den > 0`.
     #[inline]
-    pub fn zmp(&self) -> [f64; 2] {
+    pub fn zmp(&self) -> [S; 2] {
         [self.num_x / self.den, self.num_y / self.den]
     }
 
     /// `√(F_x² + F_y²)/F_z`: the friction the ground force needs.
     #[inline]
-    pub fn friction(&self) -> f64 {
+    pub fn friction(&self) -> S {
         (self.fx * self.fx + self.fy * self.fy).sqrt() / self.den
+    }
+}
+
+impl Sums3<f64> {
+    /// The same sums with entries that carry (zero) hip derivatives.
+    #[inline]
+    pub fn lift<S: Real>(&self) -> Sums3<S> {
+        Sums3 {
+            num_x: S::cst(self.num_x),
+            num_y: S::cst(self.num_y),
+            den: S::cst(self.den),
+            fx: S::cst(self.fx),
+            fy: S::cst(self.fy),
+        }
     }
 }
 

@@ -435,7 +435,8 @@ fn evaluate_candidate(problem: &Problem, k: usize, stop: Stop) -> Result<Outcome
                     o.margin.terrain_clearance.filter(|_| !level),
                     o.margin.friction_required,
                 ),
-                o.actuators,
+                o.actuators
+                    .expect("a sagittal optimise reports its actuators"),
                 evaluated,
             )
         }

@@ -12,7 +12,7 @@ use crate::model::{Gait, HipKnots, Model};
 use crate::motion::hip::HipTrajectory;
 use crate::plan::design::{design_range, Design, Problem};
 use crate::plan::evaluate::Report;
-use crate::plan::optimise::{optimise_until, Optimised, Options};
+use crate::plan::optimise::{optimise_lateral_until, optimise_until, Optimised, Options};
 use crate::plan::search::{plan_with_delays, Grid, Plan, Stop};
 use crate::plan::spatial::{
     evaluate_lateral, plan_lateral, LateralHip, LateralPlan, LateralSearch,
@@ -245,6 +245,9 @@ pub struct OptimiseJob {
     pub model: Model,
     pub options: Options,
     pub output: Output,
+    /// The lateral plane and the start's lateral knots: optimise the x and
+    /// y knots together on the 3-D margin (docs/model.md §11).
+    pub lateral: Option<LateralHip>,
 }
 
 impl OptimiseJob {
@@ -259,6 +262,17 @@ impl Job for OptimiseJob {
     type Output = Optimised;
 
     fn run_until(&self, stop: Stop) -> Result<Optimised> {
+        if let Some((lateral, sway)) = &self.lateral {
+            sagittal_walk(self.output.steps)?;
+            return optimise_lateral_until(
+                &self.model,
+                lateral,
+                *sway,
+                &self.options,
+                self.output.series,
+                stop,
+            );
+        }
         let mut out = optimise_until(&self.model, &self.options, self.output.series, stop)
             .map_err(advice(&self.model))?;
         if self.output.steps.is_some() {

@@ -8,7 +8,7 @@
 //! this one is used only when a request carries `lateral`.
 
 use crate::model::error::{Error, Leg, Result};
-use crate::model::jet::Jet;
+use crate::model::jet::{Dual6, Jet, Scalar};
 use crate::model::lateral::{Lateral, LateralKnots};
 use crate::model::{HipKnots, Model};
 use crate::motion::contact::contact_points;
@@ -44,6 +44,8 @@ struct SpatialInstant {
     polygon: Polygon,
     /// `[[x_min, x_max], [y_min, y_max]]` of the polygon.
     extent: [[f64; 2]; 2],
+    /// The polygon's half-planes `n·z ≥ c`, for the optimiser.
+    planes: Vec<([f64; 2], f64)>,
 }
 
 /// The margins of one hip in 3-D.
@@ -53,6 +55,20 @@ pub struct SpatialSummary {
     pub margin: MarginSummary,
     pub sagittal_min: f64,
     pub lateral_min: f64,
+}
+
+/// One instant of the 3-D optimiser's margin model (docs/model.md §11).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpatialLinearisation {
+    /// Step-local time (s).
+    pub t: f64,
+    /// Per half-plane `n·z ≥ c` of the support polygon: the gap `n·z − c`
+    /// of the ZMP `z` (m) and its exact gradient with respect to
+    /// `(x_h, ẋ_h, ẍ_h, y_h, ẏ_h, ÿ_h)`. Inside the polygon the smallest gap
+    /// is the signed distance.
+    pub gaps: Vec<(f64, [f64; 6])>,
+    /// Per leg: the hip–ankle distance `ℓ` (m) and `∂ℓ/∂(x_h, y_h)`.
+    pub legs: [(f64, [f64; 2]); 2],
 }
 
 /// Everything one instant's hip gives, for the series.
@@ -119,6 +135,7 @@ impl SpatialStage {
                     feet: *i.feet,
                     feet_sums,
                     extent: polygon.extent(),
+                    planes: polygon.half_planes(),
                     polygon,
                 }
             })
@@ -145,6 +162,26 @@ impl SpatialStage {
 
     /// The ZMP sums and both legs at one instant.
     fn solve(&self, inst: &SpatialInstant, x_h: Jet, y_h: Jet) -> Result<(Sums3, Solved)> {
+        let (sums, legs) = self.legs_and_sums(inst, x_h, y_h)?;
+        let z_h = self.stage.model().gait.hip_height;
+        Ok((
+            sums,
+            Solved {
+                hip: [x_h.v, y_h.v, z_h],
+                zmp: sums.zmp(),
+                legs,
+            },
+        ))
+    }
+
+    /// Both legs and the ZMP sums for the hip `(x_h, y_h)`; the jets'
+    /// entries are plain values or carry derivatives with respect to the hip.
+    fn legs_and_sums<S: Scalar>(
+        &self,
+        inst: &SpatialInstant,
+        x_h: Jet<S>,
+        y_h: Jet<S>,
+    ) -> Result<(Sums3<S>, [SpatialLeg<S>; 2])> {
         let model = self.stage.model();
         let r = &model.robot;
         let lat = &self.lateral;
@@ -152,18 +189,18 @@ impl SpatialStage {
         let z_h = Jet::constant(model.gait.hip_height);
         let side_y = [0.5 * lat.step_width, -0.5 * lat.step_width];
         let hip_y = [0.5 * lat.hip_width, -0.5 * lat.hip_width];
-        let mut sums = inst.feet_sums;
+        let mut sums = inst.feet_sums.lift();
         let trunk = Vec3::new(
             x_h + Jet::constant(self.trunk_com.0),
             y_h,
             Jet::constant(self.trunk_com.1),
         );
         // The trunk does not rotate: no angular momentum change.
-        sums.add(r.trunk.mass, &trunk, [0.0; 3], g);
+        sums.add(r.trunk.mass, &trunk, [S::cst(0.0); 3], g);
         let leg = |k: usize, side: Leg| {
             let foot = &inst.feet[k];
             let hip = Vec3::new(x_h, y_h + Jet::constant(hip_y[k]), z_h);
-            let ankle = Vec3::new(foot.ankle.x, Jet::constant(side_y[k]), foot.ankle.z);
+            let ankle = Vec3::new(foot.ankle.x, Jet::constant(side_y[k]), foot.ankle.z).lift();
             spatial_leg(r, hip, ankle, foot.angle, side, inst.t)
         };
         let legs = [leg(0, Leg::Left)?, leg(1, Leg::Right)?];
@@ -182,20 +219,13 @@ impl SpatialStage {
                 g,
             );
         }
-        if sums.den <= 0.0 {
+        if sums.den.value() <= 0.0 {
             return Err(Error::Airborne {
                 time: inst.t,
-                vertical_force: sums.den,
+                vertical_force: sums.den.value(),
             });
         }
-        Ok((
-            sums,
-            Solved {
-                hip: [x_h.v, y_h.v, z_h.v],
-                zmp: sums.zmp(),
-                legs,
-            },
-        ))
+        Ok((sums, legs))
     }
 
     /// The per-instant loop; `visit` sees each sample.
@@ -237,6 +267,55 @@ impl SpatialStage {
             sagittal_min: sagittal,
             lateral_min: lateral,
         })
+    }
+
+    /// The evaluation instants' step-local times.
+    pub fn instant_times(&self) -> impl Iterator<Item = f64> + '_ {
+        self.instants.iter().map(|i| i.t)
+    }
+
+    /// The 3-D margin model at the hip `(x_h, y_h)`: every half-plane's gap
+    /// with its exact gradient (forward-mode duals through the spatial legs)
+    /// and both leg lengths with theirs.
+    pub fn linearise(&self, hip: &HipTrajectory, sway: &Sway) -> Result<Vec<SpatialLinearisation>> {
+        let lat = &self.lateral;
+        let z_h = self.stage.model().gait.hip_height;
+        let side_y = [0.5 * lat.step_width, -0.5 * lat.step_width];
+        let hip_y = [0.5 * lat.hip_width, -0.5 * lat.hip_width];
+        let seed = |j: Jet, k: usize| {
+            Jet::new(
+                Dual6::seed(j.v, k),
+                Dual6::seed(j.d, k + 1),
+                Dual6::seed(j.dd, k + 2),
+            )
+        };
+        self.instants
+            .iter()
+            .map(|inst| {
+                let (x, y) = (hip.eval(inst.t), sway.eval(inst.t));
+                let (sums, _) = self.legs_and_sums(inst, seed(x, 0), seed(y, 3))?;
+                let [zx, zy] = sums.zmp();
+                let gaps = inst
+                    .planes
+                    .iter()
+                    .map(|&(n, c)| {
+                        let gap = zx * n[0] + zy * n[1];
+                        (gap.v - c, gap.g)
+                    })
+                    .collect();
+                let leg = |k: usize| {
+                    let a = &inst.feet[k].ankle;
+                    let d = [x.v - a.x.v, y.v + hip_y[k] - side_y[k], z_h - a.z.v];
+                    let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                    (l, [d[0] / l, d[1] / l])
+                };
+                Ok(SpatialLinearisation {
+                    t: inst.t,
+                    gaps,
+                    legs: [leg(0), leg(1)],
+                })
+            })
+            .collect()
     }
 
     /// The 3-D margins of one hip: no series, for searches.
@@ -527,4 +606,81 @@ pub fn plan_lateral(
         },
         series: report.series,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::lateral::{LateralSpec, LinkOverrides};
+    use crate::model::{Preset, Robot, Sampling};
+
+    /// The duals' gradient of every half-plane gap against central
+    /// differences of the plain ZMP in each of `(x_h, ẋ_h, ẍ_h, y_h, ẏ_h,
+    /// ÿ_h)`, with anisotropic inertias.
+    #[test]
+    fn gap_gradients_match_central_differences() {
+        let model = Model::new(
+            Robot::default(),
+            Preset::PaperFig8.gait(),
+            Sampling::default(),
+        )
+        .unwrap();
+        let mut overrides = LinkOverrides::default();
+        overrides.thigh.roll = Some(0.3);
+        overrides.shin.yaw = Some(0.02);
+        let lateral = Lateral::new(&model.robot, LateralSpec::default(), overrides).unwrap();
+        let stage = SpatialStage::new(&model, &lateral).unwrap();
+        let gait = &model.gait;
+        let hip = HipTrajectory::two_knot(
+            gait,
+            HipKnots {
+                x_sd: 0.17,
+                x_ed: 0.325,
+            },
+        );
+        let sway = Sway::two_knot(
+            gait,
+            LateralKnots {
+                y_s: -0.02,
+                y_e: 0.03,
+            },
+        );
+        let lin = stage.linearise(&hip, &sway).unwrap();
+        assert_eq!(lin.len(), stage.instants.len());
+        let h = 1e-6;
+        for (inst, l) in stage.instants.iter().zip(&lin).step_by(7) {
+            let base = [hip.eval(inst.t), sway.eval(inst.t)];
+            let zmp = |k: usize, e: f64| {
+                let mut j = base;
+                let c = match k % 3 {
+                    0 => &mut j[k / 3].v,
+                    1 => &mut j[k / 3].d,
+                    _ => &mut j[k / 3].dd,
+                };
+                *c += e;
+                self::zmp_of(&stage, inst, j)
+            };
+            let z = self::zmp_of(&stage, inst, base);
+            for ((gap, g), (n, c)) in l.gaps.iter().zip(&inst.planes) {
+                assert!((gap - (n[0] * z[0] + n[1] * z[1] - c)).abs() < 1e-15);
+                for k in 0..6 {
+                    let (hi, lo) = (zmp(k, h), zmp(k, -h));
+                    let fd = (n[0] * (hi[0] - lo[0]) + n[1] * (hi[1] - lo[1])) / (2.0 * h);
+                    assert!(
+                        (g[k] - fd).abs() < 1e-6 * (1.0 + fd.abs()),
+                        "{k}: {} vs {fd}",
+                        g[k]
+                    );
+                }
+            }
+            if inst.polygon.signed_distance(z) > 0.0 {
+                let least = l.gaps.iter().map(|g| g.0).fold(f64::INFINITY, f64::min);
+                assert!((least - inst.polygon.signed_distance(z)).abs() < 1e-12);
+            }
+        }
+    }
+
+    fn zmp_of(stage: &SpatialStage, inst: &SpatialInstant, j: [Jet; 2]) -> [f64; 2] {
+        stage.legs_and_sums(inst, j[0], j[1]).unwrap().0.zmp()
+    }
 }

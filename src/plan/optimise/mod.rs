@@ -14,15 +14,16 @@
 
 mod family;
 pub mod qp;
+mod spatial;
 
 pub use family::HipFamily;
+pub use spatial::LateralKnot;
 
 use crate::model::error::{Error, Result};
 use crate::model::{HipKnots, Model};
-use crate::plan::evaluate::{Linearisation, Stage};
+use crate::plan::evaluate::Stage;
 use crate::plan::report::{MarginReport, Series, Warning};
 use crate::plan::search::{grid_best, grid_search, Grid};
-use faer::{Col, Mat, Scale};
 use qp::Qp;
 use serde::Serialize;
 
@@ -65,10 +66,10 @@ impl Default for Options {
     }
 }
 
-/// Most extra knots per phase. docs/api.md names 0–8; more are accepted because
-/// the flat-footed Fig. 8 gait needs about 16 per phase to beat ZMP preview
-/// control (README, *Optimiser*).
-pub const MAX_KNOTS_PER_PHASE: usize = 24;
+/// Most extra knots per phase: the flat-footed Fig. 8 gait needs about 16
+/// per phase to beat ZMP preview control in the sagittal plane, and 32 to
+/// reach the lateral plane's ceiling (README, *Optimiser*).
+pub const MAX_KNOTS_PER_PHASE: usize = 32;
 /// Most SQP iterations (docs/api.md).
 pub const MAX_ITERATIONS: usize = 1000;
 
@@ -152,6 +153,14 @@ pub struct OptimisedHip {
     pub x_sd: f64,
     pub x_ed: f64,
     pub knots: Vec<Knot>,
+    /// With the lateral plane: the lateral knots (docs/model.md §11).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub y_s: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub y_e: Option<f64>,
+    /// With the lateral plane: `y_h` at the knot times of the even step.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub y_knots: Option<Vec<LateralKnot>>,
 }
 
 /// The `optimise` response (docs/api.md).
@@ -164,8 +173,13 @@ pub struct Optimised {
     pub status: Status,
     /// `√(∫ẍ_h² dt / T_c)` of the result (m/s²).
     pub hip_rms_acceleration: f64,
-    /// Peak joint torques and velocities over the result's period.
-    pub actuators: crate::motion::dynamics::Actuators,
+    /// With the lateral plane: `√(∫ÿ_h² dt / T_c)` (m/s²).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lateral_rms_acceleration: Option<f64>,
+    /// Peak joint torques and velocities over the result's period
+    /// (sagittal answers).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub actuators: Option<crate::motion::dynamics::Actuators>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub series: Option<Series>,
     /// The whole walk, when `steps` was asked for.
@@ -188,7 +202,7 @@ struct Sqp<'a> {
     reach_limit: f64,
 }
 
-impl Sqp<'_> {
+impl Problem for Sqp<'_> {
     fn point(&self, p: Vec<f64>) -> Result<Point> {
         let margin = self.stage.margin(&self.family.trajectory(&p))?.min;
         let objective =
@@ -206,97 +220,229 @@ impl Sqp<'_> {
         let fam = &self.family;
         let n = fam.len();
         let lin = self.stage.linearise(&fam.trajectory(&x.p))?;
-        // J = Σ_order diag(∂x_zmp/∂order) · B_order, with faer; one for each
-        // side of the region (they differ only where the region moves with
-        // the hip, on stairs).
-        let jacobian = |side: fn(&crate::plan::evaluate::Linearisation) -> [f64; 3]| {
-            Mat::from_fn(lin.len(), n, |i, k| {
-                let g = side(&lin[i]);
-                g[0] * fam.basis[0][(i, k)]
-                    + g[1] * fam.basis[1][(i, k)]
-                    + g[2] * fam.basis[2][(i, k)]
-            })
-        };
-        let jac = jacobian(|l| l.lower_gradient);
-        let jac_upper = jacobian(|l| l.upper_gradient);
-        let l1 = |i: usize, m: &Mat<f64>| (0..n).map(|k| m[(i, k)].abs()).sum::<f64>();
         // Rows that cannot bind inside the trust region are left out: the
         // model's value is at most U, and a row whose gap stays above U over
-        // the whole box never binds.
-        let reach_bound = |i: usize| l1(i, &jac).max(l1(i, &jac_upper)) * radius;
+        // the whole box never binds. ‖J_i‖₁ with J = Σ_order
+        // diag(∂x_zmp/∂order)·B_order, one for each side of the region (they
+        // differ only where the region moves with the hip, on stairs).
+        let l1 = |i: usize, g: [f64; 3]| {
+            (0..n)
+                .map(|k| {
+                    (0..3)
+                        .map(|o| g[o] * fam.basis[o][(i, k)])
+                        .sum::<f64>()
+                        .abs()
+                })
+                .sum::<f64>()
+        };
+        let reach_bound =
+            |i: usize| l1(i, lin[i].lower_gradient).max(l1(i, lin[i].upper_gradient)) * radius;
+        let bounds: Vec<f64> = (0..lin.len()).map(reach_bound).collect();
         let upper_bound = lin
             .iter()
-            .enumerate()
-            .map(|(i, r)| r.lower.min(r.upper) + reach_bound(i))
+            .zip(&bounds)
+            .map(|(r, b)| r.lower.min(r.upper) + b)
             .fold(f64::INFINITY, f64::min);
         let w = self.options.smoothness_weight;
-        let y = fam.periodic_part(&x.p);
-        // ∇(wE) = 2wQy; the Hessian of the QP in δ is ρI + 2wQ.
-        let grad = &fam.energy * Col::from_fn(n, |k| y[k]) * Scale(2.0 * w);
-        let mut qp = Qp::new(n + 1);
-        for k in 0..n {
-            qp.q[k] = grad[k];
-            for l in 0..n {
-                qp.p[k][l] = 2.0 * w * fam.energy[(k, l)];
-            }
-            qp.p[k][k] += PROXIMAL;
-        }
-        qp.q[n] = -1.0;
-        let row = |i: usize, sign: f64| {
-            let m = if sign > 0.0 { &jac_upper } else { &jac };
-            let mut a: Vec<f64> = (0..n).map(|k| sign * m[(i, k)]).collect();
-            a.push(1.0);
-            a
-        };
+        let mut qp = StepQp::new(&[(fam, &x.p)], w, radius);
         for (i, r) in lin.iter().enumerate() {
-            if r.lower - reach_bound(i) <= upper_bound {
-                qp.row(row(i, -1.0), r.lower);
+            // lower + ∇lower·δ ≥ s and upper − J_upper·δ ≥ s.
+            if r.lower - bounds[i] <= upper_bound {
+                let a = StepQp::local(0, fam, i, &r.lower_gradient, -1.0);
+                qp.row(&a, 1.0, r.lower);
             }
-            if r.upper - reach_bound(i) <= upper_bound {
-                qp.row(row(i, 1.0), r.upper);
+            if r.upper - bounds[i] <= upper_bound {
+                let a = StepQp::local(0, fam, i, &r.upper_gradient, 1.0);
+                qp.row(&a, 1.0, r.upper);
             }
-        }
-        self.reach_rows(&mut qp, &lin, radius);
-        let unit = |k: usize, sign: f64| {
-            let mut a = vec![0.0; n + 1];
-            a[k] = sign;
-            a
-        };
-        for k in 0..n {
-            qp.row(unit(k, 1.0), radius);
-            qp.row(unit(k, -1.0), radius);
-        }
-        for (k, [lo, hi]) in [(0, self.boxes.0), (fam.ed_index, self.boxes.1)] {
-            qp.row(unit(k, 1.0), hi - x.p[k]);
-            qp.row(unit(k, -1.0), x.p[k] - lo);
-        }
-        let sol = qp.solve();
-        if !sol.usable {
-            return Ok((vec![0.0; n], 0.0, sol.status, false));
-        }
-        let delta = sol.x[..n].to_vec();
-        let s = sol.x[n];
-        let trial: Vec<f64> = x.p.iter().zip(&delta).map(|(a, b)| a + b).collect();
-        let predicted = (s - w * fam.acceleration_energy(&trial)) - x.objective;
-        Ok((delta, predicted, sol.status, true))
-    }
-
-    /// `ℓ + (∂ℓ/∂x_h)·B₀δ ≤ (l_th + l_sh)(1 − κ)` for every leg and instant
-    /// that could reach the limit inside the trust region.
-    fn reach_rows(&self, qp: &mut Qp, lin: &[Linearisation], radius: f64) {
-        let fam = &self.family;
-        let n = fam.len();
-        for (i, r) in lin.iter().enumerate() {
+            // ℓ + (∂ℓ/∂x_h)·δx_h ≤ (l_th + l_sh)(1 − κ) where the limit is
+            // within reach.
             let b0: f64 = (0..n).map(|k| fam.basis[0][(i, k)].abs()).sum();
             for &(l, dl) in &r.legs {
                 if l + dl.abs() * b0 * radius >= self.reach_limit {
-                    let mut a: Vec<f64> = (0..n).map(|k| dl * fam.basis[0][(i, k)]).collect();
-                    a.push(0.0);
-                    qp.row(a, self.reach_limit - l);
+                    let a = StepQp::local(0, fam, i, &[dl, 0.0, 0.0], 1.0);
+                    qp.row(&a, 0.0, self.reach_limit - l);
                 }
             }
         }
+        qp.bound(0, self.boxes.0, x.p[0]);
+        qp.bound(fam.ed_index, self.boxes.1, x.p[fam.ed_index]);
+        let Some((delta, s, status)) = qp.solve(&[(0, n)]) else {
+            return Ok((vec![0.0; n], 0.0, qp.status, false));
+        };
+        let trial: Vec<f64> = x.p.iter().zip(&delta).map(|(a, b)| a + b).collect();
+        let predicted = (s - w * fam.acceleration_energy(&trial)) - x.objective;
+        Ok((delta, predicted, status, true))
     }
+}
+
+/// The QP of one SQP step over one or more hip families: each family's
+/// knot changes `δp` and moment changes `δM` (at its offset), then `s`.
+/// Its objective is `−s + (ρ/2)‖δp‖² + w·E(M + δM)` (constants dropped),
+/// under the families' continuity and the trust region `‖δp‖∞ ≤ Δ`.
+struct StepQp {
+    qp: Qp,
+    s: usize,
+    /// Clarabel's status of the last solve.
+    status: String,
+}
+
+impl StepQp {
+    fn new(families: &[(&HipFamily, &[f64])], w: f64, radius: f64) -> StepQp {
+        let total: usize = families.iter().map(|(f, _)| 2 * f.len()).sum();
+        let mut qp = Qp::new(total + 1);
+        let mut offset = 0;
+        for (fam, p) in families {
+            let n = fam.len();
+            let m = fam.moments(p);
+            // ∇(wE) = 2wQ_M·M and the Hessian 2wQ_M, in the moments.
+            for (k, l, v) in fam.moment_energy() {
+                qp.p[offset + n + k][offset + n + l] += 2.0 * w * v;
+                qp.q[offset + n + k] += 2.0 * w * v * m[l];
+            }
+            for k in 0..n {
+                qp.p[offset + k][offset + k] += PROXIMAL;
+            }
+            for e in fam.continuity() {
+                qp.equalities
+                    .push(e.into_iter().map(|(c, v)| (offset + c, v)).collect());
+            }
+            offset += 2 * n;
+        }
+        qp.q[total] = -1.0;
+        let mut out = StepQp {
+            qp,
+            s: total,
+            status: String::new(),
+        };
+        let mut offset = 0;
+        for (fam, _) in families {
+            for k in 0..fam.len() {
+                out.row(&[(offset + k, 1.0)], 0.0, radius);
+                out.row(&[(offset + k, -1.0)], 0.0, radius);
+            }
+            offset += 2 * fam.len();
+        }
+        out
+    }
+
+    /// `sign·Σ_order g[order]·∂(x, ẋ, ẍ)[order](t_i)` as a sparse row over
+    /// the family at `offset`.
+    fn local(offset: usize, fam: &HipFamily, i: usize, g: &[f64], sign: f64) -> Vec<(usize, f64)> {
+        let l = &fam.local[i];
+        (0..4)
+            .map(|k| {
+                let c = (0..3).map(|o| g[o] * l.coef[o][k]).sum::<f64>();
+                (offset + l.vars[k], sign * c)
+            })
+            .collect()
+    }
+
+    /// `a·δ + s_coef·s ≤ b`.
+    fn row(&mut self, a: &[(usize, f64)], s_coef: f64, b: f64) {
+        let mut dense = vec![0.0; self.s + 1];
+        for &(c, v) in a {
+            dense[c] += v;
+        }
+        dense[self.s] = s_coef;
+        self.qp.row(dense, b);
+    }
+
+    /// `lo ≤ p_var + δ_var ≤ hi`.
+    fn bound(&mut self, var: usize, [lo, hi]: [f64; 2], p: f64) {
+        self.row(&[(var, 1.0)], 0.0, hi - p);
+        self.row(&[(var, -1.0)], 0.0, p - lo);
+    }
+
+    /// Solves; the knot changes of the families' `(offset, len)` in order,
+    /// and `s`, or `None` (the status kept) when Clarabel gave nothing usable.
+    fn solve(&mut self, families: &[(usize, usize)]) -> Option<(Vec<f64>, f64, String)> {
+        let sol = self.qp.solve();
+        self.status = sol.status.clone();
+        if !sol.usable {
+            return None;
+        }
+        let delta = families
+            .iter()
+            .flat_map(|&(o, n)| sol.x[o..o + n].iter().copied())
+            .collect();
+        Some((delta, sol.x[self.s], sol.status))
+    }
+}
+
+/// One problem of the trust-region loop: the objective at a point and the
+/// QP step from it (`(δ, predicted gain, Clarabel's status, usable)`).
+trait Problem {
+    fn point(&self, p: Vec<f64>) -> Result<Point>;
+    fn step(&self, x: &Point, radius: f64) -> Result<(Vec<f64>, f64, String, bool)>;
+}
+
+/// The trust-region loop of docs/model.md §9 from `x`: the best point, the
+/// iterations and why it stopped.
+fn trust_region(
+    problem: &impl Problem,
+    mut x: Point,
+    options: &Options,
+    stop: &dyn Fn() -> bool,
+) -> Result<(Point, Vec<Iteration>, Status)> {
+    let mut radius = INITIAL_RADIUS;
+    let mut iterations = Vec::new();
+    let mut status = Status::MaxIterations;
+    while iterations.len() < options.max_iterations {
+        if stop() {
+            status = Status::Cancelled;
+            break;
+        }
+        let (delta, predicted, solver_status, usable) = problem.step(&x, radius)?;
+        let step = delta.iter().map(|d| d * d).sum::<f64>().sqrt();
+        let step_inf = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+        if usable && predicted < options.tolerance {
+            iterations.push(Iteration {
+                margin: x.margin,
+                step,
+                trust_radius: radius,
+                accepted: false,
+                solver_status,
+            });
+            status = Status::Converged;
+            break;
+        }
+        let trial = usable
+            .then(|| {
+                let p: Vec<f64> = x.p.iter().zip(&delta).map(|(a, b)| a + b).collect();
+                problem.point(p).ok()
+            })
+            .flatten();
+        let ratio = trial.as_ref().map_or(f64::NEG_INFINITY, |t| {
+            (t.objective - x.objective) / predicted
+        });
+        let accepted = ratio >= ACCEPT_RATIO;
+        if ratio < 0.25 {
+            radius = 0.25
+                * if usable {
+                    step_inf.max(MIN_RADIUS)
+                } else {
+                    radius
+                };
+        } else if ratio > 0.75 && step_inf >= 0.99 * radius {
+            radius = (2.0 * radius).min(MAX_RADIUS);
+        }
+        if accepted {
+            x = trial.expect("accepted steps were evaluated");
+        }
+        iterations.push(Iteration {
+            margin: x.margin,
+            step,
+            trust_radius: radius,
+            accepted,
+            solver_status,
+        });
+        if radius < MIN_RADIUS {
+            status = Status::Stalled;
+            break;
+        }
+    }
+    Ok((x, iterations, status))
 }
 
 /// The feasible point of `grid` nearest to `target`.
@@ -366,65 +512,9 @@ pub fn optimise_until(
         reach_limit: (lt + ls) * (1.0 - REACH_MARGIN),
         family,
     };
-    let mut x = sqp.point(sqp.family.from_two_knot(start))?;
+    let x = sqp.point(sqp.family.from_two_knot(start))?;
     let start_margin = x.margin;
-    let mut radius = INITIAL_RADIUS;
-    let mut iterations = Vec::new();
-    let mut status = Status::MaxIterations;
-    while iterations.len() < options.max_iterations {
-        if stop() {
-            status = Status::Cancelled;
-            break;
-        }
-        let (delta, predicted, solver_status, usable) = sqp.step(&x, radius)?;
-        let step = delta.iter().map(|d| d * d).sum::<f64>().sqrt();
-        let step_inf = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
-        if usable && predicted < options.tolerance {
-            iterations.push(Iteration {
-                margin: x.margin,
-                step,
-                trust_radius: radius,
-                accepted: false,
-                solver_status,
-            });
-            status = Status::Converged;
-            break;
-        }
-        let trial = usable
-            .then(|| {
-                let p: Vec<f64> = x.p.iter().zip(&delta).map(|(a, b)| a + b).collect();
-                sqp.point(p).ok()
-            })
-            .flatten();
-        let ratio = trial.as_ref().map_or(f64::NEG_INFINITY, |t| {
-            (t.objective - x.objective) / predicted
-        });
-        let accepted = ratio >= ACCEPT_RATIO;
-        if ratio < 0.25 {
-            radius = 0.25
-                * if usable {
-                    step_inf.max(MIN_RADIUS)
-                } else {
-                    radius
-                };
-        } else if ratio > 0.75 && step_inf >= 0.99 * radius {
-            radius = (2.0 * radius).min(MAX_RADIUS);
-        }
-        if accepted {
-            x = trial.expect("accepted steps were evaluated");
-        }
-        iterations.push(Iteration {
-            margin: x.margin,
-            step,
-            trust_radius: radius,
-            accepted,
-            solver_status,
-        });
-        if radius < MIN_RADIUS {
-            status = Status::Stalled;
-            break;
-        }
-    }
+    let (x, iterations, mut status) = trust_region(&sqp, x, options, stop)?;
     let fam = &sqp.family;
     let hip = fam.trajectory(&x.p);
     let report = stage.evaluate(&hip, with_series)?;
@@ -455,14 +545,53 @@ pub fn optimise_until(
                 .zip(&x.p)
                 .map(|(&t, &x)| Knot { t, x })
                 .collect(),
+            y_s: None,
+            y_e: None,
+            y_knots: None,
         },
         margin,
         start_margin,
         iterations,
         status,
         hip_rms_acceleration: fam.rms_acceleration(&x.p),
-        actuators,
+        lateral_rms_acceleration: None,
+        actuators: Some(actuators),
         series: report.series,
+        walk: None,
+    })
+}
+
+/// `optimise` with the lateral plane (docs/model.md §11): the x and y knots
+/// together on the 3-D margin, from `options.start` with the lateral knots
+/// `sway`, or from the decoupled plan on the 10 mm grid.
+pub fn optimise_lateral_until(
+    model: &Model,
+    lateral: &crate::model::lateral::Lateral,
+    sway: crate::model::lateral::LateralKnots,
+    options: &Options,
+    with_series: bool,
+    stop: crate::plan::search::Stop,
+) -> Result<Optimised> {
+    options.validate()?;
+    sway.validate(["start.y_s", "start.y_e"])?;
+    let o = spatial::optimise_lateral(model, lateral, sway, options, with_series, stop)?;
+    Ok(Optimised {
+        hip: OptimisedHip {
+            x_sd: o.x_sd,
+            x_ed: o.x_ed,
+            knots: o.x_knots,
+            y_s: Some(o.lateral.y_s),
+            y_e: Some(o.lateral.y_e),
+            y_knots: Some(o.lateral.y_knots),
+        },
+        margin: o.margin,
+        start_margin: o.start_margin,
+        iterations: o.iterations,
+        status: o.status,
+        hip_rms_acceleration: o.hip_rms_acceleration,
+        lateral_rms_acceleration: Some(o.lateral.rms_acceleration),
+        actuators: None,
+        series: o.series,
         walk: None,
     })
 }

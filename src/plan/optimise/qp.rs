@@ -10,12 +10,14 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 
-/// `minimise ½ xᵀPx + qᵀx  subject to  a_r·x ≤ b_r`.
+/// `minimise ½ xᵀPx + qᵀx  subject to  e_r·x = 0,  a_r·x ≤ b_r`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Qp {
     /// Symmetric `P`, dense, `n × n` (only its upper triangle is passed on).
     pub p: Vec<Vec<f64>>,
     pub q: Vec<f64>,
+    /// Homogeneous equalities `e_r·x = 0`, sparse: `(column, value)`.
+    pub equalities: Vec<Vec<(usize, f64)>>,
     /// Rows `(a_r, b_r)`.
     pub rows: Vec<(Vec<f64>, f64)>,
 }
@@ -34,6 +36,7 @@ impl Qp {
         Qp {
             p: vec![vec![0.0; n]; n],
             q: vec![0.0; n],
+            equalities: Vec::new(),
             rows: Vec::new(),
         }
     }
@@ -45,9 +48,28 @@ impl Qp {
     pub fn solve(&self) -> QpSolution {
         let n = self.q.len();
         let upper = csc(n, n, |r, c| if r <= c { self.p[r][c] } else { 0.0 });
-        let a = csc(self.rows.len(), n, |r, c| self.rows[r].0[c]);
-        let b: Vec<f64> = self.rows.iter().map(|r| r.1).collect();
-        let cones = [SupportedConeT::NonnegativeConeT(b.len())];
+        let eq = self.equalities.len();
+        let mut dense_eq = vec![vec![0.0; n]; eq];
+        for (row, e) in dense_eq.iter_mut().zip(&self.equalities) {
+            for &(c, v) in e {
+                row[c] += v;
+            }
+        }
+        let a = csc(eq + self.rows.len(), n, |r, c| {
+            if r < eq {
+                dense_eq[r][c]
+            } else {
+                self.rows[r - eq].0[c]
+            }
+        });
+        let b: Vec<f64> = std::iter::repeat_n(0.0, eq)
+            .chain(self.rows.iter().map(|r| r.1))
+            .collect();
+        let mut cones = Vec::with_capacity(2);
+        if eq > 0 {
+            cones.push(SupportedConeT::ZeroConeT(eq));
+        }
+        cones.push(SupportedConeT::NonnegativeConeT(self.rows.len()));
         let settings = DefaultSettingsBuilder::default()
             .verbose(false)
             .build()
