@@ -167,3 +167,57 @@ async fn lateral_plans_are_identical_on_every_transport() {
         "gRPC plan",
     );
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn lateral_optimisations_are_identical_on_every_transport() {
+    let s = start_default().await;
+    let c = http_client();
+    let mut planner = s.planner().await;
+    let body = r#"{"preset": "paper-fig7", "lateral": {"step_width": 0.22},
+        "start": {"x_sd": 0.16, "x_ed": 0.31, "y_s": -0.02, "y_e": 0.02},
+        "knots_per_phase": 1, "output": {"series": true}}"#;
+    let library = gaitplan::api::optimise_json(body.as_bytes()).unwrap();
+    let bytes = serde_json::to_vec(&library).unwrap();
+    let library: Value = serde_json::from_slice(&bytes).unwrap();
+    assert_eq!(library["hip"]["y_knots"].as_array().unwrap().len(), 4);
+    assert!(library["lateral_rms_acceleration"].is_number());
+
+    let r = c
+        .post(s.url("/v1/optimise"))
+        .header("content-type", "application/json")
+        .body(body)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    assert_bytes(&r.bytes().await.unwrap(), &bytes, "HTTP JSON optimise");
+
+    let want_pb = as_protobuf_json(&polygons_as_protobuf(library));
+    let r = c
+        .post(s.url("/v1/optimise"))
+        .header("content-type", PROTOBUF)
+        .header("accept", PROTOBUF)
+        .body(json_to_protobuf(body, "gaitplan.v1.OptimiseRequest"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    assert_same(
+        &protobuf_to_json(&r.bytes().await.unwrap(), "gaitplan.v1.OptimiseResponse"),
+        &want_pb,
+        "HTTP protobuf optimise",
+    );
+    let got = planner
+        .optimise(to_typed::<pb::OptimiseRequest>(
+            body,
+            "gaitplan.v1.OptimiseRequest",
+        ))
+        .await
+        .unwrap()
+        .into_inner();
+    assert_same(
+        &protobuf_to_json(&got.encode_to_vec(), "gaitplan.v1.OptimiseResponse"),
+        &want_pb,
+        "gRPC optimise",
+    );
+}
