@@ -1,11 +1,13 @@
 //! What the lateral plane costs (docs/model.md §11): one hip's margin on a
 //! prepared stage, sagittal against 3-D (spatial legs, frame rates, support
-//! polygon), and the stages themselves, at fig8's check hip.
+//! polygon), and the stages themselves, at fig8's check hip; and the joint
+//! x–y optimiser at the knot counts of the README's table.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use gaitplan::model::lateral::{Lateral, LateralKnots, LateralSpec, LinkOverrides};
 use gaitplan::motion::hip::HipTrajectory;
 use gaitplan::motion::sway::Sway;
+use gaitplan::plan::optimise::{optimise_lateral_until, Options};
 use gaitplan::plan::spatial::SpatialStage;
 use gaitplan::{HipKnots, Model, Preset, Robot, Sampling, Stage};
 
@@ -46,6 +48,33 @@ fn bench(c: &mut Criterion) {
     c.bench_function("lateral/stage/3d", |b| {
         b.iter(|| SpatialStage::new(black_box(&m), &l).unwrap())
     });
+    let mut g = c.benchmark_group("lateral/optimise");
+    g.sample_size(10);
+    let fig7 = Model::new(
+        Robot::default(),
+        Preset::PaperFig7.gait(),
+        Sampling::default(),
+    )
+    .unwrap();
+    for (name, model, k) in [
+        ("fig7/m2", &fig7, 2),
+        ("fig8/m0", &m, 0),
+        ("fig8/m32", &m, 32),
+    ] {
+        let o = Options {
+            knots_per_phase: k,
+            ..Options::default()
+        };
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                optimise_lateral_until(black_box(model), &l, l.default_knots(), &o, false, &|| {
+                    false
+                })
+                .unwrap()
+            })
+        });
+    }
+    g.finish();
 }
 
 criterion_group!(benches, bench);

@@ -1,5 +1,6 @@
 //! `optimise` with 0, 1, 2 and 16 extra knots per phase against the paper's
-//! grid search at 5 mm and 1 mm, on the paper case (Fig. 7).
+//! grid search at 5 mm and 1 mm, on the paper case (Fig. 7), and with 16 on
+//! Fig. 8 (the one that beats ZMP preview control there).
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use gaitplan::plan::optimise::{optimise, Options};
@@ -30,6 +31,19 @@ fn bench(c: &mut Criterion) {
             b.iter(|| optimise(black_box(&m), &o, false).unwrap())
         });
     }
+    let fig8 = Model::new(
+        Robot::default(),
+        Preset::PaperFig8.gait(),
+        Sampling::default(),
+    )
+    .unwrap();
+    let o = Options {
+        knots_per_phase: 16,
+        ..Options::default()
+    };
+    g.bench_function("optimise/fig8/m16", |b| {
+        b.iter(|| optimise(black_box(&fig8), &o, false).unwrap())
+    });
     g.finish();
 }
 

@@ -205,6 +205,7 @@ const LATERAL_ONLY: [&str; 9] = [
     "right_hip_yaw",
     "right_hip_roll",
     "right_ankle_roll",
+    "y_knots",
 ];
 
 fn drop_empty_lateral(v: &mut Value) {
