@@ -195,7 +195,7 @@ pub fn protobuf_to_json(bytes: &[u8], message: &str) -> Value {
 /// JSON answer leaves them out when empty (the sagittal model), and proto3
 /// cannot tell an empty repeated field from an absent one, so here an empty
 /// one is absent too.
-const LATERAL_ONLY: [&str; 9] = [
+const LATERAL_ONLY: [&str; 10] = [
     "zmp_y",
     "hip_y",
     "region",
