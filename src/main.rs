@@ -328,7 +328,7 @@ fn main() -> ExitCode {
                 req
             });
             let Some(dir) = plots else {
-                return respond(request.and_then(|r| r.job()?.run()));
+                return respond(request.and_then(|r| r.call_job()?.run()));
             };
             let planned = request.and_then(|r| gaitplan::cli::plots::plan(&r));
             let code = respond(

@@ -318,3 +318,223 @@ fn terrain_sweep_figure_and_command() {
         .unwrap();
     assert_eq!(bad.status.code(), Some(2));
 }
+
+/// The lateral figures' files and the labels each must carry.
+const LATERAL: [(&str, &[&str]); 3] = [
+    (
+        "lateral_footprint.svg",
+        &[
+            "x [m] (forward)",
+            "y [m] (left)",
+            "left sole (footholds 0, 2D_s)",
+            "right sole (footholds D_s, 3D_s)",
+            "support polygon, double support",
+            "support polygon, single support",
+            "ZMP (x_zmp, y_zmp)",
+            "hip (x_h, y_h)",
+            "3-D minimum d =",
+            "mirrored in y",
+        ],
+    ),
+    (
+        "lateral_frontal.svg",
+        &[
+            "y [m]",
+            "z [m]",
+            "left leg",
+            "right leg",
+            "t = 0.000 s: heel strike (right)",
+            "heel strike (left)",
+            "mid single support",
+            "support polygon's y extent",
+        ],
+    ),
+    (
+        "lateral_sway.svg",
+        &[
+            "time t [s]",
+            "y [m] (left)",
+            "lateral hip y_h",
+            "ZMP y_zmp",
+            "support polygon y_min",
+            "support polygon y_max",
+            "double support",
+            "lateral_min",
+            "3-D min d =",
+        ],
+    ),
+];
+
+fn check_lateral_dir(dir: &Path) {
+    for (name, labels) in LATERAL {
+        let path = dir.join(name);
+        assert!(path.is_file(), "{} was not written", path.display());
+        let text = svg_text(&path);
+        for label in labels {
+            assert!(text.contains(label), "{name} lacks {label:?}");
+        }
+    }
+}
+
+/// `(x, y)` pixel points of every polyline of `stroke` in an SVG.
+fn polylines(path: &Path, stroke: &str) -> Vec<Vec<(i64, i64)>> {
+    let raw = std::fs::read_to_string(path).unwrap();
+    let doc = roxmltree::Document::parse(&raw).unwrap();
+    doc.descendants()
+        .filter(|n| n.has_tag_name("polyline") && n.attribute("stroke") == Some(stroke))
+        .map(|n| {
+            n.attribute("points")
+                .unwrap_or("")
+                .split_whitespace()
+                .map(|p| {
+                    let (x, y) = p.split_once(',').unwrap();
+                    (x.parse().unwrap(), y.parse().unwrap())
+                })
+                .collect()
+        })
+        .collect()
+}
+
+fn count_tag(path: &Path, tag: &str) -> usize {
+    let raw = std::fs::read_to_string(path).unwrap();
+    let doc = roxmltree::Document::parse(&raw).unwrap();
+    doc.descendants().filter(|n| n.has_tag_name(tag)).count()
+}
+
+/// A 3-D plan draws its lateral figures from its own series: the footprint
+/// holds the support polygons of both steps and the ZMP path twice, the
+/// second step being the first mirrored in y and moved on by a step.
+#[test]
+fn lateral_figures_draw_the_3d_plan_over_two_steps() {
+    use gaitplan::plan::Job;
+    let body = r#"{"preset": "paper-fig8", "lateral": {}, "search": {"resolution": 0.025}}"#;
+    let req: gaitplan::api::PlanRequest = gaitplan::api::decode_json(body.as_bytes()).unwrap();
+    let planned = gaitplan::cli::plots::plan(&req).unwrap();
+    // The answer is the one without figures (no map, no series asked).
+    let plain = req.call_job().and_then(|j| j.run()).unwrap();
+    let with = planned.answer().unwrap();
+    assert_eq!(
+        serde_json::to_string(&plain).unwrap(),
+        serde_json::to_string(&with).unwrap()
+    );
+    let answer = serde_json::to_value(&with).unwrap();
+    assert!(answer["hip"]["y_s"].is_number() && answer.get("series").is_none());
+
+    let dir = scratch("lateral");
+    let files = planned.draw(&dir).unwrap();
+    assert_eq!(files.len(), LATERAL.len());
+    check_lateral_dir(&dir);
+    // Only the lateral figures: a 3-D plan has no Fig. 6–9 to draw.
+    assert!(!dir.join("fig6d_zmp_hip_frame.svg").exists());
+
+    let footprint = dir.join("lateral_footprint.svg");
+    // The support polygon of each contact phase, in both steps: fig8's
+    // flat feet have one double and one single support phase a step.
+    assert_eq!(count_tag(&footprint, "polygon"), 4);
+    // The ZMP path of each step (black), with every sample of the period.
+    let zmp = polylines(&footprint, "#000000");
+    let zmp: Vec<_> = zmp.iter().filter(|p| p.len() == 181).collect();
+    assert_eq!(zmp.len(), 2, "two ZMP paths of 181 samples");
+    let (a, b) = (zmp[0], zmp[1]);
+    // Mirrored and shifted, to the pixel: x moves by one step length, y is
+    // reflected about y = 0.
+    let dx = b[0].0 - a[0].0;
+    let sy = b[0].1 + a[0].1;
+    assert!(dx > 100, "the second step is ahead: {dx} px");
+    for (p, q) in a.iter().zip(b.iter()) {
+        assert!((q.0 - p.0 - dx).abs() <= 1, "{p:?} {q:?}");
+        assert!((q.1 + p.1 - sy).abs() <= 1, "{p:?} {q:?}");
+    }
+    // Four sole rectangles (closed, five points), two per side.
+    for color in ["#1F77B4", "#D62728"] {
+        let soles = polylines(&footprint, color)
+            .into_iter()
+            .filter(|p| p.len() == 5 && p[0] == p[4])
+            .count();
+        assert_eq!(soles, 2, "{color}");
+    }
+    // The frontal view: two legs (hip, knee, ankle, sole) in each of six
+    // panels.
+    let frontal = dir.join("lateral_frontal.svg");
+    for color in ["#1F77B4", "#D62728"] {
+        let legs = polylines(&frontal, color)
+            .into_iter()
+            .filter(|p| p.len() == 6)
+            .count();
+        assert_eq!(legs, 6, "{color}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+
+    // `steps` with lateral is refused as it is without figures.
+    let req: gaitplan::api::PlanRequest = gaitplan::api::decode_json(
+        br#"{"lateral": {}, "search": {"resolution": 0.025}, "steps": 1}"#,
+    )
+    .unwrap();
+    let err = gaitplan::cli::plots::plan(&req).err().unwrap();
+    let plain = req.call_job().and_then(|j| j.run()).unwrap_err();
+    assert_eq!(err.field_name(), plain.field_name());
+    assert!(err.field_name().is_some());
+}
+
+/// `gaitplan plan` answers a lateral request with and without `--plots`
+/// alike, and writes the lateral figures.
+#[test]
+fn cli_plans_a_lateral_request_with_its_figures() {
+    let dir = scratch("cli-lateral");
+    std::fs::create_dir_all(&dir).unwrap();
+    let request = dir.join("request.json");
+    std::fs::write(
+        &request,
+        r#"{"preset": "paper-fig7", "lateral": {}, "search": {"resolution": 0.025}}"#,
+    )
+    .unwrap();
+    let run = |plots: Option<&Path>| {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_gaitplan"));
+        cmd.args(["plan", "--input"]).arg(&request);
+        if let Some(p) = plots {
+            cmd.arg("--plots").arg(p);
+        }
+        let out = cmd.output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stdout)
+        );
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    let figures = dir.join("figures");
+    let with = run(Some(&figures));
+    assert!(with["margin"]["lateral_min"].is_number());
+    assert_eq!(with, run(None));
+    check_lateral_dir(&figures);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The committed lateral figures (README, docs/model.md §11) are what
+/// `gaitplan plan --plots` draws for both presets with the default lateral
+/// plane.
+#[test]
+fn committed_lateral_figures_are_the_drawn_ones() {
+    let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/figures");
+    for preset in ["fig7", "fig8"] {
+        let body = format!(r#"{{"preset": "paper-{preset}", "lateral": {{}}}}"#);
+        let req: gaitplan::api::PlanRequest = gaitplan::api::decode_json(body.as_bytes()).unwrap();
+        let dir = scratch(&format!("lateral-{preset}"));
+        gaitplan::cli::plots::plan(&req)
+            .unwrap()
+            .draw(&dir)
+            .unwrap();
+        for (name, _) in LATERAL {
+            let drawn = std::fs::read_to_string(dir.join(name)).unwrap();
+            let kept = committed.join(name.replace(".svg", &format!("_{preset}.svg")));
+            let kept = std::fs::read_to_string(&kept)
+                .unwrap_or_else(|e| panic!("{}: {e}", kept.display()));
+            assert!(
+                drawn == kept,
+                "{} differs from the drawn figure (regenerate it: docs/model.md §11)",
+                name
+            );
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

@@ -446,15 +446,15 @@ impl PlanRequest {
         Ok((model, grid))
     }
 
-    /// The planner job of this request.
-    /// The sagittal planner job of this request (figures and exports
-    /// use it); with `lateral` see [`Self::call_job`].
+    /// The sagittal planner job of this request (the exports use it);
+    /// with `lateral` see [`Self::call_job`], which the figures
+    /// (`plan --plots`) run in 3-D.
     pub fn job(&self) -> Result<PlanJob> {
         match self.call_job()? {
             PlanCallJob::Sagittal(job) => Ok(job),
             PlanCallJob::Lateral(_) => Err(Error::field(
                 "lateral",
-                "figures and exports are sagittal so far; omit lateral",
+                "exports are sagittal so far; omit lateral",
             )),
         }
     }

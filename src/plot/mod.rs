@@ -4,9 +4,11 @@
 //!
 //! [`write_figures`] draws planned results (the plan, its walk, both presets
 //! for Fig. 9) into one file per figure; every axis carries its quantity and
-//! unit. It never plans: `gaitplan plan --plots` searches once.
+//! unit; [`lateral::write_lateral_figures`] draws a 3-D plan's (docs/model.md
+//! §11). They never plan: `gaitplan plan --plots` searches once.
 
 pub mod design;
+pub mod lateral;
 pub mod terrain;
 
 use crate::model::Model;
