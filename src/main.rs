@@ -52,7 +52,8 @@ enum Command {
         /// Include the time series of the best point.
         #[arg(long)]
         series: bool,
-        /// Also write the SVG figures (paper Fig. 6-9, margin map) here.
+        /// Also write the SVG figures (paper Fig. 6-9, margin map; the lateral
+        /// figures with `lateral`) here.
         #[arg(long)]
         plots: Option<PathBuf>,
         /// The robot as a URDF file (the request's `robot.urdf.document`,
