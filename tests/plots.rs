@@ -407,18 +407,24 @@ fn count_tag(path: &Path, tag: &str) -> usize {
 #[test]
 fn lateral_figures_draw_the_3d_plan_over_two_steps() {
     use gaitplan::plan::Job;
+    // The answer is the one without figures, whatever it asks for.
+    let asking = r#"{"preset": "paper-fig7", "lateral": {"step_width": 0.24},
+        "search": {"resolution": 0.025, "map": true}, "output": {"series": true}}"#;
     let body = r#"{"preset": "paper-fig8", "lateral": {}, "search": {"resolution": 0.025}}"#;
-    let req: gaitplan::api::PlanRequest = gaitplan::api::decode_json(body.as_bytes()).unwrap();
-    let planned = gaitplan::cli::plots::plan(&req).unwrap();
-    // The answer is the one without figures (no map, no series asked).
-    let plain = req.call_job().and_then(|j| j.run()).unwrap();
-    let with = planned.answer().unwrap();
-    assert_eq!(
-        serde_json::to_string(&plain).unwrap(),
-        serde_json::to_string(&with).unwrap()
-    );
-    let answer = serde_json::to_value(&with).unwrap();
-    assert!(answer["hip"]["y_s"].is_number() && answer.get("series").is_none());
+    let mut planned = None;
+    for body in [asking, body] {
+        let req: gaitplan::api::PlanRequest = gaitplan::api::decode_json(body.as_bytes()).unwrap();
+        let p = gaitplan::cli::plots::plan(&req).unwrap();
+        let plain = req.call_job().and_then(|j| j.run()).unwrap();
+        let with = serde_json::to_value(p.answer().unwrap()).unwrap();
+        assert_eq!(serde_json::to_value(&plain).unwrap(), with, "{body}");
+        assert!(with["hip"]["y_s"].is_number());
+        let asked = body == asking;
+        assert_eq!(with.get("series").is_some(), asked, "{body}");
+        assert_eq!(with["search"]["lateral"].get("map").is_some(), asked);
+        planned = Some(p);
+    }
+    let planned = planned.unwrap();
 
     let dir = scratch("lateral");
     let files = planned.draw(&dir).unwrap();
