@@ -663,13 +663,12 @@ mod tests {
             let z = self::zmp_of(&stage, inst, base);
             for ((gap, g), (n, c)) in l.gaps.iter().zip(&inst.planes) {
                 assert!((gap - (n[0] * z[0] + n[1] * z[1] - c)).abs() < 1e-15);
-                for k in 0..6 {
+                for (k, gk) in g.iter().enumerate() {
                     let (hi, lo) = (zmp(k, h), zmp(k, -h));
                     let fd = (n[0] * (hi[0] - lo[0]) + n[1] * (hi[1] - lo[1])) / (2.0 * h);
                     assert!(
-                        (g[k] - fd).abs() < 1e-6 * (1.0 + fd.abs()),
-                        "{k}: {} vs {fd}",
-                        g[k]
+                        (gk - fd).abs() < 1e-6 * (1.0 + fd.abs()),
+                        "{k}: {gk} vs {fd}"
                     );
                 }
             }
