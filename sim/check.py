@@ -26,6 +26,27 @@ KINEMATIC_CASES = {
 }
 
 
+# The lateral plane (docs/model.md §11): both presets in 3-D at the 5 mm
+# plans' optimum of each preset's sagittal knots and the lateral knots
+# (-0.025, 0.03); and fig8 with wider, unequal widths, anisotropic inertias
+# and a larger sway.
+TORQUE_TOLERANCE = 1e-6  # N m
+LATERAL_CASES = {
+    "paper-fig7 lateral": {"preset": "paper-fig7", "lateral": {},
+                           "hip": {"x_sd": 0.17, "x_ed": 0.30, "y_s": -0.025, "y_e": 0.03}},
+    "paper-fig8 lateral": {"preset": "paper-fig8", "lateral": {},
+                           "hip": {"x_sd": 0.17, "x_ed": 0.325, "y_s": -0.025, "y_e": 0.03}},
+    "paper-fig8 lateral, widths 0.18/0.12/0.24, anisotropic": {
+        "preset": "paper-fig8",
+        "lateral": {"hip_width": 0.18, "foot_width": 0.12, "step_width": 0.24},
+        "robot": {"trunk": {"inertia_roll": 0.9, "inertia_yaw": 0.4},
+                  "thigh": {"inertia_roll": 0.25, "inertia_yaw": 0.03},
+                  "shin": {"inertia_roll": 0.11, "inertia_yaw": 0.015},
+                  "foot": {"inertia_roll": 0.004, "inertia_yaw": 0.012}},
+        "hip": {"x_sd": 0.15, "x_ed": 0.30, "y_s": -0.04, "y_e": 0.05}},
+}
+
+
 # Terrain cases (docs/terrain.md's check values): paper-fig7 on a slope of
 # 0.1 rad, and up stairs of 0.1 m at hip height 0.595 m; the exported MJCF
 # stands on the same ground.
@@ -133,6 +154,19 @@ def main(gaitplan, work, svg=None):
                   f"max |ZMP - zmp_x| = {err.max():.3e} m {'ok' if ok else 'FAIL'}")
             if not ok:
                 failures.append(f"{case}: ZMP off by {err.max():.3e} m")
+    print("kinematic, 3-D: mj_inverse of the floating root and the 6-DoF legs, root wrench -> "
+          "(ZMP x, y); joint torques less gaitplan's ground contacts")
+    for name, request in LATERAL_CASES.items():
+        case = name.replace(" ", "-").replace(",", "").replace("/", "-")
+        ex, ey, tau, root = kinematic.lateral_errors(export(gaitplan, work, case, request))
+        ok = max(ex.max(), ey.max()) <= ZMP_TOLERANCE and tau.max() <= TORQUE_TOLERANCE \
+            and root.max() <= TORQUE_TOLERANCE
+        print(f"  {name}: {len(ex)} samples, max |ZMP - zmp_x| = {ex.max():.3e} m, "
+              f"|ZMP - zmp_y| = {ey.max():.3e} m, |torque - gaitplan's| = {tau.max():.3e} N m, "
+              f"root residual {root.max():.3e} {'ok' if ok else 'FAIL'}")
+        if not ok:
+            failures.append(f"{case}: ZMP off by {ex.max():.3e}/{ey.max():.3e} m, "
+                            f"torques by {tau.max():.3e} N m, root residual {root.max():.3e}")
     print(f"dynamic: forward simulation, servos kp {dynamic.KP:g} N m/rad, kv {dynamic.KV:g} "
           "N m s/rad, plus feed-forward torques")
     duration = (STEPS + 3) * STEP_PERIOD + DOUBLE_SUPPORT

@@ -60,3 +60,52 @@ def zmp_errors(directory, slope=0.0, tread=lambda t: 0.0):
                          tread(table["time"][k]))
         errors.append(abs(zmp - table["zmp_x"][k]))
     return np.array(errors)
+
+
+# The 3-D model (docs/simulation.md, docs/model.md §11): a floating root
+# (slides x, y, z; hinges yaw, roll, pitch at the hip point) and 6-DoF legs.
+COORDINATES_3D = ["root_x", "root_y", "root_z", "root_yaw", "root_roll", "root_pitch"] + [
+    f"{side}_{joint}" for side in ("left", "right")
+    for joint in ("hip_yaw", "hip_roll", "hip", "knee", "ankle", "ankle_roll")]
+
+
+def lateral_errors(directory):
+    """The 3-D export in MuJoCo, contacts off, at every sample:
+
+    - |ZMP - (zmp_x, zmp_y)| [m], the ZMP where mj_inverse's root wrench
+      (F, and the moments about the hip point: the roll hinge about x, the
+      pitch hinge about -y) has no horizontal moment on the floor:
+      x = x_h + (M_-y - z_h F_x) / F_z, y = y_h + (M_x - z_h F_y) / F_z;
+    - |joint torque - gaitplan's| [N m]: qfrc_inverse less the generalised
+      forces of gaitplan's ground contacts (each foot's force at its point,
+      J_p^T F, and its free moment about z, J_r^T (0, 0, tau_z)), the
+      twelve joints;
+    - the root's share of that difference [N, N m]: zero when the contacts
+      carry the whole reaction the motion needs.
+    """
+    model, table = load(directory)
+    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    data = mujoco.MjData(model)
+    stack = lambda prefix: np.stack([table[f"{prefix}_{c}"] for c in COORDINATES_3D], axis=1)
+    qpos, qvel, qacc = stack("qpos"), stack("qvel"), stack("qacc")
+    ctrl = np.stack([table[f"ctrl_{c}"] for c in COORDINATES_3D[6:]], axis=1)
+    feet = [model.body(f"{side}_foot").id for side in ("left", "right")]
+    jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+    zmp_x, zmp_y, torque, root = [], [], [], []
+    for k in range(len(table["time"])):
+        data.qpos[:], data.qvel[:], data.qacc[:] = qpos[k], qvel[k], qacc[k]
+        mujoco.mj_inverse(model, data)
+        fx, fy, fz, _, m_x, m_pitch = data.qfrc_inverse[:6]
+        x_h, y_h, z_h = qpos[k, :3]
+        zmp_x.append(abs(x_h + (m_pitch - z_h * fx) / fz - table["zmp_x"][k]))
+        zmp_y.append(abs(y_h + (m_x - z_h * fy) / fz - table["zmp_y"][k]))
+        contact = np.zeros(model.nv)
+        for side, body in zip(("left", "right"), feet):
+            force = np.array([table[f"{side}_force_{a}"][k] for a in "xyz"])
+            point = np.array([table[f"{side}_at_{a}"][k] for a in "xyz"])
+            mujoco.mj_jac(model, data, jacp, jacr, point, body)
+            contact += jacp.T @ force + jacr.T @ np.array([0.0, 0.0, table[f"{side}_yaw_moment"][k]])
+        joint = data.qfrc_inverse - contact
+        torque.append(np.abs(joint[6:] - ctrl[k]).max())
+        root.append(np.abs(joint[:6]).max())
+    return np.array(zmp_x), np.array(zmp_y), np.array(torque), np.array(root)

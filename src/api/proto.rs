@@ -327,6 +327,12 @@ impl From<&JointPeaks> for pb::JointPeaks {
             right_hip: Some(j.right_hip),
             right_knee: Some(j.right_knee),
             right_ankle: Some(j.right_ankle),
+            left_hip_yaw: j.left_hip_yaw,
+            left_hip_roll: j.left_hip_roll,
+            left_ankle_roll: j.left_ankle_roll,
+            right_hip_yaw: j.right_hip_yaw,
+            right_hip_roll: j.right_hip_roll,
+            right_ankle_roll: j.right_ankle_roll,
         }
     }
 }
@@ -563,7 +569,7 @@ impl From<&LateralPlan> for pb::PlanResponse {
                 }),
             }),
             series: p.series.as_ref().map(Into::into),
-            actuators: None,
+            actuators: Some((&p.actuators).into()),
             walk: None,
         }
     }

@@ -9,8 +9,22 @@
 //! inertias are the model's; heel and toe carry the contact geoms, made
 //! stiff (2 ms, barely penetrating): the plan's feet skim 20 mm above the
 //! ground, and a soft floor sinks the stance foot by millimetres.
+//!
+//! With the lateral plane ([`model_3d`], `docs/model.md §11`) the root floats
+//! (slide x, y, z, then hinges yaw about `z`, roll about `x` and pitch about
+//! `−y`, all at the hip point: the plan's trunk neither rolls nor yaws, so
+//! those two stay 0, and `mj_inverse` gives the whole ground wrench), the hip
+//! joints sit at `y = ±w_h/2` and each leg has six joints whose compositions
+//! are §11's: hip yaw (`z`), roll (`x`), pitch (`−y`) in one body, so that
+//! the thigh's frame is `R_trunk R_z(yaw) R_x(roll) R_y(−hip)`, the knee about
+//! `+y` (`R_y(knee)`), ankle pitch (`−y`) then roll (`x`) in the foot
+//! (`R_y(−ankle) R_x(ankle_roll)`). Every body frame is then the link frame of
+//! §11 (thigh and shin `e_y = k`), and the inertias are the links'
+//! `diag(I_roll, I_pitch, I_yaw)` in those frames; the soles are `w_f` wide
+//! with a contact sphere at each corner.
 
-use super::{num, Motion, JOINTS};
+use super::{generalised_3d, num, Motion, JOINTS, JOINTS_3D};
+use crate::model::lateral::Lateral;
 use crate::model::{Model, Robot};
 use std::fmt::Write;
 
@@ -30,6 +44,29 @@ pub const COORDINATES: [&str; 9] = [
     "right_ankle",
 ];
 
+/// The generalised coordinates of the 3-D model ([`model_3d`]), in `qpos`
+/// order.
+pub const COORDINATES_3D: [&str; 18] = [
+    "root_x",
+    "root_y",
+    "root_z",
+    "root_yaw",
+    "root_roll",
+    "root_pitch",
+    "left_hip_yaw",
+    "left_hip_roll",
+    "left_hip",
+    "left_knee",
+    "left_ankle",
+    "left_ankle_roll",
+    "right_hip_yaw",
+    "right_hip_roll",
+    "right_hip",
+    "right_knee",
+    "right_ankle",
+    "right_ankle_roll",
+];
+
 /// Lateral offset of each leg from the trunk's mid-plane (m). It moves
 /// nothing in the sagittal plane (every axis is `±y`); it only keeps the legs
 /// apart in the viewer.
@@ -39,22 +76,43 @@ const CONTACT_RADIUS: f64 = 0.005;
 /// Simulation step (s).
 const TIMESTEP: f64 = 0.0005;
 
-fn inertial(out: &mut String, pad: &str, pos: [f64; 3], mass: f64, inertia: f64) {
-    let i = num(inertia);
+fn inertial(out: &mut String, pad: &str, pos: [f64; 3], mass: f64, inertia: [f64; 3]) {
     let _ = writeln!(
         out,
-        r#"{pad}<inertial pos="{} {} {}" mass="{}" diaginertia="{i} {i} {i}"/>"#,
+        r#"{pad}<inertial pos="{} {} {}" mass="{}" diaginertia="{} {} {}"/>"#,
         num(pos[0]),
         num(pos[1]),
         num(pos[2]),
-        num(mass)
+        num(mass),
+        num(inertia[0]),
+        num(inertia[1]),
+        num(inertia[2])
     );
 }
 
-fn leg(out: &mut String, r: &Robot, side: &str, y: f64) {
+/// One leg: the planar one of docs/model.md §6, or with `lateral` the
+/// 6-DoF leg of §11.
+fn leg(out: &mut String, r: &Robot, side: &str, y: f64, lateral: Option<&Lateral>) {
     let (th, sh, f) = (&r.thigh, &r.shin, &r.foot);
+    let iso = |i: f64| [i, i, i];
+    let (i_th, i_sh, i_f) = match lateral {
+        Some(l) => (
+            l.inertias.thigh.diagonal(),
+            l.inertias.shin.diagonal(),
+            l.inertias.foot.diagonal(),
+        ),
+        None => (iso(th.inertia), iso(sh.inertia), iso(f.inertia)),
+    };
     let p = "      ";
     let _ = writeln!(out, r#"{p}<body name="{side}_thigh" pos="0 {} 0">"#, num(y));
+    if lateral.is_some() {
+        for (name, axis) in [("hip_yaw", "0 0 1"), ("hip_roll", "1 0 0")] {
+            let _ = writeln!(
+                out,
+                r#"{p}  <joint name="{side}_{name}" type="hinge" axis="{axis}"/>"#
+            );
+        }
+    }
     let _ = writeln!(
         out,
         r#"{p}  <joint name="{side}_hip" type="hinge" axis="0 -1 0"/>"#
@@ -64,7 +122,7 @@ fn leg(out: &mut String, r: &Robot, side: &str, y: f64) {
         &format!("{p}  "),
         [0.0, 0.0, -th.com_ratio * th.length],
         th.mass,
-        th.inertia,
+        i_th,
     );
     let _ = writeln!(
         out,
@@ -85,7 +143,7 @@ fn leg(out: &mut String, r: &Robot, side: &str, y: f64) {
         &format!("{p}    "),
         [0.0, 0.0, -sh.com_ratio * sh.length],
         sh.mass,
-        sh.inertia,
+        i_sh,
     );
     let _ = writeln!(
         out,
@@ -101,17 +159,23 @@ fn leg(out: &mut String, r: &Robot, side: &str, y: f64) {
         out,
         r#"{p}      <joint name="{side}_ankle" type="hinge" axis="0 -1 0"/>"#
     );
+    if lateral.is_some() {
+        let _ = writeln!(
+            out,
+            r#"{p}      <joint name="{side}_ankle_roll" type="hinge" axis="1 0 0"/>"#
+        );
+    }
     let along = -f.heel_length + f.com_along * (f.heel_length + f.toe_length);
     inertial(
         out,
         &format!("{p}      "),
         [along, 0.0, -f.com_below * f.ankle_height],
         f.mass,
-        f.inertia,
+        i_f,
     );
     let half = [
         0.5 * (f.heel_length + f.toe_length),
-        0.05,
+        lateral.map_or(0.05, |l| 0.5 * l.foot_width),
         0.5 * f.ankle_height,
     ];
     let _ = writeln!(
@@ -125,11 +189,27 @@ fn leg(out: &mut String, r: &Robot, side: &str, y: f64) {
     );
     let z = num(-f.ankle_height + CONTACT_RADIUS);
     for (name, x) in [("heel", -f.heel_length), ("toe", f.toe_length)] {
-        let _ = writeln!(
-            out,
-            r#"{p}      <geom name="{side}_{name}" class="contact" pos="{} 0 {z}"/>"#,
-            num(x)
-        );
+        match lateral {
+            None => {
+                let _ = writeln!(
+                    out,
+                    r#"{p}      <geom name="{side}_{name}" class="contact" pos="{} 0 {z}"/>"#,
+                    num(x)
+                );
+            }
+            // The sole's corners, inner and outer edge (docs/model.md §11).
+            Some(l) => {
+                let outward = y.signum() * 0.5 * l.foot_width;
+                for (edge, dy) in [("outer", outward), ("inner", -outward)] {
+                    let _ = writeln!(
+                        out,
+                        r#"{p}      <geom name="{side}_{name}_{edge}" class="contact" pos="{} {} {z}"/>"#,
+                        num(x),
+                        num(dy)
+                    );
+                }
+            }
+        }
     }
     let _ = writeln!(out, "{p}    </body>\n{p}  </body>\n{p}</body>");
 }
@@ -176,10 +256,63 @@ fn ground(model: &Model, first: i64, last: i64) -> String {
 pub fn model(model: &Model, last: i64) -> String {
     let r = &model.robot;
     let mut out = String::new();
+    header(
+        &mut out,
+        model,
+        &format!(
+            "gaitplan's 7-link biped (docs/simulation.md): joint angles as docs/model.md §6,\n     \
+             replay {TRAJECTORY_FILE} (qpos, qvel, qacc, motor torques per sample)."
+        ),
+        &ground(model, -2, last + 2),
+    );
+    out.push_str(
+        r#"    <body name="trunk">
+      <joint name="root_x" type="slide" axis="1 0 0"/>
+      <joint name="root_z" type="slide" axis="0 0 1"/>
+      <joint name="root_pitch" type="hinge" axis="0 -1 0"/>
+"#,
+    );
+    let i = r.trunk.inertia;
+    trunk(&mut out, r, [i, i, i]);
+    leg(&mut out, r, "left", LEG_OFFSET, None);
+    leg(&mut out, r, "right", -LEG_OFFSET, None);
+    motors(&mut out, &JOINTS);
+    out
+}
+
+/// The trunk's inertial and geom, inside its body.
+fn trunk(out: &mut String, r: &Robot, inertia: [f64; 3]) {
+    inertial(
+        out,
+        "      ",
+        [0.0, 0.0, r.trunk.com_ratio * r.trunk.length],
+        r.trunk.mass,
+        inertia,
+    );
+    if r.trunk.length > 0.0 {
+        let _ = writeln!(
+            out,
+            r#"      <geom type="capsule" fromto="0 0 0 0 0 {}" size="0.08"/>"#,
+            num(r.trunk.length)
+        );
+    }
+}
+
+/// Closes the trunk and the world and adds a torque motor per joint.
+fn motors(out: &mut String, joints: &[&str]) {
+    out.push_str("    </body>\n  </worldbody>\n  <actuator>\n");
+    for j in joints {
+        let _ = writeln!(out, r#"    <motor name="{j}" joint="{j}"/>"#);
+    }
+    out.push_str("  </actuator>\n</mujoco>\n");
+}
+
+/// The header shared by both models, up to the ground.
+fn header(out: &mut String, model: &Model, comment: &str, ground: &str) {
+    let r = &model.robot;
     let _ = writeln!(
         out,
-        r#"<!-- gaitplan's 7-link biped (docs/simulation.md): joint angles as docs/model.md §6,
-     replay {TRAJECTORY_FILE} (qpos, qvel, qacc, motor torques per sample). -->
+        r#"<!-- {comment} -->
 <mujoco model="gaitplan">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
   <option timestep="{}" gravity="0 0 {}" integrator="implicitfast"/>
@@ -191,37 +324,98 @@ pub fn model(model: &Model, last: i64) -> String {
   </default>
   <worldbody>
     <light pos="0 -3 3" dir="0 1 -1" directional="true"/>
-{}
-    <body name="trunk">
-      <joint name="root_x" type="slide" axis="1 0 0"/>
-      <joint name="root_z" type="slide" axis="0 0 1"/>
-      <joint name="root_pitch" type="hinge" axis="0 -1 0"/>"#,
+{ground}"#,
         num(TIMESTEP),
         num(-r.gravity),
         num(CONTACT_RADIUS),
-        ground(model, -2, last + 2)
     );
-    inertial(
+}
+
+/// The MJCF document of the 3-D robot (docs/model.md §11) on level ground:
+/// floating root, 6-DoF legs, the links' 3-D inertias (module docs).
+pub fn model_3d(model: &Model, lateral: &Lateral) -> String {
+    let r = &model.robot;
+    let mut out = String::new();
+    header(
         &mut out,
-        "      ",
-        [0.0, 0.0, r.trunk.com_ratio * r.trunk.length],
-        r.trunk.mass,
-        r.trunk.inertia,
+        model,
+        &format!(
+            "gaitplan's 3-D biped (docs/simulation.md): joint angles as docs/model.md §11,\n     \
+             replay {TRAJECTORY_FILE} (qpos, qvel, qacc, motor torques, ground contacts per sample)."
+        ),
+        &ground(model, -2, 4),
     );
-    if r.trunk.length > 0.0 {
+    out.push_str("    <body name=\"trunk\">\n");
+    for (name, kind, axis) in [
+        ("root_x", "slide", "1 0 0"),
+        ("root_y", "slide", "0 1 0"),
+        ("root_z", "slide", "0 0 1"),
+        ("root_yaw", "hinge", "0 0 1"),
+        ("root_roll", "hinge", "1 0 0"),
+        ("root_pitch", "hinge", "0 -1 0"),
+    ] {
         let _ = writeln!(
             out,
-            r#"      <geom type="capsule" fromto="0 0 0 0 0 {}" size="0.08"/>"#,
-            num(r.trunk.length)
+            r#"      <joint name="{name}" type="{kind}" axis="{axis}"/>"#
         );
     }
-    leg(&mut out, r, "left", LEG_OFFSET);
-    leg(&mut out, r, "right", -LEG_OFFSET);
-    out.push_str("    </body>\n  </worldbody>\n  <actuator>\n");
-    for j in JOINTS {
-        let _ = writeln!(out, r#"    <motor name="{j}" joint="{j}"/>"#);
+    trunk(&mut out, r, lateral.inertias.trunk.diagonal());
+    let half = 0.5 * lateral.hip_width;
+    leg(&mut out, r, "left", half, Some(lateral));
+    leg(&mut out, r, "right", -half, Some(lateral));
+    motors(&mut out, &JOINTS_3D);
+    out
+}
+
+/// The CSV beside the 3-D model: time, `qpos`, `qvel`, `qacc` of every
+/// coordinate ([`COORDINATES_3D`]), the motor torques (the 3-D inverse
+/// dynamics), gaitplan's `zmp_x` and `zmp_y`, and each foot's ground
+/// contact (force, its point, the free moment about `z`) that the torques
+/// assume.
+pub fn trajectory_3d(motion: &Motion) -> String {
+    let mut out = String::from("time");
+    for prefix in ["qpos", "qvel", "qacc"] {
+        for c in COORDINATES_3D {
+            let _ = write!(out, ",{prefix}_{c}");
+        }
     }
-    out.push_str("  </actuator>\n</mujoco>\n");
+    for j in JOINTS_3D {
+        let _ = write!(out, ",ctrl_{j}");
+    }
+    out.push_str(",zmp_x,zmp_y");
+    for side in ["left", "right"] {
+        for c in [
+            "force_x",
+            "force_y",
+            "force_z",
+            "at_x",
+            "at_y",
+            "at_z",
+            "yaw_moment",
+        ] {
+            let _ = write!(out, ",{side}_{c}");
+        }
+    }
+    out.push('\n');
+    let Some(m) = &motion.spatial else {
+        return out;
+    };
+    for s in &m.samples {
+        out.push_str(&num(s.body.time));
+        let mut values: Vec<f64> = generalised_3d(&motion.model, s).concat();
+        values.extend(super::efforts_3d(s));
+        values.extend(s.zmp);
+        for c in &s.contacts {
+            values.extend(c.force);
+            values.extend(c.at);
+            values.push(c.yaw_moment);
+        }
+        for v in values {
+            out.push(',');
+            out.push_str(&num(v));
+        }
+        out.push('\n');
+    }
     out
 }
 

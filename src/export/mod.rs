@@ -4,7 +4,10 @@
 //! Every sample is the planner's own [`Body`]: joint angles, rates and
 //! accelerations are the exact jets of `docs/model.md §6`, the torques the
 //! inverse dynamics of [`crate::motion::dynamics`], so a simulator replaying the
-//! export sees the very motion whose margin was reported.
+//! export sees the very motion whose margin was reported. With the lateral
+//! plane (`docs/model.md §11`) a sample is a [`SpatialSample`]: the twelve
+//! joints of the 6-DoF legs with the torques of
+//! [`crate::motion::spatial_dynamics`].
 
 pub mod csv;
 pub mod mjcf;
@@ -13,12 +16,16 @@ pub mod urdf;
 
 use crate::api::{EvaluateRequest, OptimiseRequest, PlanRequest};
 use crate::model::error::{Error, Result};
-use crate::model::Model;
+use crate::model::lateral::{Lateral, LateralKnots};
+use crate::model::{HipKnots, Model};
 use crate::motion::dynamics::{joint_torques, joint_torques_on, Body, LegTorques};
 use crate::motion::foot::Side;
 use crate::motion::hip::HipTrajectory;
+use crate::motion::spatial_dynamics::SpatialSample;
+use crate::motion::sway::Sway;
+use crate::plan::spatial::SpatialStage;
 use crate::plan::walk::Walk;
-use crate::plan::{Job, OptimiseJob, Output, PlanJob};
+use crate::plan::{Job, LateralPlanJob, OptimiseJob, Output, PlanCallJob, PlanJob};
 use serde::Serialize;
 use std::f64::consts::FRAC_PI_2;
 
@@ -31,6 +38,23 @@ pub const JOINTS: [&str; 6] = [
     "right_hip",
     "right_knee",
     "right_ankle",
+];
+
+/// The twelve joints of the lateral plane's 6-DoF legs (`docs/model.md
+/// §11`), in the order of every 3-D export: each leg from the hip down.
+pub const JOINTS_3D: [&str; 12] = [
+    "left_hip_yaw",
+    "left_hip_roll",
+    "left_hip",
+    "left_knee",
+    "left_ankle",
+    "left_ankle_roll",
+    "right_hip_yaw",
+    "right_hip_roll",
+    "right_hip",
+    "right_knee",
+    "right_ankle",
+    "right_ankle_roll",
 ];
 
 /// What `format` asks for.
@@ -139,13 +163,79 @@ impl Sample {
     }
 }
 
+/// The 3-D motion of one steady period (`docs/model.md §11`).
+#[derive(Debug, Clone)]
+pub struct SpatialMotion {
+    pub lateral: Lateral,
+    pub samples: Vec<SpatialSample>,
+}
+
+/// The generalised coordinates of the 3-D MJCF model: the floating root
+/// (hip x, y, z; trunk yaw, roll, pitch), then each leg's six joints.
+pub fn generalised_3d(model: &Model, s: &SpatialSample) -> [Vec<f64>; 3] {
+    let h = &s.body.hip;
+    let pitch = model.gait.trunk_angle - FRAC_PI_2;
+    let mut out = [
+        vec![h.x.v, h.y.v, h.z.v, 0.0, 0.0, pitch],
+        vec![h.x.d, h.y.d, h.z.d, 0.0, 0.0, 0.0],
+        vec![h.x.dd, h.y.dd, h.z.dd, 0.0, 0.0, 0.0],
+    ];
+    for j in joints_3d(s) {
+        for (d, v) in j.iter().enumerate() {
+            out[d].push(*v);
+        }
+    }
+    out
+}
+
+/// The twelve joints of a 3-D sample in [`JOINTS_3D`] order: angle, rate,
+/// acceleration.
+pub fn joints_3d(s: &SpatialSample) -> [[f64; 3]; 12] {
+    let [l, r] = &s.joints;
+    [
+        l.hip_yaw,
+        l.hip_roll,
+        l.hip,
+        l.knee,
+        l.ankle,
+        l.ankle_roll,
+        r.hip_yaw,
+        r.hip_roll,
+        r.hip,
+        r.knee,
+        r.ankle,
+        r.ankle_roll,
+    ]
+    .map(|j| [j.v, j.d, j.dd])
+}
+
+/// The twelve joint torques of a 3-D sample (N·m), in [`JOINTS_3D`] order.
+pub fn efforts_3d(s: &SpatialSample) -> [f64; 12] {
+    let [l, r] = s.torques.map(|t| t.array());
+    [
+        l[0], l[1], l[2], l[3], l[4], l[5], r[0], r[1], r[2], r[3], r[4], r[5],
+    ]
+}
+
+/// One exported sample, whichever the model: time, every joint's angle,
+/// rate and acceleration, and its torque, in [`Motion::joint_names`] order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    pub time: f64,
+    pub joints: Vec<[f64; 3]>,
+    pub efforts: Vec<f64>,
+}
+
 /// The motion at the samples: one steady period or a whole walk.
 #[derive(Debug, Clone)]
 pub struct Motion {
     pub model: Model,
+    /// The sagittal samples (empty with the lateral plane).
     pub samples: Vec<Sample>,
     /// Steady steps of the walk, `None` for one steady period.
     pub steps: Option<usize>,
+    /// With the lateral plane: the 3-D samples.
+    pub spatial: Option<SpatialMotion>,
 }
 
 fn sample(model: &Model, body: Body) -> Result<Sample> {
@@ -168,7 +258,60 @@ impl Motion {
             model: *model,
             samples,
             steps: None,
+            spatial: None,
         })
+    }
+
+    /// The `N + 1` samples of the steady period in 3-D (`docs/model.md §11`).
+    pub fn spatial(
+        model: &Model,
+        lateral: &Lateral,
+        hip: &HipTrajectory,
+        sway: &Sway,
+    ) -> Result<Motion> {
+        let samples = SpatialStage::new(model, lateral)?.samples(hip, sway)?;
+        Ok(Motion {
+            model: *model,
+            samples: Vec::new(),
+            steps: None,
+            spatial: Some(SpatialMotion {
+                lateral: *lateral,
+                samples,
+            }),
+        })
+    }
+
+    /// The joint names of every export, in column order.
+    pub fn joint_names(&self) -> &'static [&'static str] {
+        if self.spatial.is_some() {
+            &JOINTS_3D
+        } else {
+            &JOINTS
+        }
+    }
+
+    /// Every sample's time, joints and torques.
+    pub fn rows(&self) -> Vec<Row> {
+        match &self.spatial {
+            Some(m) => m
+                .samples
+                .iter()
+                .map(|s| Row {
+                    time: s.body.time,
+                    joints: joints_3d(s).to_vec(),
+                    efforts: efforts_3d(s).to_vec(),
+                })
+                .collect(),
+            None => self
+                .samples
+                .iter()
+                .map(|s| Row {
+                    time: s.body.time,
+                    joints: s.joints().to_vec(),
+                    efforts: s.efforts().to_vec(),
+                })
+                .collect(),
+        }
     }
 
     /// A whole walk from rest to rest around the steady hip (docs/walk.md),
@@ -204,6 +347,7 @@ impl Motion {
             model: *model,
             samples,
             steps: Some(steps),
+            spatial: None,
         })
     }
 
@@ -214,18 +358,27 @@ impl Motion {
                 File {
                     name: mjcf::MODEL_FILE.into(),
                     media_type: "application/xml".into(),
-                    content: mjcf::model(&self.model, self.steps.map_or(2, |n| n as i64 + 2)),
+                    content: match &self.spatial {
+                        Some(m) => mjcf::model_3d(&self.model, &m.lateral),
+                        None => mjcf::model(&self.model, self.steps.map_or(2, |n| n as i64 + 2)),
+                    },
                 },
                 File {
                     name: mjcf::TRAJECTORY_FILE.into(),
                     media_type: "text/csv".into(),
-                    content: mjcf::trajectory(self),
+                    content: match &self.spatial {
+                        Some(_) => mjcf::trajectory_3d(self),
+                        None => mjcf::trajectory(self),
+                    },
                 },
             ],
             Format::Urdf => vec![File {
                 name: "gaitplan.urdf".into(),
                 media_type: "application/xml".into(),
-                content: urdf::document(&self.model.robot),
+                content: match &self.spatial {
+                    Some(m) => urdf::document_3d(&self.model.robot, &m.lateral),
+                    None => urdf::document(&self.model.robot),
+                },
             }],
             Format::JointTrajectory => vec![File {
                 name: "joint_trajectory.json".into(),
@@ -251,17 +404,37 @@ pub fn motion(op: Op, body: &[u8]) -> Result<Motion> {
     let (model, hip, steps) = match op {
         Op::Evaluate => {
             let job = decode::<EvaluateRequest>(body)?.job()?;
-            if job.lateral.is_some() {
-                return Err(crate::model::error::Error::field(
-                    "lateral",
-                    "exports are sagittal so far; omit lateral",
-                ));
-            }
             let hip = job.steady_hip();
+            if let Some((lateral, knots)) = &job.lateral {
+                return spatial_motion(&job.model, lateral, &hip, *knots, job.output.steps);
+            }
             (job.model, hip, job.output.steps)
         }
         Op::Plan => {
-            let job = decode::<PlanRequest>(body)?.job()?;
+            let job = match decode::<PlanRequest>(body)?.call_job()? {
+                PlanCallJob::Sagittal(job) => job,
+                PlanCallJob::Lateral(job) => {
+                    let steps = job.output.steps;
+                    let job = LateralPlanJob {
+                        output: quiet,
+                        ..job
+                    };
+                    let plan = job.run()?;
+                    let h = plan.hip;
+                    let hip = HipTrajectory::two_knot(
+                        &job.model.gait,
+                        HipKnots {
+                            x_sd: h.x_sd,
+                            x_ed: h.x_ed,
+                        },
+                    );
+                    let knots = LateralKnots {
+                        y_s: h.y_s,
+                        y_e: h.y_e,
+                    };
+                    return spatial_motion(&job.model, &job.search.lateral, &hip, knots, steps);
+                }
+            };
             let steps = job.output.steps;
             let job = PlanJob {
                 output: quiet,
@@ -285,6 +458,26 @@ pub fn motion(op: Op, body: &[u8]) -> Result<Motion> {
         Some(n) => Motion::walk(&model, &hip, n),
         None => Motion::steady(&model, &hip),
     }
+}
+
+/// The 3-D steady period of `hip` and the lateral knots `knots`; whole
+/// walks are sagittal only (`steps` is refused by name, as `evaluate` and
+/// `plan` refuse it).
+fn spatial_motion(
+    model: &Model,
+    lateral: &Lateral,
+    hip: &HipTrajectory,
+    knots: LateralKnots,
+    steps: Option<usize>,
+) -> Result<Motion> {
+    if steps.is_some() {
+        return Err(Error::field(
+            "steps",
+            "whole walks are planned in the sagittal plane; with lateral the steady steps \
+             are exported only (omit steps)",
+        ));
+    }
+    Motion::spatial(model, lateral, hip, &Sway::two_knot(&model.gait, knots))
 }
 
 /// Runs an export end to end: decode, plan, write the files.

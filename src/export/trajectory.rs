@@ -1,8 +1,10 @@
 //! A ROS 2 `trajectory_msgs/JointTrajectory` as JSON: the six joints'
 //! positions, velocities, accelerations and efforts (the inverse dynamics of
-//! [`crate::motion::dynamics`]) at every sample, angles as `docs/model.md §6`.
+//! [`crate::motion::dynamics`]) at every sample, angles as `docs/model.md §6`;
+//! with the lateral plane the twelve joints of `docs/model.md §11`, efforts
+//! from [`crate::motion::spatial_dynamics`].
 
-use super::{Motion, JOINTS};
+use super::Motion;
 use serde::Serialize;
 
 #[derive(Debug, Serialize)]
@@ -47,16 +49,16 @@ struct JointTrajectory {
 /// The message as pretty JSON.
 pub fn json(motion: &Motion) -> String {
     let points = motion
-        .samples
-        .iter()
+        .rows()
+        .into_iter()
         .map(|s| {
-            let q = s.joints();
+            let q = &s.joints;
             Point {
                 positions: q.iter().map(|j| j[0]).collect(),
                 velocities: q.iter().map(|j| j[1]).collect(),
                 accelerations: q.iter().map(|j| j[2]).collect(),
-                effort: s.efforts().to_vec(),
-                time_from_start: Time::of(s.body.time),
+                effort: s.efforts,
+                time_from_start: Time::of(s.time),
             }
         })
         .collect();
@@ -65,7 +67,7 @@ pub fn json(motion: &Motion) -> String {
             stamp: Time { sec: 0, nanosec: 0 },
             frame_id: String::new(),
         },
-        joint_names: JOINTS.to_vec(),
+        joint_names: motion.joint_names().to_vec(),
         points,
     };
     serde_json::to_string_pretty(&msg).expect("finite numbers serialise")

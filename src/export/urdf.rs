@@ -7,8 +7,18 @@
 //! The trunk's collision box spans its length above the hip and each foot's
 //! collision box is the sole (heel to toe, `l_an` below the ankle): the
 //! import ([`crate::model::urdf`]) reads both back.
+//!
+//! With the lateral plane ([`document_3d`], `docs/model.md §11`) each leg
+//! has the six joints of the MJCF model's 3-D legs, in the same order and
+//! with the same axes (hip yaw `z`, roll `x`, pitch `−y` at `y = ±w_h/2`;
+//! knee `+y`; ankle pitch `−y`, roll `x`), the three joints at one point
+//! joined by massless links (`*_hip_yaw_link`, `*_hip_roll_link`,
+//! `*_ankle_link`); inertias are the links' `diag(I_roll, I_pitch, I_yaw)`
+//! and the soles `w_f` wide. The base is left floating to the user, as in
+//! the planar document.
 
 use super::num;
+use crate::model::lateral::Lateral;
 use crate::model::Robot;
 use std::fmt::Write;
 
@@ -16,20 +26,27 @@ use std::fmt::Write;
 const LEG_OFFSET: f64 = 0.1;
 
 fn link(out: &mut String, name: &str, com: [f64; 3], mass: f64, inertia: f64, extra: &str) {
-    let i = num(inertia);
+    link_3d(out, name, com, mass, [inertia; 3], extra);
+}
+
+/// A link with the principal inertias `[ixx, iyy, izz]` in its frame.
+fn link_3d(out: &mut String, name: &str, com: [f64; 3], mass: f64, i: [f64; 3], extra: &str) {
     let _ = writeln!(
         out,
         r#"  <link name="{name}">
     <inertial>
       <origin xyz="{} {} {}" rpy="0 0 0"/>
       <mass value="{}"/>
-      <inertia ixx="{i}" ixy="0" ixz="0" iyy="{i}" iyz="0" izz="{i}"/>
+      <inertia ixx="{}" ixy="0" ixz="0" iyy="{}" iyz="0" izz="{}"/>
     </inertial>
 {extra}  </link>"#,
         num(com[0]),
         num(com[1]),
         num(com[2]),
-        num(mass)
+        num(mass),
+        num(i[0]),
+        num(i[1]),
+        num(i[2])
     );
 }
 
@@ -156,6 +173,127 @@ pub fn document(robot: &Robot) -> String {
             [0.0, 0.0, -sh.length],
             "0 -1 0",
         );
+    }
+    out.push_str("</robot>\n");
+    out
+}
+
+/// The URDF document of the 3-D robot (docs/model.md §11, module docs).
+pub fn document_3d(robot: &Robot, lateral: &Lateral) -> String {
+    let r = robot;
+    let i = &lateral.inertias;
+    let mut out = String::from(
+        "<?xml version=\"1.0\"?>\n<!-- gaitplan's 3-D biped with 6-DoF legs (docs/simulation.md), \
+         joint angles as docs/model.md §11 -->\n<robot name=\"gaitplan\">\n",
+    );
+    let t = &r.trunk;
+    let trunk_box = if t.length > 0.0 {
+        let (at, size) = ([0.0, 0.0, 0.5 * t.length], [0.2, 0.3, t.length]);
+        boxed("visual", at, size) + &boxed("collision", at, size)
+    } else {
+        String::new()
+    };
+    link_3d(
+        &mut out,
+        "trunk",
+        [0.0, 0.0, t.com_ratio * t.length],
+        t.mass,
+        i.trunk.diagonal(),
+        &trunk_box,
+    );
+    let f = &r.foot;
+    let along = -f.heel_length + f.com_along * (f.heel_length + f.toe_length);
+    let sole = boxed(
+        "collision",
+        [
+            0.5 * (f.toe_length - f.heel_length),
+            0.0,
+            -0.5 * f.ankle_height,
+        ],
+        [
+            f.heel_length + f.toe_length,
+            lateral.foot_width,
+            f.ankle_height,
+        ],
+    );
+    let half = 0.5 * lateral.hip_width;
+    for (side, y) in [("left", half), ("right", -half)] {
+        let (th, sh) = (&r.thigh, &r.shin);
+        let name = |l: &str| format!("{side}_{l}");
+        for l in ["hip_yaw_link", "hip_roll_link", "ankle_link"] {
+            let _ = writeln!(out, r#"  <link name="{}"/>"#, name(l));
+        }
+        link_3d(
+            &mut out,
+            &name("thigh"),
+            [0.0, 0.0, -th.com_ratio * th.length],
+            th.mass,
+            i.thigh.diagonal(),
+            &rod(th.length),
+        );
+        link_3d(
+            &mut out,
+            &name("shin"),
+            [0.0, 0.0, -sh.com_ratio * sh.length],
+            sh.mass,
+            i.shin.diagonal(),
+            &rod(sh.length),
+        );
+        link_3d(
+            &mut out,
+            &name("foot"),
+            [along, 0.0, -f.com_below * f.ankle_height],
+            f.mass,
+            i.foot.diagonal(),
+            &sole,
+        );
+        let chain: [(&str, String, String, [f64; 3], &str); 6] = [
+            (
+                "hip_yaw",
+                "trunk".into(),
+                name("hip_yaw_link"),
+                [0.0, y, 0.0],
+                "0 0 1",
+            ),
+            (
+                "hip_roll",
+                name("hip_yaw_link"),
+                name("hip_roll_link"),
+                [0.0; 3],
+                "1 0 0",
+            ),
+            (
+                "hip",
+                name("hip_roll_link"),
+                name("thigh"),
+                [0.0; 3],
+                "0 -1 0",
+            ),
+            (
+                "knee",
+                name("thigh"),
+                name("shin"),
+                [0.0, 0.0, -th.length],
+                "0 1 0",
+            ),
+            (
+                "ankle",
+                name("shin"),
+                name("ankle_link"),
+                [0.0, 0.0, -sh.length],
+                "0 -1 0",
+            ),
+            (
+                "ankle_roll",
+                name("ankle_link"),
+                name("foot"),
+                [0.0; 3],
+                "1 0 0",
+            ),
+        ];
+        for (j, parent, child, xyz, axis) in chain {
+            joint(&mut out, &name(j), &parent, &child, xyz, axis);
+        }
     }
     out.push_str("</robot>\n");
     out

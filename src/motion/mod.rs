@@ -8,5 +8,6 @@ pub mod hip;
 pub mod kinematics;
 pub mod polygon;
 pub mod spatial;
+pub mod spatial_dynamics;
 pub mod sway;
 pub mod zmp;

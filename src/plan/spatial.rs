@@ -12,6 +12,7 @@ use crate::model::jet::Jet;
 use crate::model::lateral::{Lateral, LateralKnots};
 use crate::model::{HipKnots, Model};
 use crate::motion::contact::contact_points;
+use crate::motion::dynamics::{ActuatorSeries, Actuators};
 use crate::motion::foot::FootState;
 use crate::motion::hip::HipTrajectory;
 use crate::motion::kinematics::JointAngles;
@@ -19,6 +20,7 @@ use crate::motion::polygon::Polygon;
 use crate::motion::spatial::{
     spatial_joints, spatial_leg, Frame, SpatialJoints, SpatialLeg, Sums3, Vec3,
 };
+use crate::motion::spatial_dynamics::{self, SpatialBody, SpatialSample};
 use crate::motion::sway::Sway;
 use crate::motion::zmp::Region;
 use crate::plan::evaluate::{MarginSummary, Report, Stage};
@@ -255,7 +257,47 @@ impl SpatialStage {
         let mut report = self.stage.report(summary.margin, series);
         report.margin.sagittal_min = Some(summary.sagittal_min);
         report.margin.lateral_min = Some(summary.lateral_min);
+        report.actuators = Some(self.actuators(hip, sway, with_series)?);
         Ok(report)
+    }
+
+    /// The 3-D inverse dynamics at the `N + 1` samples of the period
+    /// (docs/model.md §11, "Joint torques in 3-D").
+    pub fn samples(&self, hip: &HipTrajectory, sway: &Sway) -> Result<Vec<SpatialSample>> {
+        let model = self.stage.model();
+        self.instants
+            .iter()
+            .filter(|i| i.sample.is_some())
+            .map(|i| {
+                let body = SpatialBody::new(
+                    model,
+                    &self.lateral,
+                    hip.eval(i.t),
+                    sway.eval(i.t),
+                    i.feet,
+                    i.t,
+                )?;
+                spatial_dynamics::solve(model, &self.lateral, body)
+            })
+            .collect()
+    }
+
+    /// Peak torques and velocities of all twelve joints over the samples
+    /// (and their series on request).
+    pub fn actuators(
+        &self,
+        hip: &HipTrajectory,
+        sway: &Sway,
+        with_series: bool,
+    ) -> Result<Actuators> {
+        let mut out = Actuators {
+            series: with_series.then(ActuatorSeries::default),
+            ..Actuators::default()
+        };
+        for s in self.samples(hip, sway)? {
+            out.record_spatial(s.body.time, &s.joints, &s.torques);
+        }
+        Ok(out)
     }
 }
 
@@ -397,6 +439,8 @@ pub struct LateralPlan {
     pub search: LateralSearchSummary,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub series: Option<Series>,
+    /// Peak torques and velocities of all twelve joints (docs/model.md §11).
+    pub actuators: Actuators,
 }
 
 /// One grid of two knots scored in parallel: `score` gives the objective
@@ -497,7 +541,12 @@ pub fn plan_lateral(
         y_s: ys[k],
         y_e: ye[l],
     };
-    let report = stage.evaluate(&hip, &Sway::two_knot(gait, sway), with_series)?;
+    let sway_trajectory = Sway::two_knot(gait, sway);
+    let mut report = stage.evaluate(&hip, &sway_trajectory, with_series)?;
+    let actuators = match report.actuators.take() {
+        Some(a) => a,
+        None => stage.actuators(&hip, &sway_trajectory, with_series)?,
+    };
     Ok(LateralPlan {
         hip: LateralPlanHip {
             x_sd: knots.x_sd,
@@ -526,5 +575,6 @@ pub fn plan_lateral(
             },
         },
         series: report.series,
+        actuators,
     })
 }

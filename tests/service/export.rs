@@ -52,6 +52,37 @@ async fn exports_every_format_and_names_bad_parameters() {
         .await
         .unwrap();
     assert_eq!(r.status(), 422);
+    // The lateral plane: the library's 3-D files, and a walk is refused by
+    // name.
+    let lateral = r#"{"preset": "paper-fig8", "lateral": {},
+        "hip": {"x_sd": 0.17, "x_ed": 0.325, "y_s": -0.025, "y_e": 0.03}}"#;
+    for format in ["mjcf", "csv"] {
+        let r = client
+            .post(s.url(&format!("/v1/export?format={format}")))
+            .body(lateral)
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status(), 200, "{format}");
+        let v: Value = serde_json::from_slice(&r.bytes().await.unwrap()).unwrap();
+        let want = gaitplan::export::export_json(
+            gaitplan::export::Op::Evaluate,
+            gaitplan::export::Format::parse(format, "format").unwrap(),
+            lateral.as_bytes(),
+        )
+        .unwrap();
+        assert_eq!(v, serde_json::to_value(&want).unwrap(), "{format}");
+    }
+    let walk = lateral.replace("\"lateral\": {},", "\"lateral\": {}, \"steps\": 2,");
+    let r = client
+        .post(s.url("/v1/export?format=csv"))
+        .body(walk)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 422);
+    let v: Value = serde_json::from_slice(&r.bytes().await.unwrap()).unwrap();
+    assert_eq!(v["error"]["field"], "steps");
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

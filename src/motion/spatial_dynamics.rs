@@ -1,0 +1,430 @@
+//! Spatial inverse dynamics (docs/model.md §11, "Joint torques in 3-D"): the
+//! torques of all twelve joints of the 6-DoF legs, by Newton–Euler from each
+//! foot up to its hip over the spatial chain.
+//!
+//! Every link is a 3-D rigid body: mass, centre of mass with its exact
+//! acceleration, and `L̇ = I^w ω̇ + ω × I^w ω` from the link's frame
+//! ([`Frame::momentum_rate`], inertia `diag(I_roll, I_pitch, I_yaw)` in the
+//! link's axes). The whole robot's ground reaction follows from the motion
+//! alone: force `F = Σ m_i (a_i − g)` at the ZMP, where its horizontal moment
+//! vanishes, plus a free moment `τ_z` about the vertical. It is split between
+//! the feet by the sagittal rule of [`crate::motion::dynamics`] (the same
+//! shares and `x` points), extended to `y`: each share acts on its own foot's
+//! centre line `y = ±W/2`, both lines shifted by the one offset that keeps the
+//! shares' moment the whole reaction's at the ZMP (so a foot that takes
+//! everything takes it at the ZMP), and `τ_z` is shared in the same
+//! proportions.
+//!
+//! Joint torques are the moments the parent link exerts on the child along
+//! each joint's axis, signed like the joint angles of docs/model.md §11 so
+//! that the power delivered is `τ·q̇`: hip yaw about the trunk's `z`, hip roll
+//! about the trunk's `x` turned by the yaw, hip pitch about `−k`, knee about
+//! `k`, ankle pitch about `−k`, ankle roll about the foot's forward axis.
+//! With each ankle under its hip and no sway the pitch torques are the
+//! sagittal model's.
+
+use crate::model::error::{Error, Leg, Result};
+use crate::model::jet::Jet;
+use crate::model::lateral::Lateral;
+use crate::model::Model;
+use crate::motion::contact::contact_region;
+use crate::motion::dynamics::split_reaction;
+use crate::motion::foot::FootState;
+use crate::motion::spatial::{
+    spatial_joints, spatial_leg, Frame, SpatialJoints, SpatialLeg, Sums3, Vec3,
+};
+use std::f64::consts::FRAC_PI_2;
+
+type V = [f64; 3];
+
+#[inline]
+fn cross(a: V, b: V) -> V {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+#[inline]
+fn dot(a: V, b: V) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+#[inline]
+fn sub(a: V, b: V) -> V {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+#[inline]
+fn add(a: V, b: V) -> V {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+#[inline]
+fn scale(a: V, k: f64) -> V {
+    [a[0] * k, a[1] * k, a[2] * k]
+}
+
+/// One rigid link at an instant: mass, centre of mass and `L̇` about it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Link3 {
+    pub mass: f64,
+    pub com: Vec3,
+    /// `L̇` about the centre of mass, world axes (N·m).
+    pub momentum_rate: V,
+}
+
+impl Link3 {
+    /// `m (a − g)`: the force the link needs (N).
+    fn inertial_force(&self, g: f64) -> V {
+        let a = self.com.acceleration();
+        [self.mass * a[0], self.mass * a[1], self.mass * (a[2] + g)]
+    }
+}
+
+/// The whole robot at one instant in 3-D (docs/model.md §11): the trunk and
+/// both spatial legs as jets, built from the hip `(x_h, y_h)` and the feet.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpatialBody {
+    pub time: f64,
+    /// The hip point `(x_h, y_h, z_h)`, midway between the hip joints.
+    pub hip: Vec3,
+    pub trunk_com: Vec3,
+    /// The trunk's frame: pitched by `θ_h − π/2`, no roll, no yaw.
+    pub trunk: Frame,
+    /// Left, right.
+    pub legs: [SpatialLeg; 2],
+    /// Left, right (their sagittal states; the left foot is on `y = +W/2`).
+    pub feet: [FootState; 2],
+    /// `±W/2`.
+    pub foot_y: [f64; 2],
+}
+
+impl SpatialBody {
+    /// Solves both legs; fails with `unreachable` like the margin does.
+    pub fn new(
+        model: &Model,
+        lateral: &Lateral,
+        x_h: Jet,
+        y_h: Jet,
+        feet: [FootState; 2],
+        time: f64,
+    ) -> Result<SpatialBody> {
+        let r = &model.robot;
+        let g = &model.gait;
+        let z_h = Jet::constant(g.hip_height);
+        let foot_y = [0.5 * lateral.step_width, -0.5 * lateral.step_width];
+        let hip_y = [0.5 * lateral.hip_width, -0.5 * lateral.hip_width];
+        let leg = |k: usize, side: Leg| {
+            let hip = Vec3::new(x_h, y_h + Jet::constant(hip_y[k]), z_h);
+            let f = &feet[k];
+            let ankle = Vec3::new(f.ankle.x, Jet::constant(foot_y[k]), f.ankle.z);
+            spatial_leg(r, hip, ankle, f.angle, side, time)
+        };
+        let legs = [leg(0, Leg::Left)?, leg(1, Leg::Right)?];
+        let (s, c) = g.trunk_angle.sin_cos();
+        let reach = r.trunk.com_ratio * r.trunk.length;
+        Ok(SpatialBody {
+            time,
+            hip: Vec3::new(x_h, y_h, z_h),
+            trunk_com: Vec3::new(
+                x_h + Jet::constant(reach * c),
+                y_h,
+                Jet::constant(g.hip_height + reach * s),
+            ),
+            trunk: Frame::pitched(Jet::constant(g.trunk_angle - FRAC_PI_2)),
+            legs,
+            feet,
+            foot_y,
+        })
+    }
+
+    /// Foot `k`'s frame: pitched by `θ_a`, level across.
+    pub fn foot_frame(&self, k: usize) -> Frame {
+        Frame::pitched(self.feet[k].angle)
+    }
+
+    /// The six joint angles of each leg with their rates (left, right).
+    pub fn joints(&self) -> [SpatialJoints; 2] {
+        [0, 1].map(|k| spatial_joints(&self.trunk, &self.legs[k], &self.foot_frame(k)))
+    }
+
+    /// Every link: trunk, then thigh, shin, foot of the left leg, then of
+    /// the right.
+    pub fn links(&self, model: &Model, lateral: &Lateral) -> [Link3; 7] {
+        let r = &model.robot;
+        let i = &lateral.inertias;
+        let trunk = Link3 {
+            mass: r.trunk.mass,
+            com: self.trunk_com,
+            // The trunk does not rotate.
+            momentum_rate: [0.0; 3],
+        };
+        let leg = |k: usize| {
+            let l = &self.legs[k];
+            let f = &self.feet[k];
+            let c = f.com(&r.foot);
+            [
+                Link3 {
+                    mass: r.thigh.mass,
+                    com: l.thigh_com,
+                    momentum_rate: l.thigh.momentum_rate(&i.thigh),
+                },
+                Link3 {
+                    mass: r.shin.mass,
+                    com: l.shin_com,
+                    momentum_rate: l.shin.momentum_rate(&i.shin),
+                },
+                // The foot pitches about its own principal y axis:
+                // `L̇ = −I_pitch θ̈ ŷ` exactly.
+                Link3 {
+                    mass: r.foot.mass,
+                    com: Vec3::new(c.x, Jet::constant(self.foot_y[k]), c.z),
+                    momentum_rate: [0.0, -i.foot.pitch * f.angle.dd, 0.0],
+                },
+            ]
+        };
+        let [a, b, c] = leg(0);
+        let [d, e, f] = leg(1);
+        [trunk, a, b, c, d, e, f]
+    }
+
+    /// docs/model.md §11's ZMP sums over all seven links.
+    pub fn sums(&self, model: &Model, lateral: &Lateral) -> Sums3 {
+        let mut s = Sums3::default();
+        for l in self.links(model, lateral) {
+            s.add(l.mass, &l.com, l.momentum_rate, model.robot.gravity);
+        }
+        s
+    }
+
+    /// `(x_zmp, y_zmp)`, or `airborne` when the vertical reaction is not
+    /// positive.
+    pub fn zmp(&self, model: &Model, lateral: &Lateral) -> Result<[f64; 2]> {
+        let s = self.sums(model, lateral);
+        if s.den > 0.0 {
+            Ok(s.zmp())
+        } else {
+            Err(Error::Airborne {
+                time: self.time,
+                vertical_force: s.den,
+            })
+        }
+    }
+
+    /// The whole ground reaction the motion needs: force `Σ m_i (a_i − g)`
+    /// and its moment about the world origin `Σ c_i × m_i (a_i − g) + L̇_i`.
+    pub fn ground_wrench(&self, model: &Model, lateral: &Lateral) -> (V, V) {
+        let g = model.robot.gravity;
+        let (mut f, mut m) = ([0.0; 3], [0.0; 3]);
+        for l in self.links(model, lateral) {
+            let fi = l.inertial_force(g);
+            f = add(f, fi);
+            m = add(m, add(cross(l.com.value(), fi), l.momentum_rate));
+        }
+        (f, m)
+    }
+}
+
+/// The ground's action on one foot: a force at a point on the ground and a
+/// free moment about the vertical.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Contact3 {
+    /// N
+    pub force: V,
+    /// m
+    pub at: V,
+    /// N·m about `+z`.
+    pub yaw_moment: f64,
+}
+
+/// The feet's shares of the whole reaction at `zmp` (module docs): the
+/// sagittal split of [`split_reaction`] for the shares and their `x`, each
+/// share on its foot's centre line shifted by the common offset in `y`, the
+/// free moment shared in proportion.
+pub fn contacts(
+    model: &Model,
+    lateral: &Lateral,
+    body: &SpatialBody,
+    zmp: [f64; 2],
+) -> [Contact3; 2] {
+    let (f, m) = body.ground_wrench(model, lateral);
+    let foot = &model.robot.foot;
+    let eps = model.sampling.contact_tolerance;
+    let regions = [0, 1].map(|k| contact_region(foot, eps, &body.feet[k], None));
+    let planar = split_reaction((f[0], f[2]), zmp[0], regions);
+    let share = planar.map(|c| if f[2] != 0.0 { c.force.1 / f[2] } else { 0.0 });
+    // The free moment: the reaction's moment about the ZMP has no
+    // horizontal part, its vertical part is `τ_z`.
+    let p = [zmp[0], zmp[1], 0.0];
+    let tau_z = sub(m, cross(p, f))[2];
+    let offset = zmp[1] - (share[0] * body.foot_y[0] + share[1] * body.foot_y[1]);
+    [0, 1].map(|k| {
+        if share[k] == 0.0 {
+            return Contact3 {
+                force: [0.0; 3],
+                at: p,
+                yaw_moment: 0.0,
+            };
+        }
+        let c = planar[k];
+        Contact3 {
+            force: [c.force.0, f[1] * share[k], c.force.1],
+            at: [c.x, body.foot_y[k] + offset, 0.0],
+            yaw_moment: tau_z * share[k],
+        }
+    })
+}
+
+/// Forces (N) and moments (N·m) the parent link exerts on the child at each
+/// joint of one leg, world axes.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LegWrenches3 {
+    /// Shin on foot at the ankle.
+    pub ankle: (V, V),
+    /// Thigh on shin at the knee.
+    pub knee: (V, V),
+    /// Trunk on thigh at the hip joint.
+    pub hip: (V, V),
+}
+
+/// The six joint torques of one leg (N·m), signed like its joint angles.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SpatialTorques {
+    pub hip_yaw: f64,
+    pub hip_roll: f64,
+    pub hip: f64,
+    pub knee: f64,
+    pub ankle: f64,
+    pub ankle_roll: f64,
+}
+
+impl SpatialTorques {
+    /// `[hip_yaw, hip_roll, hip, knee, ankle, ankle_roll]`.
+    pub fn array(&self) -> [f64; 6] {
+        [
+            self.hip_yaw,
+            self.hip_roll,
+            self.hip,
+            self.knee,
+            self.ankle,
+            self.ankle_roll,
+        ]
+    }
+}
+
+/// What acts on a link besides gravity and its parent.
+enum Load<'a> {
+    /// The ground, on a foot.
+    Ground(&'a Contact3),
+    /// The child link's reaction: the parent-on-child force and moment
+    /// `(f_c, M_c)` at the point `at`, which the child returns negated.
+    Child { at: V, force: V, moment: V },
+}
+
+/// Newton–Euler for one link: the force and moment the parent must exert
+/// at `joint`, given the link's motion and its `load`.
+fn link_wrench(link: &Link3, g: f64, joint: V, load: Load<'_>) -> (V, V) {
+    let c = link.com.value();
+    let mut f = link.inertial_force(g);
+    let mut m = link.momentum_rate;
+    match load {
+        // f_J = m(a − g) − F, M_J = L̇ − (P − c) × F − τ_z ẑ − (J − c) × f_J
+        Load::Ground(ground) => {
+            f = sub(f, ground.force);
+            m = sub(m, cross(sub(ground.at, c), ground.force));
+            m[2] -= ground.yaw_moment;
+        }
+        // f_J = m(a − g) + f_c, M_J = L̇ + M_c + (P_c − c) × f_c − (J − c) × f_J
+        Load::Child { at, force, moment } => {
+            f = add(f, force);
+            m = add(add(m, moment), cross(sub(at, c), force));
+        }
+    }
+    let m = sub(m, cross(sub(joint, c), f));
+    (f, m)
+}
+
+/// Newton–Euler up leg `k`: foot (with its ground contact), shin, thigh.
+pub fn leg_wrenches(
+    model: &Model,
+    lateral: &Lateral,
+    body: &SpatialBody,
+    k: usize,
+    contact: &Contact3,
+) -> LegWrenches3 {
+    let g = model.robot.gravity;
+    let links = body.links(model, lateral);
+    let (thigh, shin, foot) = (&links[1 + 3 * k], &links[2 + 3 * k], &links[3 + 3 * k]);
+    let leg = &body.legs[k];
+    let (ankle, knee, hip) = (leg.ankle.value(), leg.knee.value(), leg.hip.value());
+    let a = link_wrench(foot, g, ankle, Load::Ground(contact));
+    let child = |at: V, (force, moment): (V, V)| Load::Child { at, force, moment };
+    let kw = link_wrench(shin, g, knee, child(ankle, a));
+    let h = link_wrench(thigh, g, hip, child(knee, kw));
+    LegWrenches3 {
+        ankle: a,
+        knee: kw,
+        hip: h,
+    }
+}
+
+/// The axes of one leg's six joints in world coordinates, in
+/// [`SpatialTorques::array`] order: a positive rate of joint `j` turns the
+/// distal link about axis `j`.
+pub fn joint_axes(body: &SpatialBody, k: usize, joints: &SpatialJoints) -> [V; 6] {
+    let t = &body.trunk;
+    let (sy, cy) = joints.hip_yaw.v.sin_cos();
+    let roll = add(scale(t.x.value(), cy), scale(t.y.value(), sy));
+    let knee = body.legs[k].axis.value();
+    let minus_knee = scale(knee, -1.0);
+    let forward = body.foot_frame(k).x.value();
+    [t.z.value(), roll, minus_knee, knee, minus_knee, forward]
+}
+
+impl LegWrenches3 {
+    /// The joint torques: each joint's axis on the moment across it.
+    pub fn torques(&self, axes: &[V; 6]) -> SpatialTorques {
+        let (mh, mk, ma) = (self.hip.1, self.knee.1, self.ankle.1);
+        SpatialTorques {
+            hip_yaw: dot(axes[0], mh),
+            hip_roll: dot(axes[1], mh),
+            hip: dot(axes[2], mh),
+            knee: dot(axes[3], mk),
+            ankle: dot(axes[4], ma),
+            ankle_roll: dot(axes[5], ma),
+        }
+    }
+}
+
+/// One instant's 3-D inverse dynamics: the ZMP, the contacts and both legs'
+/// joint angles and torques.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpatialSample {
+    pub body: SpatialBody,
+    /// `(x_zmp, y_zmp)` (m).
+    pub zmp: [f64; 2],
+    /// Left, right.
+    pub contacts: [Contact3; 2],
+    pub joints: [SpatialJoints; 2],
+    pub torques: [SpatialTorques; 2],
+}
+
+/// The ZMP, contacts and torques of `body`.
+pub fn solve(model: &Model, lateral: &Lateral, body: SpatialBody) -> Result<SpatialSample> {
+    let zmp = body.zmp(model, lateral)?;
+    let contacts = contacts(model, lateral, &body, zmp);
+    let joints = body.joints();
+    let torques = [0, 1].map(|k| {
+        leg_wrenches(model, lateral, &body, k, &contacts[k])
+            .torques(&joint_axes(&body, k, &joints[k]))
+    });
+    Ok(SpatialSample {
+        body,
+        zmp,
+        contacts,
+        joints,
+        torques,
+    })
+}

@@ -1,0 +1,445 @@
+//! Exports with the lateral plane (docs/simulation.md, docs/model.md §11):
+//! the twelve joints with the 3-D torques in every format, and MJCF and
+//! URDF chains whose forward kinematics at the exported joint angles are
+//! gaitplan's own link frames.
+
+use gaitplan::export::{export_json, motion, Format, Motion, Op, JOINTS_3D};
+use gaitplan::motion::spatial::Frame;
+use serde_json::Value;
+use std::collections::HashMap;
+
+type V = [f64; 3];
+type M = [[f64; 3]; 3];
+
+const FIG8: &str = r#"{"preset": "paper-fig8",
+    "lateral": {"hip_width": 0.18, "foot_width": 0.12, "step_width": 0.24},
+    "robot": {"thigh": {"inertia_roll": 0.2, "inertia_yaw": 0.02}, "foot": {"inertia_yaw": 0.015}},
+    "hip": {"x_sd": 0.17, "x_ed": 0.325, "y_s": -0.04, "y_e": 0.05}}"#;
+
+fn file(format: Format, body: &str, name: &str) -> String {
+    let out = export_json(Op::Evaluate, format, body.as_bytes()).unwrap();
+    out.files
+        .into_iter()
+        .find(|f| f.name == name)
+        .unwrap_or_else(|| panic!("{name} is exported"))
+        .content
+}
+
+fn table(csv: &str) -> (Vec<String>, Vec<Vec<f64>>) {
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+fn mul(a: &M, b: &M) -> M {
+    [0, 1, 2].map(|i| [0, 1, 2].map(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))
+}
+
+fn apply(a: &M, v: V) -> V {
+    [0, 1, 2].map(|i| (0..3).map(|k| a[i][k] * v[k]).sum())
+}
+
+/// Rotation by `q` about the unit `axis` (Rodrigues).
+fn rot(axis: V, q: f64) -> M {
+    let (s, c) = q.sin_cos();
+    let [x, y, z] = axis;
+    let t = 1.0 - c;
+    [
+        [c + x * x * t, x * y * t - z * s, x * z * t + y * s],
+        [y * x * t + z * s, c + y * y * t, y * z * t - x * s],
+        [z * x * t - y * s, z * y * t + x * s, c + z * z * t],
+    ]
+}
+
+fn vec3(s: &str) -> V {
+    let v: Vec<f64> = s.split(' ').map(|x| x.parse().unwrap()).collect();
+    [v[0], v[1], v[2]]
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Pose {
+    r: M,
+    p: V,
+}
+
+const IDENTITY: M = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+
+/// MuJoCo's kinematics of the MJCF tree at `qpos` (by joint name): each
+/// body at its `pos` in the parent's frame, then its joints in order (a
+/// slide moves along its axis, a hinge turns about it, both in the current
+/// frame). Returns every body's pose and its inertial's world position.
+fn mjcf_poses(xml: &str, qpos: &HashMap<String, f64>) -> HashMap<String, (Pose, V)> {
+    fn walk(
+        node: roxmltree::Node,
+        parent: Pose,
+        qpos: &HashMap<String, f64>,
+        out: &mut HashMap<String, (Pose, V)>,
+    ) {
+        let pos = node.attribute("pos").map_or([0.0; 3], vec3);
+        let at = parent.p;
+        let d = apply(&parent.r, pos);
+        let mut pose = Pose {
+            r: parent.r,
+            p: [at[0] + d[0], at[1] + d[1], at[2] + d[2]],
+        };
+        let mut com = [0.0; 3];
+        for child in node.children().filter(|n| n.is_element()) {
+            match child.tag_name().name() {
+                "joint" => {
+                    let q = qpos[child.attribute("name").unwrap()];
+                    let axis = vec3(child.attribute("axis").unwrap());
+                    if child.attribute("type") == Some("slide") {
+                        let d = apply(&pose.r, axis);
+                        pose.p = [0, 1, 2].map(|k| pose.p[k] + d[k] * q);
+                    } else {
+                        pose.r = mul(&pose.r, &rot(axis, q));
+                    }
+                }
+                "inertial" => com = vec3(child.attribute("pos").unwrap()),
+                _ => {}
+            }
+        }
+        let c = apply(&pose.r, com);
+        out.insert(
+            node.attribute("name").unwrap().to_string(),
+            (pose, [0, 1, 2].map(|k| pose.p[k] + c[k])),
+        );
+        for child in node.children().filter(|n| n.has_tag_name("body")) {
+            walk(child, pose, qpos, out);
+        }
+    }
+    let doc = roxmltree::Document::parse(xml).unwrap();
+    let world = doc
+        .descendants()
+        .find(|n| n.has_tag_name("worldbody"))
+        .unwrap();
+    let mut out = HashMap::new();
+    for body in world.children().filter(|n| n.has_tag_name("body")) {
+        let origin = Pose {
+            r: IDENTITY,
+            p: [0.0; 3],
+        };
+        walk(body, origin, qpos, &mut out);
+    }
+    out
+}
+
+/// The URDF tree at the joint angles `q` from the base pose `base`: each
+/// child link at its joint's origin in the parent's frame, turned about the
+/// joint's axis.
+fn urdf_poses(xml: &str, base: Pose, q: &HashMap<String, f64>) -> HashMap<String, (Pose, V)> {
+    let doc = roxmltree::Document::parse(xml).unwrap();
+    let mut com: HashMap<String, V> = HashMap::new();
+    for link in doc.descendants().filter(|n| n.has_tag_name("link")) {
+        let at = link
+            .descendants()
+            .find(|n| n.has_tag_name("inertial"))
+            .and_then(|i| i.children().find(|n| n.has_tag_name("origin")))
+            .map_or([0.0; 3], |o| vec3(o.attribute("xyz").unwrap()));
+        com.insert(link.attribute("name").unwrap().into(), at);
+    }
+    let joints: Vec<_> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("joint"))
+        .collect();
+    let mut poses = HashMap::from([("trunk".to_string(), base)]);
+    while poses.len() < joints.len() + 1 {
+        let before = poses.len();
+        for j in &joints {
+            let get = |tag: &str| {
+                j.children()
+                    .find(|n| n.has_tag_name(tag))
+                    .unwrap()
+                    .attribute(if tag == "axis" { "xyz" } else { "link" })
+                    .unwrap()
+                    .to_string()
+            };
+            let (parent, child) = (get("parent"), get("child"));
+            let Some(p) = poses.get(&parent).copied() else {
+                continue;
+            };
+            let origin = j.children().find(|n| n.has_tag_name("origin")).unwrap();
+            assert_eq!(origin.attribute("rpy"), Some("0 0 0"));
+            let d = apply(&p.r, vec3(origin.attribute("xyz").unwrap()));
+            let r = mul(
+                &p.r,
+                &rot(vec3(&get("axis")), q[j.attribute("name").unwrap()]),
+            );
+            poses.insert(
+                child,
+                Pose {
+                    r,
+                    p: [0, 1, 2].map(|k| p.p[k] + d[k]),
+                },
+            );
+        }
+        assert!(poses.len() > before, "the URDF tree is connected");
+    }
+    poses
+        .into_iter()
+        .map(|(name, pose)| {
+            let c = apply(&pose.r, com[&name]);
+            let at = [0, 1, 2].map(|k| pose.p[k] + c[k]);
+            (name, (pose, at))
+        })
+        .collect()
+}
+
+fn close_m(a: &M, b: &M, what: &str) {
+    for i in 0..3 {
+        for j in 0..3 {
+            assert!((a[i][j] - b[i][j]).abs() < 1e-12, "{what}: {a:?} vs {b:?}");
+        }
+    }
+}
+
+fn close_v(a: V, b: V, what: &str) {
+    for k in 0..3 {
+        assert!((a[k] - b[k]).abs() < 1e-12, "{what}: {a:?} vs {b:?}");
+    }
+}
+
+/// gaitplan's own frames, origins and centres of mass at every sample,
+/// against `poses` of the exported chain at the exported angles.
+fn same_frames(
+    m: &Motion,
+    poses_at: impl Fn(usize) -> HashMap<String, (Pose, V)>,
+    links: [&str; 3],
+) {
+    let spatial = m.spatial.as_ref().unwrap();
+    let (model, lateral) = (&m.model, &spatial.lateral);
+    for (i, s) in spatial.samples.iter().enumerate() {
+        let poses = poses_at(i);
+        let b = &s.body;
+        let centres = b.links(model, lateral);
+        let (trunk, trunk_com) = poses["trunk"];
+        close_m(&trunk.r, &b.trunk.matrix(), "trunk");
+        close_v(trunk.p, b.hip.value(), "hip point");
+        close_v(trunk_com, centres[0].com.value(), "trunk com");
+        for (k, side) in ["left", "right"].into_iter().enumerate() {
+            let leg = &b.legs[k];
+            let name = |l: &str| format!("{side}_{l}");
+            let frames: [(&str, Frame, V); 3] = [
+                (links[0], leg.thigh, leg.hip.value()),
+                (links[1], leg.shin, leg.knee.value()),
+                (links[2], b.foot_frame(k), leg.ankle.value()),
+            ];
+            for (j, (link, frame, origin)) in frames.into_iter().enumerate() {
+                let (pose, com) = poses[&name(link)];
+                let what = format!("{} {}", s.body.time, name(link));
+                close_m(&pose.r, &frame.matrix(), &what);
+                close_v(pose.p, origin, &what);
+                close_v(com, centres[1 + 3 * k + j].com.value(), &what);
+            }
+            // The feet stand where the margin puts them.
+            assert!((leg.ankle.value()[1] - b.foot_y[k]).abs() < 1e-15);
+        }
+    }
+}
+
+#[test]
+fn the_mjcf_chain_at_the_exported_angles_is_gaitplan_s_link_frames() {
+    let m = motion(Op::Evaluate, FIG8.as_bytes()).unwrap();
+    let xml = file(Format::Mjcf, FIG8, "gaitplan.xml");
+    let (header, rows) = table(&file(Format::Mjcf, FIG8, "gaitplan_trajectory.csv"));
+    assert_eq!(rows.len(), 181);
+    let qpos_at = |i: usize| -> HashMap<String, f64> {
+        header
+            .iter()
+            .zip(&rows[i])
+            .filter_map(|(h, v)| h.strip_prefix("qpos_").map(|n| (n.to_string(), *v)))
+            .collect()
+    };
+    // Every joint of the model has its column, in qpos order.
+    let doc = roxmltree::Document::parse(&xml).unwrap();
+    let joints: Vec<&str> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("joint"))
+        .map(|n| n.attribute("name").unwrap())
+        .collect();
+    let columns: Vec<&str> = header
+        .iter()
+        .filter_map(|h| h.strip_prefix("qpos_"))
+        .collect();
+    assert_eq!(joints, columns);
+    assert_eq!(joints.len(), 18);
+    same_frames(
+        &m,
+        |i| mjcf_poses(&xml, &qpos_at(i)),
+        ["thigh", "shin", "foot"],
+    );
+    // The hip joints at ±w_h/2, the soles w_f wide, 3-D inertias exact.
+    for needle in [
+        r#"<body name="left_thigh" pos="0 0.09 0">"#,
+        r#"<joint name="left_hip_roll" type="hinge" axis="1 0 0"/>"#,
+        r#"<joint name="right_ankle_roll" type="hinge" axis="1 0 0"/>"#,
+        r#"<joint name="root_y" type="slide" axis="0 1 0"/>"#,
+        r#"diaginertia="0.2 0.16 0.02""#,
+        r#"diaginertia="0.69 0.69 0.69""#,
+        r#"diaginertia="0.01 0.01 0.015""#,
+        r#"name="left_toe_outer" class="contact" pos="0.13 0.06"#,
+        r#"<motor name="right_ankle_roll" joint="right_ankle_roll"/>"#,
+    ] {
+        assert!(xml.contains(needle), "{needle}\n{xml}");
+    }
+    // The motors' torques, the ZMP and the contacts per sample.
+    for name in [
+        "ctrl_left_hip_roll",
+        "zmp_x",
+        "zmp_y",
+        "right_force_z",
+        "left_yaw_moment",
+    ] {
+        assert!(header.iter().any(|h| h == name), "{name}");
+    }
+    let spatial = m.spatial.as_ref().unwrap();
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    for (row, s) in rows.iter().zip(&spatial.samples) {
+        assert_eq!(row[col("zmp_y")], s.zmp[1]);
+        assert_eq!(row[col("ctrl_right_ankle_roll")], s.torques[1].ankle_roll);
+        assert_eq!(row[col("qvel_left_hip_yaw")], s.joints[0].hip_yaw.d);
+        assert_eq!(row[col("qacc_root_y")], s.body.hip.y.dd);
+    }
+}
+
+#[test]
+fn the_urdf_chain_at_the_exported_angles_is_gaitplan_s_link_frames() {
+    let m = motion(Op::Evaluate, FIG8.as_bytes()).unwrap();
+    let urdf = file(Format::Urdf, FIG8, "gaitplan.urdf");
+    let (header, rows) = table(&file(Format::Csv, FIG8, "joints.csv"));
+    let spatial = m.spatial.as_ref().unwrap();
+    let at = |i: usize| {
+        let q: HashMap<String, f64> = JOINTS_3D
+            .iter()
+            .map(|j| {
+                let c = header
+                    .iter()
+                    .position(|h| *h == format!("{j}_angle"))
+                    .unwrap();
+                (j.to_string(), rows[i][c])
+            })
+            .collect();
+        let b = &spatial.samples[i].body;
+        let base = Pose {
+            r: b.trunk.matrix(),
+            p: b.hip.value(),
+        };
+        urdf_poses(&urdf, base, &q)
+    };
+    same_frames(&m, at, ["thigh", "shin", "foot"]);
+    // The import reads planar robots: the 3-D document is refused by name,
+    // not misread.
+    let back = gaitplan::model::urdf::robot(&gaitplan::model::urdf::UrdfInput {
+        document: urdf.clone(),
+        joints: None,
+    });
+    let e = back.expect_err("a 6-DoF leg is not the planar model");
+    assert!(
+        e.field_name().is_some_and(|f| f.starts_with("robot.urdf")),
+        "{e}"
+    );
+    assert!(urdf.contains(r#"<inertia ixx="0.2" ixy="0" ixz="0" iyy="0.16" iyz="0" izz="0.02"/>"#));
+    assert!(
+        urdf.contains(r#"<geometry><box size="0.23 0.12 0.1"/></geometry>"#),
+        "{urdf}"
+    );
+}
+
+#[test]
+fn the_csv_and_the_joint_trajectory_carry_twelve_joints_and_the_3d_torques() {
+    let csv = file(Format::Csv, FIG8, "joints.csv");
+    let (header, rows) = table(&csv);
+    assert_eq!(header.len(), 1 + 12 * 4);
+    assert_eq!(header[1], "left_hip_yaw_angle");
+    assert_eq!(header[48], "right_ankle_roll_torque");
+    assert_eq!(rows.len(), 181);
+    let req: gaitplan::api::EvaluateRequest = serde_json::from_str(FIG8).unwrap();
+    let report = gaitplan::plan::Job::run(&req.job().unwrap()).unwrap();
+    let a = report.actuators.unwrap();
+    let peak = |name: &str| {
+        let c = header.iter().position(|h| h == name).unwrap();
+        rows.iter().map(|r| r[c].abs()).fold(0.0, f64::max)
+    };
+    assert_eq!(
+        peak("left_hip_roll_torque"),
+        a.peak_torque.left_hip_roll.unwrap()
+    );
+    assert_eq!(
+        peak("right_ankle_roll_torque"),
+        a.peak_torque.right_ankle_roll.unwrap()
+    );
+    assert_eq!(peak("right_knee_torque"), a.peak_torque.right_knee);
+    assert_eq!(
+        peak("left_hip_yaw_velocity"),
+        a.peak_velocity.left_hip_yaw.unwrap()
+    );
+
+    let msg: Value = serde_json::from_str(&file(
+        Format::JointTrajectory,
+        FIG8,
+        "joint_trajectory.json",
+    ))
+    .unwrap();
+    let names: Vec<&str> = msg["joint_names"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert_eq!(names, JOINTS_3D);
+    let points = msg["points"].as_array().unwrap();
+    assert_eq!(points.len(), 181);
+    for key in ["positions", "velocities", "accelerations", "effort"] {
+        assert_eq!(points[40][key].as_array().unwrap().len(), 12, "{key}");
+    }
+    let c = header
+        .iter()
+        .position(|h| h == "right_hip_roll_torque")
+        .unwrap();
+    assert_eq!(points[40]["effort"][8].as_f64().unwrap(), rows[40][c + 4]);
+    assert_eq!(points[40]["effort"][7].as_f64().unwrap(), rows[40][c]);
+}
+
+#[test]
+fn a_lateral_plan_exports_its_best_point_and_walks_and_optimise_are_refused() {
+    let plan = r#"{"preset": "paper-fig8", "lateral": {}, "search": {"resolution": 0.02}}"#;
+    let m = motion(Op::Plan, plan.as_bytes()).unwrap();
+    let best = gaitplan::api::plan_answer_json(plan.as_bytes()).unwrap();
+    let v = serde_json::to_value(&best).unwrap();
+    let s = &m.spatial.as_ref().unwrap().samples;
+    assert_eq!(s[0].body.hip.x.v, v["hip"]["x_sd"].as_f64().unwrap());
+    // y_h(0) = −y_s: the right foot is the stance foot of the even step.
+    assert!((s[0].body.hip.y.v + v["hip"]["y_s"].as_f64().unwrap()).abs() < 1e-15);
+    let peak = s
+        .iter()
+        .map(|x| x.torques[0].hip_roll.abs())
+        .fold(0.0, f64::max);
+    assert_eq!(
+        peak,
+        v["actuators"]["peak_torque"]["left_hip_roll"]
+            .as_f64()
+            .unwrap()
+    );
+
+    let field = |op: Op, body: &str| {
+        export_json(op, Format::Csv, body.as_bytes())
+            .unwrap_err()
+            .field_name()
+            .unwrap_or("")
+            .to_string()
+    };
+    let walk = r#"{"preset": "paper-fig8", "lateral": {}, "steps": 2,
+        "hip": {"x_sd": 0.17, "x_ed": 0.325}}"#;
+    assert_eq!(field(Op::Evaluate, walk), "steps");
+    let walk = r#"{"preset": "paper-fig8", "lateral": {}, "steps": 2}"#;
+    assert_eq!(field(Op::Plan, walk), "steps");
+    let slope = r#"{"preset": "paper-fig8", "lateral": {}, "terrain": {"kind": "slope", "angle": 0.1},
+        "hip": {"x_sd": 0.17, "x_ed": 0.325}}"#;
+    assert_eq!(field(Op::Evaluate, slope), "terrain");
+    let wide = r#"{"preset": "paper-fig8", "lateral": {"step_width": 0.01},
+        "hip": {"x_sd": 0.17, "x_ed": 0.325}}"#;
+    assert_eq!(field(Op::Evaluate, wide), "lateral.step_width");
+}
