@@ -29,7 +29,7 @@ KINEMATIC_CASES = {
 # The lateral plane (docs/model.md §11): both presets in 3-D at the 5 mm
 # plans' optimum of each preset's sagittal knots and the lateral knots
 # (-0.025, 0.03); and fig8 with wider, unequal widths, anisotropic inertias
-# and a larger sway.
+# (each a rigid body's: MuJoCo requires A + B >= C) and a larger sway.
 TORQUE_TOLERANCE = 1e-6  # N m
 LATERAL_CASES = {
     "paper-fig7 lateral": {"preset": "paper-fig7", "lateral": {},
@@ -40,8 +40,8 @@ LATERAL_CASES = {
         "preset": "paper-fig8",
         "lateral": {"hip_width": 0.18, "foot_width": 0.12, "step_width": 0.24},
         "robot": {"trunk": {"inertia_roll": 0.9, "inertia_yaw": 0.4},
-                  "thigh": {"inertia_roll": 0.25, "inertia_yaw": 0.03},
-                  "shin": {"inertia_roll": 0.11, "inertia_yaw": 0.015},
+                  "thigh": {"inertia_roll": 0.17, "inertia_yaw": 0.02},
+                  "shin": {"inertia_roll": 0.085, "inertia_yaw": 0.01},
                   "foot": {"inertia_roll": 0.004, "inertia_yaw": 0.012}},
         "hip": {"x_sd": 0.15, "x_ed": 0.30, "y_s": -0.04, "y_e": 0.05}},
 }

@@ -277,6 +277,7 @@ fn the_mjcf_chain_at_the_exported_angles_is_gaitplan_s_link_frames() {
         r#"<joint name="left_hip_roll" type="hinge" axis="1 0 0"/>"#,
         r#"<joint name="right_ankle_roll" type="hinge" axis="1 0 0"/>"#,
         r#"<joint name="root_y" type="slide" axis="0 1 0"/>"#,
+        r#"autolimits="true" boundinertia="1e-12"/>"#,
         r#"diaginertia="0.2 0.16 0.02""#,
         r#"diaginertia="0.69 0.69 0.69""#,
         r#"diaginertia="0.01 0.01 0.015""#,

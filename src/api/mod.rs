@@ -430,14 +430,14 @@ impl PlanRequest {
     }
 
     /// The planner job of this request.
-    /// The sagittal planner job of this request (figures and exports
-    /// use it); with `lateral` see [`Self::call_job`].
+    /// The sagittal planner job of this request (the figures use it);
+    /// with `lateral` see [`Self::call_job`].
     pub fn job(&self) -> Result<PlanJob> {
         match self.call_job()? {
             PlanCallJob::Sagittal(job) => Ok(job),
             PlanCallJob::Lateral(_) => Err(Error::field(
                 "lateral",
-                "figures and exports are sagittal so far; omit lateral",
+                "figures are sagittal so far; omit lateral",
             )),
         }
     }

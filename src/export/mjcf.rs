@@ -20,8 +20,10 @@
 //! `+y` (`R_y(knee)`), ankle pitch (`−y`) then roll (`x`) in the foot
 //! (`R_y(−ankle) R_x(ankle_roll)`). Every body frame is then the link frame of
 //! §11 (thigh and shin `e_y = k`), and the inertias are the links'
-//! `diag(I_roll, I_pitch, I_yaw)` in those frames; the soles are `w_f` wide
-//! with a contact sphere at each corner.
+//! `diag(I_roll, I_pitch, I_yaw)` in those frames (the compiler's
+//! `boundinertia` lets MuJoCo load the slender links' zero `I_yaw`, see
+//! [`INERTIA_BOUND`]); the soles are `w_f` wide with a contact sphere at each
+//! corner.
 
 use super::{generalised_3d, num, Motion, JOINTS, JOINTS_3D};
 use crate::model::lateral::Lateral;
@@ -73,6 +75,12 @@ pub const COORDINATES_3D: [&str; 18] = [
 const LEG_OFFSET: f64 = 0.1;
 /// Radius of the heel and toe contact spheres (m); they touch the sole line.
 const CONTACT_RADIUS: f64 = 0.005;
+/// MuJoCo refuses a moving body with a zero principal inertia, and §11's
+/// slender thighs and shins have `I_yaw = 0` by default: the 3-D model's
+/// compiler raises any principal inertia below this (kg·m²) to it, in the
+/// compiled model only (the file states the exact values). Its share of a
+/// joint torque is below 1e-11 N·m at the plans' angular accelerations.
+const INERTIA_BOUND: f64 = 1e-12;
 /// Simulation step (s).
 const TIMESTEP: f64 = 0.0005;
 
@@ -263,6 +271,7 @@ pub fn model(model: &Model, last: i64) -> String {
             "gaitplan's 7-link biped (docs/simulation.md): joint angles as docs/model.md §6,\n     \
              replay {TRAJECTORY_FILE} (qpos, qvel, qacc, motor torques per sample)."
         ),
+        "",
         &ground(model, -2, last + 2),
     );
     out.push_str(
@@ -307,14 +316,15 @@ fn motors(out: &mut String, joints: &[&str]) {
     out.push_str("  </actuator>\n</mujoco>\n");
 }
 
-/// The header shared by both models, up to the ground.
-fn header(out: &mut String, model: &Model, comment: &str, ground: &str) {
+/// The header shared by both models, up to the ground; `compiler` adds to
+/// the compiler's attributes.
+fn header(out: &mut String, model: &Model, comment: &str, compiler: &str, ground: &str) {
     let r = &model.robot;
     let _ = writeln!(
         out,
         r#"<!-- {comment} -->
 <mujoco model="gaitplan">
-  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
+  <compiler angle="radian" inertiafromgeom="false" autolimits="true"{compiler}/>
   <option timestep="{}" gravity="0 0 {}" integrator="implicitfast"/>
   <default>
     <geom contype="0" conaffinity="0" rgba="0.7 0.7 0.8 1"/>
@@ -343,6 +353,7 @@ pub fn model_3d(model: &Model, lateral: &Lateral) -> String {
             "gaitplan's 3-D biped (docs/simulation.md): joint angles as docs/model.md §11,\n     \
              replay {TRAJECTORY_FILE} (qpos, qvel, qacc, motor torques, ground contacts per sample)."
         ),
+        &format!(r#" boundinertia="{}""#, num(INERTIA_BOUND)),
         &ground(model, -2, 4),
     );
     out.push_str("    <body name=\"trunk\">\n");

@@ -28,7 +28,7 @@ use crate::model::jet::Jet;
 use crate::model::lateral::Lateral;
 use crate::model::Model;
 use crate::motion::contact::contact_region;
-use crate::motion::dynamics::split_reaction;
+use crate::motion::dynamics::{split_reaction, Actuators};
 use crate::motion::foot::FootState;
 use crate::motion::spatial::{
     spatial_joints, spatial_leg, Frame, SpatialJoints, SpatialLeg, Sums3, Vec3,
@@ -427,4 +427,63 @@ pub fn solve(model: &Model, lateral: &Lateral, body: SpatialBody) -> Result<Spat
         joints,
         torques,
     })
+}
+
+impl Actuators {
+    /// Adds one sample of the lateral plane's twelve joints at time `t`
+    /// (docs/model.md §11): the torques of [`solve`], the rates of the
+    /// joint angles' jets.
+    pub fn record_spatial(
+        &mut self,
+        t: f64,
+        joints: &[SpatialJoints; 2],
+        torques: &[SpatialTorques; 2],
+    ) {
+        let [l, r] = torques;
+        let [jl, jr] = joints;
+        let tau = [l.hip, l.knee, l.ankle, r.hip, r.knee, r.ankle];
+        let vel = [
+            jl.hip.d, jl.knee.d, jl.ankle.d, jr.hip.d, jr.knee.d, jr.ankle.d,
+        ];
+        let tau_lateral = [
+            l.hip_yaw,
+            l.hip_roll,
+            l.ankle_roll,
+            r.hip_yaw,
+            r.hip_roll,
+            r.ankle_roll,
+        ];
+        let vel_lateral = [
+            jl.hip_yaw.d,
+            jl.hip_roll.d,
+            jl.ankle_roll.d,
+            jr.hip_yaw.d,
+            jr.hip_roll.d,
+            jr.ankle_roll.d,
+        ];
+        self.peak_torque.raise(tau);
+        self.peak_velocity.raise(vel);
+        self.peak_torque.raise_lateral(tau_lateral);
+        self.peak_velocity.raise_lateral(vel_lateral);
+        if let Some(s) = self.series.as_mut() {
+            s.t.push(t);
+            for (js, v, w) in [
+                (&mut s.torque, tau, tau_lateral),
+                (&mut s.velocity, vel, vel_lateral),
+            ] {
+                js.left_hip.push(v[0]);
+                js.left_knee.push(v[1]);
+                js.left_ankle.push(v[2]);
+                js.right_hip.push(v[3]);
+                js.right_knee.push(v[4]);
+                js.right_ankle.push(v[5]);
+                js.left_hip_yaw.push(w[0]);
+                js.left_hip_roll.push(w[1]);
+                js.left_ankle_roll.push(w[2]);
+                js.right_hip_yaw.push(w[3]);
+                js.right_hip_roll.push(w[4]);
+                js.right_ankle_roll.push(w[5]);
+            }
+        }
+    }
 }
