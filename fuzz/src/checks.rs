@@ -322,6 +322,7 @@ impl Request for PlanRequest {
                 assert_finite(&plan);
                 assert_eq!(plan.search.evaluated, xs.len() * xe.len());
                 assert!(plan.margin.lateral_min.is_some());
+                assert!(plan.actuators.peak_torque.right_ankle_roll.is_some());
             }
             Err(e) => check_run_error(&e, &["steps"]),
         }
@@ -401,8 +402,15 @@ fn check_report(model: &Model, r: &Report, series: bool) {
         "{:?}",
         m.events
     );
-    // The actuators are the sagittal model's; the lateral plane has none yet.
-    assert_eq!(r.actuators.is_some(), m.lateral_min.is_none());
+    // Every report has its actuators; the lateral plane's joints only in 3-D.
+    let a = r
+        .actuators
+        .as_ref()
+        .expect("a report carries its actuators");
+    assert_eq!(
+        a.peak_torque.left_hip_roll.is_some(),
+        m.lateral_min.is_some()
+    );
     assert_eq!(r.series.is_some(), series);
     if let Some(s) = &r.series {
         assert_eq!(s.t.len(), model.samples + 1);
