@@ -40,7 +40,10 @@ fn two_knots_per_axis_reach_the_independent_optimum() {
         assert_eq!(y[1]["y"].as_f64().unwrap(), -hip["y_e"].as_f64().unwrap());
         assert_eq!(y[0]["t"], 0.0);
         assert!(o["margin"]["lateral_min"].is_number());
-        assert!(o.get("actuators").is_none() || o["actuators"].is_object());
+        let roll = o["actuators"]["peak_torque"]["right_hip_roll"]
+            .as_f64()
+            .unwrap();
+        assert!(roll > 0.0, "{preset}: {roll}");
     }
 }
 

@@ -446,15 +446,15 @@ impl PlanRequest {
         Ok((model, grid))
     }
 
-    /// The sagittal planner job of this request (the exports use it);
-    /// with `lateral` see [`Self::call_job`], which the figures
-    /// (`plan --plots`) run in 3-D.
+    /// The sagittal planner job of this request (the sagittal figures use
+    /// it); with `lateral` see [`Self::call_job`], which every transport,
+    /// the exports and the 3-D figures run.
     pub fn job(&self) -> Result<PlanJob> {
         match self.call_job()? {
             PlanCallJob::Sagittal(job) => Ok(job),
             PlanCallJob::Lateral(_) => Err(Error::field(
                 "lateral",
-                "exports are sagittal so far; omit lateral",
+                "this answer is the sagittal plan; omit lateral, or ask for the 3-D plan",
             )),
         }
     }

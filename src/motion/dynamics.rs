@@ -434,10 +434,24 @@ pub struct JointPeaks {
     pub right_hip: f64,
     pub right_knee: f64,
     pub right_ankle: f64,
+    /// The lateral plane's joints (docs/model.md §11); absent in the
+    /// sagittal model.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub left_hip_yaw: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub left_hip_roll: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub left_ankle_roll: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub right_hip_yaw: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub right_hip_roll: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub right_ankle_roll: Option<f64>,
 }
 
 impl JointPeaks {
-    fn raise(&mut self, v: [f64; 6]) {
+    pub(crate) fn raise(&mut self, v: [f64; 6]) {
         let s = [
             &mut self.left_hip,
             &mut self.left_knee,
@@ -448,6 +462,22 @@ impl JointPeaks {
         ];
         for (slot, x) in s.into_iter().zip(v) {
             *slot = slot.max(x.abs());
+        }
+    }
+
+    /// The lateral joints `[hip_yaw, hip_roll, ankle_roll]` of the left leg
+    /// then the right.
+    pub(crate) fn raise_lateral(&mut self, v: [f64; 6]) {
+        let s = [
+            &mut self.left_hip_yaw,
+            &mut self.left_hip_roll,
+            &mut self.left_ankle_roll,
+            &mut self.right_hip_yaw,
+            &mut self.right_hip_roll,
+            &mut self.right_ankle_roll,
+        ];
+        for (slot, x) in s.into_iter().zip(v) {
+            *slot = Some(slot.unwrap_or(0.0).max(x.abs()));
         }
     }
 }

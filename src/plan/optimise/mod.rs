@@ -176,8 +176,8 @@ pub struct Optimised {
     /// With the lateral plane: `√(∫ÿ_h² dt / T_c)` (m/s²).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lateral_rms_acceleration: Option<f64>,
-    /// Peak joint torques and velocities over the result's period
-    /// (sagittal answers).
+    /// Peak joint torques and velocities over the result's period (in 3-D
+    /// with the roll and yaw joints).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub actuators: Option<crate::motion::dynamics::Actuators>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -590,7 +590,7 @@ pub fn optimise_lateral_until(
         status: o.status,
         hip_rms_acceleration: o.hip_rms_acceleration,
         lateral_rms_acceleration: Some(o.lateral.rms_acceleration),
-        actuators: None,
+        actuators: o.actuators,
         series: o.series,
         walk: None,
     })

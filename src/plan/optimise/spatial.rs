@@ -55,6 +55,7 @@ pub(super) struct Outcome {
     pub iterations: Vec<Iteration>,
     pub status: Status,
     pub hip_rms_acceleration: f64,
+    pub actuators: Option<crate::motion::dynamics::Actuators>,
     pub series: Option<Series>,
 }
 
@@ -277,6 +278,7 @@ pub(super) fn optimise_lateral(
     let (hip, sway) = (sqp.x.trajectory(px), sqp.y.sway(py));
     let report = stage.evaluate(&hip, &sway, with_series)?;
     let mut margin = report.margin;
+    let actuators = report.actuators;
     if let Some((given, near, why)) = restored {
         if status != Status::Cancelled {
             status = Status::InfeasibleStart;
@@ -320,6 +322,7 @@ pub(super) fn optimise_lateral(
         iterations,
         status,
         hip_rms_acceleration: sqp.x.rms_acceleration(px),
+        actuators,
         series: report.series,
     })
 }
