@@ -105,6 +105,7 @@ impl Planned {
                 }
                 if !asked.output.series {
                     answer.series = None;
+                    answer.actuators.series = None;
                 }
                 Ok(PlanAnswer::Lateral(answer))
             }
