@@ -593,9 +593,16 @@ fn bad_lateral_input_names_the_field() {
         )),
         "robot.thigh.inertia_roll"
     );
+    // Whole walks in 3-D check `steps` as the sagittal ones.
     assert_eq!(
-        field(&format!(r#"{{"lateral": {{}}, "steps": 3, {hip}}}"#)),
+        field(&format!(r#"{{"lateral": {{}}, "steps": 0, {hip}}}"#)),
         "steps"
+    );
+    assert_eq!(
+        field(&format!(
+            r#"{{"lateral": {{}}, "steps": 3, "terrain": {{"kind": "stairs", "rise": 0.05}}, {hip}}}"#
+        )),
+        "terrain"
     );
     // A level terrain given explicitly is fine.
     json(&format!(

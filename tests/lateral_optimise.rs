@@ -70,7 +70,7 @@ fn lateral_optimise_inputs_name_their_field() {
             "terrain",
         ),
         (r#"{"lateral": {"step_width": 0.05}}"#, "lateral.step_width"),
-        (r#"{"lateral": {}, "steps": 2}"#, "steps"),
+        (r#"{"lateral": {}, "steps": 0}"#, "steps"),
         (
             r#"{"lateral": {}, "knots_per_phase": 33}"#,
             "knots_per_phase",

@@ -98,7 +98,9 @@ fn plan_reports_the_best_point_with_actuators_and_walk() {
     // steady period's.
     let steady = HipTrajectory::two_knot(&m.gait, p.hip.knots());
     let a = gaitplan::plan::evaluate::steady_actuators(&m, &steady, false).unwrap();
-    assert!(walk.actuators.peak_torque.left_knee >= a.peak_torque.left_knee - 1e-9);
+    assert!(
+        walk.actuators.as_ref().unwrap().peak_torque.left_knee >= a.peak_torque.left_knee - 1e-9
+    );
 }
 
 /// A search told to stop gives up and says how far it got; one never

@@ -359,6 +359,8 @@ impl From<&PhaseMargin> for pb::PhaseMargin {
             swing_clearance: m.swing_clearance,
             events: m.events.clone(),
             warnings: m.warnings.iter().map(Into::into).collect(),
+            sagittal_min: m.sagittal_min,
+            lateral_min: m.lateral_min,
         }
     }
 }
@@ -374,7 +376,7 @@ impl From<&WalkReport> for pb::Walk {
                 end: Some((&w.margin.end).into()),
                 whole: Some((&w.margin.whole).into()),
             }),
-            actuators: Some((&w.actuators).into()),
+            actuators: w.actuators.as_ref().map(Into::into),
             series: w.series.as_ref().map(Into::into),
         }
     }
@@ -578,7 +580,7 @@ impl From<&LateralPlan> for pb::PlanResponse {
             }),
             series: p.series.as_ref().map(Into::into),
             actuators: None,
-            walk: None,
+            walk: p.walk.as_ref().map(Into::into),
         }
     }
 }

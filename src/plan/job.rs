@@ -8,14 +8,16 @@
 //! once, here.
 
 use crate::model::error::{Error, Result};
+use crate::model::lateral::{Lateral, LateralKnots};
 use crate::model::{Gait, HipKnots, Model};
 use crate::motion::hip::HipTrajectory;
+use crate::motion::sway::Sway;
 use crate::plan::design::{design_range, Design, Problem};
 use crate::plan::evaluate::Report;
 use crate::plan::optimise::{optimise_lateral_until, optimise_until, Optimised, Options};
 use crate::plan::search::{plan_with_delays, Grid, Plan, Stop};
 use crate::plan::spatial::{
-    evaluate_lateral, plan_lateral, LateralHip, LateralPlan, LateralSearch,
+    evaluate_lateral, plan_lateral, LateralHip, LateralPlan, LateralSearch, SpatialStage,
 };
 use crate::plan::walk::{Walk, WalkReport};
 use serde::Serialize;
@@ -70,8 +72,11 @@ impl Job for EvaluateJob {
 
     fn run_until(&self, _stop: Stop) -> Result<Report> {
         if let Some((lateral, knots)) = &self.lateral {
-            sagittal_walk(self.output.steps)?;
-            return evaluate_lateral(&self.model, lateral, self.hip, *knots, self.output.series);
+            let mut report =
+                evaluate_lateral(&self.model, lateral, self.hip, *knots, self.output.series)?;
+            let sway = Sway::two_knot(&self.model.gait, *knots);
+            report.walk = walk_3d(&self.model, lateral, &self.steady_hip(), &sway, self.output)?;
+            return Ok(report);
         }
         let stage = crate::plan::stages::shared().stage(&self.model);
         let mut report = crate::plan::evaluate::evaluate_on(&stage, self.hip, self.output.series)
@@ -190,15 +195,32 @@ impl Job for LateralPlanJob {
     type Output = LateralPlan;
 
     fn run_until(&self, stop: Stop) -> Result<LateralPlan> {
-        sagittal_walk(self.output.steps)?;
-        plan_lateral(
+        let mut plan = plan_lateral(
             &self.model,
             &self.grid,
             &self.search,
             self.map,
             self.output.series,
             stop,
-        )
+        )?;
+        let gait = &self.model.gait;
+        let h = &plan.hip;
+        let hip = HipTrajectory::two_knot(
+            gait,
+            HipKnots {
+                x_sd: h.x_sd,
+                x_ed: h.x_ed,
+            },
+        );
+        let sway = Sway::two_knot(
+            gait,
+            LateralKnots {
+                y_s: h.y_s,
+                y_e: h.y_e,
+            },
+        );
+        plan.walk = walk_3d(&self.model, &self.search.lateral, &hip, &sway, self.output)?;
+        Ok(plan)
     }
 
     /// Both stages' grid points, plus the best point's full report.
@@ -263,15 +285,28 @@ impl Job for OptimiseJob {
 
     fn run_until(&self, stop: Stop) -> Result<Optimised> {
         if let Some((lateral, sway)) = &self.lateral {
-            sagittal_walk(self.output.steps)?;
-            return optimise_lateral_until(
+            let mut out = optimise_lateral_until(
                 &self.model,
                 lateral,
                 *sway,
                 &self.options,
                 self.output.series,
                 stop,
-            );
+            )?;
+            if let Some(y) = &out.hip.y_knots {
+                // The even step's `y_h` at the knots: `Sway::through` takes
+                // the odd step's, their negatives.
+                let (t, v): (Vec<f64>, Vec<f64>) = y.iter().map(|k| (k.t, -k.y)).unzip();
+                let sway = Sway::through(&self.model.gait, &t, &v);
+                out.walk = walk_3d(
+                    &self.model,
+                    lateral,
+                    &self.steady_hip(&out),
+                    &sway,
+                    self.output,
+                )?;
+            }
+            return Ok(out);
         }
         let mut out = optimise_until(&self.model, &self.options, self.output.series, stop)
             .map_err(advice(&self.model))?;
@@ -333,17 +368,25 @@ fn walk(model: &Model, hip: &HipTrajectory, output: Output) -> Result<Option<Wal
         .transpose()
 }
 
-/// Whole walks are sagittal so far: with the lateral plane `steps` is
-/// refused by name rather than answered without the sway.
-fn sagittal_walk(steps: Option<usize>) -> Result<()> {
-    if steps.is_some() {
-        return Err(Error::field(
-            "steps",
-            "whole walks are planned in the sagittal plane; with lateral the steady steps \
-             are planned only (omit steps)",
-        ));
-    }
-    Ok(())
+/// The whole walk in 3-D around the steady hip and sway (docs/model.md
+/// §11), when `output.steps` asks for one.
+fn walk_3d(
+    model: &Model,
+    lateral: &Lateral,
+    hip: &HipTrajectory,
+    sway: &Sway,
+    output: Output,
+) -> Result<Option<WalkReport>> {
+    output
+        .steps
+        .map(|n| {
+            SpatialStage::new(model, lateral)?.evaluate_walk(
+                &Walk::new(model, hip, n),
+                sway,
+                output.series,
+            )
+        })
+        .transpose()
 }
 
 /// On a terrain, `unreachable` and `no_feasible_point` say how low the hip

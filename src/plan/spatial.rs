@@ -11,7 +11,7 @@ use crate::model::error::{Error, Leg, Result};
 use crate::model::jet::{Dual6, Jet, Scalar};
 use crate::model::lateral::{Lateral, LateralKnots};
 use crate::model::{HipKnots, Model};
-use crate::motion::contact::contact_points;
+use crate::motion::contact::{contact_points, Point};
 use crate::motion::foot::FootState;
 use crate::motion::hip::HipTrajectory;
 use crate::motion::kinematics::JointAngles;
@@ -24,6 +24,7 @@ use crate::motion::zmp::Region;
 use crate::plan::evaluate::{MarginSummary, Report, Stage};
 use crate::plan::report::{InstantKind, MarginReport, Sample, Series};
 use crate::plan::search::{Grid, MarginMap, Stop};
+use crate::plan::walk::{InstantScore, Walk, WalkReport};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::f64::consts::FRAC_PI_2;
@@ -46,6 +47,63 @@ struct SpatialInstant {
     extent: [[f64; 2]; 2],
     /// The polygon's half-planes `n·z ≥ c`, for the optimiser.
     planes: Vec<([f64; 2], f64)>,
+}
+
+impl SpatialInstant {
+    /// The instant at `t` with the feet `feet` (left at `y = +W/2`, right at
+    /// `−W/2`): their share of the ZMP sums and the support polygon of their
+    /// contact points' sole corners; `leaving` does not count.
+    fn new(
+        model: &Model,
+        lateral: &Lateral,
+        t: f64,
+        kind: InstantKind,
+        sample: Option<usize>,
+        feet: &[FootState; 2],
+        leaving: Option<(usize, Point)>,
+    ) -> SpatialInstant {
+        let r = &model.robot;
+        let f = &r.foot;
+        let eps = model.sampling.contact_tolerance;
+        let side_y = [0.5 * lateral.step_width, -0.5 * lateral.step_width];
+        let half = 0.5 * lateral.foot_width;
+        let mut feet_sums = Sums3::default();
+        let mut corners = Vec::with_capacity(8);
+        for (k, s) in feet.iter().enumerate() {
+            let c = s.com(f);
+            let com = Vec3::new(c.x, Jet::constant(side_y[k]), c.z);
+            // Pitch about the foot's own principal y axis: `ω = −θ̇ ŷ`,
+            // so `L̇ = −I_pitch θ̈ ŷ` exactly (no gyroscopic part).
+            let l_dot = [0.0, -lateral.inertias.foot.pitch * s.angle.dd, 0.0];
+            feet_sums.add(f.mass, &com, l_dot, r.gravity);
+            let own = leaving.filter(|&(j, _)| j == k).map(|(_, p)| p);
+            for p in contact_points(f, eps, s, own) {
+                let x = s.sole_point(f, p.along(f)).x.v;
+                corners.push([x, side_y[k] - half]);
+                corners.push([x, side_y[k] + half]);
+            }
+        }
+        let polygon = Polygon::hull(&corners);
+        SpatialInstant {
+            t,
+            kind,
+            sample,
+            feet: *feet,
+            feet_sums,
+            extent: polygon.extent(),
+            planes: polygon.half_planes(),
+            polygon,
+        }
+    }
+}
+
+/// One instant of one hip in 3-D: the solved legs and ZMP, the signed
+/// distance `d` and the gaps to the polygon's x and y extents.
+struct Measured {
+    sums: Sums3,
+    solved: Solved,
+    d: f64,
+    gaps: [f64; 2],
 }
 
 /// The margins of one hip in 3-D.
@@ -103,46 +161,14 @@ impl SpatialStage {
             ));
         }
         let stage = Stage::new(model);
-        let r = &model.robot;
-        let f = &r.foot;
-        let eps = model.sampling.contact_tolerance;
-        let side_y = [0.5 * lateral.step_width, -0.5 * lateral.step_width];
-        let half = 0.5 * lateral.foot_width;
         let instants = stage
             .instants()
-            .map(|i| {
-                let mut feet_sums = Sums3::default();
-                let mut corners = Vec::with_capacity(8);
-                for (k, s) in i.feet.iter().enumerate() {
-                    let c = s.com(f);
-                    let com = Vec3::new(c.x, Jet::constant(side_y[k]), c.z);
-                    // Pitch about the foot's own principal y axis: `ω = −θ̇ ŷ`,
-                    // so `L̇ = −I_pitch θ̈ ŷ` exactly (no gyroscopic part).
-                    let l_dot = [0.0, -lateral.inertias.foot.pitch * s.angle.dd, 0.0];
-                    feet_sums.add(f.mass, &com, l_dot, r.gravity);
-                    let own = i.leaving.filter(|&(j, _)| j == k).map(|(_, p)| p);
-                    for p in contact_points(f, eps, s, own) {
-                        let x = s.sole_point(f, p.along(f)).x.v;
-                        corners.push([x, side_y[k] - half]);
-                        corners.push([x, side_y[k] + half]);
-                    }
-                }
-                let polygon = Polygon::hull(&corners);
-                SpatialInstant {
-                    t: i.t,
-                    kind: i.kind,
-                    sample: i.sample,
-                    feet: *i.feet,
-                    feet_sums,
-                    extent: polygon.extent(),
-                    planes: polygon.half_planes(),
-                    polygon,
-                }
-            })
+            .map(|i| SpatialInstant::new(model, lateral, i.t, i.kind, i.sample, i.feet, i.leaving))
             .collect();
         let g = &model.gait;
         let (s, c) = g.trunk_angle.sin_cos();
-        let reach = r.trunk.com_ratio * r.trunk.length;
+        let trunk = &model.robot.trunk;
+        let reach = trunk.com_ratio * trunk.length;
         Ok(SpatialStage {
             stage,
             lateral: *lateral,
@@ -160,18 +186,23 @@ impl SpatialStage {
         &self.lateral
     }
 
-    /// The ZMP sums and both legs at one instant.
-    fn solve(&self, inst: &SpatialInstant, x_h: Jet, y_h: Jet) -> Result<(Sums3, Solved)> {
+    /// The legs, the ZMP and its margins at one instant.
+    fn measure(&self, inst: &SpatialInstant, x_h: Jet, y_h: Jet) -> Result<Measured> {
         let (sums, legs) = self.legs_and_sums(inst, x_h, y_h)?;
         let z_h = self.stage.model().gait.hip_height;
-        Ok((
+        let zmp = sums.zmp();
+        let [x, y] = zmp;
+        let [ex, ey] = inst.extent;
+        Ok(Measured {
             sums,
-            Solved {
+            solved: Solved {
                 hip: [x_h.v, y_h.v, z_h],
-                zmp: sums.zmp(),
+                zmp,
                 legs,
             },
-        ))
+            d: inst.polygon.signed_distance(zmp),
+            gaps: [(x - ex[0]).min(ex[1] - x), (y - ey[0]).min(ey[1] - y)],
+        })
     }
 
     /// Both legs and the ZMP sums for the hip `(x_h, y_h)`; the jets'
@@ -239,12 +270,14 @@ impl SpatialStage {
         let (mut sagittal, mut lateral) = (f64::INFINITY, f64::INFINITY);
         let (mut sum, mut count, mut friction) = (0.0, 0usize, 0.0f64);
         for inst in &self.instants {
-            let (sums, solved) = self.solve(inst, hip.eval(inst.t), sway.eval(inst.t))?;
-            let [x, y] = solved.zmp;
-            let d = inst.polygon.signed_distance(solved.zmp);
-            let [ex, ey] = inst.extent;
-            sagittal = sagittal.min((x - ex[0]).min(ex[1] - x));
-            lateral = lateral.min((y - ey[0]).min(ey[1] - y));
+            let Measured {
+                sums,
+                solved,
+                d,
+                gaps,
+            } = self.measure(inst, hip.eval(inst.t), sway.eval(inst.t))?;
+            sagittal = sagittal.min(gaps[0]);
+            lateral = lateral.min(gaps[1]);
             friction = friction.max(sums.friction());
             if best.is_none_or(|(b, _, _)| d < b) {
                 best = Some((d, inst.t, inst.kind));
@@ -321,6 +354,31 @@ impl SpatialStage {
     /// The 3-D margins of one hip: no series, for searches.
     pub fn margin(&self, hip: &HipTrajectory, sway: &Sway) -> Result<SpatialSummary> {
         self.run(hip, sway, |_, _, _| {})
+    }
+
+    /// The 3-D evaluation of a whole walk with the steady hip the walk was
+    /// built on and the steady sway `sway` (docs/model.md §11, docs/walk.md):
+    /// every instant of the walk with the hip `(x_h, y_h)` of
+    /// [`Walk::hip`] and [`Walk::hip_y`], its feet's polygon and the signed
+    /// distance, the phases' margins with `sagittal_min` and `lateral_min`,
+    /// and the 3-D series on request. No actuators (as the steady 3-D
+    /// report).
+    pub fn evaluate_walk(&self, walk: &Walk, sway: &Sway, with_series: bool) -> Result<WalkReport> {
+        let model = self.stage.model();
+        let sway = walk.sway(sway);
+        walk.evaluate_by(with_series, false, |at| {
+            let i = at.instant;
+            let inst =
+                SpatialInstant::new(model, &self.lateral, i.t, i.kind, None, &at.feet, i.leaving);
+            let m = self.measure(&inst, walk.hip(i.t), walk.hip_y(&sway, i.t))?;
+            if let Some(s) = at.series {
+                push_sample(s, &inst, &m.solved, &self.trunk_frame, m.d);
+            }
+            Ok(InstantScore {
+                d: m.d,
+                gaps: Some(m.gaps),
+            })
+        })
     }
 
     /// The full report, with the series on request.
@@ -476,6 +534,9 @@ pub struct LateralPlan {
     pub search: LateralSearchSummary,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub series: Option<Series>,
+    /// The whole walk in 3-D, when `steps` was asked for.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub walk: Option<WalkReport>,
 }
 
 /// One grid of two knots scored in parallel: `score` gives the objective
@@ -605,6 +666,7 @@ pub fn plan_lateral(
             },
         },
         series: report.series,
+        walk: None,
     })
 }
 

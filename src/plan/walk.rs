@@ -39,6 +39,7 @@ use crate::motion::contact::{
 use crate::motion::dynamics::{joint_torques_on, ActuatorSeries, Actuators, Body};
 use crate::motion::foot::{FootPhase, FootState, FootTrajectory, Side, KNOT_TOLERANCE};
 use crate::motion::hip::HipTrajectory;
+use crate::motion::sway::Sway;
 use crate::motion::zmp::Region;
 use crate::plan::report::{InstantKind, Sample, Series, Warning};
 use serde::Serialize;
@@ -143,6 +144,50 @@ pub struct Walk {
     half: FootTrajectory,
 }
 
+/// The walk's lateral hip: the steady sway and its two transitions
+/// ([`Walk::sway`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WalkSway {
+    steady: Sway,
+    start: Piecewise,
+    end: Piecewise,
+}
+
+impl WalkSway {
+    /// The two transition pieces (start, end).
+    pub fn transitions(&self) -> (&Piecewise, &Piecewise) {
+        (&self.start, &self.end)
+    }
+}
+
+/// The start and end pieces of one hip coordinate: from `rest[0]` at `t =
+/// 0` (zero rate and acceleration) to `steady`'s value, rate and
+/// acceleration at `2T_c`, and from `steady` at `(N+2)T_c` to `rest[1]` at
+/// `t_e`, on the feet's phase boundaries.
+fn transitions(
+    g: &Gait,
+    steps: usize,
+    steady: impl Fn(f64) -> Jet,
+    rest: [f64; 2],
+) -> (Piecewise, Piecewise) {
+    let (tc, td) = (g.step_period, g.double_support);
+    let n = steps as f64;
+    let j = steady(2.0 * tc);
+    let start = Piecewise::fit(
+        [0.0, tc, tc + td, 2.0 * tc],
+        [rest[0], 0.0, 0.0],
+        [j.v, j.d, j.dd],
+    );
+    let (a, b) = ((n + 2.0) * tc, (n + 3.0) * tc);
+    let j = steady(a);
+    let end = Piecewise::fit(
+        [a, a + td, b, b + td],
+        [j.v, j.d, j.dd],
+        [rest[1], 0.0, 0.0],
+    );
+    (start, end)
+}
+
 /// The hip's x at rest above feet side by side on the foothold at
 /// `x_foot`: straight above the middle of the soles, `x_foot + (l_af −
 /// l_ab)/2·cos σ`.
@@ -156,22 +201,14 @@ impl Walk {
     /// steady hip `steady`.
     pub fn new(model: &Model, steady: &HipTrajectory, steps: usize) -> Walk {
         let g = &model.gait;
-        let (tc, td, d) = (g.step_period, g.double_support, g.step_length);
+        let (tc, d) = (g.step_period, g.step_length);
         let n = steps as f64;
         // Walk time t is core time t − T_c: walk step j is core step j − 1.
-        let core = |t: f64| steady.eval(t - tc);
-        let j = core(2.0 * tc);
-        let start = Piecewise::fit(
-            [0.0, tc, tc + td, 2.0 * tc],
-            [rest_hip(model, 0.0), 0.0, 0.0],
-            [j.v, j.d, j.dd],
-        );
-        let (a, b) = ((n + 2.0) * tc, (n + 3.0) * tc);
-        let j = core(a);
-        let end = Piecewise::fit(
-            [a, a + td, b, b + td],
-            [j.v, j.d, j.dd],
-            [rest_hip(model, (n + 2.0) * d), 0.0, 0.0],
+        let (start, end) = transitions(
+            g,
+            steps,
+            |t| steady.eval(t - tc),
+            [rest_hip(model, 0.0), rest_hip(model, (n + 2.0) * d)],
         );
         // The half stride lands one foothold on, its apex x halved.
         let half = FootTrajectory::landing_on(
@@ -233,19 +270,46 @@ impl Walk {
     /// Hip x with velocity and acceleration at walk time `t`; before and
     /// after the walk the robot stands still.
     pub fn hip(&self, t: f64) -> Jet {
+        let tc = self.model.gait.step_period;
+        self.joined(t, [&self.start, &self.end], |t| self.steady.eval(t - tc))
+    }
+
+    /// The C² join at walk time `t` of the `steady` motion on the steady
+    /// steps and the two transition pieces, at rest outside the walk.
+    fn joined(&self, t: f64, [start, end]: [&Piecewise; 2], steady: impl Fn(f64) -> Jet) -> Jet {
         let [_, (_, a, b), _] = self.phases();
         let te = self.duration();
         if t < 0.0 {
-            Jet::constant(self.start.eval(0.0).v)
+            Jet::constant(start.eval(0.0).v)
         } else if t > te {
-            Jet::constant(self.end.eval(te).v)
+            Jet::constant(end.eval(te).v)
         } else if t <= a {
-            self.start.eval(t)
+            start.eval(t)
         } else if t < b {
-            self.steady.eval(t - self.model.gait.step_period)
+            steady(t)
         } else {
-            self.end.eval(t)
+            end.eval(t)
         }
+    }
+
+    /// The walk's lateral hip `y_h` around the steady sway (docs/model.md
+    /// §11): the sway itself on the steady steps, with no shift (walk step
+    /// `j` and the sway's step `j` have the same stance foot, the right one
+    /// for even `j`), and from rest (`y_h = 0` above the middle of the feet)
+    /// to it and back the C² pieces on the hip x's breakpoints.
+    pub fn sway(&self, steady: &Sway) -> WalkSway {
+        let (start, end) =
+            transitions(&self.model.gait, self.steps, |t| steady.eval(t), [0.0, 0.0]);
+        WalkSway {
+            steady: steady.clone(),
+            start,
+            end,
+        }
+    }
+
+    /// `y_h` with its velocity and acceleration at walk time `t`.
+    pub fn hip_y(&self, sway: &WalkSway, t: f64) -> Jet {
+        self.joined(t, [&sway.start, &sway.end], |t| sway.steady.eval(t))
     }
 
     /// The two transition pieces (start, end).
@@ -381,6 +445,14 @@ pub struct PhaseMargin {
     pub swing_clearance: Option<f64>,
     pub events: Vec<f64>,
     pub warnings: Vec<Warning>,
+    /// With the lateral plane (docs/model.md §11): the smallest
+    /// `min(x_zmp − x_min, x_max − x_zmp)` over the support polygon's x
+    /// extent in the phase (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sagittal_min: Option<f64>,
+    /// The same over the polygon's y extent (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lateral_min: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
@@ -398,20 +470,44 @@ pub struct WalkReport {
     /// `t_e` (s).
     pub duration: f64,
     pub margin: WalkMargins,
-    /// Peak joint torques and velocities over the whole walk.
-    pub actuators: Actuators,
+    /// Peak joint torques and velocities over the whole walk (sagittal
+    /// walks; the 3-D answers have none, as their steady reports).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub actuators: Option<Actuators>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub series: Option<Series>,
 }
 
 /// One evaluation instant of a walk.
 #[derive(Debug, Clone, Copy)]
-struct Instant {
-    t: f64,
-    side: Side,
-    kind: InstantKind,
-    sample: bool,
-    leaving: Option<(usize, Point)>,
+pub(crate) struct Instant {
+    pub t: f64,
+    pub side: Side,
+    pub kind: InstantKind,
+    /// A sample of the series (and of the mean and the actuators).
+    pub sample: bool,
+    /// The foot and point crossing `ε` here, which does not count.
+    pub leaving: Option<(usize, Point)>,
+}
+
+/// What one plane makes of one walk instant: the margin `d` and, in 3-D,
+/// the smallest gaps to the polygon's x and y extents.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct InstantScore {
+    pub d: f64,
+    pub gaps: Option<[f64; 2]>,
+}
+
+/// One walk instant as a plane scores it: the feet (absolute), their
+/// footholds and the ZMP's reference height ([`Walk::feet_on`]), and where a
+/// sample goes.
+pub(crate) struct AtInstant<'a> {
+    pub instant: &'a Instant,
+    pub feet: [FootState; 2],
+    pub holds: [(f64, f64); 2],
+    pub z_ref: f64,
+    pub series: Option<&'a mut Series>,
+    pub actuators: Option<&'a mut Actuators>,
 }
 
 fn rank(k: InstantKind) -> u8 {
@@ -529,24 +625,54 @@ impl Walk {
     /// the series on request (samples only, absolute time and x).
     pub fn evaluate(&self, with_series: bool) -> Result<WalkReport> {
         let model = &self.model;
+        self.evaluate_by(with_series, true, |at| {
+            let inst = at.instant;
+            let body = Body::new(model, self.hip(inst.t), at.feet, inst.t)?;
+            let (zmp, region) = self.zmp_and_region(&body, &at.holds, at.z_ref, inst.leaving)?;
+            let d = region.margin(zmp);
+            if let Some(a) = at.actuators {
+                a.record(inst.t, &body, &joint_torques_on(model, &body, at.holds)?);
+            }
+            if let Some(s) = at.series {
+                s.push(Sample {
+                    t: inst.t,
+                    hip_x: body.hip.x.v,
+                    hip_z: body.hip.z.v,
+                    zmp,
+                    region,
+                    margin: d,
+                    feet: &body.feet,
+                    joints: body.joints(),
+                });
+            }
+            Ok(InstantScore { d, gaps: None })
+        })
+    }
+
+    /// The walk's instants scored by `score` (which sees the series and,
+    /// with `with_actuators`, the actuators at the samples only), with the
+    /// margins per phase and over the whole walk.
+    pub(crate) fn evaluate_by(
+        &self,
+        with_series: bool,
+        with_actuators: bool,
+        mut score: impl FnMut(AtInstant<'_>) -> Result<InstantScore>,
+    ) -> Result<WalkReport> {
+        let model = &self.model;
         let f = &model.robot.foot;
         let instants = self.instants();
         let mut series = with_series.then(Series::default);
-        let mut actuators = Actuators {
+        let mut actuators = with_actuators.then(|| Actuators {
             series: with_series.then(ActuatorSeries::default),
             ..Actuators::default()
-        };
-        // (instant, phase, d) for every instant; pivot errors per phase.
+        });
+        // (instant, phase, score) for every instant; pivot errors per phase.
         let mut scored = Vec::with_capacity(instants.len());
         let mut pivot = [0.0f64; 3];
         let ground = self.ground();
         for inst in &instants {
             let (feet, holds, z_ref) = self.feet_on(inst.t, inst.side);
-            let body = Body::new(model, self.hip(inst.t), feet, inst.t)?;
-            let (zmp, region) = self.zmp_and_region(&body, &holds, z_ref, inst.leaving)?;
-            let d = region.margin(zmp);
             let phase = self.phase_of(inst.t, inst.side);
-            scored.push((inst, phase, d));
             if inst.sample {
                 let p = &mut pivot[phase as usize];
                 for (s, &hold) in feet.iter().zip(&holds) {
@@ -562,20 +688,16 @@ impl Walk {
                     };
                     *p = p.max(h.abs());
                 }
-                actuators.record(inst.t, &body, &joint_torques_on(model, &body, holds)?);
-                if let Some(s) = series.as_mut() {
-                    s.push(Sample {
-                        t: inst.t,
-                        hip_x: body.hip.x.v,
-                        hip_z: body.hip.z.v,
-                        zmp,
-                        region,
-                        margin: d,
-                        feet: &body.feet,
-                        joints: body.joints(),
-                    });
-                }
             }
+            let at = AtInstant {
+                instant: inst,
+                feet,
+                holds,
+                z_ref,
+                series: series.as_mut().filter(|_| inst.sample),
+                actuators: actuators.as_mut().filter(|_| inst.sample),
+            };
+            scored.push((inst, phase, score(at)?));
         }
         // docs/model.md §10: the swing clearance is level ground's; on a
         // terrain the sole's gap to the ground and the stairs' nosings.
@@ -597,14 +719,19 @@ impl Walk {
         let report = |which: Option<Phase>| {
             let inside = |p: Phase| which.is_none_or(|w| w == p);
             let mine: Vec<_> = scored.iter().filter(|(_, p, _)| inside(*p)).collect();
-            let min = mine.iter().map(|s| s.2).fold(f64::INFINITY, f64::min);
+            let min = mine.iter().map(|s| s.2.d).fold(f64::INFINITY, f64::min);
+            let gap = |k: usize| {
+                mine.iter()
+                    .map(|s| s.2.gaps.map(|g| g[k]))
+                    .try_fold(f64::INFINITY, |m, g| g.map(|g| m.min(g)))
+            };
             // The earliest instant attaining the minimum up to rounding: the
             // steady steps repeat one period with times shifted by j·T_c.
             let at = mine
                 .iter()
-                .find(|s| s.2 <= min + 1e-12)
+                .find(|s| s.2.d <= min + 1e-12)
                 .expect("every phase has instants");
-            let samples: Vec<f64> = mine.iter().filter(|s| s.0.sample).map(|s| s.2).collect();
+            let samples: Vec<f64> = mine.iter().filter(|s| s.0.sample).map(|s| s.2.d).collect();
             let (from, to) = match which {
                 Some(w) => {
                     let (_, a, b) = phases[w as usize];
@@ -663,6 +790,8 @@ impl Walk {
                     .map(|s| s.0.t)
                     .collect(),
                 warnings,
+                sagittal_min: gap(0),
+                lateral_min: gap(1),
             }
         };
         Ok(WalkReport {

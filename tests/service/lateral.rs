@@ -28,17 +28,26 @@ fn requests() -> Vec<String> {
                     "output": {{"series": true}}}}"#
             ));
         }
+        // A whole walk in 3-D.
+        out.push(format!(
+            r#"{{"preset": "{preset}", "lateral": {{"step_width": 0.22}},
+                "hip": {{"x_sd": 0.17, "x_ed": 0.325, "y_s": -0.02, "y_e": 0.02}},
+                "steps": 2, "output": {{"series": true}}}}"#
+        ));
     }
     out
 }
 
 /// JSON's `[[x, y], …]` polygons as protobuf's `{"x": […], "y": […]}`.
+/// (in the steady series and the walk's).
 fn polygons_as_protobuf(mut v: Value) -> Value {
-    if let Some(region) = v["series"]["region"].as_array_mut() {
-        for p in region.iter_mut() {
-            let vertices = p.as_array().unwrap();
-            let axis = |k: usize| Value::Array(vertices.iter().map(|q| q[k].clone()).collect());
-            *p = serde_json::json!({"x": axis(0), "y": axis(1)});
+    for at in ["/series/region", "/walk/series/region"] {
+        if let Some(region) = v.pointer_mut(at).and_then(Value::as_array_mut) {
+            for p in region.iter_mut() {
+                let vertices = p.as_array().unwrap();
+                let axis = |k: usize| Value::Array(vertices.iter().map(|q| q[k].clone()).collect());
+                *p = serde_json::json!({"x": axis(0), "y": axis(1)});
+            }
         }
     }
     v
@@ -51,6 +60,14 @@ async fn lateral_reports_are_identical_on_every_transport() {
     for body in requests() {
         let library = library_evaluate(&body);
         assert!(library["margin"]["lateral_min"].is_number(), "{body}");
+        if body.contains("steps") {
+            let walk = &library["walk"];
+            assert!(walk["margin"]["whole"]["lateral_min"].is_number(), "{body}");
+            assert_eq!(
+                walk["series"]["region"].as_array().unwrap().len(),
+                walk["series"]["t"].as_array().unwrap().len()
+            );
+        }
         assert_eq!(library["series"]["region"].as_array().unwrap().len(), 181);
         assert_same(&cli_evaluate(&body), &library, &format!("CLI {body}"));
 
@@ -125,11 +142,12 @@ async fn lateral_plans_are_identical_on_every_transport() {
     let body = r#"{"preset": "paper-fig8", "lateral": {"step_width": 0.22},
         "hip": {"y_s": -0.02, "y_e": 0.02},
         "search": {"resolution": 0.02, "map": true, "y_s": [-0.06, 0.0], "y_e": [0.0, 0.06]},
-        "output": {"series": true}}"#;
+        "steps": 2, "output": {"series": true}}"#;
     let library = gaitplan::api::plan_answer_json(body.as_bytes()).unwrap();
     let bytes = serde_json::to_vec(&library).unwrap();
     let library: Value = serde_json::from_slice(&bytes).unwrap();
     assert!(library["search"]["lateral"]["map"]["margin"].is_array());
+    assert!(library["walk"]["margin"]["steady"]["sagittal_min"].is_number());
 
     let r = c
         .post(s.url("/v1/plan"))
@@ -175,10 +193,11 @@ async fn lateral_optimisations_are_identical_on_every_transport() {
     let mut planner = s.planner().await;
     let body = r#"{"preset": "paper-fig7", "lateral": {"step_width": 0.22},
         "start": {"x_sd": 0.16, "x_ed": 0.31, "y_s": -0.02, "y_e": 0.02},
-        "knots_per_phase": 1, "output": {"series": true}}"#;
+        "knots_per_phase": 1, "steps": 2, "output": {"series": true}}"#;
     let library = gaitplan::api::optimise_json(body.as_bytes()).unwrap();
     let bytes = serde_json::to_vec(&library).unwrap();
     let library: Value = serde_json::from_slice(&bytes).unwrap();
+    assert!(library["walk"]["margin"]["end"]["lateral_min"].is_number());
     assert_eq!(library["hip"]["y_knots"].as_array().unwrap().len(), 4);
     assert!(library["lateral_rms_acceleration"].is_number());
 

@@ -1,0 +1,237 @@
+//! Whole walks with the lateral plane (docs/model.md §11, docs/walk.md): the
+//! walk's `y_h` from rest to the steady sway and back, C² everywhere, and
+//! the walk's 3-D evaluation, whose steady steps are the steady period's.
+
+use gaitplan::api::{evaluate_json, optimise_json, plan_answer_json};
+use gaitplan::model::jet::Jet;
+use gaitplan::model::lateral::{Lateral, LateralKnots, LateralSpec, LinkOverrides};
+use gaitplan::motion::hip::HipTrajectory;
+use gaitplan::motion::sway::Sway;
+use gaitplan::plan::spatial::SpatialStage;
+use gaitplan::plan::walk::Walk;
+use gaitplan::{HipKnots, Model, Preset, Robot, Sampling};
+use serde_json::Value;
+
+const HIP: HipKnots = HipKnots {
+    x_sd: 0.17,
+    x_ed: 0.325,
+};
+const SWAY: LateralKnots = LateralKnots {
+    y_s: -0.025,
+    y_e: 0.03,
+};
+
+fn model(preset: Preset) -> Model {
+    Model::new(Robot::default(), preset.gait(), Sampling::default()).unwrap()
+}
+
+fn lateral(m: &Model) -> Lateral {
+    Lateral::new(&m.robot, LateralSpec::default(), LinkOverrides::default()).unwrap()
+}
+
+fn close(a: f64, b: f64, tol: f64, what: &str) {
+    assert!((a - b).abs() <= tol, "{what}: {a} vs {b}");
+}
+
+/// Two jets equal: values, rates and accelerations.
+fn same_jet(l: Jet, r: Jet, what: &str) {
+    close(l.v, r.v, 1e-9, &format!("{what} value"));
+    close(l.d, r.d, 1e-6, &format!("{what} rate"));
+    close(l.dd, r.dd, 1e-4, &format!("{what} acceleration"));
+}
+
+#[test]
+fn the_walks_sway_rests_at_both_ends_and_is_c2_at_every_join() {
+    for preset in [Preset::PaperFig7, Preset::PaperFig8] {
+        let m = model(preset);
+        let g = &m.gait;
+        let (tc, td) = (g.step_period, g.double_support);
+        let steady = Sway::two_knot(g, SWAY);
+        for steps in [1, 2, 6] {
+            let walk = Walk::new(&m, &HipTrajectory::two_knot(g, HIP), steps);
+            let sway = walk.sway(&steady);
+            let te = walk.duration();
+            for t in [0.0, te, -0.1, te + 0.1] {
+                // Zero up to the pieces' solve's rounding.
+                let y = walk.hip_y(&sway, t);
+                for v in [y.v, y.d, y.dd] {
+                    close(
+                        v,
+                        0.0,
+                        1e-14,
+                        &format!("{preset:?} {steps}: at rest at {t}"),
+                    );
+                }
+            }
+            let y0 = walk.hip_y(&sway, 1e-9);
+            assert!(y0.v.abs() < 1e-12 && y0.d.abs() < 1e-9 && y0.dd.abs() < 1e-6);
+            // The pieces' inner knots and both joins to the steady sway.
+            let n = steps as f64;
+            let a = (n + 2.0) * tc;
+            for k in [tc, tc + td, 2.0 * tc, a, a + td, a + tc] {
+                let e = 1e-9;
+                same_jet(
+                    walk.hip_y(&sway, k - e),
+                    walk.hip_y(&sway, k + e),
+                    &format!("{k}"),
+                );
+            }
+            // The steady steps are the steady sway with no shift.
+            let mut t = 2.0 * tc;
+            while t < a {
+                same_jet(walk.hip_y(&sway, t), steady.eval(t), &format!("steady {t}"));
+                t += 0.0173;
+            }
+            let end = walk.hip_y(&sway, te - 1e-9);
+            assert!(end.v.abs() < 1e-12 && end.d.abs() < 1e-9);
+            // The pieces join the steady sway's jets exactly.
+            let (start, stop) = sway.transitions();
+            let (j, s) = (start.eval(2.0 * tc), steady.eval(2.0 * tc));
+            close(j.v, s.v, 1e-12, "start join");
+            close(j.d, s.d, 1e-10, "start join rate");
+            close(j.dd, s.dd, 1e-8, "start join acceleration");
+            let (j, s) = (stop.eval(a), steady.eval(a));
+            close(j.v, s.v, 1e-12, "end join");
+            close(j.d, s.d, 1e-10, "end join rate");
+            close(j.dd, s.dd, 1e-8, "end join acceleration");
+        }
+    }
+}
+
+#[test]
+fn the_steady_steps_in_3d_are_the_steady_period() {
+    for preset in [Preset::PaperFig7, Preset::PaperFig8] {
+        let m = model(preset);
+        let stage = SpatialStage::new(&m, &lateral(&m)).unwrap();
+        let hip = HipTrajectory::two_knot(&m.gait, HIP);
+        let sway = Sway::two_knot(&m.gait, SWAY);
+        let core = stage.evaluate(&hip, &sway, true).unwrap();
+        let cs = core.series.unwrap();
+        let steps = 6;
+        let rep = stage
+            .evaluate_walk(&Walk::new(&m, &hip, steps), &sway, true)
+            .unwrap();
+        let st = &rep.margin.steady;
+        close(st.min, core.margin.min, 1e-12, "steady min");
+        close(
+            st.sagittal_min.unwrap(),
+            core.margin.sagittal_min.unwrap(),
+            1e-12,
+            "steady sagittal_min",
+        );
+        close(
+            st.lateral_min.unwrap(),
+            core.margin.lateral_min.unwrap(),
+            1e-12,
+            "steady lateral_min",
+        );
+        let w = &rep.margin.whole;
+        for p in [&rep.margin.start, st, &rep.margin.end] {
+            assert!(w.min <= p.min && w.lateral_min <= p.lateral_min);
+            assert!(p.min <= p.sagittal_min.unwrap().min(p.lateral_min.unwrap()) + 1e-12);
+        }
+        assert!(rep.actuators.is_none());
+        // Sample by sample: walk step j = i + 2 is the period (mirrored in
+        // y for odd j), shifted by jT_c and (i + 1)D_s.
+        let ws = rep.series.unwrap();
+        let n = m.samples;
+        assert_eq!(ws.zmp_y.len(), ws.t.len());
+        assert_eq!(ws.hip_y.len(), ws.t.len());
+        assert_eq!(ws.region.len(), ws.t.len());
+        assert_eq!(ws.joints.left_hip_roll.len(), ws.t.len());
+        assert_eq!(ws.joint_accelerations.right_hip_yaw.len(), ws.t.len());
+        let (tc, d) = (m.gait.step_period, m.gait.step_length);
+        for i in 0..steps {
+            let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+            let x0 = (i as f64 + 1.0) * d;
+            for s in 0..n {
+                let k = (i + 2) * n + s;
+                close(ws.t[k], cs.t[s] + (i as f64 + 2.0) * tc, 1e-9, "t");
+                close(ws.margin[k], cs.margin[s], 1e-9, "margin");
+                close(ws.zmp_x[k], cs.zmp_x[s] + x0, 1e-9, "zmp_x");
+                close(ws.zmp_y[k], sign * cs.zmp_y[s], 1e-9, "zmp_y");
+                close(ws.hip_y[k], sign * cs.hip_y[s], 1e-12, "hip_y");
+                let (rear, front) = if i % 2 == 0 {
+                    (&ws.joints.left_hip_roll, &ws.joints.right_hip_roll)
+                } else {
+                    (&ws.joints.right_hip_roll, &ws.joints.left_hip_roll)
+                };
+                close(
+                    rear[k].abs(),
+                    cs.joints.left_hip_roll[s].abs(),
+                    1e-9,
+                    "rear roll",
+                );
+                close(
+                    front[k].abs(),
+                    cs.joints.right_hip_roll[s].abs(),
+                    1e-9,
+                    "front roll",
+                );
+            }
+        }
+        // The hip starts and ends above the middle of the feet (the ZMP's
+        // y is not 0 there: the swinging foot starts and stops with an
+        // acceleration, docs/model.md §4).
+        close(ws.hip_y[0], 0.0, 1e-15, "hip_y at rest");
+        close(*ws.hip_y.last().unwrap(), 0.0, 1e-15, "hip_y at the end");
+    }
+}
+
+fn json(v: impl serde::Serialize) -> Value {
+    serde_json::to_value(v).unwrap()
+}
+
+#[test]
+fn every_3d_call_answers_the_walk_around_its_steady_answer() {
+    let hip = r#""x_sd": 0.17, "x_ed": 0.325, "y_s": -0.025, "y_e": 0.03"#;
+    let r = json(
+        evaluate_json(
+            format!(r#"{{"preset": "paper-fig8", "lateral": {{}}, "hip": {{{hip}}}, "steps": 3}}"#)
+                .as_bytes(),
+        )
+        .unwrap(),
+    );
+    let walk = &r["walk"];
+    assert_eq!(walk["steps"], 3);
+    assert!(walk.get("actuators").is_none() && walk.get("series").is_none());
+    for key in ["min", "sagittal_min", "lateral_min"] {
+        close(
+            walk["margin"]["steady"][key].as_f64().unwrap(),
+            r["margin"][key].as_f64().unwrap(),
+            1e-12,
+            key,
+        );
+    }
+
+    let p = json(
+        plan_answer_json(
+            br#"{"preset": "paper-fig7", "lateral": {}, "search": {"resolution": 0.02},
+                "steps": 2}"#,
+        )
+        .unwrap(),
+    );
+    close(
+        p["walk"]["margin"]["steady"]["min"].as_f64().unwrap(),
+        p["margin"]["min"].as_f64().unwrap(),
+        1e-12,
+        "plan",
+    );
+
+    let o = json(
+        optimise_json(
+            br#"{"preset": "paper-fig7", "lateral": {},
+                "start": {"x_sd": 0.16, "x_ed": 0.31, "y_s": -0.02, "y_e": 0.02},
+                "knots_per_phase": 1, "steps": 2}"#,
+        )
+        .unwrap(),
+    );
+    // The walk is built on the optimised x and y knots.
+    close(
+        o["walk"]["margin"]["steady"]["min"].as_f64().unwrap(),
+        o["margin"]["min"].as_f64().unwrap(),
+        1e-12,
+        "optimise",
+    );
+    assert!(o["walk"]["margin"]["whole"]["sagittal_min"].is_number());
+}
