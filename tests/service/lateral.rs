@@ -93,6 +93,10 @@ async fn bad_lateral_input_is_422_naming_the_field_on_every_transport() {
         ),
         (format!(r#"{{"hip": {{{hip}, "y_s": 0.01}}}}"#), "hip.y_s"),
         (
+            format!(r#"{{"lateral": {{}}, "steps": 0, "hip": {{{hip}}}}}"#),
+            "steps",
+        ),
+        (
             format!(
                 r#"{{"lateral": {{}}, "terrain": {{"kind": "slope", "angle": 0.1}},
                      "hip": {{{hip}}}}}"#
