@@ -471,15 +471,28 @@ fn lateral_figures_draw_the_3d_plan_over_two_steps() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 
-    // `steps` with lateral is refused as it is without figures.
+    // `steps` with lateral: the 3-D walk, answered as without figures
+    // (its series dropped when not asked for), and bad `steps` the same 422.
     let req: gaitplan::api::PlanRequest = gaitplan::api::decode_json(
         br#"{"lateral": {}, "search": {"resolution": 0.025}, "steps": 1}"#,
     )
     .unwrap();
-    let err = gaitplan::cli::plots::plan(&req).err().unwrap();
-    let plain = req.call_job().and_then(|j| j.run()).unwrap_err();
-    assert_eq!(err.field_name(), plain.field_name());
-    assert!(err.field_name().is_some());
+    let answer = gaitplan::cli::plots::plan(&req).unwrap().answer().unwrap();
+    let plain = req.call_job().and_then(|j| j.run()).unwrap();
+    assert_eq!(answer, plain);
+    let gaitplan::plan::PlanAnswer::Lateral(p) = &answer else {
+        panic!("a lateral plan")
+    };
+    let walk = p.walk.as_ref().unwrap();
+    assert!(walk.series.is_none() && walk.margin.whole.lateral_min.is_some());
+    let bad = gaitplan::api::PlanRequest {
+        steps: Some(0),
+        ..req
+    };
+    let err = gaitplan::cli::plots::plan(&bad).err().unwrap();
+    let plain = bad.call_job().and_then(|j| j.run()).unwrap_err();
+    assert_eq!(err.field_name(), Some("steps"));
+    assert_eq!(plain.field_name(), Some("steps"));
 }
 
 /// `gaitplan plan` answers a lateral request with and without `--plots`

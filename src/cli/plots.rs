@@ -105,6 +105,9 @@ impl Planned {
                 }
                 if !asked.output.series {
                     answer.series = None;
+                    if let Some(walk) = answer.walk.as_mut() {
+                        walk.series = None;
+                    }
                 }
                 Ok(PlanAnswer::Lateral(answer))
             }
