@@ -365,6 +365,8 @@ impl From<&PhaseMargin> for pb::PhaseMargin {
             swing_clearance: m.swing_clearance,
             events: m.events.clone(),
             warnings: m.warnings.iter().map(Into::into).collect(),
+            sagittal_min: m.sagittal_min,
+            lateral_min: m.lateral_min,
         }
     }
 }
@@ -380,7 +382,7 @@ impl From<&WalkReport> for pb::Walk {
                 end: Some((&w.margin.end).into()),
                 whole: Some((&w.margin.whole).into()),
             }),
-            actuators: Some((&w.actuators).into()),
+            actuators: w.actuators.as_ref().map(Into::into),
             series: w.series.as_ref().map(Into::into),
         }
     }
@@ -584,7 +586,7 @@ impl From<&LateralPlan> for pb::PlanResponse {
             }),
             series: p.series.as_ref().map(Into::into),
             actuators: Some((&p.actuators).into()),
-            walk: None,
+            walk: p.walk.as_ref().map(Into::into),
         }
     }
 }

@@ -106,6 +106,9 @@ impl Planned {
                 if !asked.output.series {
                     answer.series = None;
                     answer.actuators.series = None;
+                    if let Some(walk) = answer.walk.as_mut() {
+                        walk.series = None;
+                    }
                 }
                 Ok(PlanAnswer::Lateral(answer))
             }
