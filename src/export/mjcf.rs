@@ -22,7 +22,7 @@
 //! §11 (thigh and shin `e_y = k`), and the inertias are the links'
 //! `diag(I_roll, I_pitch, I_yaw)` in those frames (the compiler's
 //! `boundinertia` lets MuJoCo load the slender links' zero `I_yaw`, see
-//! [`INERTIA_BOUND`]); the soles are `w_f` wide with a contact sphere at each
+//! `INERTIA_BOUND`); the soles are `w_f` wide with a contact sphere at each
 //! corner.
 
 use super::{generalised_3d, num, Motion, JOINTS, JOINTS_3D};

@@ -129,6 +129,67 @@ impl Real for Lanes {
     }
 }
 
+/// A [`Real`] whose tests are taken lane by lane: one lane for plain values
+/// and duals, [`LANES`] for [`Lanes`]. The spatial leg branches through it,
+/// so that one chain serves a single instant and a block of them.
+pub trait Lanewise: Real {
+    /// One flag per lane.
+    type Mask: Copy;
+    /// Whether `f` holds for every lane's value.
+    fn all(self, f: impl Fn(f64) -> bool) -> bool;
+    /// The lanes whose value is negative.
+    fn negative(self) -> Self::Mask;
+    /// `−self` in the lanes of `m`, `self` in the others (the same bits as
+    /// negating a single value).
+    fn neg_where(self, m: Self::Mask) -> Self;
+    /// The first lane's value, for error messages.
+    fn first(self) -> f64;
+}
+
+impl Lanewise for f64 {
+    type Mask = bool;
+    #[inline(always)]
+    fn all(self, f: impl Fn(f64) -> bool) -> bool {
+        f(self)
+    }
+    #[inline(always)]
+    fn negative(self) -> bool {
+        self < 0.0
+    }
+    #[inline(always)]
+    fn neg_where(self, m: bool) -> f64 {
+        if m {
+            -self
+        } else {
+            self
+        }
+    }
+    #[inline(always)]
+    fn first(self) -> f64 {
+        self
+    }
+}
+
+impl Lanewise for Lanes {
+    type Mask = [bool; LANES];
+    #[inline(always)]
+    fn all(self, f: impl Fn(f64) -> bool) -> bool {
+        self.0.iter().all(|&v| f(v))
+    }
+    #[inline(always)]
+    fn negative(self) -> [bool; LANES] {
+        self.0.map(|v| v < 0.0)
+    }
+    #[inline(always)]
+    fn neg_where(self, m: [bool; LANES]) -> Lanes {
+        Lanes(std::array::from_fn(|k| self.0[k].neg_where(m[k])))
+    }
+    #[inline(always)]
+    fn first(self) -> f64 {
+        self.0[0]
+    }
+}
+
 /// A value with its gradient with respect to `N` parameters (forward mode).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Dual<const N: usize> {
@@ -235,6 +296,30 @@ impl<const N: usize> Real for Dual<N> {
     fn sqrt(self) -> Self {
         let r = self.v.sqrt();
         self.map(r, 0.5 / r)
+    }
+}
+
+impl<const N: usize> Lanewise for Dual<N> {
+    type Mask = bool;
+    #[inline]
+    fn all(self, f: impl Fn(f64) -> bool) -> bool {
+        f(self.v)
+    }
+    #[inline]
+    fn negative(self) -> bool {
+        self.v < 0.0
+    }
+    #[inline]
+    fn neg_where(self, m: bool) -> Self {
+        if m {
+            -self
+        } else {
+            self
+        }
+    }
+    #[inline]
+    fn first(self) -> f64 {
+        self.v
     }
 }
 

@@ -8,7 +8,7 @@
 //! chain is docs/model.md §6's.
 
 use crate::model::error::{Error, Leg};
-use crate::model::jet::{Jet, Real, Scalar};
+use crate::model::jet::{Jet, Lanewise, Real};
 use crate::model::lateral::Inertia3;
 use crate::model::Robot;
 use std::ops::{Add, Neg, Sub};
@@ -25,7 +25,7 @@ pub struct Vec3<S = f64> {
 
 type V<S = f64> = [S; 3];
 
-#[inline]
+#[inline(always)]
 fn cross<S: Real>(a: V<S>, b: V<S>) -> V<S> {
     [
         a[1] * b[2] - a[2] * b[1],
@@ -34,7 +34,7 @@ fn cross<S: Real>(a: V<S>, b: V<S>) -> V<S> {
     ]
 }
 
-#[inline]
+#[inline(always)]
 fn dot<S: Real>(a: V<S>, b: V<S>) -> S {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
@@ -53,23 +53,23 @@ impl<S: Real> Vec3<S> {
         )
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn scale(self, k: f64) -> Vec3<S> {
         Vec3::new(self.x * k, self.y * k, self.z * k)
     }
 
     /// Times a scalar jet.
-    #[inline]
+    #[inline(always)]
     pub fn times(self, k: Jet<S>) -> Vec3<S> {
         Vec3::new(self.x * k, self.y * k, self.z * k)
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn dot(self, o: Vec3<S>) -> Jet<S> {
         self.x * o.x + self.y * o.y + self.z * o.z
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn cross(self, o: Vec3<S>) -> Vec3<S> {
         Vec3::new(
             self.y * o.z - self.z * o.y,
@@ -79,23 +79,32 @@ impl<S: Real> Vec3<S> {
     }
 
     /// The values, the velocities and the accelerations as plain vectors.
-    #[inline]
+    #[inline(always)]
     pub fn value(&self) -> V<S> {
         [self.x.v, self.y.v, self.z.v]
     }
-    #[inline]
+    #[inline(always)]
     pub fn rate(&self) -> V<S> {
         [self.x.d, self.y.d, self.z.d]
     }
-    #[inline]
+    #[inline(always)]
     pub fn acceleration(&self) -> V<S> {
         [self.x.dd, self.y.dd, self.z.dd]
     }
 }
 
+impl<S: Lanewise> Vec3<S> {
+    /// `−self` in the lanes of `m`.
+    #[inline(always)]
+    pub fn neg_where(self, m: S::Mask) -> Vec3<S> {
+        let n = |j: Jet<S>| Jet::new(j.v.neg_where(m), j.d.neg_where(m), j.dd.neg_where(m));
+        Vec3::new(n(self.x), n(self.y), n(self.z))
+    }
+}
+
 impl Vec3<f64> {
     /// The same vector with entries that carry (zero) hip derivatives.
-    #[inline]
+    #[inline(always)]
     pub fn lift<S: Real>(self) -> Vec3<S> {
         Vec3::new(self.x.lift(), self.y.lift(), self.z.lift())
     }
@@ -103,7 +112,7 @@ impl Vec3<f64> {
 
 impl<S: Real> Add for Vec3<S> {
     type Output = Vec3<S>;
-    #[inline]
+    #[inline(always)]
     fn add(self, o: Vec3<S>) -> Vec3<S> {
         Vec3::new(self.x + o.x, self.y + o.y, self.z + o.z)
     }
@@ -111,7 +120,7 @@ impl<S: Real> Add for Vec3<S> {
 
 impl<S: Real> Sub for Vec3<S> {
     type Output = Vec3<S>;
-    #[inline]
+    #[inline(always)]
     fn sub(self, o: Vec3<S>) -> Vec3<S> {
         Vec3::new(self.x - o.x, self.y - o.y, self.z - o.z)
     }
@@ -119,7 +128,7 @@ impl<S: Real> Sub for Vec3<S> {
 
 impl<S: Real> Neg for Vec3<S> {
     type Output = Vec3<S>;
-    #[inline]
+    #[inline(always)]
     fn neg(self) -> Vec3<S> {
         Vec3::new(-self.x, -self.y, -self.z)
     }
@@ -127,7 +136,7 @@ impl<S: Real> Neg for Vec3<S> {
 
 /// A link's orientation: its unit axes in world coordinates (the columns of
 /// `R`), as jets.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Frame<S = f64> {
     pub x: Vec3<S>,
     pub y: Vec3<S>,
@@ -163,21 +172,30 @@ impl Frame<f64> {
 
 impl<S: Real> Frame<S> {
     /// Angular velocity `ω` in world axes (rad/s).
+    #[inline(always)]
     pub fn omega(&self) -> V<S> {
         self.half_sum(|e| cross(e.value(), e.rate()))
     }
 
     /// Angular acceleration `ω̇` in world axes (rad/s²).
+    #[inline(always)]
     pub fn omega_dot(&self) -> V<S> {
         self.half_sum(|e| cross(e.value(), e.acceleration()))
     }
 
+    #[inline(always)]
     fn half_sum(&self, f: impl Fn(&Vec3<S>) -> V<S>) -> V<S> {
         let (a, b, c) = (f(&self.x), f(&self.y), f(&self.z));
-        [0, 1, 2].map(|i| (a[i] + b[i] + c[i]) * 0.5)
+        // Written out: `array::map` is not inlined into the AVX build.
+        [
+            (a[0] + b[0] + c[0]) * 0.5,
+            (a[1] + b[1] + c[1]) * 0.5,
+            (a[2] + b[2] + c[2]) * 0.5,
+        ]
     }
 
     /// `Rᵀ v`: world to link axes.
+    #[inline(always)]
     fn in_link_axes(&self, v: V<S>) -> V<S> {
         [
             dot(self.x.value(), v),
@@ -187,26 +205,36 @@ impl<S: Real> Frame<S> {
     }
 
     /// `R v`: link to world axes.
+    #[inline(always)]
     fn in_world_axes(&self, v: V<S>) -> V<S> {
         let (x, y, z) = (self.x.value(), self.y.value(), self.z.value());
-        [0, 1, 2].map(|i| x[i] * v[0] + y[i] * v[1] + z[i] * v[2])
+        [
+            x[0] * v[0] + y[0] * v[1] + z[0] * v[2],
+            x[1] * v[0] + y[1] * v[1] + z[1] * v[2],
+            x[2] * v[0] + y[2] * v[1] + z[2] * v[2],
+        ]
     }
 
     /// `L̇ = I^w ω̇ + ω × I^w ω` about the centre of mass, in world axes, for
     /// the link inertia `diag(I_roll, I_pitch, I_yaw)` (computed in link
     /// axes, where the inertia is diagonal, and rotated back).
+    #[inline(always)]
     pub fn momentum_rate(&self, inertia: &Inertia3) -> V<S> {
         let i = inertia.diagonal();
         let w = self.in_link_axes(self.omega());
         let wd = self.in_link_axes(self.omega_dot());
-        let iw = [0, 1, 2].map(|k| w[k] * i[k]);
+        let iw = [w[0] * i[0], w[1] * i[1], w[2] * i[2]];
         let gyro = cross(w, iw);
-        self.in_world_axes([0, 1, 2].map(|k| wd[k] * i[k] + gyro[k]))
+        self.in_world_axes([
+            wd[0] * i[0] + gyro[0],
+            wd[1] * i[1] + gyro[1],
+            wd[2] * i[2] + gyro[2],
+        ])
     }
 }
 
 /// One spatial leg solved (docs/model.md §11).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SpatialLeg<S = f64> {
     pub hip: Vec3<S>,
     pub knee: Vec3<S>,
@@ -224,11 +252,33 @@ pub struct SpatialLeg<S = f64> {
 /// `θ_a` (the foot is level across). Fails with [`Error::Unreachable`]
 /// unless `|l_th − l_sh| < ℓ < l_th + l_sh` strictly, or when the hip–ankle
 /// line lies along the foot (no knee axis).
-pub fn spatial_leg<S: Scalar>(
+pub fn spatial_leg<S: Lanewise>(
     robot: &Robot,
     hip: Vec3<S>,
     ankle: Vec3<S>,
     foot_angle: Jet,
+    leg: Leg,
+    time: f64,
+) -> Result<SpatialLeg<S>, Error> {
+    spatial_leg_along(robot, hip, ankle, forward(foot_angle).lift(), leg, time)
+}
+
+/// The foot's forward axis `(cos θ_a, 0, sin θ_a)`.
+pub fn forward(foot_angle: Jet) -> Vec3 {
+    let (s, c) = foot_angle.sin_cos();
+    Vec3::new(c, Jet::constant(0.0), s)
+}
+
+/// [`spatial_leg`] with the foot's forward axis given. On
+/// [`Lanes`](crate::model::jet::Lanes) of instants it fails when any lane
+/// does (the error then names the first lane's distance), so that a caller
+/// falls back to one instant at a time.
+#[inline(always)]
+pub fn spatial_leg_along<S: Lanewise>(
+    robot: &Robot,
+    hip: Vec3<S>,
+    ankle: Vec3<S>,
+    forward: Vec3<S>,
     leg: Leg,
     time: f64,
 ) -> Result<SpatialLeg<S>, Error> {
@@ -239,24 +289,20 @@ pub fn spatial_leg<S: Scalar>(
     let unreachable = || Error::Unreachable {
         leg,
         time,
-        distance: l2.v.value().sqrt(),
+        distance: l2.v.first().sqrt(),
         min,
         max,
         lower_hip: None,
     };
-    if !(l2.v.value() > min * min && l2.v.value() < max * max) {
+    if !l2.v.all(|l2| l2 > min * min && l2 < max * max) {
         return Err(unreachable());
     }
     let inv_l = l2.inv_sqrt();
     let d = v.times(inv_l);
-    let (s, c) = foot_angle.sin_cos();
-    let forward = Vec3::new(c, Jet::constant(0.0), s).lift();
-    let mut normal = d.cross(forward);
-    if normal.y.v.value() < 0.0 {
-        normal = -normal;
-    }
+    let normal = d.cross(forward);
+    let normal = normal.neg_where(normal.y.v.negative());
     let n2 = normal.dot(normal);
-    if n2.v.value() <= 1e-24 || n2.v.value().is_nan() {
+    if !n2.v.all(|n2| n2 > 1e-24) {
         return Err(unreachable());
     }
     let axis = normal.times(n2.inv_sqrt());
@@ -339,7 +385,7 @@ pub struct Sums3<S = f64> {
 impl<S: Real> Sums3<S> {
     /// Adds one body of mass `m` with centre of mass `com` and rate of
     /// angular momentum `l_dot` about it (world axes).
-    #[inline]
+    #[inline(always)]
     pub fn add(&mut self, m: f64, com: &Vec3<S>, l_dot: V<S>, g: f64) {
         let w = (com.z.dd + S::cst(g)) * m;
         self.num_x = self.num_x + (w * com.x.v - com.x.dd * com.z.v * m - l_dot[1]);
@@ -349,7 +395,7 @@ impl<S: Real> Sums3<S> {
         self.fy = self.fy + com.y.dd * m;
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn merged(mut self, o: &Sums3<S>) -> Sums3<S> {
         self.num_x = self.num_x + o.num_x;
         self.num_y = self.num_y + o.num_y;
@@ -360,13 +406,13 @@ impl<S: Real> Sums3<S> {
     }
 
     /// `(x_zmp, y_zmp)`; meaningful only when `den > 0`.
-    #[inline]
+    #[inline(always)]
     pub fn zmp(&self) -> [S; 2] {
         [self.num_x / self.den, self.num_y / self.den]
     }
 
     /// `√(F_x² + F_y²)/F_z`: the friction the ground force needs.
-    #[inline]
+    #[inline(always)]
     pub fn friction(&self) -> S {
         (self.fx * self.fx + self.fy * self.fy).sqrt() / self.den
     }
@@ -374,7 +420,7 @@ impl<S: Real> Sums3<S> {
 
 impl Sums3<f64> {
     /// The same sums with entries that carry (zero) hip derivatives.
-    #[inline]
+    #[inline(always)]
     pub fn lift<S: Real>(&self) -> Sums3<S> {
         Sums3 {
             num_x: S::cst(self.num_x),

@@ -6,7 +6,7 @@
 //! family of docs/model.md §9 in every step, mirrored from one step to the
 //! next, so that `y_h(t + T_c) = −y_h(t)`.
 
-use crate::model::jet::Jet;
+use crate::model::jet::{Jet, Lanes, LANES};
 use crate::model::lateral::LateralKnots;
 use crate::model::spline::Spline;
 use crate::model::Gait;
@@ -47,6 +47,12 @@ impl Sway {
     #[inline]
     pub fn eval(&self, t: f64) -> Jet {
         self.y.eval(t)
+    }
+
+    /// [`Self::eval`] at [`LANES`] times at once, bit-identical per lane.
+    #[inline(always)]
+    pub fn eval_lanes(&self, t: [f64; LANES]) -> Jet<Lanes> {
+        self.y.eval_lanes(t)
     }
 }
 

@@ -8,7 +8,7 @@
 //! this one is used only when a request carries `lateral`.
 
 use crate::model::error::{Error, Leg, Result};
-use crate::model::jet::{Dual6, Jet, Scalar};
+use crate::model::jet::{Dual6, Jet, Lanes, Lanewise, Scalar, LANES};
 use crate::model::lateral::{Lateral, LateralKnots};
 use crate::model::{HipKnots, Model};
 use crate::motion::contact::{contact_points, Point};
@@ -18,7 +18,7 @@ use crate::motion::hip::HipTrajectory;
 use crate::motion::kinematics::JointAngles;
 use crate::motion::polygon::Polygon;
 use crate::motion::spatial::{
-    spatial_joints, spatial_leg, Frame, SpatialJoints, SpatialLeg, Sums3, Vec3,
+    forward, spatial_joints, spatial_leg_along, Frame, SpatialJoints, SpatialLeg, Sums3, Vec3,
 };
 use crate::motion::spatial_dynamics::{self, SpatialBody, SpatialSample};
 use crate::motion::sway::Sway;
@@ -99,6 +99,54 @@ impl SpatialInstant {
     }
 }
 
+/// [`LANES`] consecutive instants' hip-independent 3-D inputs, lane by lane.
+#[derive(Debug, Clone)]
+struct Block {
+    t: [f64; LANES],
+    ankles: [Vec3<Lanes>; 2],
+    forward: [Vec3<Lanes>; 2],
+    feet_sums: Sums3<Lanes>,
+}
+
+impl Block {
+    /// The block of `instants` (the last block padded with copies of the
+    /// last instant); the ankles at `y = ±W/2`.
+    fn of(instants: &[SpatialInstant], side_y: [f64; 2]) -> Block {
+        let mut b = Block {
+            t: [0.0; LANES],
+            ankles: [Vec3::default(); 2],
+            forward: [Vec3::default(); 2],
+            feet_sums: Sums3::default(),
+        };
+        let put = |lanes: &mut Vec3<Lanes>, v: Vec3, k: usize| {
+            for (l, j) in [
+                (&mut lanes.x, v.x),
+                (&mut lanes.y, v.y),
+                (&mut lanes.z, v.z),
+            ] {
+                (l.v.0[k], l.d.0[k], l.dd.0[k]) = (j.v, j.d, j.dd);
+            }
+        };
+        for k in 0..LANES {
+            let i = &instants[k.min(instants.len() - 1)];
+            b.t[k] = i.t;
+            for (f, foot) in i.feet.iter().enumerate() {
+                put(&mut b.ankles[f], ankle(foot, side_y[f]), k);
+                put(&mut b.forward[f], forward(foot.angle), k);
+            }
+            let (s, f) = (&mut b.feet_sums, &i.feet_sums);
+            (s.num_x.0[k], s.num_y.0[k], s.den.0[k]) = (f.num_x, f.num_y, f.den);
+            (s.fx.0[k], s.fy.0[k]) = (f.fx, f.fy);
+        }
+        b
+    }
+}
+
+/// A foot's ankle at the lateral offset `y`.
+fn ankle(foot: &FootState, y: f64) -> Vec3 {
+    Vec3::new(foot.ankle.x, Jet::constant(y), foot.ankle.z)
+}
+
 /// One instant of one hip in 3-D: the solved legs and ZMP, the signed
 /// distance `d` and the gaps to the polygon's x and y extents.
 struct Measured {
@@ -144,6 +192,8 @@ pub struct SpatialStage {
     stage: Stage,
     lateral: Lateral,
     instants: Vec<SpatialInstant>,
+    /// The instants in order, [`LANES`] at a time.
+    blocks: Vec<Block>,
     /// Trunk centre of mass relative to the hip in x, and its height (m).
     trunk_com: (f64, f64),
     trunk_frame: Frame,
@@ -163,9 +213,14 @@ impl SpatialStage {
             ));
         }
         let stage = Stage::new(model);
-        let instants = stage
+        let instants: Vec<SpatialInstant> = stage
             .instants()
             .map(|i| SpatialInstant::new(model, lateral, i.t, i.kind, i.sample, i.feet, i.leaving))
+            .collect();
+        let side_y = [0.5 * lateral.step_width, -0.5 * lateral.step_width];
+        let blocks = instants
+            .chunks(LANES)
+            .map(|c| Block::of(c, side_y))
             .collect();
         let g = &model.gait;
         let (s, c) = g.trunk_angle.sin_cos();
@@ -175,6 +230,7 @@ impl SpatialStage {
             stage,
             lateral: *lateral,
             instants,
+            blocks,
             trunk_com: (reach * c, g.hip_height + reach * s),
             trunk_frame: Frame::pitched(Jet::constant(g.trunk_angle - FRAC_PI_2)),
         })
@@ -209,20 +265,58 @@ impl SpatialStage {
 
     /// Both legs and the ZMP sums for the hip `(x_h, y_h)`; the jets'
     /// entries are plain values or carry derivatives with respect to the hip.
-    fn legs_and_sums<S: Scalar>(
+    fn legs_and_sums<S: Scalar + Lanewise + Default>(
         &self,
         inst: &SpatialInstant,
         x_h: Jet<S>,
         y_h: Jet<S>,
     ) -> Result<(Sums3<S>, [SpatialLeg<S>; 2])> {
+        let side_y = [
+            0.5 * self.lateral.step_width,
+            -0.5 * self.lateral.step_width,
+        ];
+        let [l, r] = &inst.feet;
+        let mut legs = [SpatialLeg::default(); 2];
+        let sums = self.body(
+            &inst.feet_sums.lift(),
+            &[ankle(l, side_y[0]).lift(), ankle(r, side_y[1]).lift()],
+            &[forward(l.angle).lift(), forward(r.angle).lift()],
+            x_h,
+            y_h,
+            inst.t,
+            |k, leg| legs[k] = leg,
+        )?;
+        if sums.den.value() <= 0.0 {
+            return Err(Error::Airborne {
+                time: inst.t,
+                vertical_force: sums.den.value(),
+            });
+        }
+        Ok((sums, legs))
+    }
+
+    /// The trunk and both legs added to the feet's sums `feet_sums`, for one
+    /// instant or a block of them (docs/model.md §11); `keep` sees each leg
+    /// solved (the lanes keep none, which spares copying them).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn body<S: Lanewise>(
+        &self,
+        feet_sums: &Sums3<S>,
+        ankles: &[Vec3<S>; 2],
+        forward: &[Vec3<S>; 2],
+        x_h: Jet<S>,
+        y_h: Jet<S>,
+        t: f64,
+        mut keep: impl FnMut(usize, SpatialLeg<S>),
+    ) -> Result<Sums3<S>> {
         let model = self.stage.model();
         let r = &model.robot;
         let lat = &self.lateral;
         let g = r.gravity;
         let z_h = Jet::constant(model.gait.hip_height);
-        let side_y = [0.5 * lat.step_width, -0.5 * lat.step_width];
         let hip_y = [0.5 * lat.hip_width, -0.5 * lat.hip_width];
-        let mut sums = inst.feet_sums.lift();
+        let mut sums = *feet_sums;
         let trunk = Vec3::new(
             x_h + Jet::constant(self.trunk_com.0),
             y_h,
@@ -230,15 +324,10 @@ impl SpatialStage {
         );
         // The trunk does not rotate: no angular momentum change.
         sums.add(r.trunk.mass, &trunk, [S::cst(0.0); 3], g);
-        let leg = |k: usize, side: Leg| {
-            let foot = &inst.feet[k];
-            let hip = Vec3::new(x_h, y_h + Jet::constant(hip_y[k]), z_h);
-            let ankle = Vec3::new(foot.ankle.x, Jet::constant(side_y[k]), foot.ankle.z).lift();
-            spatial_leg(r, hip, ankle, foot.angle, side, inst.t)
-        };
-        let legs = [leg(0, Leg::Left)?, leg(1, Leg::Right)?];
         let inertia = &lat.inertias;
-        for l in &legs {
+        for (k, side) in [(0, Leg::Left), (1, Leg::Right)] {
+            let hip = Vec3::new(x_h, y_h + Jet::constant(hip_y[k]), z_h);
+            let l = spatial_leg_along(r, hip, ankles[k], forward[k], side, t)?;
             sums.add(
                 r.thigh.mass,
                 &l.thigh_com,
@@ -251,14 +340,9 @@ impl SpatialStage {
                 l.shin.momentum_rate(&inertia.shin),
                 g,
             );
+            keep(k, l);
         }
-        if sums.den.value() <= 0.0 {
-            return Err(Error::Airborne {
-                time: inst.t,
-                vertical_force: sums.den.value(),
-            });
-        }
-        Ok((sums, legs))
+        Ok(sums)
     }
 
     /// The per-instant loop; `visit` sees each sample.
@@ -353,9 +437,89 @@ impl SpatialStage {
             .collect()
     }
 
-    /// The 3-D margins of one hip: no series, for searches.
+    /// The 3-D margins of one hip: no series, for searches. [`LANES`]
+    /// instants are solved side by side; when one of them fails, the
+    /// instant-by-instant loop runs to name the first failure.
     pub fn margin(&self, hip: &HipTrajectory, sway: &Sway) -> Result<SpatialSummary> {
-        self.run(hip, sway, |_, _, _| {})
+        match self.margin_lanes(hip, sway) {
+            Some(m) => Ok(m),
+            None => self.run(hip, sway, |_, _, _| {}),
+        }
+    }
+
+    /// [`Self::margin`] on lanes, compiled a second time for AVX where the
+    /// processor has it (no FMA: both builds give the scalar loop's bits).
+    fn margin_lanes(&self, hip: &HipTrajectory, sway: &Sway) -> Option<SpatialSummary> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the processor was just found to support AVX.
+            return unsafe { self.margin_lanes_avx(hip, sway) };
+        }
+        self.lanes(hip, sway)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn margin_lanes_avx(&self, hip: &HipTrajectory, sway: &Sway) -> Option<SpatialSummary> {
+        self.lanes(hip, sway)
+    }
+
+    /// The lanes' loop: the same summary as [`Self::run`], bit for bit, or
+    /// `None` when an instant fails.
+    #[inline(always)]
+    fn lanes(&self, hip: &HipTrajectory, sway: &Sway) -> Option<SpatialSummary> {
+        let mut best: Option<(f64, usize)> = None;
+        let (mut sagittal, mut lateral) = (f64::INFINITY, f64::INFINITY);
+        let (mut sum, mut count, mut friction) = (0.0, 0usize, 0.0f64);
+        for (b, block) in self.blocks.iter().enumerate() {
+            let (x_h, y_h) = (hip.eval_lanes(block.t), sway.eval_lanes(block.t));
+            let t = block.t[0];
+            let sums = self
+                .body(
+                    &block.feet_sums,
+                    &block.ankles,
+                    &block.forward,
+                    x_h,
+                    y_h,
+                    t,
+                    |_, _| {},
+                )
+                .ok()?;
+            if !sums.den.all(|d| d > 0.0) {
+                return None;
+            }
+            let [zx, zy] = sums.zmp();
+            let needed = sums.friction();
+            let first = b * LANES;
+            for k in 0..(self.instants.len() - first).min(LANES) {
+                let inst = &self.instants[first + k];
+                let (x, y) = (zx.0[k], zy.0[k]);
+                let [ex, ey] = inst.extent;
+                sagittal = sagittal.min((x - ex[0]).min(ex[1] - x));
+                lateral = lateral.min((y - ey[0]).min(ey[1] - y));
+                friction = friction.max(needed.0[k]);
+                let d = inst.polygon.signed_distance([x, y]);
+                if best.is_none_or(|(m, _)| d < m) {
+                    best = Some((d, first + k));
+                }
+                if inst.sample.is_some() {
+                    sum += d;
+                    count += 1;
+                }
+            }
+        }
+        let (min, at) = best.expect("a period has at least two samples");
+        Some(SpatialSummary {
+            margin: MarginSummary {
+                min,
+                min_time: self.instants[at].t,
+                min_kind: self.instants[at].kind,
+                mean: sum / count as f64,
+                friction_required: friction,
+            },
+            sagittal_min: sagittal,
+            lateral_min: lateral,
+        })
     }
 
     /// The 3-D evaluation of a whole walk with the steady hip the walk was
@@ -789,6 +953,66 @@ mod tests {
                 assert!((least - inst.polygon.signed_distance(z)).abs() < 1e-12);
             }
         }
+    }
+
+    /// The lanes' summary (portable and dispatched builds) is the scalar
+    /// loop's bit for bit, over hips near and far from the optimum, at a
+    /// step whose instant count is not a multiple of the lanes; a hip out of
+    /// reach fails the lanes and gets the scalar loop's error.
+    #[test]
+    fn lanes_match_the_scalar_loop_bit_for_bit() {
+        let mut ragged = 0;
+        for (preset, dt) in [
+            (Preset::PaperFig7, 0.005),
+            (Preset::PaperFig7, 0.003),
+            (Preset::PaperFig8, 0.005),
+            (Preset::PaperFig8, 0.003),
+        ] {
+            let sampling = Sampling {
+                dt,
+                ..Sampling::default()
+            };
+            let model = Model::new(Robot::default(), preset.gait(), sampling).unwrap();
+            let mut overrides = LinkOverrides::default();
+            overrides.thigh.roll = Some(0.3);
+            overrides.shin.yaw = Some(0.02);
+            let spec = LateralSpec {
+                step_width: Some(0.24),
+                ..LateralSpec::default()
+            };
+            let lateral = Lateral::new(&model.robot, spec, overrides).unwrap();
+            let stage = SpatialStage::new(&model, &lateral).unwrap();
+            ragged += usize::from(!stage.instants.len().is_multiple_of(LANES));
+            let gait = &model.gait;
+            let mut compared = 0;
+            for (x_sd, x_ed, y_s, y_e) in [
+                (0.17, 0.325, -0.025, 0.03),
+                (0.1, 0.3, 0.0, 0.0),
+                (0.2, 0.36, -0.06, 0.07),
+                (0.05, 0.25, 0.04, -0.02),
+            ] {
+                let hip = HipTrajectory::two_knot(gait, HipKnots { x_sd, x_ed });
+                let sway = Sway::two_knot(gait, LateralKnots { y_s, y_e });
+                let scalar = stage.run(&hip, &sway, |_, _, _| {}).unwrap();
+                assert_eq!(stage.lanes(&hip, &sway), Some(scalar));
+                assert_eq!(stage.margin_lanes(&hip, &sway), Some(scalar));
+                assert_eq!(stage.margin(&hip, &sway).unwrap(), scalar);
+                compared += 1;
+            }
+            assert_eq!(compared, 4);
+            let far = HipTrajectory::two_knot(
+                gait,
+                HipKnots {
+                    x_sd: 0.6,
+                    x_ed: 0.9,
+                },
+            );
+            let sway = Sway::two_knot(gait, LateralKnots { y_s: 0.0, y_e: 0.0 });
+            assert_eq!(stage.margin_lanes(&far, &sway), None);
+            let scalar = stage.run(&far, &sway, |_, _, _| {}).unwrap_err();
+            assert_eq!(stage.margin(&far, &sway).unwrap_err(), scalar);
+        }
+        assert!(ragged > 0, "a last block padded");
     }
 
     fn zmp_of(stage: &SpatialStage, inst: &SpatialInstant, j: [Jet; 2]) -> [f64; 2] {

@@ -33,7 +33,7 @@ pub struct HipFamily {
     /// `Q_kl = ∫ B_k'' B_l'' dt` over one step.
     pub energy: Mat<f64>,
     /// Every instant's hip and rates as a function of four knot values and
-    /// moments (see [`Local`]).
+    /// moments (see `Local`).
     pub local: Vec<Local>,
 }
 
