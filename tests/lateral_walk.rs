@@ -1,11 +1,14 @@
 //! Whole walks with the lateral plane (docs/model.md §11, docs/walk.md): the
 //! walk's `y_h` from rest to the steady sway and back, C² everywhere, and
-//! the walk's 3-D evaluation, whose steady steps are the steady period's.
+//! the walk's 3-D evaluation and actuators, whose steady steps are the
+//! steady period's.
 
 use gaitplan::api::{evaluate_json, optimise_json, plan_answer_json};
+use gaitplan::export::Motion;
 use gaitplan::model::jet::Jet;
 use gaitplan::model::lateral::{Lateral, LateralKnots, LateralSpec, LinkOverrides};
 use gaitplan::motion::hip::HipTrajectory;
+use gaitplan::motion::spatial_dynamics::joint_axes;
 use gaitplan::motion::sway::Sway;
 use gaitplan::plan::spatial::SpatialStage;
 use gaitplan::plan::walk::Walk;
@@ -130,7 +133,11 @@ fn the_steady_steps_in_3d_are_the_steady_period() {
             assert!(w.min <= p.min && w.lateral_min <= p.lateral_min);
             assert!(p.min <= p.sagittal_min.unwrap().min(p.lateral_min.unwrap()) + 1e-12);
         }
-        assert!(rep.actuators.is_none());
+        // The walk has the twelve joints' peaks (their steady steps are
+        // checked below).
+        let a = rep.actuators.as_ref().unwrap();
+        assert!(a.peak_torque.left_hip_roll.unwrap() > 10.0);
+        assert!(a.peak_torque.right_ankle_roll.unwrap() > 1.0);
         // Sample by sample: walk step j = i + 2 is the period (mirrored in
         // y for odd j), shifted by jT_c and (i + 1)D_s.
         let ws = rep.series.unwrap();
@@ -194,7 +201,16 @@ fn every_3d_call_answers_the_walk_around_its_steady_answer() {
     );
     let walk = &r["walk"];
     assert_eq!(walk["steps"], 3);
-    assert!(walk.get("actuators").is_none() && walk.get("series").is_none());
+    assert!(walk.get("series").is_none());
+    // The twelve joints' peaks, without their series unless asked for.
+    let peaks = &walk["actuators"]["peak_torque"];
+    assert_eq!(peaks.as_object().unwrap().len(), 12);
+    assert!(walk["actuators"].get("series").is_none());
+    // The walk's peaks cover its steady steps, which repeat the period.
+    for joint in ["left_knee", "right_hip_roll", "left_ankle_roll"] {
+        let steady = r["actuators"]["peak_torque"][joint].as_f64().unwrap();
+        assert!(peaks[joint].as_f64().unwrap() >= steady - 1e-9, "{joint}");
+    }
     for key in ["min", "sagittal_min", "lateral_min"] {
         close(
             walk["margin"]["steady"][key].as_f64().unwrap(),
@@ -234,4 +250,206 @@ fn every_3d_call_answers_the_walk_around_its_steady_answer() {
         "optimise",
     );
     assert!(o["walk"]["margin"]["whole"]["sagittal_min"].is_number());
+}
+
+/// The six joints of a leg, in [`SpatialTorques::array`] order.
+const LEG: [&str; 6] = ["hip_yaw", "hip_roll", "hip", "knee", "ankle", "ankle_roll"];
+
+/// Each joint's series by name (`left_hip_roll`, …).
+fn by_name(s: &gaitplan::motion::kinematics::JointSeries) -> Value {
+    json(s)
+}
+
+fn values(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap_or_else(|| panic!("{v}"))
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+fn peak(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |p, x| p.max(x.abs()))
+}
+
+#[test]
+fn the_steady_steps_actuators_in_3d_are_the_steady_reports() {
+    for preset in [Preset::PaperFig7, Preset::PaperFig8] {
+        let m = model(preset);
+        let stage = SpatialStage::new(&m, &lateral(&m)).unwrap();
+        let hip = HipTrajectory::two_knot(&m.gait, HIP);
+        let sway = Sway::two_knot(&m.gait, SWAY);
+        let core = stage.evaluate(&hip, &sway, true).unwrap().actuators.unwrap();
+        let steps = 6;
+        let rep = stage
+            .evaluate_walk(&Walk::new(&m, &hip, steps), &sway, true)
+            .unwrap();
+        let walk = rep.actuators.unwrap();
+        let (cs, ws) = (core.series.unwrap(), walk.series.unwrap());
+        assert_eq!(ws.t, rep.series.unwrap().t, "at the walk's samples");
+        let n = m.samples;
+        let (core_peaks, walk_peaks) = (
+            [json(core.peak_torque), json(core.peak_velocity)],
+            [json(walk.peak_torque), json(walk.peak_velocity)],
+        );
+        let kinds = [
+            (by_name(&cs.torque), by_name(&ws.torque)),
+            (by_name(&cs.velocity), by_name(&ws.velocity)),
+        ];
+        for (kind, (c, w)) in kinds.iter().enumerate() {
+            for (side, other) in [("left", "right"), ("right", "left")] {
+                for j in LEG {
+                    let name = format!("{side}_{j}");
+                    let wv = values(&w[&name]);
+                    assert_eq!(wv.len(), ws.t.len());
+                    // Walk step i + 2 is the period, on odd steps mirrored
+                    // in y with the legs' roles swapped: yaw and roll turn
+                    // about x and z, so they change sign.
+                    let mirrored = if j.contains("yaw") || j.contains("roll") {
+                        -1.0
+                    } else {
+                        1.0
+                    };
+                    for i in 0..steps {
+                        let (from, sign) = if i % 2 == 0 {
+                            (name.clone(), 1.0)
+                        } else {
+                            (format!("{other}_{j}"), mirrored)
+                        };
+                        let cv = values(&c[&from]);
+                        for s in 0..n {
+                            close(
+                                wv[(i + 2) * n + s],
+                                sign * cv[s],
+                                1e-9,
+                                &format!("{preset:?} {kind} {name} step {} sample {s}", i + 2),
+                            );
+                        }
+                    }
+                    // The steady steps' peak is the steady report's, of the
+                    // leg in either role.
+                    let steady = peak(&wv[2 * n..(steps + 2) * n]);
+                    let want = [&name, &format!("{other}_{j}")]
+                        .map(|k| core_peaks[kind][k].as_f64().unwrap())
+                        .into_iter()
+                        .fold(0.0, f64::max);
+                    close(steady, want, 1e-9, &format!("{preset:?} {kind} peak {name}"));
+                    // The walk's peak is its largest sample.
+                    assert_eq!(walk_peaks[kind][&name].as_f64().unwrap(), peak(&wv));
+                }
+            }
+        }
+    }
+}
+
+type V = [f64; 3];
+
+fn cross(a: V, b: V) -> V {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+fn sub(a: V, b: V) -> V {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn add(a: V, b: V) -> V {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+fn dot(a: V, b: V) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+#[test]
+fn without_sway_the_walks_pitch_torques_are_the_sagittal_walks() {
+    for preset in [Preset::PaperFig7, Preset::PaperFig8] {
+        let m = model(preset);
+        // The default widths put each ankle under its hip.
+        let l = lateral(&m);
+        assert_eq!(l.step_width, l.hip_width);
+        let hip = HipTrajectory::two_knot(&m.gait, HIP);
+        let none = Sway::two_knot(&m.gait, LateralKnots { y_s: 0.0, y_e: 0.0 });
+        let steps = 3;
+        let walk = Walk::new(&m, &hip, steps);
+        let spatial = SpatialStage::new(&m, &l)
+            .unwrap()
+            .evaluate_walk(&walk, &none, true)
+            .unwrap()
+            .actuators
+            .unwrap();
+        let planar = walk.evaluate(true).unwrap().actuators.unwrap();
+        let (s, p) = (spatial.series.unwrap(), planar.series.unwrap());
+        assert_eq!(s.t, p.t);
+        let (st, pt) = (by_name(&s.torque), by_name(&p.torque));
+        let (sv, pv) = (by_name(&s.velocity), by_name(&p.velocity));
+        for side in ["left", "right"] {
+            for j in ["hip", "knee", "ankle"] {
+                let name = format!("{side}_{j}");
+                for (a, b) in values(&st[&name]).iter().zip(values(&pt[&name])) {
+                    close(*a, b, 1e-9, &format!("{preset:?} {name} torque"));
+                }
+                for (a, b) in values(&sv[&name]).iter().zip(values(&pv[&name])) {
+                    close(*a, b, 1e-9, &format!("{preset:?} {name} velocity"));
+                }
+            }
+        }
+        // The roll torques are not zero (the ZMP stays near the mid-plane
+        // while one foot carries the robot, docs/model.md §11) ...
+        let roll = [
+            spatial.peak_torque.left_hip_roll.unwrap(),
+            spatial.peak_torque.right_ankle_roll.unwrap(),
+        ];
+        assert!(roll[0] > 10.0 && roll[1] > 10.0, "{roll:?}");
+        // ... and are the spatial model's: at the export's samples, which
+        // are the report's, every torque is the moment of everything below
+        // its joint, summed directly.
+        let motion = Motion::spatial_walk(&m, &l, &hip, &none, steps).unwrap();
+        let samples = &motion.spatial.as_ref().unwrap().samples;
+        assert_eq!(samples.len(), s.t.len());
+        let g = m.robot.gravity;
+        for (i, x) in samples.iter().enumerate() {
+            close(x.body.time, s.t[i], 1e-12, "time");
+            let links = x.body.links(&m, &l);
+            for (k, side) in ["left", "right"].into_iter().enumerate() {
+                let leg = &x.body.legs[k];
+                let c = &x.contacts[k];
+                let below = |point: V, from: usize| {
+                    let mut out = sub([0.0; 3], cross(sub(c.at, point), c.force));
+                    out[2] -= c.yaw_moment;
+                    for link in &links[1 + 3 * k + from..4 + 3 * k] {
+                        let a = link.com.acceleration();
+                        let f = [link.mass * a[0], link.mass * a[1], link.mass * (a[2] + g)];
+                        out = add(
+                            out,
+                            add(cross(sub(link.com.value(), point), f), link.momentum_rate),
+                        );
+                    }
+                    out
+                };
+                let (hip_m, knee_m, ankle_m) = (
+                    below(leg.hip.value(), 0),
+                    below(leg.knee.value(), 1),
+                    below(leg.ankle.value(), 2),
+                );
+                let axes = joint_axes(&x.body, k, &x.joints[k]);
+                let want = [
+                    dot(axes[0], hip_m),
+                    dot(axes[1], hip_m),
+                    dot(axes[2], hip_m),
+                    dot(axes[3], knee_m),
+                    dot(axes[4], ankle_m),
+                    dot(axes[5], ankle_m),
+                ];
+                for ((j, w), t) in LEG.iter().zip(want).zip(x.torques[k].array()) {
+                    let what = format!("{preset:?} {} {side}_{j}", x.body.time);
+                    close(t, w, 1e-9, &what);
+                    close(values(&st[&format!("{side}_{j}")])[i], t, 1e-9, &what);
+                }
+            }
+        }
+    }
 }

@@ -26,7 +26,7 @@ use crate::motion::zmp::Region;
 use crate::plan::evaluate::{MarginSummary, Report, Stage};
 use crate::plan::report::{InstantKind, MarginReport, Sample, Series};
 use crate::plan::search::{Grid, MarginMap, Stop};
-use crate::plan::walk::{InstantScore, Walk, WalkReport};
+use crate::plan::walk::{InstantScore, Walk, WalkReport, WalkSway};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::f64::consts::FRAC_PI_2;
@@ -363,16 +363,20 @@ impl SpatialStage {
     /// every instant of the walk with the hip `(x_h, y_h)` of
     /// [`Walk::hip`] and [`Walk::hip_y`], its feet's polygon and the signed
     /// distance, the phases' margins with `sagittal_min` and `lateral_min`,
-    /// and the 3-D series on request. No actuators (as the steady 3-D
-    /// report).
+    /// the twelve joints' peaks at the walk's samples (as the steady 3-D
+    /// report's), and the 3-D series on request.
     pub fn evaluate_walk(&self, walk: &Walk, sway: &Sway, with_series: bool) -> Result<WalkReport> {
         let model = self.stage.model();
         let sway = walk.sway(sway);
-        walk.evaluate_by(with_series, false, |at| {
+        walk.evaluate_by(with_series, true, |at| {
             let i = at.instant;
             let inst =
                 SpatialInstant::new(model, &self.lateral, i.t, i.kind, None, &at.feet, i.leaving);
             let m = self.measure(&inst, walk.hip(i.t), walk.hip_y(&sway, i.t))?;
+            if let Some(a) = at.actuators {
+                let s = self.walk_sample(walk, &sway, i.t, at.feet)?;
+                a.record_spatial(i.t, &s.joints, &s.torques);
+            }
             if let Some(s) = at.series {
                 push_sample(s, &inst, &m.solved, &self.trunk_frame, m.d);
             }
@@ -381,6 +385,28 @@ impl SpatialStage {
                 gaps: Some(m.gaps),
             })
         })
+    }
+
+    /// The 3-D inverse dynamics of a walk at `t` with the feet `feet`
+    /// (absolute, [`Walk::feet`]) and the hip `(x_h, y_h)` of [`Walk::hip`]
+    /// and [`Walk::hip_y`]: what the walk's actuators and its export see.
+    pub fn walk_sample(
+        &self,
+        walk: &Walk,
+        sway: &WalkSway,
+        t: f64,
+        feet: [FootState; 2],
+    ) -> Result<SpatialSample> {
+        let model = self.stage.model();
+        let body = SpatialBody::new(
+            model,
+            &self.lateral,
+            walk.hip(t),
+            walk.hip_y(sway, t),
+            feet,
+            t,
+        )?;
+        spatial_dynamics::solve(model, &self.lateral, body)
     }
 
     /// The full report, with the series on request.

@@ -67,6 +67,17 @@ async fn lateral_reports_are_identical_on_every_transport() {
                 walk["series"]["region"].as_array().unwrap().len(),
                 walk["series"]["t"].as_array().unwrap().len()
             );
+            // The walk's twelve joints' peaks and series, compared below
+            // with every transport's.
+            let a = &walk["actuators"];
+            assert!(a["peak_torque"]["left_hip_roll"].as_f64().unwrap() > 10.0);
+            assert_eq!(
+                a["series"]["torque"]["right_ankle_roll"]
+                    .as_array()
+                    .unwrap()
+                    .len(),
+                walk["series"]["t"].as_array().unwrap().len()
+            );
         }
         assert_eq!(library["series"]["region"].as_array().unwrap().len(), 181);
         assert_same(&cli_evaluate(&body), &library, &format!("CLI {body}"));
@@ -152,6 +163,7 @@ async fn lateral_plans_are_identical_on_every_transport() {
     let library: Value = serde_json::from_slice(&bytes).unwrap();
     assert!(library["search"]["lateral"]["map"]["margin"].is_array());
     assert!(library["walk"]["margin"]["steady"]["sagittal_min"].is_number());
+    assert!(library["walk"]["actuators"]["series"]["velocity"]["left_hip_yaw"].is_array());
 
     let r = c
         .post(s.url("/v1/plan"))
@@ -202,6 +214,7 @@ async fn lateral_optimisations_are_identical_on_every_transport() {
     let bytes = serde_json::to_vec(&library).unwrap();
     let library: Value = serde_json::from_slice(&bytes).unwrap();
     assert!(library["walk"]["margin"]["end"]["lateral_min"].is_number());
+    assert!(library["walk"]["actuators"]["peak_torque"]["right_hip_roll"].is_number());
     assert_eq!(library["hip"]["y_knots"].as_array().unwrap().len(), 4);
     assert!(library["lateral_rms_acceleration"].is_number());
 
