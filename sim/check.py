@@ -157,16 +157,19 @@ def main(gaitplan, work, svg=None):
     print("kinematic, 3-D: mj_inverse of the floating root and the 6-DoF legs, root wrench -> "
           "(ZMP x, y); joint torques less gaitplan's ground contacts")
     for name, request in LATERAL_CASES.items():
-        case = name.replace(" ", "-").replace(",", "").replace("/", "-")
-        ex, ey, tau, root = kinematic.lateral_errors(export(gaitplan, work, case, request))
-        ok = max(ex.max(), ey.max()) <= ZMP_TOLERANCE and tau.max() <= TORQUE_TOLERANCE \
-            and root.max() <= TORQUE_TOLERANCE
-        print(f"  {name}: {len(ex)} samples, max |ZMP - zmp_x| = {ex.max():.3e} m, "
-              f"|ZMP - zmp_y| = {ey.max():.3e} m, |torque - gaitplan's| = {tau.max():.3e} N m, "
-              f"root residual {root.max():.3e} {'ok' if ok else 'FAIL'}")
-        if not ok:
-            failures.append(f"{case}: ZMP off by {ex.max():.3e}/{ey.max():.3e} m, "
-                            f"torques by {tau.max():.3e} N m, root residual {root.max():.3e}")
+        # The steady period and the 3-D walk around it (docs/walk.md §7).
+        for label, req in [("steady period", request),
+                           ("walk of 2 steps", {**request, "steps": 2})]:
+            case = f"{name}-{label.split()[0]}".replace(" ", "-").replace(",", "").replace("/", "-")
+            ex, ey, tau, root = kinematic.lateral_errors(export(gaitplan, work, case, req))
+            ok = max(ex.max(), ey.max()) <= ZMP_TOLERANCE and tau.max() <= TORQUE_TOLERANCE \
+                and root.max() <= TORQUE_TOLERANCE
+            print(f"  {name} {label}: {len(ex)} samples, max |ZMP - zmp_x| = {ex.max():.3e} m, "
+                  f"|ZMP - zmp_y| = {ey.max():.3e} m, |torque - gaitplan's| = {tau.max():.3e} N m, "
+                  f"root residual {root.max():.3e} {'ok' if ok else 'FAIL'}")
+            if not ok:
+                failures.append(f"{case}: ZMP off by {ex.max():.3e}/{ey.max():.3e} m, "
+                                f"torques by {tau.max():.3e} N m, root residual {root.max():.3e}")
     print(f"dynamic: forward simulation, servos kp {dynamic.KP:g} N m/rad, kv {dynamic.KV:g} "
           "N m s/rad, plus feed-forward torques")
     duration = (STEPS + 3) * STEP_PERIOD + DOUBLE_SUPPORT

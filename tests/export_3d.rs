@@ -405,7 +405,7 @@ fn the_csv_and_the_joint_trajectory_carry_twelve_joints_and_the_3d_torques() {
 }
 
 #[test]
-fn a_lateral_plan_exports_its_best_point_and_walks_and_optimise_are_refused() {
+fn a_lateral_plan_exports_its_best_point_and_optimise_is_refused() {
     let plan = r#"{"preset": "paper-fig8", "lateral": {}, "search": {"resolution": 0.02}}"#;
     let m = motion(Op::Plan, plan.as_bytes()).unwrap();
     let best = gaitplan::api::plan_answer_json(plan.as_bytes()).unwrap();
@@ -424,6 +424,16 @@ fn a_lateral_plan_exports_its_best_point_and_walks_and_optimise_are_refused() {
             .as_f64()
             .unwrap()
     );
+    // With steps, the walk at the best point: walk step 2 starts where
+    // the period's step 1 does, with y_h = −y_s again.
+    let walk = r#"{"preset": "paper-fig8", "lateral": {}, "search": {"resolution": 0.02},
+        "steps": 2}"#;
+    let w = motion(Op::Plan, walk.as_bytes()).unwrap();
+    let ws = &w.spatial.as_ref().unwrap().samples;
+    let (n, d) = (w.model.samples, w.model.gait.step_length);
+    let at = &ws[2 * n].body.hip;
+    assert!((at.x.v - v["hip"]["x_sd"].as_f64().unwrap() - d).abs() < 1e-12);
+    assert!((at.y.v + v["hip"]["y_s"].as_f64().unwrap()).abs() < 1e-12);
 
     let field = |op: Op, body: &str| {
         export_json(op, Format::Csv, body.as_bytes())
@@ -432,15 +442,177 @@ fn a_lateral_plan_exports_its_best_point_and_walks_and_optimise_are_refused() {
             .unwrap_or("")
             .to_string()
     };
-    let walk = r#"{"preset": "paper-fig8", "lateral": {}, "steps": 2,
-        "hip": {"x_sd": 0.17, "x_ed": 0.325}}"#;
-    assert_eq!(field(Op::Evaluate, walk), "steps");
-    let walk = r#"{"preset": "paper-fig8", "lateral": {}, "steps": 2}"#;
-    assert_eq!(field(Op::Plan, walk), "steps");
+    let optimise = r#"{"preset": "paper-fig8", "lateral": {}, "steps": 2}"#;
+    assert_eq!(field(Op::Optimise, optimise), "lateral");
     let slope = r#"{"preset": "paper-fig8", "lateral": {}, "terrain": {"kind": "slope", "angle": 0.1},
         "hip": {"x_sd": 0.17, "x_ed": 0.325}}"#;
     assert_eq!(field(Op::Evaluate, slope), "terrain");
+    let slope_walk = slope.replace("\"lateral\": {},", "\"lateral\": {}, \"steps\": 2,");
+    assert_eq!(field(Op::Evaluate, &slope_walk), "terrain");
     let wide = r#"{"preset": "paper-fig8", "lateral": {"step_width": 0.01},
         "hip": {"x_sd": 0.17, "x_ed": 0.325}}"#;
     assert_eq!(field(Op::Evaluate, wide), "lateral.step_width");
+    let steps = r#"{"preset": "paper-fig8", "lateral": {}, "steps": 0,
+        "hip": {"x_sd": 0.17, "x_ed": 0.325}}"#;
+    assert_eq!(field(Op::Evaluate, steps), "steps");
+}
+
+/// [`FIG8`] as a walk of `steps` steady steps.
+fn walk_of(steps: usize) -> String {
+    FIG8.replacen('{', &format!(r#"{{"steps": {steps}, "#), 1)
+}
+
+/// A coordinate or joint of step `i + 2` of the walk from the period's:
+/// on odd steps mirrored in `y` with the legs' roles swapped (yaw and roll
+/// turn about `z` and `x`, so they change sign; `root_y` too).
+fn mirrored(name: &str, odd: bool) -> (String, f64) {
+    if !odd {
+        return (name.to_string(), 1.0);
+    }
+    let swapped = if name.contains("left_") {
+        name.replacen("left_", "right_", 1)
+    } else {
+        name.replacen("right_", "left_", 1)
+    };
+    let lateral = ["yaw", "roll"].iter().any(|a| name.contains(a))
+        || name.ends_with("root_y")
+        || name == "zmp_y";
+    (swapped, if lateral { -1.0 } else { 1.0 })
+}
+
+#[test]
+fn a_3d_walk_exports_from_rest_to_rest_in_every_format() {
+    let steps = 2;
+    let body = walk_of(steps);
+    let m = motion(Op::Evaluate, body.as_bytes()).unwrap();
+    assert_eq!(m.steps, Some(steps));
+    let (tc, td) = (m.model.gait.step_period, m.model.gait.double_support);
+    let n = m.model.samples;
+    let te = (steps as f64 + 3.0) * tc + td;
+    // Every dt from 0, and t_e itself: 937 samples for fig8's 4.68 s.
+    let dt = tc / n as f64;
+    let on_grid = (te / dt - (te / dt).round()).abs() < 1e-6;
+    let count = (te / dt + 1e-6).floor() as usize + 1 + usize::from(!on_grid);
+    assert_eq!(count, 937);
+
+    // MJCF: the steady export's model (a level floor whatever the walk's
+    // length), and a trajectory row per sample.
+    let xml = file(Format::Mjcf, &body, "gaitplan.xml");
+    roxmltree::Document::parse(&xml).unwrap();
+    assert_eq!(xml, file(Format::Mjcf, FIG8, "gaitplan.xml"));
+    let (header, rows) = table(&file(Format::Mjcf, &body, "gaitplan_trajectory.csv"));
+    let (steady_header, steady) = table(&file(Format::Mjcf, FIG8, "gaitplan_trajectory.csv"));
+    assert_eq!(header, steady_header);
+    assert_eq!(rows.len(), count);
+    assert_eq!(rows[0][0], 0.0);
+    assert!((rows[count - 1][0] - te).abs() < 1e-12);
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    // At rest at both ends, above the middle of the feet.
+    for row in [&rows[0], &rows[count - 1]] {
+        assert!(row[col("qvel_root_x")].abs() < 1e-12);
+        assert!(row[col("qpos_root_y")].abs() < 1e-15);
+        assert!(row[col("qvel_root_y")].abs() < 1e-12);
+    }
+    // The steady steps are the steady export, moved on by (i + 1)·D_s and
+    // mirrored on odd steps.
+    let d = m.model.gait.step_length;
+    for i in 0..steps {
+        for s in 0..n {
+            let (w, c) = (&rows[(i + 2) * n + s], &steady[s]);
+            assert!((w[0] - c[0] - (i as f64 + 2.0) * tc).abs() < 1e-9);
+            for name in header.iter().filter(|h| {
+                ["qpos_", "qvel_", "qacc_", "ctrl_"]
+                    .iter()
+                    .any(|p| h.starts_with(p))
+                    || *h == "zmp_y"
+            }) {
+                let (from, sign) = mirrored(name, i % 2 == 1);
+                let shift = if name == "qpos_root_x" {
+                    (i as f64 + 1.0) * d
+                } else {
+                    0.0
+                };
+                let (got, want) = (w[col(name)], sign * c[col(&from)] + shift);
+                assert!(
+                    (got - want).abs() < 1e-9,
+                    "step {} sample {s} {name}: {got} vs {want}",
+                    i + 2
+                );
+            }
+        }
+    }
+    // The ZMP and the torques are the walk's own 3-D evaluation's, at the
+    // same samples.
+    let report = gaitplan::api::evaluate_json(
+        body.replacen('{', r#"{"output": {"series": true}, "#, 1)
+            .as_bytes(),
+    )
+    .unwrap();
+    let v = serde_json::to_value(&report).unwrap();
+    let series = &v["walk"]["series"];
+    let torque = &v["walk"]["actuators"]["series"]["torque"];
+    assert_eq!(series["t"].as_array().unwrap().len(), count);
+    for (k, row) in rows.iter().enumerate() {
+        for (a, b) in [("zmp_x", &series["zmp_x"]), ("zmp_y", &series["zmp_y"])] {
+            assert!((row[col(a)] - b[k].as_f64().unwrap()).abs() < 1e-12, "{a} {k}");
+        }
+        for j in JOINTS_3D {
+            let t = torque[j][k].as_f64().unwrap();
+            assert!((row[col(&format!("ctrl_{j}"))] - t).abs() < 1e-9, "{j} {k}");
+        }
+    }
+
+    // URDF: the robot, as for the steady period.
+    let urdf = file(Format::Urdf, &body, "gaitplan.urdf");
+    roxmltree::Document::parse(&urdf).unwrap();
+    assert_eq!(urdf, file(Format::Urdf, FIG8, "gaitplan.urdf"));
+
+    // CSV and JointTrajectory: twelve joints per sample, peaks the report's.
+    let (csv_header, csv) = table(&file(Format::Csv, &body, "joints.csv"));
+    assert_eq!(csv_header.len(), 1 + 12 * 4);
+    assert_eq!(csv.len(), count);
+    let peaks = &v["walk"]["actuators"]["peak_torque"];
+    for j in JOINTS_3D {
+        let c = csv_header
+            .iter()
+            .position(|h| *h == format!("{j}_torque"))
+            .unwrap();
+        let peak = csv.iter().map(|r| r[c].abs()).fold(0.0, f64::max);
+        assert!((peak - peaks[j].as_f64().unwrap()).abs() < 1e-9, "{j}");
+    }
+    let msg: Value =
+        serde_json::from_str(&file(Format::JointTrajectory, &body, "joint_trajectory.json"))
+            .unwrap();
+    let points = msg["points"].as_array().unwrap();
+    assert_eq!(points.len(), count);
+    assert_eq!(msg["joint_names"].as_array().unwrap().len(), 12);
+    let last = &points[count - 1]["time_from_start"];
+    let t = last["sec"].as_f64().unwrap() + 1e-9 * last["nanosec"].as_f64().unwrap();
+    assert!((t - te).abs() < 1e-9);
+    assert_eq!(
+        points[2 * n]["positions"][1].as_f64().unwrap(),
+        csv[2 * n][1 + 4]
+    );
+
+    // The CLI writes the same files.
+    let dir = std::env::temp_dir().join(format!("gaitplan-walk-3d-{}", std::process::id()));
+    let input = dir.with_extension("json");
+    std::fs::write(&input, &body).unwrap();
+    for (format, name) in [("mjcf", "gaitplan_trajectory.csv"), ("csv", "joints.csv")] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_gaitplan"))
+            .args(["export", "--format", format, "--input"])
+            .arg(&input)
+            .arg("--output")
+            .arg(&dir)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{format}");
+        let written = std::fs::read_to_string(dir.join(name)).unwrap();
+        assert_eq!(
+            written,
+            file(Format::parse(format, "format").unwrap(), &body, name)
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_file(&input);
 }

@@ -19,7 +19,6 @@ use crate::model::error::{Error, Result};
 use crate::model::lateral::{Lateral, LateralKnots};
 use crate::model::{HipKnots, Model};
 use crate::motion::dynamics::{joint_torques, joint_torques_on, Body, LegTorques};
-use crate::motion::foot::Side;
 use crate::motion::hip::HipTrajectory;
 use crate::motion::spatial_dynamics::SpatialSample;
 use crate::motion::sway::Sway;
@@ -318,20 +317,9 @@ impl Motion {
     /// sampled every `dt`; the last sample is the walk's end.
     pub fn walk(model: &Model, hip: &HipTrajectory, steps: usize) -> Result<Motion> {
         let walk = Walk::new(model, hip, steps);
-        let te = walk.duration();
-        let (tc, n) = (model.gait.step_period, model.samples as f64);
-        let last = (te * n / tc + 1e-6).floor() as usize;
-        let mut samples = Vec::with_capacity(last + 2);
-        let mut times: Vec<f64> = (0..=last).map(|i| tc * i as f64 / n).collect();
-        if times.last().is_some_and(|&t| te - t > 1e-9) {
-            times.push(te);
-        }
-        for (i, &t) in times.iter().enumerate() {
-            let side = if i + 1 == times.len() {
-                Side::Left
-            } else {
-                Side::Right
-            };
+        let times = walk.sample_times();
+        let mut samples = Vec::with_capacity(times.len());
+        for (t, side) in times {
             // On a terrain the feet stand on the walk's footholds, and the
             // ZMP is the walk's (along the slope from P_0, or on the step's
             // rear tread on stairs).
@@ -348,6 +336,35 @@ impl Motion {
             samples,
             steps: Some(steps),
             spatial: None,
+        })
+    }
+
+    /// The whole walk in 3-D (docs/walk.md §7) around the steady hip and
+    /// sway, at the sagittal walk's sample times: the spatial inverse
+    /// dynamics of docs/model.md §11 at `(x_h, y_h)` of the walk.
+    pub fn spatial_walk(
+        model: &Model,
+        lateral: &Lateral,
+        hip: &HipTrajectory,
+        sway: &Sway,
+        steps: usize,
+    ) -> Result<Motion> {
+        let stage = SpatialStage::new(model, lateral)?;
+        let walk = Walk::new(model, hip, steps);
+        let walk_sway = walk.sway(sway);
+        let samples = walk
+            .sample_times()
+            .into_iter()
+            .map(|(t, side)| stage.walk_sample(&walk, &walk_sway, t, walk.feet(t, side)))
+            .collect::<Result<_>>()?;
+        Ok(Motion {
+            model: *model,
+            samples: Vec::new(),
+            steps: Some(steps),
+            spatial: Some(SpatialMotion {
+                lateral: *lateral,
+                samples,
+            }),
         })
     }
 
@@ -460,9 +477,8 @@ pub fn motion(op: Op, body: &[u8]) -> Result<Motion> {
     }
 }
 
-/// The 3-D steady period of `hip` and the lateral knots `knots`; whole
-/// walks are sagittal only (`steps` is refused by name, as `evaluate` and
-/// `plan` refuse it).
+/// The 3-D steady period of `hip` and the lateral knots `knots`, or with
+/// `steps` the 3-D walk around it.
 fn spatial_motion(
     model: &Model,
     lateral: &Lateral,
@@ -470,14 +486,11 @@ fn spatial_motion(
     knots: LateralKnots,
     steps: Option<usize>,
 ) -> Result<Motion> {
-    if steps.is_some() {
-        return Err(Error::field(
-            "steps",
-            "whole walks are planned in the sagittal plane; with lateral the steady steps \
-             are exported only (omit steps)",
-        ));
+    let sway = Sway::two_knot(&model.gait, knots);
+    match steps {
+        Some(n) => Motion::spatial_walk(model, lateral, hip, &sway, n),
+        None => Motion::spatial(model, lateral, hip, &sway),
     }
-    Motion::spatial(model, lateral, hip, &Sway::two_knot(&model.gait, knots))
 }
 
 /// Runs an export end to end: decode, plan, write the files.

@@ -317,6 +317,25 @@ impl Walk {
         (&self.start, &self.end)
     }
 
+    /// The exports' sample times: every `dt` from 0, plus `t_e` when the
+    /// grid misses it, each taken from the right of a boundary except the
+    /// last (the walk's end, from the left).
+    pub fn sample_times(&self) -> Vec<(f64, Side)> {
+        let te = self.duration();
+        let (tc, n) = (self.model.gait.step_period, self.model.samples as f64);
+        let last = (te * n / tc + 1e-6).floor() as usize;
+        let mut times: Vec<f64> = (0..=last).map(|i| tc * i as f64 / n).collect();
+        if times.last().is_some_and(|&t| te - t > 1e-9) {
+            times.push(te);
+        }
+        let end = times.len() - 1;
+        times
+            .into_iter()
+            .enumerate()
+            .map(|(i, t)| (t, if i == end { Side::Left } else { Side::Right }))
+            .collect()
+    }
+
     /// The terrain the walk is on.
     fn ground(&self) -> &Ground {
         &self.model.ground
@@ -470,8 +489,8 @@ pub struct WalkReport {
     /// `t_e` (s).
     pub duration: f64,
     pub margin: WalkMargins,
-    /// Peak joint torques and velocities over the whole walk (sagittal
-    /// walks; the 3-D answers have none, as their steady reports).
+    /// Peak joint torques and velocities over the walk's samples (in 3-D
+    /// all twelve joints, docs/model.md §11).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub actuators: Option<Actuators>,
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -52,37 +52,44 @@ async fn exports_every_format_and_names_bad_parameters() {
         .await
         .unwrap();
     assert_eq!(r.status(), 422);
-    // The lateral plane: the library's 3-D files, and a walk is refused by
-    // name.
+    // The lateral plane: the library's 3-D files, of the steady period and
+    // of a whole walk.
     let lateral = r#"{"preset": "paper-fig8", "lateral": {},
         "hip": {"x_sd": 0.17, "x_ed": 0.325, "y_s": -0.025, "y_e": 0.03}}"#;
-    for format in ["mjcf", "csv"] {
-        let r = client
-            .post(s.url(&format!("/v1/export?format={format}")))
-            .body(lateral)
-            .send()
-            .await
-            .unwrap();
-        assert_eq!(r.status(), 200, "{format}");
-        let v: Value = serde_json::from_slice(&r.bytes().await.unwrap()).unwrap();
-        let want = gaitplan::export::export_json(
-            gaitplan::export::Op::Evaluate,
-            gaitplan::export::Format::parse(format, "format").unwrap(),
-            lateral.as_bytes(),
-        )
-        .unwrap();
-        assert_eq!(v, serde_json::to_value(&want).unwrap(), "{format}");
-    }
     let walk = lateral.replace("\"lateral\": {},", "\"lateral\": {}, \"steps\": 2,");
+    for body in [lateral, walk.as_str()] {
+        for format in ["mjcf", "urdf", "joint-trajectory", "csv"] {
+            let r = client
+                .post(s.url(&format!("/v1/export?format={format}")))
+                .body(body.to_string())
+                .send()
+                .await
+                .unwrap();
+            assert_eq!(r.status(), 200, "{format} {body}");
+            let v: Value = serde_json::from_slice(&r.bytes().await.unwrap()).unwrap();
+            let want = gaitplan::export::export_json(
+                gaitplan::export::Op::Evaluate,
+                gaitplan::export::Format::parse(format, "format").unwrap(),
+                body.as_bytes(),
+            )
+            .unwrap();
+            assert_eq!(v, serde_json::to_value(&want).unwrap(), "{format} {body}");
+        }
+    }
+    // A 3-D walk on a slope is refused by name.
+    let slope = walk.replace(
+        "\"steps\": 2,",
+        "\"steps\": 2, \"terrain\": {\"kind\": \"slope\", \"angle\": 0.1},",
+    );
     let r = client
         .post(s.url("/v1/export?format=csv"))
-        .body(walk)
+        .body(slope)
         .send()
         .await
         .unwrap();
     assert_eq!(r.status(), 422);
     let v: Value = serde_json::from_slice(&r.bytes().await.unwrap()).unwrap();
-    assert_eq!(v["error"]["field"], "steps");
+    assert_eq!(v["error"]["field"], "terrain");
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
