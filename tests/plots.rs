@@ -485,6 +485,8 @@ fn lateral_figures_draw_the_3d_plan_over_two_steps() {
     };
     let walk = p.walk.as_ref().unwrap();
     assert!(walk.series.is_none() && walk.margin.whole.lateral_min.is_some());
+    let a = walk.actuators.as_ref().unwrap();
+    assert!(a.series.is_none() && a.peak_torque.left_hip_roll.is_some());
     let bad = gaitplan::api::PlanRequest {
         steps: Some(0),
         ..req

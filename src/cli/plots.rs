@@ -108,6 +108,9 @@ impl Planned {
                     answer.actuators.series = None;
                     if let Some(walk) = answer.walk.as_mut() {
                         walk.series = None;
+                        if let Some(a) = walk.actuators.as_mut() {
+                            a.series = None;
+                        }
                     }
                 }
                 Ok(PlanAnswer::Lateral(answer))
