@@ -554,7 +554,10 @@ fn a_3d_walk_exports_from_rest_to_rest_in_every_format() {
     assert_eq!(series["t"].as_array().unwrap().len(), count);
     for (k, row) in rows.iter().enumerate() {
         for (a, b) in [("zmp_x", &series["zmp_x"]), ("zmp_y", &series["zmp_y"])] {
-            assert!((row[col(a)] - b[k].as_f64().unwrap()).abs() < 1e-12, "{a} {k}");
+            assert!(
+                (row[col(a)] - b[k].as_f64().unwrap()).abs() < 1e-12,
+                "{a} {k}"
+            );
         }
         for j in JOINTS_3D {
             let t = torque[j][k].as_f64().unwrap();
@@ -580,9 +583,12 @@ fn a_3d_walk_exports_from_rest_to_rest_in_every_format() {
         let peak = csv.iter().map(|r| r[c].abs()).fold(0.0, f64::max);
         assert!((peak - peaks[j].as_f64().unwrap()).abs() < 1e-9, "{j}");
     }
-    let msg: Value =
-        serde_json::from_str(&file(Format::JointTrajectory, &body, "joint_trajectory.json"))
-            .unwrap();
+    let msg: Value = serde_json::from_str(&file(
+        Format::JointTrajectory,
+        &body,
+        "joint_trajectory.json",
+    ))
+    .unwrap();
     let points = msg["points"].as_array().unwrap();
     assert_eq!(points.len(), count);
     assert_eq!(msg["joint_names"].as_array().unwrap().len(), 12);

@@ -279,7 +279,11 @@ fn the_steady_steps_actuators_in_3d_are_the_steady_reports() {
         let stage = SpatialStage::new(&m, &lateral(&m)).unwrap();
         let hip = HipTrajectory::two_knot(&m.gait, HIP);
         let sway = Sway::two_knot(&m.gait, SWAY);
-        let core = stage.evaluate(&hip, &sway, true).unwrap().actuators.unwrap();
+        let core = stage
+            .evaluate(&hip, &sway, true)
+            .unwrap()
+            .actuators
+            .unwrap();
         let steps = 6;
         let rep = stage
             .evaluate_walk(&Walk::new(&m, &hip, steps), &sway, true)
@@ -333,7 +337,12 @@ fn the_steady_steps_actuators_in_3d_are_the_steady_reports() {
                         .map(|k| core_peaks[kind][k].as_f64().unwrap())
                         .into_iter()
                         .fold(0.0, f64::max);
-                    close(steady, want, 1e-9, &format!("{preset:?} {kind} peak {name}"));
+                    close(
+                        steady,
+                        want,
+                        1e-9,
+                        &format!("{preset:?} {kind} peak {name}"),
+                    );
                     // The walk's peak is its largest sample.
                     assert_eq!(walk_peaks[kind][&name].as_f64().unwrap(), peak(&wv));
                 }
