@@ -368,7 +368,7 @@ impl SpatialStage {
     pub fn evaluate_walk(&self, walk: &Walk, sway: &Sway, with_series: bool) -> Result<WalkReport> {
         let model = self.stage.model();
         let sway = walk.sway(sway);
-        walk.evaluate_by(with_series, true, |at| {
+        walk.evaluate_by(with_series, |at| {
             let i = at.instant;
             let inst =
                 SpatialInstant::new(model, &self.lateral, i.t, i.kind, None, &at.feet, i.leaving);

@@ -644,7 +644,7 @@ impl Walk {
     /// the series on request (samples only, absolute time and x).
     pub fn evaluate(&self, with_series: bool) -> Result<WalkReport> {
         let model = &self.model;
-        self.evaluate_by(with_series, true, |at| {
+        self.evaluate_by(with_series, |at| {
             let inst = at.instant;
             let body = Body::new(model, self.hip(inst.t), at.feet, inst.t)?;
             let (zmp, region) = self.zmp_and_region(&body, &at.holds, at.z_ref, inst.leaving)?;
@@ -668,23 +668,22 @@ impl Walk {
         })
     }
 
-    /// The walk's instants scored by `score` (which sees the series and,
-    /// with `with_actuators`, the actuators at the samples only), with the
-    /// margins per phase and over the whole walk.
+    /// The walk's instants scored by `score` (which sees the series and
+    /// the actuators at the samples only), with the margins per phase and
+    /// over the whole walk.
     pub(crate) fn evaluate_by(
         &self,
         with_series: bool,
-        with_actuators: bool,
         mut score: impl FnMut(AtInstant<'_>) -> Result<InstantScore>,
     ) -> Result<WalkReport> {
         let model = &self.model;
         let f = &model.robot.foot;
         let instants = self.instants();
         let mut series = with_series.then(Series::default);
-        let mut actuators = with_actuators.then(|| Actuators {
+        let mut actuators = Actuators {
             series: with_series.then(ActuatorSeries::default),
             ..Actuators::default()
-        });
+        };
         // (instant, phase, score) for every instant; pivot errors per phase.
         let mut scored = Vec::with_capacity(instants.len());
         let mut pivot = [0.0f64; 3];
@@ -714,7 +713,7 @@ impl Walk {
                 holds,
                 z_ref,
                 series: series.as_mut().filter(|_| inst.sample),
-                actuators: actuators.as_mut().filter(|_| inst.sample),
+                actuators: Some(&mut actuators).filter(|_| inst.sample),
             };
             scored.push((inst, phase, score(at)?));
         }
@@ -822,7 +821,7 @@ impl Walk {
                 end: report(Some(Phase::End)),
                 whole: report(None),
             },
-            actuators,
+            actuators: Some(actuators),
             series,
         })
     }
