@@ -317,6 +317,25 @@ impl Walk {
         (&self.start, &self.end)
     }
 
+    /// The exports' sample times: every `dt` from 0, plus `t_e` when the
+    /// grid misses it, each taken from the right of a boundary except the
+    /// last (the walk's end, from the left).
+    pub fn sample_times(&self) -> Vec<(f64, Side)> {
+        let te = self.duration();
+        let (tc, n) = (self.model.gait.step_period, self.model.samples as f64);
+        let last = (te * n / tc + 1e-6).floor() as usize;
+        let mut times: Vec<f64> = (0..=last).map(|i| tc * i as f64 / n).collect();
+        if times.last().is_some_and(|&t| te - t > 1e-9) {
+            times.push(te);
+        }
+        let end = times.len() - 1;
+        times
+            .into_iter()
+            .enumerate()
+            .map(|(i, t)| (t, if i == end { Side::Left } else { Side::Right }))
+            .collect()
+    }
+
     /// The terrain the walk is on.
     fn ground(&self) -> &Ground {
         &self.model.ground
@@ -470,8 +489,8 @@ pub struct WalkReport {
     /// `t_e` (s).
     pub duration: f64,
     pub margin: WalkMargins,
-    /// Peak joint torques and velocities over the whole walk (sagittal
-    /// walks; the 3-D answers have none, as their steady reports).
+    /// Peak joint torques and velocities over the walk's samples (in 3-D
+    /// all twelve joints, docs/model.md §11).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub actuators: Option<Actuators>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -625,7 +644,7 @@ impl Walk {
     /// the series on request (samples only, absolute time and x).
     pub fn evaluate(&self, with_series: bool) -> Result<WalkReport> {
         let model = &self.model;
-        self.evaluate_by(with_series, true, |at| {
+        self.evaluate_by(with_series, |at| {
             let inst = at.instant;
             let body = Body::new(model, self.hip(inst.t), at.feet, inst.t)?;
             let (zmp, region) = self.zmp_and_region(&body, &at.holds, at.z_ref, inst.leaving)?;
@@ -649,23 +668,22 @@ impl Walk {
         })
     }
 
-    /// The walk's instants scored by `score` (which sees the series and,
-    /// with `with_actuators`, the actuators at the samples only), with the
-    /// margins per phase and over the whole walk.
+    /// The walk's instants scored by `score` (which sees the series and
+    /// the actuators at the samples only), with the margins per phase and
+    /// over the whole walk.
     pub(crate) fn evaluate_by(
         &self,
         with_series: bool,
-        with_actuators: bool,
         mut score: impl FnMut(AtInstant<'_>) -> Result<InstantScore>,
     ) -> Result<WalkReport> {
         let model = &self.model;
         let f = &model.robot.foot;
         let instants = self.instants();
         let mut series = with_series.then(Series::default);
-        let mut actuators = with_actuators.then(|| Actuators {
+        let mut actuators = Actuators {
             series: with_series.then(ActuatorSeries::default),
             ..Actuators::default()
-        });
+        };
         // (instant, phase, score) for every instant; pivot errors per phase.
         let mut scored = Vec::with_capacity(instants.len());
         let mut pivot = [0.0f64; 3];
@@ -695,7 +713,7 @@ impl Walk {
                 holds,
                 z_ref,
                 series: series.as_mut().filter(|_| inst.sample),
-                actuators: actuators.as_mut().filter(|_| inst.sample),
+                actuators: Some(&mut actuators).filter(|_| inst.sample),
             };
             scored.push((inst, phase, score(at)?));
         }
@@ -803,7 +821,7 @@ impl Walk {
                 end: report(Some(Phase::End)),
                 whole: report(None),
             },
-            actuators,
+            actuators: Some(actuators),
             series,
         })
     }
