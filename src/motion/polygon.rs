@@ -5,6 +5,7 @@
 //! the signed distance of a segment or a point is minus the distance to it
 //! (nothing is strictly inside a figure without area).
 
+use crate::model::jet::{Lanes, LANES};
 use serde::Serialize;
 
 /// A convex polygon: vertices counter-clockwise, starting from the smallest
@@ -139,6 +140,105 @@ impl Polygon {
     }
 }
 
+/// One edge of [`LANES`] polygons side by side: its start `a`, its
+/// direction `b − a` and `|b − a|²`, as [`to_segment2`] and [`turn`] form
+/// them.
+#[derive(Debug, Clone, Copy)]
+struct EdgeLanes {
+    a: [Lanes; 2],
+    d: [Lanes; 2],
+    len2: Lanes,
+}
+
+/// The polygons of [`LANES`] instants as their edges side by side, so that
+/// one pass gives the four signed distances with the very operations of
+/// [`Polygon::signed_distance`], lane by lane (the same bits). A lane with
+/// fewer edges repeats its last one, which changes no minimum and no sign.
+#[derive(Debug, Clone)]
+pub struct PolygonLanes {
+    edges: Vec<EdgeLanes>,
+    /// Lanes whose polygon has an area (three vertices or more): only there
+    /// is a point ever inside.
+    area: [bool; LANES],
+    /// Lanes without a polygon (distance −∞).
+    empty: [bool; LANES],
+}
+
+impl PolygonLanes {
+    pub fn of(polygons: [&Polygon; LANES]) -> PolygonLanes {
+        // The edges `signed_distance` measures: a point is its own edge, a
+        // segment one edge, a polygon its closed boundary.
+        let edges = |v: &[[f64; 2]]| -> Vec<([f64; 2], [f64; 2])> {
+            match v.len() {
+                0 => vec![([0.0; 2], [0.0; 2])],
+                1 => vec![(v[0], v[0])],
+                2 => vec![(v[0], v[1])],
+                n => (0..n).map(|i| (v[i], v[(i + 1) % n])).collect(),
+            }
+        };
+        let lists = polygons.map(|p| edges(&p.vertices));
+        let count = lists.iter().map(Vec::len).max().unwrap_or(1);
+        let zero = Lanes([0.0; LANES]);
+        let mut out = vec![
+            EdgeLanes {
+                a: [zero; 2],
+                d: [zero; 2],
+                len2: zero,
+            };
+            count
+        ];
+        for (k, list) in lists.iter().enumerate() {
+            for (i, e) in out.iter_mut().enumerate() {
+                let (a, b) = list[i.min(list.len() - 1)];
+                let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+                (e.a[0].0[k], e.a[1].0[k]) = (a[0], a[1]);
+                (e.d[0].0[k], e.d[1].0[k]) = (dx, dy);
+                e.len2.0[k] = dx * dx + dy * dy;
+            }
+        }
+        PolygonLanes {
+            edges: out,
+            area: polygons.map(|p| p.vertices.len() >= 3),
+            empty: polygons.map(|p| p.vertices.is_empty()),
+        }
+    }
+
+    /// [`Polygon::signed_distance`] of `p`'s lanes to their polygons.
+    #[inline(always)]
+    pub fn signed_distance(&self, p: [Lanes; 2]) -> Lanes {
+        let mut outside = [false; LANES];
+        let mut nearest = [f64::INFINITY; LANES];
+        for e in &self.edges {
+            let (px, py) = (p[0] - e.a[0], p[1] - e.a[1]);
+            let turn = e.d[0] * py - e.d[1] * px;
+            let along = (px * e.d[0] + py * e.d[1]) / e.len2;
+            let s = Lanes(std::array::from_fn(|k| {
+                if e.len2.0[k] > 0.0 {
+                    along.0[k].clamp(0.0, 1.0)
+                } else {
+                    0.0
+                }
+            }));
+            let (ex, ey) = (px - s * e.d[0], py - s * e.d[1]);
+            let d2 = ex * ex + ey * ey;
+            for k in 0..LANES {
+                outside[k] |= turn.0[k] < 0.0;
+                nearest[k] = nearest[k].min(d2.0[k]);
+            }
+        }
+        Lanes(std::array::from_fn(|k| {
+            let r = nearest[k].sqrt();
+            if self.empty[k] {
+                f64::NEG_INFINITY
+            } else if self.area[k] && !outside[k] {
+                r
+            } else {
+                -r
+            }
+        }))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -191,5 +291,41 @@ mod tests {
         assert_eq!(line.vertices, vec![[0.0, 0.0], [2.0, 0.0]]);
         let dot = Polygon::hull(&[[0.3, 0.2], [0.3, 0.2]]);
         assert_eq!(dot.vertices, vec![[0.3, 0.2]]);
+    }
+    #[test]
+    fn lanes_give_the_scalar_distances_bit_for_bit() {
+        // Hulls of pseudo-random points: polygons of 3 to 8 corners, and
+        // segments, points and the empty region; points inside, outside near
+        // edges and near vertices.
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut polygons = vec![
+            Polygon::default(),
+            Polygon::hull(&[[0.1, 0.2]]),
+            Polygon::hull(&[[0.1, 0.2], [0.3, -0.1]]),
+        ];
+        for n in 3..=12 {
+            let pts: Vec<[f64; 2]> = (0..n).map(|_| [next(), next()]).collect();
+            polygons.push(Polygon::hull(&pts));
+        }
+        for round in 0..200 {
+            let pick: [&Polygon; LANES] =
+                std::array::from_fn(|k| &polygons[(round * 7 + k * 5) % polygons.len()]);
+            let lanes = PolygonLanes::of(pick);
+            let p = [
+                Lanes(std::array::from_fn(|_| next())),
+                Lanes(std::array::from_fn(|_| next())),
+            ];
+            let d = lanes.signed_distance(p);
+            for (k, polygon) in pick.iter().enumerate() {
+                let want = polygon.signed_distance([p[0].0[k], p[1].0[k]]);
+                assert_eq!(d.0[k].to_bits(), want.to_bits(), "round {round}, lane {k}");
+            }
+        }
     }
 }

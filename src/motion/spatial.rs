@@ -194,16 +194,6 @@ impl<S: Real> Frame<S> {
         ]
     }
 
-    /// `Rᵀ v`: world to link axes.
-    #[inline(always)]
-    fn in_link_axes(&self, v: V<S>) -> V<S> {
-        [
-            dot(self.x.value(), v),
-            dot(self.y.value(), v),
-            dot(self.z.value(), v),
-        ]
-    }
-
     /// `R v`: link to world axes.
     #[inline(always)]
     fn in_world_axes(&self, v: V<S>) -> V<S> {
@@ -218,11 +208,28 @@ impl<S: Real> Frame<S> {
     /// `L̇ = I^w ω̇ + ω × I^w ω` about the centre of mass, in world axes, for
     /// the link inertia `diag(I_roll, I_pitch, I_yaw)` (computed in link
     /// axes, where the inertia is diagonal, and rotated back).
+    ///
+    /// `ω` and `ω̇` are taken in link axes straight from the axes' rates:
+    /// `ė_i = ω × e_i` gives `ω·e_x = ė_y·e_z`, `ω·e_y = ė_z·e_x`,
+    /// `ω·e_z = −ė_y·e_x`, and differentiating (`ω·ė_i = 0`, and
+    /// `ė_i·ė_j = −ω_i ω_j` for `i ≠ j`) `ω̇·e_x = ë_y·e_z − ω_y ω_z`,
+    /// `ω̇·e_y = ë_z·e_x − ω_z ω_x`, `ω̇·e_z = ω_x ω_y − ë_y·e_x`: the same
+    /// vectors as [`Self::omega`] and [`Self::omega_dot`] seen in link
+    /// axes, with `e_x` needed as a value only.
     #[inline(always)]
     pub fn momentum_rate(&self, inertia: &Inertia3) -> V<S> {
         let i = inertia.diagonal();
-        let w = self.in_link_axes(self.omega());
-        let wd = self.in_link_axes(self.omega_dot());
+        let (x, y, z) = (self.x.value(), &self.y, &self.z);
+        let w = [
+            dot(y.rate(), z.value()),
+            dot(z.rate(), x),
+            -dot(y.rate(), x),
+        ];
+        let wd = [
+            dot(y.acceleration(), z.value()) - w[1] * w[2],
+            dot(z.acceleration(), x) - w[2] * w[0],
+            w[0] * w[1] - dot(y.acceleration(), x),
+        ];
         let iw = [w[0] * i[0], w[1] * i[1], w[2] * i[2]];
         let gyro = cross(w, iw);
         self.in_world_axes([
@@ -475,6 +482,38 @@ mod tests {
             for k in 0..3 {
                 let fd = (wh[k] - wl[k]) / (2.0 * h);
                 assert!((wd[k] - fd).abs() < 1e-5 * (1.0 + fd.abs()), "{k}");
+            }
+        }
+    }
+
+    #[test]
+    fn momentum_rate_equals_the_world_axes_formula() {
+        // L̇ = R(I Rᵀω̇ + Rᵀω × I Rᵀω) from ω and ω̇ in world axes.
+        let r = Robot::default();
+        let inertia = Inertia3 {
+            roll: 0.31,
+            pitch: 0.17,
+            yaw: 0.05,
+        };
+        let i = inertia.diagonal();
+        for &t in &[0.1, 0.37, 0.8] {
+            let (h, a, q) = path(t);
+            let l = spatial_leg(&r, h, a, q, Leg::Left, t).unwrap();
+            for f in [l.thigh, l.shin] {
+                let m = f.matrix();
+                let link = |v: V| [0, 1, 2].map(|a| (0..3).map(|b| m[b][a] * v[b]).sum::<f64>());
+                let (w, wd) = (link(f.omega()), link(f.omega_dot()));
+                let iw = [w[0] * i[0], w[1] * i[1], w[2] * i[2]];
+                let g = cross(w, iw);
+                let body = [0, 1, 2].map(|k| wd[k] * i[k] + g[k]);
+                let world = [0, 1, 2].map(|a| (0..3).map(|b| m[a][b] * body[b]).sum::<f64>());
+                let got = f.momentum_rate(&inertia);
+                for k in 0..3 {
+                    assert!(
+                        (got[k] - world[k]).abs() < 1e-12,
+                        "{t} {k}: {got:?} vs {world:?}"
+                    );
+                }
             }
         }
     }

@@ -16,7 +16,7 @@ use crate::motion::dynamics::{ActuatorSeries, Actuators};
 use crate::motion::foot::FootState;
 use crate::motion::hip::HipTrajectory;
 use crate::motion::kinematics::JointAngles;
-use crate::motion::polygon::Polygon;
+use crate::motion::polygon::{Polygon, PolygonLanes};
 use crate::motion::spatial::{
     forward, spatial_joints, spatial_leg_along, Frame, SpatialJoints, SpatialLeg, Sums3, Vec3,
 };
@@ -106,6 +106,7 @@ struct Block {
     ankles: [Vec3<Lanes>; 2],
     forward: [Vec3<Lanes>; 2],
     feet_sums: Sums3<Lanes>,
+    polygons: PolygonLanes,
 }
 
 impl Block {
@@ -117,6 +118,9 @@ impl Block {
             ankles: [Vec3::default(); 2],
             forward: [Vec3::default(); 2],
             feet_sums: Sums3::default(),
+            polygons: PolygonLanes::of(std::array::from_fn(|k| {
+                &instants[k.min(instants.len() - 1)].polygon
+            })),
         };
         let put = |lanes: &mut Vec3<Lanes>, v: Vec3, k: usize| {
             for (l, j) in [
@@ -490,6 +494,7 @@ impl SpatialStage {
             }
             let [zx, zy] = sums.zmp();
             let needed = sums.friction();
+            let distance = block.polygons.signed_distance([zx, zy]);
             let first = b * LANES;
             for k in 0..(self.instants.len() - first).min(LANES) {
                 let inst = &self.instants[first + k];
@@ -498,7 +503,7 @@ impl SpatialStage {
                 sagittal = sagittal.min((x - ex[0]).min(ex[1] - x));
                 lateral = lateral.min((y - ey[0]).min(ey[1] - y));
                 friction = friction.max(needed.0[k]);
-                let d = inst.polygon.signed_distance([x, y]);
+                let d = distance.0[k];
                 if best.is_none_or(|(m, _)| d < m) {
                     best = Some((d, first + k));
                 }
