@@ -74,8 +74,7 @@ pub fn stride_clearance(traj: &FootTrajectory, f: &Foot) -> Option<f64> {
 /// for a swinging foot; `leaving` is a point crossing `ε` at this instant,
 /// which does not count.
 pub fn contact_region(f: &Foot, eps: f64, s: &FootState, leaving: Option<Point>) -> Region {
-    let heel = s.heel(f);
-    let toe = s.toe(f);
+    let (heel, toe) = s.heel_and_toe(f);
     let counts = |p: Point, z: f64| leaving != Some(p) && z <= eps;
     let mut region = Region::EMPTY;
     match s.phase {
@@ -140,7 +139,8 @@ pub fn contact_region_on(
         return contact_region(f, eps, s, leaving);
     }
     let at = |p: Jet2| (p.x.v, p.z.v);
-    let (heel, toe) = (at(s.heel(f)), at(s.toe(f)));
+    let (heel, toe) = s.heel_and_toe(f);
+    let (heel, toe) = (at(heel), at(toe));
     let counts = |p: Point, q: (f64, f64)| leaving != Some(p) && ground.height(q, foothold) <= eps;
     let mut region = Region::EMPTY;
     let mut include = |q: (f64, f64)| region.include(ground.along(q));
@@ -176,7 +176,7 @@ pub const COLLISION_TOLERANCE: f64 = 1e-9;
 /// them and the sole line's above every stair corner between them.
 pub fn sole_gap(traj: &FootTrajectory, f: &Foot, s: &FootState) -> f64 {
     let ground = traj.ground();
-    let (heel, toe) = (s.heel(f), s.toe(f));
+    let (heel, toe) = s.heel_and_toe(f);
     let (hx, hz, tx, tz) = (heel.x.v, heel.z.v, toe.x.v, toe.z.v);
     let mut gap = (hz - ground.surface(hx)).min(tz - ground.surface(tx));
     for (cx, cz) in ground.corners(hx, tx) {

@@ -52,6 +52,9 @@ pub struct Body {
     pub legs: [LegPose; 2],
     /// Left, right.
     pub feet: [FootState; 2],
+    /// The feet's centres of mass, which the ZMP, the contact split and
+    /// Newton–Euler each need: one `sin_cos` per foot instead of three.
+    foot_com: [Jet2; 2],
     trunk_angle: f64,
 }
 
@@ -78,6 +81,7 @@ impl Body {
             trunk_com,
             legs,
             feet,
+            foot_com: [feet[0].com(&r.foot), feet[1].com(&r.foot)],
             trunk_angle: g.trunk_angle,
         })
     }
@@ -120,7 +124,7 @@ impl Body {
                 (
                     r.foot.mass,
                     r.foot.inertia,
-                    self.feet[k].com(&r.foot),
+                    self.foot_com[k],
                     self.feet[k].angle.dd,
                 ),
             ]
@@ -319,7 +323,7 @@ pub fn leg_wrenches(model: &Model, body: &Body, k: usize, contact: Contact) -> L
     let leg = &body.legs[k];
     let foot = &body.feet[k];
     let ankle = foot.ankle;
-    let foot_com = foot.com(&r.foot);
+    let foot_com = body.foot_com[k];
     let (fa, ta) = Link {
         mass: r.foot.mass,
         inertia: r.foot.inertia,

@@ -70,7 +70,21 @@ impl FootState {
     /// Point of the sole at signed distance `along` from below the ankle.
     #[inline]
     pub fn sole_point(&self, f: &Foot, along: f64) -> Jet2 {
-        let (s, c) = self.frame();
+        self.sole_point_in(self.frame(), f, along)
+    }
+
+    /// Heel and toe, sharing one `sin_cos`.
+    #[inline]
+    pub fn heel_and_toe(&self, f: &Foot) -> (Jet2, Jet2) {
+        let frame = self.frame();
+        (
+            self.sole_point_in(frame, f, -f.heel_length),
+            self.sole_point_in(frame, f, f.toe_length),
+        )
+    }
+
+    #[inline]
+    fn sole_point_in(&self, (s, c): (Jet, Jet), f: &Foot, along: f64) -> Jet2 {
         // n = (−sin, cos), u = (cos, sin)
         Jet2::new(
             self.ankle.x + s * f.ankle_height + c * along,
