@@ -1,7 +1,8 @@
 //! What the lateral plane costs (docs/model.md §11): one hip's margin on a
 //! prepared stage, sagittal against 3-D (spatial legs, frame rates, support
-//! polygon), and the stages themselves, at fig8's check hip; and the joint
-//! x–y optimiser at the knot counts of the README's table.
+//! polygon), and the stages themselves, at fig8's check hip; the 5 mm plan,
+//! sagittal and decoupled 3-D; and the joint x–y optimiser at the knot
+//! counts of the README's table.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use gaitplan::model::lateral::{Lateral, LateralKnots, LateralSpec, LinkOverrides};
@@ -48,6 +49,20 @@ fn bench(c: &mut Criterion) {
     c.bench_function("lateral/stage/3d", |b| {
         b.iter(|| SpatialStage::new(black_box(&m), &l).unwrap())
     });
+    // The 5 mm plan end to end (request JSON to answer): the paper's grid,
+    // and the decoupled 3-D one (the x grid on the 3-D model's sagittal_min,
+    // then the y grid on the 3-D margin).
+    let mut g = c.benchmark_group("lateral/plan");
+    g.sample_size(10);
+    for (name, body) in [
+        ("sagittal", r#"{"preset": "paper-fig8"}"#),
+        ("3d", r#"{"preset": "paper-fig8", "lateral": {}}"#),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| gaitplan::api::plan_answer_json(black_box(body.as_bytes())).unwrap())
+        });
+    }
+    g.finish();
     let mut g = c.benchmark_group("lateral/optimise");
     g.sample_size(10);
     let fig7 = Model::new(

@@ -451,6 +451,15 @@ impl SpatialStage {
         }
     }
 
+    /// The 3-D margins of a feasible hip, `None` for an unreachable or
+    /// airborne one: for grids, whose maps keep no error, so that an
+    /// infeasible point costs no instant-by-instant rerun. The lanes fail
+    /// exactly where the loop does (a block fails when one of its instants
+    /// does, and the padding repeats a real instant).
+    pub fn feasible_margin(&self, hip: &HipTrajectory, sway: &Sway) -> Option<SpatialSummary> {
+        self.margin_lanes(hip, sway)
+    }
+
     /// [`Self::margin`] on lanes, compiled a second time for AVX where the
     /// processor has it (no FMA: both builds give the scalar loop's bits).
     fn margin_lanes(&self, hip: &HipTrajectory, sway: &Sway) -> Option<SpatialSummary> {
@@ -848,8 +857,7 @@ pub fn plan_lateral(
     let (map, best, infeasible) = score_grid(&xs, &xe, stop, |x_sd, x_ed| {
         let hip = HipTrajectory::two_knot(gait, HipKnots { x_sd, x_ed });
         stage
-            .margin(&hip, &fixed)
-            .ok()
+            .feasible_margin(&hip, &fixed)
             .map(|m| (m.sagittal_min, 0.0))
     })?;
     let evaluated = xs.len() * xe.len();
@@ -867,8 +875,7 @@ pub fn plan_lateral(
     let (lateral_map, best, lateral_infeasible) = score_grid(&ys, &ye, stop, |y_s, y_e| {
         let sway = Sway::two_knot(gait, LateralKnots { y_s, y_e });
         stage
-            .margin(&hip, &sway)
-            .ok()
+            .feasible_margin(&hip, &sway)
             .map(|m| (m.lateral_min, m.margin.min))
     })?;
     let (k, l) = best.ok_or(no_point(ys.len() * ye.len(), lateral_infeasible))?;
@@ -1042,8 +1049,40 @@ mod tests {
             assert_eq!(stage.margin_lanes(&far, &sway), None);
             let scalar = stage.run(&far, &sway, |_, _, _| {}).unwrap_err();
             assert_eq!(stage.margin(&far, &sway).unwrap_err(), scalar);
+            assert_eq!(stage.feasible_margin(&far, &sway), None);
         }
         assert!(ragged > 0, "a last block padded");
+    }
+
+    /// Over the paper's 10 mm box, the grids' margin fails exactly where the
+    /// named-error one does, and agrees with it elsewhere.
+    #[test]
+    fn feasible_margin_fails_exactly_where_margin_does() {
+        let model = Model::new(
+            Robot::default(),
+            Preset::PaperFig8.gait(),
+            Sampling::default(),
+        )
+        .unwrap();
+        let lateral = Lateral::new(
+            &model.robot,
+            LateralSpec::default(),
+            LinkOverrides::default(),
+        )
+        .unwrap();
+        let stage = SpatialStage::new(&model, &lateral).unwrap();
+        let (xs, xe) = Grid::paper(&model, 0.01).axes().unwrap();
+        let sway = Sway::two_knot(&model.gait, lateral.default_knots());
+        let mut infeasible = 0;
+        for &x_sd in &xs {
+            for &x_ed in &xe {
+                let hip = HipTrajectory::two_knot(&model.gait, HipKnots { x_sd, x_ed });
+                let named = stage.margin(&hip, &sway);
+                infeasible += usize::from(named.is_err());
+                assert_eq!(stage.feasible_margin(&hip, &sway), named.ok());
+            }
+        }
+        assert!(infeasible > 0 && infeasible < xs.len() * xe.len());
     }
 
     fn zmp_of(stage: &SpatialStage, inst: &SpatialInstant, j: [Jet; 2]) -> [f64; 2] {
