@@ -931,14 +931,18 @@ mod tests {
     /// The duals' gradient of every half-plane gap against central
     /// differences of the plain ZMP in each of `(x_h, ẋ_h, ẍ_h, y_h, ẏ_h,
     /// ÿ_h)`, with anisotropic inertias.
-    #[test]
-    fn gap_gradients_match_central_differences() {
-        let model = Model::new(
+    fn fig8() -> Model {
+        Model::new(
             Robot::default(),
             Preset::PaperFig8.gait(),
             Sampling::default(),
         )
-        .unwrap();
+        .unwrap()
+    }
+
+    #[test]
+    fn gap_gradients_match_central_differences() {
+        let model = fig8();
         let mut overrides = LinkOverrides::default();
         overrides.thigh.roll = Some(0.3);
         overrides.shin.yaw = Some(0.02);
@@ -1058,12 +1062,7 @@ mod tests {
     /// named-error one does, and agrees with it elsewhere.
     #[test]
     fn feasible_margin_fails_exactly_where_margin_does() {
-        let model = Model::new(
-            Robot::default(),
-            Preset::PaperFig8.gait(),
-            Sampling::default(),
-        )
-        .unwrap();
+        let model = fig8();
         let lateral = Lateral::new(
             &model.robot,
             LateralSpec::default(),
