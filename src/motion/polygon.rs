@@ -292,11 +292,11 @@ mod tests {
         let dot = Polygon::hull(&[[0.3, 0.2], [0.3, 0.2]]);
         assert_eq!(dot.vertices, vec![[0.3, 0.2]]);
     }
+
     #[test]
     fn lanes_give_the_scalar_distances_bit_for_bit() {
-        // Hulls of pseudo-random points: polygons of 3 to 8 corners, and
-        // segments, points and the empty region; points inside, outside near
-        // edges and near vertices.
+        // Hulls of 3 to 12 pseudo-random points, a segment, a point and the
+        // empty region, against pseudo-random points inside and outside.
         let mut seed = 0x2545_f491_4f6c_dd1du64;
         let mut next = move || {
             seed ^= seed << 13;
