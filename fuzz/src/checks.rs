@@ -27,6 +27,7 @@ use gaitplan::api::{
     TerrainInput,
 };
 use gaitplan::model::error::Error;
+use gaitplan::model::urdf::{JointMap, UrdfInput};
 use gaitplan::model::{
     Foot, FootModel, Gait, HipKnots, Link, Model, Robot, Sampling, StrideEnds, MAX_GRAVITY,
     MAX_INERTIA, MAX_LENGTH, MAX_MASS, MAX_SAMPLES, MAX_STEP_PERIOD,
@@ -224,9 +225,13 @@ fn schema_of<T: Default + Serialize>() -> BTreeSet<String> {
             other => panic!("an input type serialises as an object, got {other:?}"),
         }
     }
-    fn nested(key: &str) -> Option<Vec<String>> {
+    /// The fields under the one at `path`, when it is an object.
+    fn nested(path: &str) -> Option<Vec<String>> {
+        let key = path.rsplit('.').next().unwrap_or(path);
         Some(match key {
             "robot" => keys::<RobotInput>(),
+            "urdf" => keys::<UrdfInput>(),
+            "joints" if path == "robot.urdf.joints" => keys::<JointMap>(),
             "trunk" | "thigh" | "shin" => keys::<LinkInput>(),
             "foot" => keys::<FootInput>(),
             "gait" => keys::<GaitInput>(),
@@ -246,7 +251,7 @@ fn schema_of<T: Default + Serialize>() -> BTreeSet<String> {
             } else {
                 format!("{prefix}.{k}")
             };
-            if let Some(sub) = nested(&k) {
+            if let Some(sub) = nested(&p) {
                 add(&p, sub, out);
             }
             out.insert(p);
