@@ -118,3 +118,34 @@ fn pruned_best_is_the_grids_best() {
         }
     }
 }
+
+/// The stage's actuator pass (legs solved in lanes, the feet's parts kept
+/// by the stage) gives the sample-by-sample Newton–Euler pass's torques,
+/// velocities and series bit for bit, and fails with the same error.
+#[test]
+fn stage_actuators_reproduce_the_sample_by_sample_pass() {
+    use gaitplan::motion::dynamics::sampled_actuators;
+    let (mut feasible, mut failing) = (0, 0);
+    for (name, model) in models() {
+        let stage = Stage::new(&model);
+        let (xs, xe) = model.search_box();
+        for i in 0..=4 {
+            for j in 0..=4 {
+                let knots = HipKnots {
+                    x_sd: xs[0] + (xs[1] - xs[0]) * i as f64 / 4.0,
+                    x_ed: xe[0] + (xe[1] - xe[0]) * j as f64 / 4.0,
+                };
+                let hip = HipTrajectory::two_knot(&model.gait, knots);
+                let series = (i + j) % 2 == 0;
+                let fast = stage.actuators(&hip, series);
+                let slow = sampled_actuators(&model, stage.samples(), &hip, series);
+                assert_eq!(format!("{fast:?}"), format!("{slow:?}"), "{name} {knots:?}");
+                match fast {
+                    Ok(_) => feasible += 1,
+                    Err(_) => failing += 1,
+                }
+            }
+        }
+    }
+    assert!(feasible > 300 && failing > 30, "{feasible} {failing}");
+}

@@ -507,6 +507,22 @@ impl Jet2<f64> {
     }
 }
 
+impl Jet<Lanes> {
+    /// The jet of lane `k`.
+    #[inline(always)]
+    pub fn lane(&self, k: usize) -> Jet {
+        Jet::new(self.v.0[k], self.d.0[k], self.dd.0[k])
+    }
+}
+
+impl Jet2<Lanes> {
+    /// The point of lane `k`.
+    #[inline(always)]
+    pub fn lane(&self, k: usize) -> Jet2 {
+        Jet2::new(self.x.lane(k), self.z.lane(k))
+    }
+}
+
 impl<S: Real> Sub for Jet2<S> {
     type Output = Jet2<S>;
     #[inline(always)]

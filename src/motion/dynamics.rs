@@ -20,7 +20,7 @@
 use crate::model::error::{Error, Leg, Result};
 use crate::model::jet::{Jet, Jet2};
 use crate::model::Model;
-use crate::motion::contact::{contact_region, contact_region_on};
+use crate::motion::contact::contact_region_on;
 use crate::motion::foot::{FootPhase, FootState, FootTrajectory, Side};
 use crate::motion::hip::HipTrajectory;
 use crate::motion::kinematics::JointSeries;
@@ -84,6 +84,27 @@ impl Body {
             foot_com: [feet[0].com(&r.foot), feet[1].com(&r.foot)],
             trunk_angle: g.trunk_angle,
         })
+    }
+
+    /// The body from parts already solved (a stage's feet, legs solved
+    /// several instants at a time): the same values [`Body::new`] builds.
+    pub(crate) fn from_parts(
+        time: f64,
+        [hip, trunk_com]: [Jet2; 2],
+        legs: [LegPose; 2],
+        feet: [FootState; 2],
+        foot_com: [Jet2; 2],
+        trunk_angle: f64,
+    ) -> Body {
+        Body {
+            time,
+            hip,
+            trunk_com,
+            legs,
+            feet,
+            foot_com,
+            trunk_angle,
+        }
     }
 
     /// Joint angles with their rates, left and right (docs/model.md §6).
@@ -364,27 +385,35 @@ pub fn contacts(model: &Model, body: &Body) -> Result<[Contact; 2]> {
 /// [`contacts`] with the feet on the footholds `holds` (absolute sole
 /// points, as a whole walk places them).
 pub fn contacts_on(model: &Model, body: &Body, holds: [(f64, f64); 2]) -> Result<[Contact; 2]> {
+    contacts_within(model, body, foot_regions(model, &body.feet, holds), holds)
+}
+
+/// Each foot's own contact span on its foothold, along the ground (docs/model.md
+/// §7, §10): it does not depend on the hip, so a stage keeps it.
+pub fn foot_regions(model: &Model, feet: &[FootState; 2], holds: [(f64, f64); 2]) -> [Region; 2] {
     let f = &model.robot.foot;
     let eps = model.sampling.contact_tolerance;
+    [0, 1].map(|k| contact_region_on(f, eps, &feet[k], None, &model.ground, holds[k]))
+}
+
+/// [`contacts_on`] given the feet's [`foot_regions`].
+pub(crate) fn contacts_within(
+    model: &Model,
+    body: &Body,
+    regions: [Region; 2],
+    holds: [(f64, f64); 2],
+) -> Result<[Contact; 2]> {
     let ground = &model.ground;
+    let force = body.reaction_force(model);
     if ground.is_level() {
-        let regions = [
-            contact_region(f, eps, &body.feet[0], None),
-            contact_region(f, eps, &body.feet[1], None),
-        ];
-        return Ok(split_reaction(
-            body.reaction_force(model),
-            body.zmp(model)?,
-            regions,
-        ));
+        return Ok(split_reaction(force, body.zmp(model)?, regions));
     }
     // docs/model.md §10: the regions along the slope, or on stairs projected
     // onto the rear tread's plane along the ground force. A share acting at
     // a projected point has the same line of action as at its contact.
-    let force = body.reaction_force(model);
     let r = force.0 / force.1;
     let regions = [0, 1].map(|k| {
-        let mut c = contact_region_on(f, eps, &body.feet[k], None, ground, holds[k]);
+        let mut c = regions[k];
         if ground.is_stairs() && c.min <= c.max {
             c.min -= r * holds[k].1;
             c.max -= r * holds[k].1;
@@ -423,10 +452,15 @@ pub fn joint_torques_on(
     holds: [(f64, f64); 2],
 ) -> Result<[LegTorques; 2]> {
     let c = contacts_on(model, body, holds)?;
-    Ok([
+    Ok(leg_torques(model, body, c))
+}
+
+/// Both legs' torques for the ground contacts `c`.
+pub(crate) fn leg_torques(model: &Model, body: &Body, c: [Contact; 2]) -> [LegTorques; 2] {
+    [
         leg_wrenches(model, body, 0, c[0]).torques(),
         leg_wrenches(model, body, 1, c[1]).torques(),
-    ])
+    ]
 }
 
 /// One value per joint (docs/api.md joint names).

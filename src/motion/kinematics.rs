@@ -5,7 +5,7 @@
 //! every output carries its exact first and second time derivative.
 
 use crate::model::error::{Error, Leg};
-use crate::model::jet::{Jet, Jet2, Real, Scalar};
+use crate::model::jet::{Jet, Jet2, Lanes, Real, Scalar};
 use crate::model::Robot;
 use serde::Serialize;
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -45,6 +45,17 @@ impl Direction<f64> {
     }
 }
 
+impl Direction<Lanes> {
+    /// The direction of lane `k`.
+    #[inline(always)]
+    pub fn lane(&self, k: usize) -> Direction {
+        Direction {
+            cos: self.cos.lane(k),
+            sin: self.sin.lane(k),
+        }
+    }
+}
+
 /// One leg solved: link directions (CCW from +x) and centres of mass.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LegPose<S = f64> {
@@ -55,6 +66,20 @@ pub struct LegPose<S = f64> {
     pub knee: Jet2<S>,
     pub thigh_com: Jet2<S>,
     pub shin_com: Jet2<S>,
+}
+
+impl LegPose<Lanes> {
+    /// The pose of lane `k`, bit for bit what [`leg_ik`] gives there.
+    #[inline(always)]
+    pub fn lane(&self, k: usize) -> LegPose {
+        LegPose {
+            thigh: self.thigh.lane(k),
+            shin: self.shin.lane(k),
+            knee: self.knee.lane(k),
+            thigh_com: self.thigh_com.lane(k),
+            shin_com: self.shin_com.lane(k),
+        }
+    }
 }
 
 /// Hip, knee and ankle joint angles (0 upright, knee flexion ≥ 0).

@@ -13,7 +13,9 @@ use crate::motion::contact::{
     contact_region_on, stride_clearance, stride_switches, terrain_clearance, Point,
     COLLISION_TOLERANCE,
 };
-use crate::motion::dynamics::{sampled_actuators, Actuators};
+use crate::motion::dynamics::{
+    contacts_within, foot_regions, leg_torques, steady_footholds, ActuatorSeries, Actuators, Body,
+};
 use crate::motion::foot::{FootPhase, FootState, FootTrajectory, Side, KNOT_TOLERANCE};
 use crate::motion::hip::HipTrajectory;
 use crate::motion::kinematics::{joint_angles, leg_ik, leg_pose, within_reach, LegPose, Span};
@@ -32,6 +34,10 @@ struct Instant {
     feet: [FootState; 2],
     /// The feet's share of the ZMP sums.
     feet_zmp: ZmpSums,
+    /// The feet's centres of mass and, at a sample, the contact spans the
+    /// actuators' Newton–Euler pass splits the reaction over.
+    foot_com: [Jet2; 2],
+    foot_regions: [Region; 2],
     region: Region,
     /// Each foot's own contact span and the height `z_j` of its foothold:
     /// on stairs the region is projected along the ground force from these
@@ -233,9 +239,10 @@ impl Stage {
         let r = &self.model.robot;
         let ground = &self.model.ground;
         let gravity = ground.gravity(r.gravity);
+        let foot_com = [feet[0].com(&r.foot), feet[1].com(&r.foot)];
         let mut feet_zmp = ZmpSums::default();
-        for f in &feet {
-            let com = ground.to_slope(&f.com(&r.foot));
+        for (f, com) in feet.iter().zip(&foot_com) {
+            let com = ground.to_slope(com);
             feet_zmp.add_tilted(r.foot.mass, r.foot.inertia, &com, f.angle.dd, gravity);
         }
         let holds = self.footholds(&feet);
@@ -244,12 +251,21 @@ impl Stage {
         for c in contacts {
             region.merge(c);
         }
+        // On level ground a sample's spans are the stage's own (no point is
+        // leaving at a sample); elsewhere the footholds of the steady step.
+        let foot_regions = match sample {
+            None => [Region::EMPTY; 2],
+            Some(_) if ground.is_level() => contacts,
+            Some(_) => foot_regions(&self.model, &feet, steady_footholds(&self.model, &feet)),
+        };
         self.instants.push(Instant {
             t,
             kind,
             sample,
             feet,
             feet_zmp,
+            foot_com,
+            foot_regions,
             region,
             contacts,
             treads: [holds[0].1, holds[1].1],
@@ -674,6 +690,82 @@ impl Stage {
         })
     }
 
+    /// Torques and velocities at the samples (docs/model.md §7's sides),
+    /// bit for bit what
+    /// [`sampled_actuators`](crate::motion::dynamics::sampled_actuators) gives over [`Self::samples`]:
+    /// the legs are solved [`LANES`] instants at a time and the feet's
+    /// centres of mass and contact spans come from the stage. A block with
+    /// an unreachable pose is redone one sample at a time, so that the
+    /// error names the first failing sample as the scalar pass does.
+    pub fn actuators(&self, hip: &HipTrajectory, with_series: bool) -> Result<Actuators> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the processor was just found to support AVX.
+            return unsafe { self.actuators_avx(hip, with_series) };
+        }
+        self.actuators_body(hip, with_series)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn actuators_avx(&self, hip: &HipTrajectory, with_series: bool) -> Result<Actuators> {
+        self.actuators_body(hip, with_series)
+    }
+
+    #[inline(always)]
+    fn actuators_body(&self, hip: &HipTrajectory, with_series: bool) -> Result<Actuators> {
+        let model = &self.model;
+        let r = &model.robot;
+        let (min, max) = r.reach();
+        let trunk_angle = model.gait.trunk_angle;
+        let mut out = Actuators {
+            series: with_series.then(|| {
+                let mut s = ActuatorSeries::default();
+                s.t.reserve(model.samples + 1);
+                s
+            }),
+            ..Actuators::default()
+        };
+        for (b, block) in self.blocks.iter().enumerate() {
+            let first = b * LANES;
+            let instants = &self.instants[first..(first + LANES).min(self.instants.len())];
+            if instants.iter().all(|i| i.sample.is_none()) {
+                continue;
+            }
+            let x_h = hip.eval_lanes(block.t);
+            let h = self.hip_point(x_h);
+            let trunk = Jet2::new(
+                x_h + Jet::constant(self.trunk_com.0),
+                model.ground.hip_z(self.trunk_com.1, x_h),
+            );
+            let [left, right] = &block.ankles;
+            let (sl, sr) = (Span::between(h, *left), Span::between(h, *right));
+            let reachable = |s: &Span<Lanes>| s.l2.v.0.iter().all(|&l2| within_reach(l2, min, max));
+            let legs = (reachable(&sl) && reachable(&sr))
+                .then(|| [leg_pose(r, h, *left, &sl), leg_pose(r, h, *right, &sr)]);
+            for (k, inst) in instants.iter().enumerate() {
+                if inst.sample.is_none() {
+                    continue;
+                }
+                let body = match &legs {
+                    Some([l, r]) => Body::from_parts(
+                        inst.t,
+                        [h.lane(k), trunk.lane(k)],
+                        [l.lane(k), r.lane(k)],
+                        inst.feet,
+                        inst.foot_com,
+                        trunk_angle,
+                    ),
+                    None => Body::new(model, hip.eval(inst.t), inst.feet, inst.t)?,
+                };
+                let holds = steady_footholds(model, &inst.feet);
+                let contacts = contacts_within(model, &body, inst.foot_regions, holds)?;
+                out.record(inst.t, &body, &leg_torques(model, &body, contacts));
+            }
+        }
+        Ok(out)
+    }
+
     /// The per-instant loop; `visit` sees each sample's state.
     fn run(
         &self,
@@ -896,9 +988,9 @@ pub fn steady_actuators(
     stage_actuators(&Stage::new(model), hip, with_series)
 }
 
-/// [`steady_actuators`] on a prepared stage, reusing its feet at the samples.
+/// [`steady_actuators`] on a prepared stage: [`Stage::actuators`].
 pub fn stage_actuators(stage: &Stage, hip: &HipTrajectory, with_series: bool) -> Result<Actuators> {
-    sampled_actuators(stage.model(), stage.samples(), hip, with_series)
+    stage.actuators(hip, with_series)
 }
 
 #[cfg(test)]
