@@ -26,6 +26,12 @@ pub trait Call: DeserializeOwned + Send + 'static {
     fn from_proto(msg: Self::Proto) -> Result<Self>;
     /// The validated planner job (run it on a blocking thread: CPU-bound).
     fn job(&self) -> Result<Self::Job>;
+    /// The job, when building it is cheap enough for an async worker and
+    /// the job may be quick ([`Job::run_quick`]); `None` otherwise, and
+    /// for a request that fails validation (the blocking path reports it).
+    fn quick_job(&self) -> Option<Self::Job> {
+        None
+    }
 }
 
 impl Call for EvaluateRequest {
@@ -41,6 +47,13 @@ impl Call for EvaluateRequest {
 
     fn job(&self) -> Result<EvaluateJob> {
         EvaluateRequest::job(self)
+    }
+
+    /// A URDF robot is parsed on the blocking pool: it may be long.
+    fn quick_job(&self) -> Option<EvaluateJob> {
+        let urdf = self.robot.as_ref().is_some_and(|r| r.urdf.is_some());
+        let simple = self.steps.is_none() && self.lateral.is_none() && !self.series();
+        (simple && !urdf).then(|| self.job().ok()).flatten()
     }
 }
 

@@ -18,7 +18,7 @@
 //! positive in flexion.
 
 use crate::model::error::{Error, Leg, Result};
-use crate::model::jet::{Jet, Jet2};
+use crate::model::jet::{Jet, Jet2, Real};
 use crate::model::Model;
 use crate::motion::contact::contact_region_on;
 use crate::motion::foot::{FootPhase, FootState, FootTrajectory, Side};
@@ -29,14 +29,14 @@ use crate::motion::zmp::{Region, ZmpSums};
 use serde::Serialize;
 
 /// 2-D cross product `r × f` (the y moment, CCW positive).
-#[inline]
-fn cross(r: (f64, f64), f: (f64, f64)) -> f64 {
+#[inline(always)]
+fn cross<S: Real>(r: (S, S), f: (S, S)) -> S {
     r.0 * f.1 - r.1 * f.0
 }
 
 /// `a − b` of two points' values.
-#[inline]
-fn rel(a: &Jet2, b: &Jet2) -> (f64, f64) {
+#[inline(always)]
+fn rel<S: Real>(a: &Jet2<S>, b: &Jet2<S>) -> (S, S) {
     (a.x.v - b.x.v, a.z.v - b.z.v)
 }
 
@@ -86,27 +86,6 @@ impl Body {
         })
     }
 
-    /// The body from parts already solved (a stage's feet, legs solved
-    /// several instants at a time): the same values [`Body::new`] builds.
-    pub(crate) fn from_parts(
-        time: f64,
-        [hip, trunk_com]: [Jet2; 2],
-        legs: [LegPose; 2],
-        feet: [FootState; 2],
-        foot_com: [Jet2; 2],
-        trunk_angle: f64,
-    ) -> Body {
-        Body {
-            time,
-            hip,
-            trunk_com,
-            legs,
-            feet,
-            foot_com,
-            trunk_angle,
-        }
-    }
-
     /// Joint angles with their rates, left and right (docs/model.md §6).
     pub fn joints(&self) -> [JointAngles; 2] {
         [0, 1].map(|k| joint_angles(&self.legs[k], self.trunk_angle, self.feet[k].angle))
@@ -115,56 +94,21 @@ impl Body {
     /// Joint angular velocities `[hip, knee, ankle]`, left and right
     /// (rad/s), from the link rates alone (no angle needs computing).
     pub fn joint_rates(&self) -> [[f64; 3]; 2] {
-        [0, 1].map(|k| {
-            let (th, sh) = (self.legs[k].thigh.rate(), self.legs[k].shin.rate());
-            [th, th - sh, self.feet[k].angle.d - sh]
-        })
+        [0, 1].map(|k| joint_rates(&self.legs[k], self.feet[k].angle.d))
     }
 
     /// Every link as (mass, inertia, centre of mass, angular acceleration
     /// (rad/s²)): trunk, then thigh, shin, foot of the left leg, then of the
     /// right.
     pub fn links(&self, model: &Model) -> [(f64, f64, Jet2, f64); 7] {
-        let r = &model.robot;
-        let trunk = (r.trunk.mass, r.trunk.inertia, self.trunk_com, 0.0);
-        let leg = |k: usize| {
-            let l = &self.legs[k];
-            [
-                (
-                    r.thigh.mass,
-                    r.thigh.inertia,
-                    l.thigh_com,
-                    l.thigh.acceleration(),
-                ),
-                (
-                    r.shin.mass,
-                    r.shin.inertia,
-                    l.shin_com,
-                    l.shin.acceleration(),
-                ),
-                (
-                    r.foot.mass,
-                    r.foot.inertia,
-                    self.foot_com[k],
-                    self.feet[k].angle.dd,
-                ),
-            ]
-        };
-        let [a, b, c] = leg(0);
-        let [d, e, f] = leg(1);
-        [trunk, a, b, c, d, e, f]
+        let foot_dd = [self.feet[0].angle.dd, self.feet[1].angle.dd];
+        links(model, &self.trunk_com, &self.legs, &self.foot_com, foot_dd)
     }
 
     /// Eq. 1's sums over all seven links (along the ground on a slope,
     /// docs/model.md §10).
     pub fn zmp_sums(&self, model: &Model) -> ZmpSums {
-        let ground = &model.ground;
-        let g = ground.gravity(model.robot.gravity);
-        let mut s = ZmpSums::default();
-        for (m, i, com, phi_dd) in self.links(model) {
-            s.add_tilted(m, i, &ground.to_slope(&com), phi_dd, g);
-        }
-        s
+        zmp_sums(model, &self.links(model))
     }
 
     /// The ZMP, or `airborne` when the vertical reaction is not positive.
@@ -182,22 +126,90 @@ impl Body {
 
     /// Total ground reaction force `Σ m_i (a_i − g)` (N).
     pub fn reaction_force(&self, model: &Model) -> (f64, f64) {
-        let g = model.robot.gravity;
-        self.links(model)
-            .iter()
-            .fold((0.0, 0.0), |(fx, fz), (m, _, c, _)| {
-                (fx + m * c.x.dd, fz + m * (c.z.dd + g))
-            })
+        reaction_force(model, &self.links(model))
     }
+}
+
+/// One leg's `[hip, knee, ankle]` rates from its pose and its foot's `φ̇`,
+/// on any [`Real`].
+#[inline(always)]
+pub(crate) fn joint_rates<S: Real>(leg: &LegPose<S>, foot_rate: S) -> [S; 3] {
+    let (th, sh) = (leg.thigh.rate(), leg.shin.rate());
+    [th, th - sh, foot_rate - sh]
+}
+
+/// [`Body::links`] of the parts of a body, on any [`Real`] (one instant or
+/// several side by side).
+#[inline(always)]
+pub(crate) fn links<S: Real>(
+    model: &Model,
+    trunk_com: &Jet2<S>,
+    legs: &[LegPose<S>; 2],
+    foot_com: &[Jet2<S>; 2],
+    foot_dd: [S; 2],
+) -> [(f64, f64, Jet2<S>, S); 7] {
+    let r = &model.robot;
+    let trunk = (r.trunk.mass, r.trunk.inertia, *trunk_com, S::cst(0.0));
+    let leg = |k: usize| {
+        let l = &legs[k];
+        [
+            (
+                r.thigh.mass,
+                r.thigh.inertia,
+                l.thigh_com,
+                l.thigh.acceleration(),
+            ),
+            (
+                r.shin.mass,
+                r.shin.inertia,
+                l.shin_com,
+                l.shin.acceleration(),
+            ),
+            (r.foot.mass, r.foot.inertia, foot_com[k], foot_dd[k]),
+        ]
+    };
+    let [a, b, c] = leg(0);
+    let [d, e, f] = leg(1);
+    [trunk, a, b, c, d, e, f]
+}
+
+/// [`Body::zmp_sums`] of the [`links`].
+#[inline(always)]
+pub(crate) fn zmp_sums<S: Real>(model: &Model, links: &[(f64, f64, Jet2<S>, S); 7]) -> ZmpSums<S> {
+    let ground = &model.ground;
+    let g = ground.gravity(model.robot.gravity);
+    let mut s = ZmpSums {
+        num: S::cst(0.0),
+        den: S::cst(0.0),
+        tan: S::cst(0.0),
+    };
+    for (m, i, com, phi_dd) in links {
+        s.add_tilted(*m, *i, &ground.to_slope(com), *phi_dd, g);
+    }
+    s
+}
+
+/// [`Body::reaction_force`] of the [`links`].
+#[inline(always)]
+pub(crate) fn reaction_force<S: Real>(
+    model: &Model,
+    links: &[(f64, f64, Jet2<S>, S); 7],
+) -> (S, S) {
+    let g = S::cst(model.robot.gravity);
+    links
+        .iter()
+        .fold((S::cst(0.0), S::cst(0.0)), |(fx, fz), (m, _, c, _)| {
+            (fx + c.x.dd * *m, fz + (c.z.dd + g) * *m)
+        })
 }
 
 /// The ground's force on one foot (N), acting at `(x, z)` with no moment
 /// (`z = 0` on level ground).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Contact {
-    pub force: (f64, f64),
-    pub x: f64,
-    pub z: f64,
+pub struct Contact<S = f64> {
+    pub force: (S, S),
+    pub x: S,
+    pub z: S,
 }
 
 /// Shares the whole reaction `force` at the ZMP `zmp` between the feet,
@@ -278,28 +290,29 @@ pub fn split_reaction(force: (f64, f64), zmp: f64, regions: [Region; 2]) -> [Con
 
 /// Joint torques of one leg (N·m), signed like the joint angles.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct LegTorques {
-    pub hip: f64,
-    pub knee: f64,
-    pub ankle: f64,
+pub struct LegTorques<S = f64> {
+    pub hip: S,
+    pub knee: S,
+    pub ankle: S,
 }
 
 /// Joint forces and torques of one leg as the parent link exerts them on the
 /// child (CCW torques), from foot to hip.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct LegWrenches {
+pub struct LegWrenches<S = f64> {
     /// Shin on foot at the ankle.
-    pub ankle: ((f64, f64), f64),
+    pub ankle: ((S, S), S),
     /// Thigh on shin at the knee.
-    pub knee: ((f64, f64), f64),
+    pub knee: ((S, S), S),
     /// Trunk on thigh at the hip.
-    pub hip: ((f64, f64), f64),
+    pub hip: ((S, S), S),
 }
 
-impl LegWrenches {
+impl<S: Real> LegWrenches<S> {
     /// As joint torques: the knee angle grows when the shin turns CW
     /// relative to the thigh, so its torque is the negated CCW one.
-    pub fn torques(&self) -> LegTorques {
+    #[inline(always)]
+    pub fn torques(&self) -> LegTorques<S> {
         LegTorques {
             hip: self.hip.1,
             knee: -self.knee.1,
@@ -309,50 +322,74 @@ impl LegWrenches {
 }
 
 /// A point load on a link: force (N) and where it acts.
-type Load = ((f64, f64), (f64, f64));
+type Load<S> = ((S, S), (S, S));
 
 /// One link's inertia and motion.
-struct Link<'a> {
+struct Link<'a, S> {
     mass: f64,
     inertia: f64,
-    com: &'a Jet2,
+    com: &'a Jet2<S>,
     /// `φ̈` (rad/s²)
-    angular_acceleration: f64,
+    angular_acceleration: S,
 }
 
-impl Link<'_> {
+impl<S: Real> Link<'_, S> {
     /// Newton–Euler: the force and CCW torque the parent must exert at
-    /// `joint`, given the link's motion, the point `loads` and the pure
+    /// `joint`, given the link's motion, the point `load` and the pure
     /// `torque` that act on it from elsewhere.
-    fn wrench(&self, g: f64, joint: &Jet2, loads: &[Load], torque: f64) -> ((f64, f64), f64) {
+    #[inline(always)]
+    fn wrench(&self, g: f64, joint: &Jet2<S>, (load, at): Load<S>, torque: S) -> ((S, S), S) {
         let (m, c) = (self.mass, self.com);
-        let mut f = (m * c.x.dd, m * (c.z.dd + g));
-        let mut moment = self.inertia * self.angular_acceleration - torque;
-        for &(load, at) in loads {
-            f = (f.0 - load.0, f.1 - load.1);
-            moment -= cross((at.0 - c.x.v, at.1 - c.z.v), load);
-        }
-        moment -= cross(rel(joint, c), f);
+        let mut f = (c.x.dd * m, (c.z.dd + S::cst(g)) * m);
+        let mut moment = self.angular_acceleration * self.inertia - torque;
+        f = (f.0 - load.0, f.1 - load.1);
+        moment = moment - cross((at.0 - c.x.v, at.1 - c.z.v), load);
+        moment = moment - cross(rel(joint, c), f);
         (f, moment)
     }
 }
 
 /// Newton–Euler up one leg: foot (with its ground contact), shin, thigh.
 pub fn leg_wrenches(model: &Model, body: &Body, k: usize, contact: Contact) -> LegWrenches {
+    let foot = &body.feet[k];
+    let parts = (&body.foot_com[k], foot.angle.dd);
+    leg_chain(
+        model,
+        &body.hip,
+        &body.legs[k],
+        &foot.ankle,
+        parts,
+        &contact,
+    )
+}
+
+/// [`leg_wrenches`] from the leg's parts, on any [`Real`]: the hip, the
+/// leg's pose, its ankle, its foot's centre of mass and `φ̈`, and the
+/// ground contact.
+#[inline(always)]
+pub(crate) fn leg_chain<S: Real>(
+    model: &Model,
+    hip: &Jet2<S>,
+    leg: &LegPose<S>,
+    ankle: &Jet2<S>,
+    (foot_com, foot_dd): (&Jet2<S>, S),
+    contact: &Contact<S>,
+) -> LegWrenches<S> {
     let r = &model.robot;
     let g = r.gravity;
-    let leg = &body.legs[k];
-    let foot = &body.feet[k];
-    let ankle = foot.ankle;
-    let foot_com = body.foot_com[k];
     let (fa, ta) = Link {
         mass: r.foot.mass,
         inertia: r.foot.inertia,
-        com: &foot_com,
-        angular_acceleration: foot.angle.dd,
+        com: foot_com,
+        angular_acceleration: foot_dd,
     }
-    .wrench(g, &ankle, &[(contact.force, (contact.x, contact.z))], 0.0);
-    let at = |p: &Jet2| (p.x.v, p.z.v);
+    .wrench(
+        g,
+        ankle,
+        (contact.force, (contact.x, contact.z)),
+        S::cst(0.0),
+    );
+    let at = |p: &Jet2<S>| (p.x.v, p.z.v);
     // The foot pushes back on the shin with −f_A, −τ_A at the ankle.
     let (fk, tk) = Link {
         mass: r.shin.mass,
@@ -360,14 +397,14 @@ pub fn leg_wrenches(model: &Model, body: &Body, k: usize, contact: Contact) -> L
         com: &leg.shin_com,
         angular_acceleration: leg.shin.acceleration(),
     }
-    .wrench(g, &leg.knee, &[((-fa.0, -fa.1), at(&ankle))], -ta);
+    .wrench(g, &leg.knee, ((-fa.0, -fa.1), at(ankle)), -ta);
     let (fh, th) = Link {
         mass: r.thigh.mass,
         inertia: r.thigh.inertia,
         com: &leg.thigh_com,
         angular_acceleration: leg.thigh.acceleration(),
     }
-    .wrench(g, &body.hip, &[((-fk.0, -fk.1), at(&leg.knee))], -tk);
+    .wrench(g, hip, ((-fk.0, -fk.1), at(&leg.knee)), -tk);
     LegWrenches {
         ankle: (fa, ta),
         knee: (fk, tk),
@@ -403,10 +440,22 @@ pub(crate) fn contacts_within(
     regions: [Region; 2],
     holds: [(f64, f64); 2],
 ) -> Result<[Contact; 2]> {
-    let ground = &model.ground;
     let force = body.reaction_force(model);
+    Ok(split_on(model, force, body.zmp(model)?, regions, holds))
+}
+
+/// The reaction `force` at the ZMP `zmp` shared over the feet's
+/// [`foot_regions`] on their footholds `holds`.
+pub(crate) fn split_on(
+    model: &Model,
+    force: (f64, f64),
+    zmp: f64,
+    regions: [Region; 2],
+    holds: [(f64, f64); 2],
+) -> [Contact; 2] {
+    let ground = &model.ground;
     if ground.is_level() {
-        return Ok(split_reaction(force, body.zmp(model)?, regions));
+        return split_reaction(force, zmp, regions);
     }
     // docs/model.md §10: the regions along the slope, or on stairs projected
     // onto the rear tread's plane along the ground force. A share acting at
@@ -420,13 +469,13 @@ pub(crate) fn contacts_within(
         }
         c
     });
-    let mut out = split_reaction(force, body.zmp(model)?, regions);
+    let mut out = split_reaction(force, zmp, regions);
     if ground.is_tilted() {
         for c in &mut out {
             (c.x, c.z) = (c.x * ground.cos, c.x * ground.sin);
         }
     }
-    Ok(out)
+    out
 }
 
 /// The footholds the feet of the steady step `k = 0` stand on: the left
@@ -548,6 +597,12 @@ impl Actuators {
         let tau = [l.hip, l.knee, l.ankle, r.hip, r.knee, r.ankle];
         let [jl, jr] = body.joint_rates();
         let vel = [jl[0], jl[1], jl[2], jr[0], jr[1], jr[2]];
+        self.record_values(t, tau, vel);
+    }
+
+    /// Adds one sample at time `t` of the torques `tau` and velocities `vel`
+    /// of [`JointPeaks::raise`]'s joints.
+    pub(crate) fn record_values(&mut self, t: f64, tau: [f64; 6], vel: [f64; 6]) {
         self.peak_torque.raise(tau);
         self.peak_velocity.raise(vel);
         if let Some(s) = self.series.as_mut() {

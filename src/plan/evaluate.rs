@@ -14,7 +14,8 @@ use crate::motion::contact::{
     COLLISION_TOLERANCE,
 };
 use crate::motion::dynamics::{
-    contacts_within, foot_regions, leg_torques, steady_footholds, ActuatorSeries, Actuators, Body,
+    foot_regions, joint_rates, joint_torques, leg_chain, links, reaction_force, split_on,
+    steady_footholds, zmp_sums, ActuatorSeries, Actuators, Body, Contact,
 };
 use crate::motion::foot::{FootPhase, FootState, FootTrajectory, Side, KNOT_TOLERANCE};
 use crate::motion::hip::HipTrajectory;
@@ -35,9 +36,11 @@ struct Instant {
     /// The feet's share of the ZMP sums.
     feet_zmp: ZmpSums,
     /// The feet's centres of mass and, at a sample, the contact spans the
-    /// actuators' Newton–Euler pass splits the reaction over.
+    /// actuators' Newton–Euler pass splits the reaction over, with the
+    /// footholds of the steady step they stand on.
     foot_com: [Jet2; 2],
     foot_regions: [Region; 2],
+    foot_holds: [(f64, f64); 2],
     region: Region,
     /// Each foot's own contact span and the height `z_j` of its foothold:
     /// on stairs the region is projected along the ground force from these
@@ -80,6 +83,9 @@ struct Block {
     t: [f64; LANES],
     ankles: [Jet2<Lanes>; 2],
     feet_zmp: ZmpSums<Lanes>,
+    /// The feet's centres of mass and angles, for the actuators.
+    foot_com: [Jet2<Lanes>; 2],
+    foot_angle: [Jet<Lanes>; 2],
 }
 
 impl Block {
@@ -88,14 +94,22 @@ impl Block {
             t: [0.0; LANES],
             ankles: [Jet2::default(); 2],
             feet_zmp: ZmpSums::default(),
+            foot_com: [Jet2::default(); 2],
+            foot_angle: [Jet::default(); 2],
+        };
+        let put = |l: &mut Jet<Lanes>, a: Jet, k: usize| {
+            (l.v.0[k], l.d.0[k], l.dd.0[k]) = (a.v, a.d, a.dd);
         };
         for k in 0..LANES {
             let i = &instants[k.min(instants.len() - 1)];
             b.t[k] = i.t;
-            for (lanes, foot) in b.ankles.iter_mut().zip(&i.feet) {
-                for (l, a) in [(&mut lanes.x, foot.ankle.x), (&mut lanes.z, foot.ankle.z)] {
-                    (l.v.0[k], l.d.0[k], l.dd.0[k]) = (a.v, a.d, a.dd);
-                }
+            for j in 0..2 {
+                let (ankle, com) = (i.feet[j].ankle, i.foot_com[j]);
+                put(&mut b.ankles[j].x, ankle.x, k);
+                put(&mut b.ankles[j].z, ankle.z, k);
+                put(&mut b.foot_com[j].x, com.x, k);
+                put(&mut b.foot_com[j].z, com.z, k);
+                put(&mut b.foot_angle[j], i.feet[j].angle, k);
             }
             let (s, f) = (&mut b.feet_zmp, &i.feet_zmp);
             (s.num.0[k], s.den.0[k], s.tan.0[k]) = (f.num, f.den, f.tan);
@@ -252,11 +266,12 @@ impl Stage {
             region.merge(c);
         }
         // On level ground a sample's spans are the stage's own (no point is
-        // leaving at a sample); elsewhere the footholds of the steady step.
+        // leaving at a sample); elsewhere those on the steady footholds.
+        let foot_holds = steady_footholds(&self.model, &feet);
         let foot_regions = match sample {
             None => [Region::EMPTY; 2],
             Some(_) if ground.is_level() => contacts,
-            Some(_) => foot_regions(&self.model, &feet, steady_footholds(&self.model, &feet)),
+            Some(_) => foot_regions(&self.model, &feet, foot_holds),
         };
         self.instants.push(Instant {
             t,
@@ -266,6 +281,7 @@ impl Stage {
             feet_zmp,
             foot_com,
             foot_regions,
+            foot_holds,
             region,
             contacts,
             treads: [holds[0].1, holds[1].1],
@@ -692,11 +708,12 @@ impl Stage {
 
     /// Torques and velocities at the samples (docs/model.md §7's sides),
     /// bit for bit what
-    /// [`sampled_actuators`](crate::motion::dynamics::sampled_actuators) gives over [`Self::samples`]:
-    /// the legs are solved [`LANES`] instants at a time and the feet's
-    /// centres of mass and contact spans come from the stage. A block with
-    /// an unreachable pose is redone one sample at a time, so that the
-    /// error names the first failing sample as the scalar pass does.
+    /// [`sampled_actuators`](crate::motion::dynamics::sampled_actuators)
+    /// gives over [`Self::samples`]: Newton–Euler on [`LANES`] instants at
+    /// a time, the feet's centres of mass and contact spans from the stage,
+    /// only the split of the reaction between the feet one sample at a
+    /// time. A block with a failing sample is redone one sample at a time,
+    /// so that the error names the first as the scalar pass does.
     pub fn actuators(&self, hip: &HipTrajectory, with_series: bool) -> Result<Actuators> {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx") {
@@ -717,7 +734,6 @@ impl Stage {
         let model = &self.model;
         let r = &model.robot;
         let (min, max) = r.reach();
-        let trunk_angle = model.gait.trunk_angle;
         let mut out = Actuators {
             series: with_series.then(|| {
                 let mut s = ActuatorSeries::default();
@@ -729,38 +745,64 @@ impl Stage {
         for (b, block) in self.blocks.iter().enumerate() {
             let first = b * LANES;
             let instants = &self.instants[first..(first + LANES).min(self.instants.len())];
-            if instants.iter().all(|i| i.sample.is_none()) {
+            let samples = || {
+                instants
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, i)| i.sample.is_some())
+            };
+            if samples().next().is_none() {
                 continue;
             }
             let x_h = hip.eval_lanes(block.t);
             let h = self.hip_point(x_h);
-            let trunk = Jet2::new(
-                x_h + Jet::constant(self.trunk_com.0),
-                model.ground.hip_z(self.trunk_com.1, x_h),
-            );
             let [left, right] = &block.ankles;
             let (sl, sr) = (Span::between(h, *left), Span::between(h, *right));
             let reachable = |s: &Span<Lanes>| s.l2.v.0.iter().all(|&l2| within_reach(l2, min, max));
-            let legs = (reachable(&sl) && reachable(&sr))
-                .then(|| [leg_pose(r, h, *left, &sl), leg_pose(r, h, *right, &sr)]);
-            for (k, inst) in instants.iter().enumerate() {
-                if inst.sample.is_none() {
+            if reachable(&sl) && reachable(&sr) {
+                let legs = [leg_pose(r, h, *left, &sl), leg_pose(r, h, *right, &sr)];
+                let trunk = Jet2::new(
+                    x_h + Jet::constant(self.trunk_com.0),
+                    model.ground.hip_z(self.trunk_com.1, x_h),
+                );
+                let foot_dd = block.foot_angle.map(|a| a.dd);
+                let links = links(model, &trunk, &legs, &block.foot_com, foot_dd);
+                let sums = zmp_sums(model, &links);
+                if samples().all(|(k, _)| sums.den.0[k] > 0.0) {
+                    let force = reaction_force(model, &links);
+                    let zmp = sums.x();
+                    let zero = Lanes::cst(0.0);
+                    let mut contacts = [Contact {
+                        force: (zero, zero),
+                        x: zero,
+                        z: zero,
+                    }; 2];
+                    for (k, inst) in samples() {
+                        let f = (force.0 .0[k], force.1 .0[k]);
+                        let c = split_on(model, f, zmp.0[k], inst.foot_regions, inst.foot_holds);
+                        for (lanes, c) in contacts.iter_mut().zip(c) {
+                            (lanes.force.0 .0[k], lanes.force.1 .0[k]) = c.force;
+                            (lanes.x.0[k], lanes.z.0[k]) = (c.x, c.z);
+                        }
+                    }
+                    let [tl, tr] = [0, 1].map(|j| {
+                        let foot = (&block.foot_com[j], foot_dd[j]);
+                        leg_chain(model, &h, &legs[j], &block.ankles[j], foot, &contacts[j])
+                            .torques()
+                    });
+                    let [vl, vr] = [0, 1].map(|j| joint_rates(&legs[j], block.foot_angle[j].d));
+                    for (k, inst) in samples() {
+                        let tau = [tl.hip, tl.knee, tl.ankle, tr.hip, tr.knee, tr.ankle];
+                        let vel = [vl[0], vl[1], vl[2], vr[0], vr[1], vr[2]];
+                        out.record_values(inst.t, tau.map(|l| l.0[k]), vel.map(|l| l.0[k]));
+                    }
                     continue;
                 }
-                let body = match &legs {
-                    Some([l, r]) => Body::from_parts(
-                        inst.t,
-                        [h.lane(k), trunk.lane(k)],
-                        [l.lane(k), r.lane(k)],
-                        inst.feet,
-                        inst.foot_com,
-                        trunk_angle,
-                    ),
-                    None => Body::new(model, hip.eval(inst.t), inst.feet, inst.t)?,
-                };
-                let holds = steady_footholds(model, &inst.feet);
-                let contacts = contacts_within(model, &body, inst.foot_regions, holds)?;
-                out.record(inst.t, &body, &leg_torques(model, &body, contacts));
+            }
+            // Some sample fails: one at a time, to fail where the scalar pass does.
+            for (_, inst) in samples() {
+                let body = Body::new(model, hip.eval(inst.t), inst.feet, inst.t)?;
+                out.record(inst.t, &body, &joint_torques(model, &body)?);
             }
         }
         Ok(out)

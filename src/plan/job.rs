@@ -45,6 +45,12 @@ pub trait Job: Send + 'static {
         self.run_until(&|| false)
     }
 
+    /// Runs the call here and now when it is quick, about as long as
+    /// handing it to another thread would take: `None` when it is not.
+    fn run_quick(&self) -> Option<Result<Self::Output>> {
+        None
+    }
+
     /// How many hip trajectories the call evaluated (or would have), for
     /// `/metrics`.
     fn evaluations(result: &Result<Self::Output>) -> u64;
@@ -67,6 +73,19 @@ impl EvaluateJob {
     }
 }
 
+/// Most samples per period of an evaluate that [`Job::run_quick`] runs.
+const QUICK_SAMPLES: usize = 500;
+
+impl EvaluateJob {
+    /// The sagittal evaluate on a prepared stage, with the walk when asked.
+    fn run_on(&self, stage: &crate::plan::evaluate::Stage) -> Result<Report> {
+        let mut report = crate::plan::evaluate::evaluate_on(stage, self.hip, self.output.series)
+            .map_err(advice(&self.model))?;
+        report.walk = walk(&self.model, &self.steady_hip(), self.output)?;
+        Ok(report)
+    }
+}
+
 impl Job for EvaluateJob {
     type Output = Report;
 
@@ -79,10 +98,18 @@ impl Job for EvaluateJob {
             return Ok(report);
         }
         let stage = crate::plan::stages::shared().stage(&self.model);
-        let mut report = crate::plan::evaluate::evaluate_on(&stage, self.hip, self.output.series)
-            .map_err(advice(&self.model))?;
-        report.walk = walk(&self.model, &self.steady_hip(), self.output)?;
-        Ok(report)
+        self.run_on(&stage)
+    }
+
+    /// A sagittal evaluate without series or walk whose stage is kept: a
+    /// margin and the actuator peaks, ≈ 100 µs at the default sampling.
+    fn run_quick(&self) -> Option<Result<Report>> {
+        let simple = self.lateral.is_none() && self.output == Output::default();
+        if !simple || self.model.samples > QUICK_SAMPLES {
+            return None;
+        }
+        let stage = crate::plan::stages::shared().kept(&self.model)?;
+        Some(self.run_on(&stage))
     }
 
     fn evaluations(result: &Result<Report>) -> u64 {

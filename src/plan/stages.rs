@@ -42,15 +42,8 @@ impl StageCache {
     /// The stage of `model`, prepared now unless it is kept.
     pub fn stage(&self, model: &Model) -> Arc<Stage> {
         let key = format!("{model:?}");
-        {
-            let mut e = self.entries.lock().unwrap_or_else(|p| p.into_inner());
-            e.clock += 1;
-            let now = e.clock;
-            if let Some((stage, used)) = e.map.get_mut(&key) {
-                *used = now;
-                self.hits.fetch_add(1, Ordering::Relaxed);
-                return Arc::clone(stage);
-            }
+        if let Some(stage) = self.lookup(&key) {
+            return stage;
         }
         // Prepared outside the lock: other calls go on meanwhile.
         self.misses.fetch_add(1, Ordering::Relaxed);
@@ -69,6 +62,22 @@ impl StageCache {
         let now = e.clock;
         e.map.insert(key, (Arc::clone(&stage), now));
         stage
+    }
+
+    /// The stage of `model` if it is kept (a hit), else `None` and nothing
+    /// counted: the caller prepares it with [`Self::stage`].
+    pub fn kept(&self, model: &Model) -> Option<Arc<Stage>> {
+        self.lookup(&format!("{model:?}"))
+    }
+
+    fn lookup(&self, key: &str) -> Option<Arc<Stage>> {
+        let mut e = self.entries.lock().unwrap_or_else(|p| p.into_inner());
+        e.clock += 1;
+        let now = e.clock;
+        let (stage, used) = e.map.get_mut(key)?;
+        *used = now;
+        self.hits.fetch_add(1, Ordering::Relaxed);
+        Some(Arc::clone(stage))
     }
 
     /// `(hits, misses)` so far.

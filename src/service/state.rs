@@ -10,7 +10,7 @@ use crate::service::status::PLANNER_SERVICE;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
-use tokio::sync::{watch, Semaphore};
+use tokio::sync::{watch, OwnedSemaphorePermit, Semaphore};
 use tonic_health::server::HealthReporter;
 use tonic_health::ServingStatus;
 
@@ -82,16 +82,30 @@ impl Shared {
         deadline: Duration,
         work: impl FnOnce(&Cancelled) -> T + Send + 'static,
     ) -> Result<T, Failure> {
+        let slot = self.slot()?;
+        self.run_in(slot, deadline, work).await
+    }
+
+    /// A free slot, unless the server drains or every slot is taken.
+    fn slot(&self) -> Result<OwnedSemaphorePermit, Failure> {
         if self.draining() {
             return Err(Failure::Unavailable);
         }
-        let slot = self
-            .slots
+        self.slots
             .clone()
             .try_acquire_owned()
             .map_err(|_| Failure::Overloaded {
                 limit: self.concurrency,
-            })?;
+            })
+    }
+
+    /// [`Self::run_blocking`] in the slot `slot`.
+    async fn run_in<T: Send + 'static>(
+        &self,
+        slot: OwnedSemaphorePermit,
+        deadline: Duration,
+        work: impl FnOnce(&Cancelled) -> T + Send + 'static,
+    ) -> Result<T, Failure> {
         let cancelled = Cancelled::default();
         let _cancel = CancelOnDrop(cancelled.clone());
         // The request's span goes along, so that whatever the planner logs
@@ -113,13 +127,27 @@ impl Shared {
     }
 
     /// Runs one call, counting its evaluations.
+    ///
+    /// A quick call ([`Job::run_quick`]: an `evaluate` on a kept stage)
+    /// runs on this async worker, in its slot like any other: handing it
+    /// to the blocking pool and waking this task again would cost about
+    /// as much as the call itself.
     pub async fn call<C: Call>(&self, req: C, deadline: Duration) -> Result<C::Output, Failure> {
+        let slot = self.slot()?;
         let metrics = self.metrics.clone();
+        let quick = req.quick_job();
+        if let Some(result) = quick.as_ref().and_then(Job::run_quick) {
+            drop(slot);
+            metrics.evaluations(C::OP, C::Job::evaluations(&result));
+            return result.map_err(Failure::Planner);
+        }
         let result = self
-            .run_blocking(deadline, move |cancelled| {
-                let result = req
-                    .job()
-                    .and_then(|job| job.run_until(&|| cancelled.is_set()));
+            .run_in(slot, deadline, move |cancelled| {
+                let stop = || cancelled.is_set();
+                let result = match quick {
+                    Some(job) => job.run_until(&stop),
+                    None => req.job().and_then(|job| job.run_until(&stop)),
+                };
                 if cancelled.is_set() {
                     metrics.cancelled(C::OP);
                 }
