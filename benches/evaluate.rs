@@ -1,8 +1,10 @@
 //! One steady-period evaluation of the paper case (Fig. 7 at its 5 mm grid
-//! optimum), from scratch and on a prepared stage (the search's hot path).
+//! optimum): from scratch, the report on a kept stage (a service call), and
+//! the margin alone on a prepared stage (the search's hot path).
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use gaitplan::motion::hip::HipTrajectory;
+use gaitplan::plan::evaluate::evaluate_on;
 use gaitplan::{evaluate, HipKnots, Model, Preset, Robot, Sampling, Stage};
 
 fn model(dt: f64) -> Model {
@@ -27,6 +29,11 @@ fn bench(c: &mut Criterion) {
             b.iter(|| Stage::new(black_box(&m)))
         });
         let stage = Stage::new(&m);
+        // What a service call on a kept stage runs: the margin report and
+        // the actuator peaks.
+        c.bench_function(&format!("evaluate/kept/{name}"), |b| {
+            b.iter(|| evaluate_on(black_box(&stage), black_box(hip), false).unwrap())
+        });
         c.bench_function(&format!("evaluate/margin/{name}"), |b| {
             b.iter(|| {
                 let h = HipTrajectory::two_knot(&m.gait, black_box(hip));

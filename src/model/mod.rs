@@ -272,7 +272,7 @@ pub struct HipKnots {
 
 /// A validated robot, gait and sampling: the immutable model every
 /// evaluation reads.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Model {
     pub robot: Robot,
     pub gait: Gait,

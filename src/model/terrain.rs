@@ -80,7 +80,7 @@ impl Terrain {
 }
 
 /// The geometry of a terrain for one step length (docs/model.md §10).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Ground {
     /// `σ`: the ground angle at every foothold (rad) (`α` on a slope).
     pub angle: f64,

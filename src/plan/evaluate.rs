@@ -765,7 +765,7 @@ impl Stage {
                     x_h + Jet::constant(self.trunk_com.0),
                     model.ground.hip_z(self.trunk_com.1, x_h),
                 );
-                let foot_dd = block.foot_angle.map(|a| a.dd);
+                let foot_dd = [block.foot_angle[0].dd, block.foot_angle[1].dd];
                 let links = links(model, &trunk, &legs, &block.foot_com, foot_dd);
                 let sums = zmp_sums(model, &links);
                 if samples().all(|(k, _)| sums.den.0[k] > 0.0) {
@@ -785,16 +785,27 @@ impl Stage {
                             (lanes.x.0[k], lanes.z.0[k]) = (c.x, c.z);
                         }
                     }
-                    let [tl, tr] = [0, 1].map(|j| {
-                        let foot = (&block.foot_com[j], foot_dd[j]);
-                        leg_chain(model, &h, &legs[j], &block.ankles[j], foot, &contacts[j])
-                            .torques()
-                    });
-                    let [vl, vr] = [0, 1].map(|j| joint_rates(&legs[j], block.foot_angle[j].d));
+                    // Written out, not a closure: a closure would not be
+                    // compiled for AVX with the function around it.
+                    let foot = (&block.foot_com[0], foot_dd[0]);
+                    let tl = leg_chain(model, &h, &legs[0], left, foot, &contacts[0]).torques();
+                    let foot = (&block.foot_com[1], foot_dd[1]);
+                    let tr = leg_chain(model, &h, &legs[1], right, foot, &contacts[1]).torques();
+                    let vl = joint_rates(&legs[0], block.foot_angle[0].d);
+                    let vr = joint_rates(&legs[1], block.foot_angle[1].d);
                     for (k, inst) in samples() {
-                        let tau = [tl.hip, tl.knee, tl.ankle, tr.hip, tr.knee, tr.ankle];
-                        let vel = [vl[0], vl[1], vl[2], vr[0], vr[1], vr[2]];
-                        out.record_values(inst.t, tau.map(|l| l.0[k]), vel.map(|l| l.0[k]));
+                        let tau = [
+                            tl.hip.0[k],
+                            tl.knee.0[k],
+                            tl.ankle.0[k],
+                            tr.hip.0[k],
+                            tr.knee.0[k],
+                            tr.ankle.0[k],
+                        ];
+                        let vel = [
+                            vl[0].0[k], vl[1].0[k], vl[2].0[k], vr[0].0[k], vr[1].0[k], vr[2].0[k],
+                        ];
+                        out.record_values(inst.t, tau, vel);
                     }
                     continue;
                 }

@@ -23,9 +23,8 @@ pub struct StageCache {
 
 #[derive(Debug, Default)]
 struct Entries {
-    /// Key: every hip-independent input, written losslessly (`Debug` prints
-    /// each f64 so that it reads back to the same bits).
-    map: HashMap<String, (Arc<Stage>, u64)>,
+    /// Key: [`key`] of the model.
+    map: HashMap<Vec<u8>, (Arc<Stage>, u64)>,
     clock: u64,
 }
 
@@ -41,7 +40,7 @@ impl StageCache {
 
     /// The stage of `model`, prepared now unless it is kept.
     pub fn stage(&self, model: &Model) -> Arc<Stage> {
-        let key = format!("{model:?}");
+        let key = key(model);
         if let Some(stage) = self.lookup(&key) {
             return stage;
         }
@@ -67,10 +66,10 @@ impl StageCache {
     /// The stage of `model` if it is kept (a hit), else `None` and nothing
     /// counted: the caller prepares it with [`Self::stage`].
     pub fn kept(&self, model: &Model) -> Option<Arc<Stage>> {
-        self.lookup(&format!("{model:?}"))
+        self.lookup(&key(model))
     }
 
-    fn lookup(&self, key: &str) -> Option<Arc<Stage>> {
+    fn lookup(&self, key: &[u8]) -> Option<Arc<Stage>> {
         let mut e = self.entries.lock().unwrap_or_else(|p| p.into_inner());
         e.clock += 1;
         let now = e.clock;
@@ -100,6 +99,15 @@ impl StageCache {
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
+}
+
+/// The cache key of `model`: the whole model in CBOR, which writes each
+/// f64 in the shortest form that reads back to the same bits (the sign of
+/// a zero included), about a quarter of the cost of its `Debug` text.
+fn key(model: &Model) -> Vec<u8> {
+    let mut out = Vec::with_capacity(1024);
+    ciborium::into_writer(model, &mut out).expect("a model writes to memory");
+    out
 }
 
 /// The process' cache, shared by every transport and the CLI.
@@ -137,6 +145,11 @@ mod tests {
         assert_eq!(cache.len(), 2);
         assert!(!Arc::ptr_eq(&first, &cache.stage(&a)));
         assert_eq!(cache.counts(), (1, 4));
+        // A model differing in the sign of a zero is another model.
+        let mut d = a;
+        d.ground.rise = -0.0;
+        assert_eq!(a.ground.rise.to_bits(), 0);
+        assert_ne!(key(&a), key(&d));
         // The kept stage is the one a fresh preparation gives.
         assert_eq!(
             format!("{:?}", cache.stage(&b)),
