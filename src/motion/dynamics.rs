@@ -422,7 +422,9 @@ pub fn contacts(model: &Model, body: &Body) -> Result<[Contact; 2]> {
 /// [`contacts`] with the feet on the footholds `holds` (absolute sole
 /// points, as a whole walk places them).
 pub fn contacts_on(model: &Model, body: &Body, holds: [(f64, f64); 2]) -> Result<[Contact; 2]> {
-    contacts_within(model, body, foot_regions(model, &body.feet, holds), holds)
+    let regions = foot_regions(model, &body.feet, holds);
+    let force = body.reaction_force(model);
+    Ok(split_on(model, force, body.zmp(model)?, regions, holds))
 }
 
 /// Each foot's own contact span on its foothold, along the ground (docs/model.md
@@ -431,17 +433,6 @@ pub fn foot_regions(model: &Model, feet: &[FootState; 2], holds: [(f64, f64); 2]
     let f = &model.robot.foot;
     let eps = model.sampling.contact_tolerance;
     [0, 1].map(|k| contact_region_on(f, eps, &feet[k], None, &model.ground, holds[k]))
-}
-
-/// [`contacts_on`] given the feet's [`foot_regions`].
-pub(crate) fn contacts_within(
-    model: &Model,
-    body: &Body,
-    regions: [Region; 2],
-    holds: [(f64, f64); 2],
-) -> Result<[Contact; 2]> {
-    let force = body.reaction_force(model);
-    Ok(split_on(model, force, body.zmp(model)?, regions, holds))
 }
 
 /// The reaction `force` at the ZMP `zmp` shared over the feet's
@@ -501,15 +492,10 @@ pub fn joint_torques_on(
     holds: [(f64, f64); 2],
 ) -> Result<[LegTorques; 2]> {
     let c = contacts_on(model, body, holds)?;
-    Ok(leg_torques(model, body, c))
-}
-
-/// Both legs' torques for the ground contacts `c`.
-pub(crate) fn leg_torques(model: &Model, body: &Body, c: [Contact; 2]) -> [LegTorques; 2] {
-    [
+    Ok([
         leg_wrenches(model, body, 0, c[0]).torques(),
         leg_wrenches(model, body, 1, c[1]).torques(),
-    ]
+    ])
 }
 
 /// One value per joint (docs/api.md joint names).

@@ -555,6 +555,15 @@ impl Stage {
         )
     }
 
+    /// The trunk's centre of mass for the hip jet `x_h`.
+    #[inline(always)]
+    fn trunk_point<S: Real>(&self, x_h: Jet<S>) -> Jet2<S> {
+        Jet2::new(
+            x_h + Jet::constant(self.trunk_com.0),
+            self.model.ground.hip_z(self.trunk_com.1, x_h),
+        )
+    }
+
     /// The ZMP sums of every body: the feet's `feet`, the trunk's at hip
     /// `x_h` and both legs' (on any [`Real`]: one instant or several).
     #[inline(always)]
@@ -568,10 +577,7 @@ impl Stage {
         let ground = &self.model.ground;
         let grav = ground.gravity(r.gravity);
         let mut s = feet;
-        let trunk = Jet2::new(
-            x_h + Jet::constant(self.trunk_com.0),
-            ground.hip_z(self.trunk_com.1, x_h),
-        );
+        let trunk = self.trunk_point(x_h);
         s.add_tilted(
             r.trunk.mass,
             r.trunk.inertia,
@@ -761,10 +767,7 @@ impl Stage {
             let reachable = |s: &Span<Lanes>| s.l2.v.0.iter().all(|&l2| within_reach(l2, min, max));
             if reachable(&sl) && reachable(&sr) {
                 let legs = [leg_pose(r, h, *left, &sl), leg_pose(r, h, *right, &sr)];
-                let trunk = Jet2::new(
-                    x_h + Jet::constant(self.trunk_com.0),
-                    model.ground.hip_z(self.trunk_com.1, x_h),
-                );
+                let trunk = self.trunk_point(x_h);
                 let foot_dd = [block.foot_angle[0].dd, block.foot_angle[1].dd];
                 let links = links(model, &trunk, &legs, &block.foot_com, foot_dd);
                 let sums = zmp_sums(model, &links);
