@@ -18,7 +18,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 const CHROMIUM: &str = "/usr/bin/chromium";
-const INSTALL: &str = "apt-get install -y --no-install-recommends chromium chromium-driver";
+const INSTALL: &str = "scripts/test installs them (or: apt-get install -y --no-install-recommends chromium chromium-driver)";
 
 /// A child process killed when the test ends, however it ends.
 struct Reap(Child);
@@ -417,14 +417,17 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
     // Play runs the clock; pause stops it.
     let play = c.find(Locator::Id("play")).await.unwrap();
     play.click().await.unwrap();
-    tokio::time::sleep(Duration::from_millis(400)).await;
+    let start = Instant::now();
+    while number(&text(&c, "time").await) == series["t"][k + 1].as_f64().unwrap() {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "playing moves the time"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
     play.click().await.unwrap();
     let paused = text(&c, "time").await;
-    assert_ne!(
-        number(&paused),
-        series["t"][k + 1].as_f64().unwrap(),
-        "playing moves the time"
-    );
+    // However slow the page, a paused clock cannot move.
     tokio::time::sleep(Duration::from_millis(200)).await;
     assert_eq!(text(&c, "time").await, paused, "paused stays put");
 

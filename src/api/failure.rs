@@ -15,8 +15,10 @@ pub enum Failure {
     Planner(Error),
     /// The protobuf body does not decode.
     InvalidProtobuf(String),
-    /// The `Content-Type` or `Accept` header names an encoding we do not speak.
+    /// The `Content-Type` header names an encoding we do not read.
     UnsupportedMediaType(String),
+    /// The `Accept` header names no encoding we write.
+    NotAcceptable(String),
     /// The request body exceeds the configured limit (bytes).
     TooLarge { limit: usize },
     /// Every planner slot is busy: the call was shed, not queued.
@@ -42,6 +44,7 @@ impl Failure {
             Failure::Planner(e) => e.code(),
             Failure::InvalidProtobuf(_) => "invalid_protobuf",
             Failure::UnsupportedMediaType(_) => "unsupported_media_type",
+            Failure::NotAcceptable(_) => "not_acceptable",
             Failure::TooLarge { .. } => "too_large",
             Failure::Overloaded { .. } => "overloaded",
             Failure::Unavailable => "unavailable",
@@ -69,7 +72,7 @@ impl fmt::Display for Failure {
             Failure::InvalidProtobuf(m) => {
                 write!(f, "request is not a valid protobuf message: {m}")
             }
-            Failure::UnsupportedMediaType(m) => f.write_str(m),
+            Failure::UnsupportedMediaType(m) | Failure::NotAcceptable(m) => f.write_str(m),
             Failure::TooLarge { limit } => {
                 write!(f, "request body is larger than the limit of {limit} bytes")
             }

@@ -79,7 +79,7 @@ fn response_format(headers: &HeaderMap, request: Format) -> Result<Format, Failu
     } else if accept.iter().any(|a| a == JSON) {
         Ok(Format::Json)
     } else {
-        Err(Failure::UnsupportedMediaType(format!(
+        Err(Failure::NotAcceptable(format!(
             "Accept {:?} names no supported type; use {JSON} or {PROTOBUF}",
             accept.join(", ")
         )))

@@ -15,6 +15,9 @@
 //! answer 503 / UNAVAILABLE, gRPC health NOT_SERVING), optionally keeps
 //! listening for `shutdown_delay` so load balancers notice, then stops
 //! accepting and lets in-flight requests finish within `drain_timeout`.
+//! Calls still running then are answered 503 / UNAVAILABLE, so that every
+//! call the server accepted gets an answer a client can retry on, never a
+//! connection closed under it.
 
 use crate::service::auth::Tokens;
 use crate::service::metrics::Metrics;
@@ -151,9 +154,12 @@ impl Server {
             body_limit: config.body_limit,
             deadline: config.request_deadline,
             draining: watch::Sender::new(false),
+            abandoned: watch::Sender::new(false),
             health,
             tokens,
             auth_metrics: config.auth_metrics,
+            #[cfg(feature = "fault-injection")]
+            gate: Default::default(),
         });
         let server = Server {
             http,
@@ -230,19 +236,35 @@ impl Server {
             () = tokio::time::sleep(self.shutdown_delay) => {}
         }
         stop.send_replace(true);
-        match tokio::time::timeout(self.drain_timeout, servers).await {
+        if let Ok(r) = tokio::time::timeout(self.drain_timeout, &mut servers).await {
+            r?;
+            tracing::info!("drained; stopped");
+            return Ok(());
+        }
+        tracing::warn!(
+            in_flight = shared.metrics.in_flight_total(),
+            "drain timeout elapsed; answering the calls still in flight 503 / UNAVAILABLE"
+        );
+        shared.abandon();
+        // Those answers are written and their connections closed at once;
+        // only a connection stuck elsewhere (a client that never finishes
+        // its body) is left to the process's exit.
+        match tokio::time::timeout(ABANDON_GRACE, &mut servers).await {
             Ok(r) => {
                 r?;
-                tracing::info!("drained; stopped");
+                tracing::info!("drained (calls past the drain timeout answered 503); stopped");
             }
             Err(_) => tracing::warn!(
                 in_flight = shared.metrics.in_flight_total(),
-                "drain timeout elapsed; abandoning the requests still in flight"
+                "connections still open after the drain; closing them"
             ),
         }
         Ok(())
     }
 }
+
+/// How long calls answered 503 at the drain timeout have to be written.
+const ABANDON_GRACE: Duration = Duration::from_secs(2);
 
 /// Small request/response pairs must not wait for Nagle's algorithm (with
 /// delayed ACKs it added ~40 ms to every gRPC call).

@@ -17,21 +17,40 @@ use tonic_health::ServingStatus;
 /// Set once nobody waits for a computation any more (its deadline passed
 /// or its client went away), so that work made of many items, such as a
 /// batch, can stop between items.
-#[derive(Debug, Clone, Default)]
-pub struct Cancelled(Arc<AtomicBool>);
+#[derive(Clone, Default)]
+pub struct Cancelled {
+    flag: Arc<AtomicBool>,
+    /// The request's test-only `hold=N` fault (`faults.rs`): every check
+    /// of the flag counts towards it.
+    #[cfg(feature = "fault-injection")]
+    hold: Option<Arc<crate::service::faults::Hold>>,
+}
 
 impl Cancelled {
+    /// Test builds: the work is about to start; the first check of a
+    /// `hold=N` (so `hold=1` waits here, off the planner's thread pool).
+    #[cfg(feature = "fault-injection")]
+    fn starting(&self) {
+        if let Some(hold) = &self.hold {
+            hold.check(&self.flag);
+        }
+    }
+
     pub fn is_set(&self) -> bool {
-        self.0.load(Ordering::Relaxed)
+        #[cfg(feature = "fault-injection")]
+        if let Some(hold) = &self.hold {
+            hold.check(&self.flag);
+        }
+        self.flag.load(Ordering::Relaxed)
     }
 }
 
 /// Sets the flag when the waiting future is dropped, however it ends.
-struct CancelOnDrop(Cancelled);
+struct CancelOnDrop(Arc<AtomicBool>);
 
 impl Drop for CancelOnDrop {
     fn drop(&mut self) {
-        self.0 .0.store(true, Ordering::Relaxed);
+        self.0.store(true, Ordering::Relaxed);
     }
 }
 
@@ -43,11 +62,17 @@ pub struct Shared {
     pub body_limit: usize,
     pub deadline: Duration,
     pub(crate) draining: watch::Sender<bool>,
+    /// Set when the drain's time is up: calls still running are answered
+    /// 503 / UNAVAILABLE (retry elsewhere) rather than cut off unanswered.
+    pub(crate) abandoned: watch::Sender<bool>,
     pub(crate) health: HealthReporter,
     /// Bearer tokens; empty means authentication is off (`auth.rs`).
     pub(crate) tokens: Tokens,
     /// Whether `/metrics` needs a token too.
     pub(crate) auth_metrics: bool,
+    /// Where calls asked to hold wait (test builds only, `faults.rs`).
+    #[cfg(feature = "fault-injection")]
+    pub(crate) gate: Arc<crate::service::faults::Gate>,
 }
 
 impl Shared {
@@ -67,12 +92,20 @@ impl Shared {
 
     pub(crate) async fn begin_drain(&self) {
         self.draining.send_replace(true);
+        #[cfg(feature = "fault-injection")]
+        self.gate.drain();
         self.health
             .set_service_status("", ServingStatus::NotServing)
             .await;
         self.health
             .set_service_status(PLANNER_SERVICE, ServingStatus::NotServing)
             .await;
+    }
+
+    /// Answers every call still running 503 / UNAVAILABLE; their work stops
+    /// at its next check.
+    pub(crate) fn abandon(&self) {
+        self.abandoned.send_replace(true);
     }
 
     /// Runs `work` on the blocking pool in a free slot, within `deadline`;
@@ -106,23 +139,33 @@ impl Shared {
         deadline: Duration,
         work: impl FnOnce(&Cancelled) -> T + Send + 'static,
     ) -> Result<T, Failure> {
-        let cancelled = Cancelled::default();
-        let _cancel = CancelOnDrop(cancelled.clone());
+        let cancelled = Cancelled {
+            #[cfg(feature = "fault-injection")]
+            hold: crate::service::faults::Hold::current(),
+            ..Cancelled::default()
+        };
+        let _cancel = CancelOnDrop(cancelled.flag.clone());
         // The request's span goes along, so that whatever the planner logs
         // (a panic, say) carries the request id.
         let span = tracing::Span::current();
         let task = tokio::task::spawn_blocking(move || {
             let _span = span.enter();
             let _slot = slot;
+            #[cfg(feature = "fault-injection")]
+            cancelled.starting();
             work(&cancelled)
         });
-        match tokio::time::timeout(deadline, task).await {
-            Err(_) => Err(Failure::DeadlineExceeded { deadline }),
-            Ok(Err(join)) => {
-                tracing::error!(error = %join, "planner task failed");
-                Err(Failure::Internal)
-            }
-            Ok(Ok(v)) => Ok(v),
+        let mut abandoned = self.abandoned.subscribe();
+        tokio::select! {
+            done = tokio::time::timeout(deadline, task) => match done {
+                Err(_) => Err(Failure::DeadlineExceeded { deadline }),
+                Ok(Err(join)) => {
+                    tracing::error!(error = %join, "planner task failed");
+                    Err(Failure::Internal)
+                }
+                Ok(Ok(v)) => Ok(v),
+            },
+            _ = abandoned.wait_for(|&a| a) => Err(Failure::Unavailable),
         }
     }
 

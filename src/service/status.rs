@@ -28,7 +28,9 @@ pub fn http(f: &Failure) -> StatusCode {
             | Error::NoFeasiblePoint { .. } => StatusCode::UNPROCESSABLE_ENTITY,
             Error::Cancelled { .. } => StatusCode::SERVICE_UNAVAILABLE,
         },
-        Failure::InvalidProtobuf(_) | Failure::UnsupportedMediaType(_) => StatusCode::BAD_REQUEST,
+        Failure::InvalidProtobuf(_) => StatusCode::BAD_REQUEST,
+        Failure::UnsupportedMediaType(_) => StatusCode::UNSUPPORTED_MEDIA_TYPE,
+        Failure::NotAcceptable(_) => StatusCode::NOT_ACCEPTABLE,
         Failure::TooLarge { .. } => StatusCode::PAYLOAD_TOO_LARGE,
         Failure::Overloaded { .. } => StatusCode::TOO_MANY_REQUESTS,
         Failure::Unavailable => StatusCode::SERVICE_UNAVAILABLE,
@@ -51,7 +53,10 @@ impl IntoResponse for Failure {
         }
         if matches!(
             self,
-            Failure::TooLarge { .. } | Failure::Unauthorized | Failure::UnsupportedMediaType(_)
+            Failure::TooLarge { .. }
+                | Failure::Unauthorized
+                | Failure::UnsupportedMediaType(_)
+                | Failure::NotAcceptable(_)
         ) {
             // Answered before the body was read, so the connection cannot
             // be reused: saying so keeps a client from sending its next
@@ -75,7 +80,9 @@ pub fn grpc(f: &Failure) -> Status {
             }
             Error::Cancelled { .. } => Code::Cancelled,
         },
-        Failure::InvalidProtobuf(_) | Failure::UnsupportedMediaType(_) => Code::InvalidArgument,
+        Failure::InvalidProtobuf(_)
+        | Failure::UnsupportedMediaType(_)
+        | Failure::NotAcceptable(_) => Code::InvalidArgument,
         Failure::TooLarge { .. } | Failure::Overloaded { .. } => Code::ResourceExhausted,
         Failure::Unavailable => Code::Unavailable,
         Failure::DeadlineExceeded { .. } => Code::DeadlineExceeded,

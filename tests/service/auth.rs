@@ -7,7 +7,7 @@ use crate::common::*;
 use gaitplan::api::proto::pb;
 use gaitplan::service::server::Config;
 use serde_json::Value;
-use std::io::BufRead;
+use std::io::{BufRead, Read, Write};
 use std::process::{Command, Stdio};
 use std::time::Duration;
 use tonic::Code;
@@ -256,12 +256,23 @@ fn first_logs(args: &[&str], env: &[(&str, &str)], until: &str) -> Vec<Value> {
             break;
         }
     }
-    // Give a warning that follows the first line a moment to arrive.
-    while let Ok(v) = rx.recv_timeout(Duration::from_millis(300)) {
-        logs.push(v);
+    // The warnings are written while binding, before the server serves:
+    // once it has answered a request, they are all in the pipe.
+    if let Some(http) = logs.last().and_then(|l| l["fields"]["http"].as_str()) {
+        let port = http.rsplit(':').next().unwrap();
+        let mut tcp = std::net::TcpStream::connect(format!("127.0.0.1:{port}")).unwrap();
+        tcp.write_all(b"GET /healthz HTTP/1.0\r\n\r\n").unwrap();
+        let mut answer = String::new();
+        tcp.read_to_string(&mut answer).unwrap();
+        assert!(
+            answer.starts_with("HTTP/1.") && answer.contains(" 200 "),
+            "{answer}"
+        );
     }
     let _ = child.kill();
     let _ = child.wait();
+    // The reader ends at the pipe's end of file.
+    logs.extend(rx.iter());
     logs
 }
 

@@ -19,14 +19,48 @@ pub const PROTOBUF: &str = "application/x-protobuf";
 /// The CHECKS.md case (a), with its series.
 pub const CHECK_A: &str = include_str!("../data/check_a.json");
 
-/// A plan that keeps a planner slot busy for about a second.
-pub fn slow_plan() -> String {
-    let resolution = if cfg!(debug_assertions) {
-        0.002
-    } else {
-        0.0007
-    };
-    format!(r#"{{"search": {{"resolution": {resolution}}}}}"#)
+/// A plan of a few hundred grid points: with [`hold`] it keeps its slot
+/// for as long as the test wants.
+pub const PLAN: &str = r#"{"search": {"resolution": 0.01}}"#;
+
+/// The test-only fault header (`src/service/faults.rs`).
+pub const FAULT: &str = "x-gaitplan-fault";
+
+/// The fault asking a call's work to wait at its `n`-th cancellation check
+/// until released (see [`release`]), drained or abandoned: slow by
+/// construction, whatever the machine's speed.
+pub fn hold(n: u64) -> String {
+    format!("hold={n}")
+}
+
+/// Waits until `n` calls are held at their hold point on the server at
+/// `base` (`http://host:port`). Polls an event; the 60 s cap only catches
+/// a hang.
+pub async fn wait_held_at(client: &reqwest::Client, base: &str, n: usize) {
+    for _ in 0..1200 {
+        let r = client
+            .get(format!("{base}/healthz"))
+            .header(FAULT, "held")
+            .send()
+            .await
+            .unwrap();
+        if r.text().await.unwrap().parse::<usize>().unwrap() >= n {
+            return;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    panic!("{n} calls never held");
+}
+
+/// Releases every call held now on the server at `base`.
+pub async fn release_at(client: &reqwest::Client, base: &str) {
+    let r = client
+        .get(format!("{base}/healthz"))
+        .header(FAULT, "release")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 204);
 }
 
 pub struct Running {
@@ -114,14 +148,30 @@ impl Running {
         wait_metric_at(client, &self.url(""), series, n).await
     }
 
-    /// Waits until `n` HTTP requests are in flight, counting the
-    /// `/metrics` request that asks.
-    pub async fn wait_in_flight(&self, client: &reqwest::Client, n: f64) {
-        self.wait_metric(client, IN_FLIGHT, n).await
+    /// Waits until an evaluate is admitted: a slot is free (a planner that
+    /// gave up records its cancellation a moment before it returns its
+    /// slot).
+    pub async fn wait_admitted(&self, client: &reqwest::Client) {
+        for _ in 0..1200 {
+            match self.post_evaluate(client).await.status().as_u16() {
+                200 => return,
+                429 => tokio::time::sleep(Duration::from_millis(50)).await,
+                other => panic!("evaluate answered {other}"),
+            }
+        }
+        panic!("the slot never freed");
+    }
+
+    /// Waits until `n` calls are held (see [`hold`]).
+    pub async fn wait_held(&self, client: &reqwest::Client, n: usize) {
+        wait_held_at(client, &self.url(""), n).await
+    }
+
+    /// Releases every call held now.
+    pub async fn release(&self, client: &reqwest::Client) {
+        release_at(client, &self.url("")).await
     }
 }
-
-const IN_FLIGHT: &str = r#"gaitplan_requests_in_flight{transport="http"}"#;
 
 /// The value of one sample line of the `/metrics` of the server at `base`
 /// (`http://host:port`), if it is there.
@@ -419,10 +469,9 @@ impl Binary {
         }
     }
 
-    /// Waits until `n` HTTP requests are in flight, counting the
-    /// `/metrics` request that asks.
-    pub async fn wait_in_flight(&self, c: &reqwest::Client, n: f64) {
-        wait_metric_at(c, &format!("http://{}", self.http), IN_FLIGHT, n).await
+    /// Waits until `n` calls are held (see [`hold`]).
+    pub async fn wait_held(&self, c: &reqwest::Client, n: usize) {
+        wait_held_at(c, &format!("http://{}", self.http), n).await
     }
 
     pub fn sigterm(&self) {

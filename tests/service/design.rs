@@ -143,24 +143,28 @@ async fn bad_designs_are_422_naming_the_field_on_both_transports() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn an_abandoned_design_stops_before_its_other_candidates() {
-    // 38 candidates on the 5 mm hip grid: seconds of work.
-    let slow =
+    // 38 candidates on the 5 mm hip grid, held at its 100th check (the
+    // first candidates' grid points): the client always leaves first.
+    let body =
         r#"{"ranges": {"apex_x": [0.2, 0.385, 0.005]}, "hip_search": {"resolution": 0.005}}"#;
     let full = 38.0 * (2601.0 + 1.0);
     let s = start_default().await;
     let c = http_client();
-    let quick = reqwest::Client::builder()
-        .timeout(std::time::Duration::from_millis(300))
-        .build()
-        .unwrap();
-    let gone = quick.post(s.url("/v1/design")).body(slow).send().await;
-    assert!(gone.is_err(), "the client gave up first");
-    drop(quick);
+    let gone = tokio::spawn(
+        http_client()
+            .post(s.url("/v1/design"))
+            .header(FAULT, hold(100))
+            .body(body)
+            .send(),
+    );
+    s.wait_held(&c, 1).await;
+    gone.abort();
+    assert!(gone.await.unwrap_err().is_cancelled());
     s.wait_metric(&c, r#"gaitplan_planner_cancelled_total{op="design"}"#, 1.0)
         .await;
     let done = s
         .metric(&c, r#"gaitplan_planner_evaluations_total{op="design"}"#)
         .await;
-    assert!(done < full, "{done} of {full} hip trajectories evaluated");
+    assert!(done < 100.0, "{done} of {full} hip trajectories evaluated");
     s.stop().await.unwrap();
 }

@@ -261,9 +261,12 @@ async fn bad_input_gets_api_md_errors() {
         case(e, "{", 400, "invalid_json", None),
         case(e, huge, 400, "invalid_json", None),
         case(e, [0xff, 0xff, 0xff], 400, "invalid_protobuf", None).sent_as(PROTOBUF),
-        case("/v1/plan", "{}", 400, "unsupported_media_type", None).sent_as("text/plain"),
-        case("/v1/plan", "{}", 400, "unsupported_media_type", None).accepting("text/html"),
-        case("/v1/batch", "{}", 400, "unsupported_media_type", None).sent_as(PROTOBUF),
+        case("/v1/plan", "{}", 415, "unsupported_media_type", None).sent_as("text/plain"),
+        // curl's default for -d.
+        case(e, "{}", 415, "unsupported_media_type", None)
+            .sent_as("application/x-www-form-urlencoded"),
+        case("/v1/plan", "{}", 406, "not_acceptable", None).accepting("text/html"),
+        case("/v1/batch", "{}", 415, "unsupported_media_type", None).sent_as(PROTOBUF),
         case(e, preset, 422, "invalid_field", Some("preset")),
         case(e, "{}", 422, "invalid_field", Some("hip")),
         case(e, unreachable, 422, "unreachable", Some("hip")),

@@ -8,19 +8,23 @@ use std::num::NonZeroUsize;
 use std::time::Duration;
 use tonic::Code;
 
-/// With one slot, a second call while a slow plan runs is shed at once
-/// (429 / RESOURCE_EXHAUSTED), and the slow plan still succeeds.
+/// With one slot, a second call while a plan holds it is shed at once
+/// (429 / RESOURCE_EXHAUSTED: answered while the plan is still held, so not
+/// queued behind it), and the plan still succeeds once released.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_full_server_sheds_instead_of_queueing() {
     let mut config = Config::ephemeral();
     config.concurrency = NonZeroUsize::new(1);
     let s = start(config).await;
     let c = http_client();
-    let slow = tokio::spawn(c.post(s.url("/v1/plan")).body(slow_plan()).send());
-    s.wait_in_flight(&c, 2.0).await;
-    tokio::time::sleep(Duration::from_millis(100)).await;
+    let held = tokio::spawn(
+        c.post(s.url("/v1/plan"))
+            .header(FAULT, hold(1))
+            .body(PLAN)
+            .send(),
+    );
+    s.wait_held(&c, 1).await;
 
-    let shed = tokio::time::Instant::now();
     let r = s.post_evaluate(&c).await;
     assert_eq!(r.headers()["retry-after"], "1");
     let (status, e) = error_of(r).await;
@@ -37,17 +41,21 @@ async fn a_full_server_sheds_instead_of_queueing() {
         .unwrap_err();
     assert_eq!(status.code(), Code::ResourceExhausted);
     assert_eq!(error_code(&status), "overloaded");
-    assert!(
-        shed.elapsed() < Duration::from_millis(500),
-        "shed, not queued"
-    );
+    assert!(!held.is_finished(), "shed while the plan holds the slot");
 
-    let done = slow.await.unwrap().unwrap();
+    s.release(&c).await;
+    let done = held.await.unwrap().unwrap();
     assert_eq!(done.status(), 200);
+    assert_bytes(
+        &done.bytes().await.unwrap(),
+        &library_plan_bytes(PLAN),
+        "the held plan",
+    );
     let r = s.post_evaluate(&c).await;
     assert_eq!(r.status(), 200, "the slot is free again");
 }
 
+/// A plan held past its deadline is answered 504 (it can end no other way).
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn calls_past_their_deadline_are_answered_504() {
     let mut config = Config::ephemeral();
@@ -56,7 +64,8 @@ async fn calls_past_their_deadline_are_answered_504() {
     let c = http_client();
     let (status, e) = error_of(
         c.post(s.url("/v1/plan"))
-            .body(slow_plan())
+            .header(FAULT, hold(1))
+            .body(PLAN)
             .send()
             .await
             .unwrap(),
@@ -67,44 +76,38 @@ async fn calls_past_their_deadline_are_answered_504() {
         (504, Some("deadline_exceeded")),
         "{e}"
     );
+    s.wait_metric(&c, r#"gaitplan_planner_cancelled_total{op="plan"}"#, 1.0)
+        .await;
 }
 
 /// A batch past its deadline stops computing between lines instead of
-/// finishing work nobody will read.
+/// finishing work nobody will read: held in its fourth line until the
+/// deadline, it has done three lines' work and no more.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn an_expired_batch_stops_between_lines() {
     let mut config = Config::ephemeral();
-    config.request_deadline = Duration::from_millis(150);
+    config.request_deadline = Duration::from_millis(100);
     let s = start(config).await;
     let c = http_client();
     let line = r#"{"search": {"resolution": 0.01}}"#;
     let per_line = library_plan(line)["search"]["evaluated"].as_f64().unwrap() + 1.0;
-    let lines = 200.0;
-    let body = format!("{line}\n").repeat(lines as usize);
+    let lines = 200;
+    let body = format!("{line}\n").repeat(lines);
+    // The start, then one check before each line: held before the fourth
+    // line starts.
     let r = c
         .post(s.url("/v1/batch?op=plan"))
+        .header(FAULT, hold(5))
         .body(body)
         .send()
         .await
         .unwrap();
     assert_eq!(r.status(), 504);
-    // The batch counts its evaluations when it stops; all its lines may
-    // have been skipped if it started after the deadline.
+    // The batch counts its evaluations when it stops.
     let series = r#"gaitplan_planner_evaluations_total{op="plan"}"#;
-    let mut evaluated = None;
-    for _ in 0..300 {
-        evaluated = s.sample(&c, series).await;
-        if evaluated.is_some() {
-            break;
-        }
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
-    let evaluated = evaluated.expect("the batch stops and counts its work");
-    assert!(
-        evaluated < lines / 2.0 * per_line,
-        "{evaluated} of {} evaluations",
-        lines * per_line
-    );
+    s.wait_metric(&c, series, 1.0).await;
+    let evaluated = s.metric(&c, series).await;
+    assert_eq!(evaluated, 3.0 * per_line, "three lines of {lines}");
 }
 
 /// The server answers an expired `grpc-timeout` itself with
@@ -117,16 +120,16 @@ async fn grpc_timeout_is_honoured() {
         .http2_prior_knowledge()
         .build()
         .unwrap();
-    let message = json_to_protobuf(&slow_plan(), "gaitplan.v1.PlanRequest");
+    let message = json_to_protobuf(PLAN, "gaitplan.v1.PlanRequest");
     let mut frame = vec![0u8];
     frame.extend_from_slice(&(message.len() as u32).to_be_bytes());
     frame.extend_from_slice(&message);
-    let started = tokio::time::Instant::now();
     let r = h2
         .post(format!("http://{}/gaitplan.v1.Planner/Plan", s.grpc))
         .header("content-type", "application/grpc")
         .header("te", "trailers")
         .header("grpc-timeout", "100m")
+        .header(FAULT, hold(1))
         .body(frame)
         .send()
         .await
@@ -145,7 +148,6 @@ async fn grpc_timeout_is_honoured() {
         header("gaitplan-error-code").as_deref(),
         Some("deadline_exceeded")
     );
-    assert!(started.elapsed() < Duration::from_millis(600));
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

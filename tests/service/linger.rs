@@ -122,7 +122,7 @@ async fn a_401_and_a_refused_media_type_reach_a_client_writing_its_body() {
     let addr = s.http;
     let head = post("/v1/evaluate", "Content-Type: text/csv\r\n", len);
     let answer = blocking(move || write_all_then_read(addr, &head, len)).await;
-    assert_answer(&answer, "400", "unsupported_media_type");
+    assert_answer(&answer, "415", "unsupported_media_type");
 }
 
 /// Writes until the server closes, returning the bytes written and when

@@ -3,7 +3,6 @@
 
 use crate::common::*;
 use serde_json::Value;
-use std::time::Duration;
 
 const OPTIMISE: &str = r#"{"preset": "paper-fig8", "knots_per_phase": 1, "steps": 1}"#;
 
@@ -80,19 +79,20 @@ async fn an_abandoned_optimisation_stops_and_frees_its_slot() {
     config.concurrency = std::num::NonZeroUsize::new(1);
     let s = start(config).await;
     let c = http_client();
-    // Many knots, a tolerance it cannot reach: seconds of work if left alone.
-    let long = r#"{"preset": "paper-fig8", "knots_per_phase": 24, "max_iterations": 1000,
-                   "tolerance": 1e-300, "smoothness_weight": 0}"#;
-    let quick = reqwest::Client::builder()
-        .timeout(Duration::from_millis(400))
-        .build()
-        .unwrap();
-    let gone = quick.post(s.url("/v1/optimise")).body(long).send().await;
-    assert!(gone.is_err(), "the client gave up first");
-    // The slot frees once the SQP notices, between two iterations.
+    // Held before its third SQP iteration: the client always leaves first.
+    let gone = tokio::spawn(
+        http_client()
+            .post(s.url("/v1/optimise"))
+            .header(FAULT, hold(3))
+            .body(r#"{"preset": "paper-fig8"}"#)
+            .send(),
+    );
+    s.wait_held(&c, 1).await;
+    gone.abort();
+    assert!(gone.await.unwrap_err().is_cancelled());
+    // The slot frees once the SQP notices, before that iteration.
     let series = r#"gaitplan_planner_cancelled_total{op="optimise"}"#;
     s.wait_metric(&c, series, 1.0).await;
     assert_eq!(s.metric(&c, series).await, 1.0);
-    let r = s.post_evaluate(&c).await;
-    assert_eq!(r.status(), 200);
+    s.wait_admitted(&c).await;
 }

@@ -15,19 +15,71 @@ use tonic::transport::Channel;
 async fn an_in_flight_request_finishes_during_shutdown() {
     let mut s = start_default().await;
     let c = http_client();
-    let slow = tokio::spawn(c.post(s.url("/v1/plan")).body(slow_plan()).send());
-    s.wait_in_flight(&c, 2.0).await;
+    // Held in its slot until the drain begins: in flight by construction.
+    let held = tokio::spawn(
+        c.post(s.url("/v1/plan"))
+            .header(FAULT, hold(1))
+            .body(PLAN)
+            .send(),
+    );
+    s.wait_held(&c, 1).await;
     let addr = s.http;
     s.signal();
-    let r = slow.await.unwrap().expect("the slow plan is answered");
+    let r = held.await.unwrap().expect("the held plan is answered");
     assert_eq!(r.status(), 200);
-    let plan: Value = serde_json::from_slice(&r.bytes().await.unwrap()).unwrap();
-    assert!(plan["search"]["evaluated"].as_u64().unwrap() > 1000);
+    assert_bytes(
+        &r.bytes().await.unwrap(),
+        &library_plan_bytes(PLAN),
+        "the plan",
+    );
     s.stop().await.expect("a clean stop");
     assert!(
         tokio::net::TcpStream::connect(addr).await.is_err(),
         "the listener is closed"
     );
+}
+
+/// A call still running when the drain's time is up is answered 503 /
+/// UNAVAILABLE (with `Retry-After`), over both transports, never cut off
+/// unanswered; the server then stops cleanly. The calls stall until the
+/// server gives up on them (`stall=1`: a drain does not release them).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn calls_past_the_drain_timeout_are_answered_503() {
+    let mut config = Config::ephemeral();
+    config.drain_timeout = Duration::from_millis(200);
+    let mut s = start(config).await;
+    let c = http_client();
+    let http = tokio::spawn(
+        c.post(s.url("/v1/plan"))
+            .header(FAULT, "stall=1")
+            .body(PLAN)
+            .send(),
+    );
+    let mut planner = s.planner().await;
+    let mut request =
+        tonic::Request::new(to_typed::<pb::PlanRequest>(PLAN, "gaitplan.v1.PlanRequest"));
+    request
+        .metadata_mut()
+        .insert(FAULT, "stall=1".parse().unwrap());
+    let grpc = tokio::spawn(async move { planner.plan(request).await });
+    s.wait_held(&c, 2).await;
+    s.signal();
+
+    let r = http
+        .await
+        .unwrap()
+        .expect("an answer, not a closed connection");
+    assert_eq!(r.headers()["retry-after"], "1");
+    let (status, e) = error_of(r).await;
+    assert_eq!(
+        (status, e["error"]["code"].as_str()),
+        (503, Some("unavailable")),
+        "{e}"
+    );
+    let status = grpc.await.unwrap().unwrap_err();
+    assert_eq!(status.code(), tonic::Code::Unavailable, "{status:?}");
+    assert_eq!(error_code(&status), "unavailable");
+    s.stop().await.expect("a clean stop");
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -79,15 +131,16 @@ async fn the_binary_drains_and_exits_0_on_sigterm() {
     let http = server.http.clone();
     let c = http_client();
     let url = format!("http://{http}/v1/plan");
-    let slow = tokio::spawn(
+    let held = tokio::spawn(
         c.post(url)
             .header("x-request-id", "sigterm-test")
-            .body(slow_plan())
+            .header(FAULT, hold(1))
+            .body(PLAN)
             .send(),
     );
-    server.wait_in_flight(&c, 2.0).await;
+    server.wait_held(&c, 1).await;
     server.sigterm();
-    let r = slow.await.unwrap().expect("the in-flight plan is answered");
+    let r = held.await.unwrap().expect("the in-flight plan is answered");
     assert_eq!(r.status(), 200);
     assert_eq!(r.headers()["x-request-id"], "sigterm-test");
 
@@ -210,10 +263,11 @@ const EVALUATE_SERIES: &str =
     r#"{"hip": {"x_sd": 0.15, "x_ed": 0.31}, "output": {"series": true}}"#;
 
 /// SIGTERM while 24 HTTP and 8 gRPC clients hammer a server with 3 free
-/// slots (evaluate calls) and one long plan holds a fourth: every call sent before the signal is
-/// answered (correctly, or shed), the long plan finishes, calls after it
-/// get 503 / UNAVAILABLE or find the port closed, nothing hangs, every
-/// answer the server logged reached its client, and the process exits 0.
+/// slots (evaluate calls) and one held plan takes a fourth: the held plan
+/// is answered once the drain releases it, every call is answered
+/// correctly, shed, answered 503 / UNAVAILABLE or finds the port closed,
+/// nothing hangs, every answer the server logged reached its client, and
+/// the process exits 0.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn sigterm_during_a_storm_drains_and_exits_0() {
     let server = Binary::start(&["--concurrency", "4", "--request-deadline", "20s"]);
@@ -221,15 +275,15 @@ async fn sigterm_during_a_storm_drains_and_exits_0() {
         .timeout(Duration::from_secs(30))
         .build()
         .unwrap();
-    let slow_body = slow_plan();
-    let slow_want = library_plan_bytes(&slow_body);
+    // The long plan is held in its slot until the drain begins.
     let slow = tokio::spawn(
         c.post(format!("http://{}/v1/plan", server.http))
             .header("content-type", "application/json")
-            .body(slow_body)
+            .header(FAULT, hold(1))
+            .body(PLAN)
             .send(),
     );
-    server.wait_in_flight(&c, 2.0).await;
+    server.wait_held(&c, 1).await;
 
     let calls = Arc::new(Mutex::new(Vec::new()));
     let mut clients = Vec::new();
@@ -244,14 +298,25 @@ async fn sigterm_during_a_storm_drains_and_exits_0() {
         clients.push(tokio::spawn(grpc_storm(server.grpc.clone(), calls.clone())));
     }
     let storm = Instant::now();
-    tokio::time::sleep(Duration::from_millis(400)).await;
+    // The storm has been both served and shed before the signal.
+    let seen = |e: Ended| calls.lock().unwrap().iter().any(|c| c.ended == e);
+    for _ in 0..1200 {
+        if seen(Ended::Served) && seen(Ended::Shed) {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
     assert!(!slow.is_finished(), "the long plan is still in flight");
     let term = Instant::now();
     server.sigterm();
 
     let r = slow.await.unwrap().expect("the in-flight plan is answered");
     assert_eq!(r.status(), 200);
-    assert_bytes(&r.bytes().await.unwrap(), &slow_want, "the long plan");
+    assert_bytes(
+        &r.bytes().await.unwrap(),
+        &library_plan_bytes(PLAN),
+        "the long plan",
+    );
     for client in clients {
         tokio::time::timeout(Duration::from_secs(40), client)
             .await
@@ -266,18 +331,13 @@ async fn sigterm_during_a_storm_drains_and_exits_0() {
         .any(|l| l["fields"]["message"] == "drained; stopped"));
 
     let calls = std::mem::take(&mut *calls.lock().unwrap());
-    // The signal takes a moment to arrive; calls sent well before it
-    // must all have been answered.
-    let settled = term - Duration::from_millis(100);
+    // Calls sent before the signal are served or shed, or (read by the
+    // server only once it drains) answered 503 / UNAVAILABLE; one still in
+    // the network when the server closes its idle connection finds it
+    // closed (HTTP/1.1's keep-alive race), and the count below shows that
+    // no call the server answered was lost.
     for call in &calls {
         assert!(call.took < Duration::from_secs(21), "hung: {call:?}");
-        if call.sent < settled {
-            assert!(
-                matches!(call.ended, Ended::Served | Ended::Shed),
-                "sent {:?} before SIGTERM and {call:?}",
-                term - call.sent
-            );
-        }
     }
     // Everything the server says it answered over HTTP reached a client.
     let logged = logs

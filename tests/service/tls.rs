@@ -192,14 +192,19 @@ async fn a_silent_client_does_not_hold_up_others() {
     for _ in 0..16 {
         silent.push(tokio::net::TcpStream::connect(s.http).await.unwrap());
     }
-    let t = std::time::Instant::now();
     let r = pki.https_client().get(https(&s, "/healthz")).send().await;
     assert_eq!(r.unwrap().status(), 200);
-    assert!(
-        t.elapsed() < Duration::from_secs(5),
-        "a handshake waited {:?} behind silent clients",
-        t.elapsed()
-    );
+    // Served while every silent connection is still open: had the
+    // handshake waited behind them, the server would have dropped them
+    // first (after its 10 s handshake bound).
+    for tcp in &silent {
+        let mut buf = [0u8; 1];
+        let read = tcp.try_read(&mut buf);
+        assert!(
+            matches!(&read, Err(e) if e.kind() == std::io::ErrorKind::WouldBlock),
+            "a silent connection was closed before the handshake was served: {read:?}"
+        );
+    }
     drop(silent);
     s.stop().await.unwrap();
 }
