@@ -21,105 +21,13 @@
 //! - `release`: answered at once (204), releasing every call held now.
 
 use crate::api::failure::Failure;
+use crate::service::hold::{Hold, HOLD};
 use axum::response::{IntoResponse, Response};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::{Arc, Condvar, Mutex, OnceLock};
-use std::time::Duration;
-
-tokio::task_local! {
-    /// The hold asked for by the request being handled in this task.
-    static HOLD: Arc<Hold>;
-}
+use std::sync::Arc;
 
 /// The fault a request asks for (`x-gaitplan-fault`).
 pub fn requested(headers: &axum::http::HeaderMap) -> Option<&str> {
     headers.get("x-gaitplan-fault")?.to_str().ok()
-}
-
-/// Where a server's held calls wait; one per server.
-#[derive(Default)]
-pub struct Gate {
-    state: Mutex<GateState>,
-    changed: Condvar,
-}
-
-#[derive(Default)]
-struct GateState {
-    /// Calls waiting at their hold point.
-    held: usize,
-    /// How many times `release` was asked for.
-    releases: u64,
-    draining: bool,
-}
-
-impl Gate {
-    fn held(&self) -> usize {
-        self.state.lock().unwrap().held
-    }
-
-    fn release(&self) {
-        self.state.lock().unwrap().releases += 1;
-        self.changed.notify_all();
-    }
-
-    /// Releases every hold, now and later: a draining server finishes
-    /// what it accepted.
-    pub fn drain(&self) {
-        self.state.lock().unwrap().draining = true;
-        self.changed.notify_all();
-    }
-}
-
-/// One call's `hold=N`.
-pub struct Hold {
-    gate: Arc<Gate>,
-    at: u64,
-    checks: AtomicU64,
-    /// Whether a drain releases it (`hold`) or not (`stall`).
-    past_drain: bool,
-    /// The gate's release count when the call reached its hold point.
-    since: OnceLock<u64>,
-    done: AtomicBool,
-}
-
-impl Hold {
-    /// The hold of the request handled in this task, if it asked for one.
-    pub fn current() -> Option<Arc<Hold>> {
-        HOLD.try_with(Arc::clone).ok()
-    }
-
-    /// Called at every cancellation check of the call's work (from any of
-    /// its threads, and once more when it ends): from the `N`-th on, waits
-    /// until released, draining or `cancelled`.
-    pub fn check(&self, cancelled: &AtomicBool) {
-        if self.done.load(Ordering::Acquire)
-            || self.checks.fetch_add(1, Ordering::Relaxed) + 1 < self.at
-        {
-            return;
-        }
-        let mut state = self.gate.state.lock().unwrap();
-        let since = *self.since.get_or_init(|| {
-            state.held += 1;
-            state.releases
-        });
-        while !self.done.load(Ordering::Acquire) {
-            if (state.draining && !self.past_drain)
-                || state.releases > since
-                || cancelled.load(Ordering::Relaxed)
-            {
-                self.done.store(true, Ordering::Release);
-                state.held -= 1;
-                break;
-            }
-            // Cancellation is a flag, not a notification: look again soon.
-            state = self
-                .gate
-                .changed
-                .wait_timeout(state, Duration::from_millis(5))
-                .unwrap()
-                .0;
-        }
-    }
 }
 
 /// Test-only: panics in the handler or in a planner task, holds the
@@ -162,14 +70,7 @@ pub async fn inject(
             let Ok(at) = n.parse::<u64>() else {
                 return (axum::http::StatusCode::BAD_REQUEST, "hold=N: N a count").into_response();
             };
-            let hold = Arc::new(Hold {
-                gate: s.gate.clone(),
-                at: at.max(1),
-                checks: AtomicU64::new(0),
-                past_drain: kind == "stall",
-                since: OnceLock::new(),
-                done: AtomicBool::new(false),
-            });
+            let hold = Arc::new(Hold::new(s.gate.clone(), at, kind == "stall"));
             HOLD.scope(hold, next.run(req)).await
         }
         _ => next.run(req).await,

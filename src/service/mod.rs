@@ -10,6 +10,8 @@ pub(crate) mod auth;
 pub(crate) mod faults;
 pub(crate) mod grpc;
 pub(crate) mod grpc_status;
+#[cfg(feature = "fault-injection")]
+pub(crate) mod hold;
 pub(crate) mod http;
 pub mod json_schema;
 pub(crate) mod layers;

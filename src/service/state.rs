@@ -23,7 +23,7 @@ pub struct Cancelled {
     /// The request's test-only `hold=N` fault (`faults.rs`): every check
     /// of the flag counts towards it.
     #[cfg(feature = "fault-injection")]
-    hold: Option<Arc<crate::service::faults::Hold>>,
+    hold: Option<Arc<crate::service::hold::Hold>>,
 }
 
 impl Cancelled {
@@ -72,7 +72,7 @@ pub struct Shared {
     pub(crate) auth_metrics: bool,
     /// Where calls asked to hold wait (test builds only, `faults.rs`).
     #[cfg(feature = "fault-injection")]
-    pub(crate) gate: Arc<crate::service::faults::Gate>,
+    pub(crate) gate: Arc<crate::service::hold::Gate>,
 }
 
 impl Shared {
@@ -141,7 +141,7 @@ impl Shared {
     ) -> Result<T, Failure> {
         let cancelled = Cancelled {
             #[cfg(feature = "fault-injection")]
-            hold: crate::service::faults::Hold::current(),
+            hold: crate::service::hold::Hold::current(),
             ..Cancelled::default()
         };
         let _cancel = CancelOnDrop(cancelled.flag.clone());
