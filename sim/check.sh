@@ -11,7 +11,13 @@ if [[ ! -x $venv/bin/python ]] || ! "$venv/bin/python" -c "import mujoco" 2>/dev
   timeout 300 "$venv/bin/pip" install --quiet --disable-pip-version-check -r sim/requirements.txt
 fi
 
-cargo build --locked --release --bin gaitplan
+# scripts/test passes the binary its cargo test just built (GAITPLAN_BIN),
+# the same planner; alone, this builds the release binary.
+bin=${GAITPLAN_BIN:-}
+if [[ -z $bin ]]; then
+  cargo build --locked --release --bin gaitplan
+  bin=target/release/gaitplan
+fi
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
-timeout 180 "$venv/bin/python" sim/check.py target/release/gaitplan "$work"
+timeout 180 "$venv/bin/python" sim/check.py "$bin" "$work"
