@@ -311,6 +311,28 @@ async fn bad_input_gets_api_md_errors() {
 }
 
 /// Hostile bodies are answered 200, 400 or 422 — never a crash or a 500.
+/// `curl -d` without `-H 'Content-Type: application/json'` sends a form:
+/// 415, and the message says what was sent and what to send instead.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_form_body_is_415_with_what_to_send() {
+    let s = start_default().await;
+    let r = http_client()
+        .post(s.url("/v1/evaluate"))
+        .header("content-type", "application/x-www-form-urlencoded")
+        .body(r#"{"hip": {"x_sd": 0.12, "x_ed": 0.33}}"#)
+        .send()
+        .await
+        .unwrap();
+    let (status, e) = error_of(r).await;
+    assert_eq!(status, 415);
+    assert_eq!(
+        e["error"]["message"],
+        "Content-Type \"application/x-www-form-urlencoded\" is not supported; use \
+         application/json or application/x-protobuf"
+    );
+    s.stop().await.unwrap();
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn hostile_bodies_never_break_the_server() {
     let s = start_default().await;
