@@ -38,8 +38,8 @@ impl Gate {
         self.changed.notify_all();
     }
 
-    /// Releases every hold, now and later: a draining server finishes
-    /// what it accepted.
+    /// Releases every `hold` (not `stall`), now and later: a draining
+    /// server finishes what it accepted.
     pub fn drain(&self) {
         self.state.lock().unwrap().draining = true;
         self.changed.notify_all();
@@ -77,9 +77,10 @@ impl Hold {
         HOLD.try_with(Arc::clone).ok()
     }
 
-    /// Called at every cancellation check of the call's work (from any of
-    /// its threads, and once more when it ends): from the `N`-th on, waits
-    /// until released, draining or `cancelled`.
+    /// Called at the work's start, at each of its cancellation checks
+    /// (from any of its threads) and once after it: from the `N`-th call
+    /// on, waits until released, draining (unless `past_drain`) or
+    /// `cancelled`.
     pub fn check(&self, cancelled: &AtomicBool) {
         if self.done.load(Ordering::Acquire)
             || self.checks.fetch_add(1, Ordering::Relaxed) + 1 < self.at
