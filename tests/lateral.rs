@@ -661,7 +661,7 @@ fn the_decoupled_plan_grids_sagittal_then_lateral() {
         (r#"{"lateral": {}, "hip": {"x_sd": 0.1}}"#, "hip.x_sd"),
         (r#"{"hip": {"y_s": 0.01}}"#, "hip.y_s"),
         (
-            r#"{"lateral": {}, "search": {"heel_off_delay": [0, 0.05, 0.01]}}"#,
+            r#"{"lateral": {}, "search": {"heel_off_delay": [0.05, 0.0, 0.01]}}"#,
             "search.heel_off_delay",
         ),
     ] {
@@ -672,6 +672,82 @@ fn the_decoupled_plan_grids_sagittal_then_lateral() {
             other => panic!("{body}: {other:?}"),
         }
     }
+}
+
+/// With `search.heel_off_delay` the decoupled 3-D search runs on every
+/// delay's stage: the answer is the 3-D plan of the delay with the largest
+/// 3-D margin (ties to the earliest), the delay is reported, the counts add
+/// up over the delays, and a walk or an export is that delay's.
+#[test]
+fn the_3d_plan_searches_the_heel_off_delay_too() {
+    let base = r#""preset": "paper-fig8", "lateral": {}, "search": {"resolution": 0.02"#;
+    let delays = [0.0, 0.02, 0.04];
+    let searched = plan_of(&format!(
+        r#"{{{base}, "heel_off_delay": [0, 0.04, 0.02]}}}}"#
+    ));
+    let alone: Vec<Value> = delays
+        .iter()
+        .map(|d| {
+            plan_of(&format!(
+                r#"{{{base}}}, "gait": {{"heel_off_delay": {d}}}}}"#
+            ))
+        })
+        .collect();
+    let margins: Vec<f64> = alone
+        .iter()
+        .map(|p| p["margin"]["min"].as_f64().unwrap())
+        .collect();
+    let k = (0..delays.len()).fold(0, |b, k| if margins[k] > margins[b] { k } else { b });
+    assert_eq!(searched["hip"]["heel_off_delay"], delays[k], "{margins:?}");
+    let mut hip = searched["hip"].clone();
+    hip.as_object_mut().unwrap().remove("heel_off_delay");
+    assert_eq!(hip, alone[k]["hip"]);
+    assert_eq!(searched["margin"], alone[k]["margin"]);
+    assert_eq!(searched["actuators"], alone[k]["actuators"]);
+    for count in ["evaluated", "infeasible"] {
+        let sum = |at: &dyn Fn(&Value) -> &Value| -> u64 {
+            alone.iter().map(|p| at(p).as_u64().unwrap()).sum()
+        };
+        assert_eq!(
+            searched["search"][count].as_u64().unwrap(),
+            sum(&|p| &p["search"][count])
+        );
+        assert_eq!(
+            searched["search"]["lateral"][count].as_u64().unwrap(),
+            sum(&|p| &p["search"]["lateral"][count])
+        );
+    }
+    // Without the search, no delay is reported and nothing else changes.
+    assert!(alone[0]["hip"].get("heel_off_delay").is_none());
+    // The walk is the chosen delay's.
+    let walk = |body: String| plan_of(&body)["walk"].clone();
+    assert_eq!(
+        walk(format!(
+            r#"{{{base}, "heel_off_delay": [0, 0.04, 0.02]}}, "steps": 2}}"#
+        )),
+        walk(format!(
+            r#"{{{base}}}, "gait": {{"heel_off_delay": {}}}, "steps": 2}}"#,
+            delays[k]
+        ))
+    );
+    // So is the export.
+    let export = |body: String| {
+        gaitplan::export::export_json(
+            gaitplan::export::Op::Plan,
+            gaitplan::export::Format::Csv,
+            body.as_bytes(),
+        )
+        .unwrap()
+    };
+    assert_eq!(
+        export(format!(
+            r#"{{{base}, "heel_off_delay": [0, 0.04, 0.02]}}}}"#
+        )),
+        export(format!(
+            r#"{{{base}}}, "gait": {{"heel_off_delay": {}}}}}"#,
+            delays[k]
+        ))
+    );
 }
 
 /// The decoupled 5 mm plans of both presets (the README's table).

@@ -470,6 +470,7 @@ impl PlanRequest {
                 model,
                 grid,
                 search,
+                delays,
                 map: self.map(),
                 output,
             }),
@@ -512,12 +513,6 @@ impl PlanRequest {
             }
             return Ok(None);
         };
-        if search.heel_off_delay.is_some() {
-            return Err(Error::field(
-                "search.heel_off_delay",
-                "is searched in the sagittal plane only; omit it with lateral",
-            ));
-        }
         let knots = lateral_knots(&lateral, self.hip.as_ref())?;
         let b = lateral.search_box();
         let out = LateralSearch {

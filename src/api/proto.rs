@@ -564,7 +564,7 @@ impl From<&LateralPlan> for pb::PlanResponse {
             hip: Some(pb::Hip {
                 x_sd: Some(p.hip.x_sd),
                 x_ed: Some(p.hip.x_ed),
-                heel_off_delay: None,
+                heel_off_delay: p.hip.heel_off_delay,
                 y_s: Some(p.hip.y_s),
                 y_e: Some(p.hip.y_e),
             }),

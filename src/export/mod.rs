@@ -17,7 +17,7 @@ pub mod urdf;
 use crate::api::{EvaluateRequest, OptimiseRequest, PlanRequest};
 use crate::model::error::{Error, Result};
 use crate::model::lateral::{Lateral, LateralKnots};
-use crate::model::{HipKnots, Model};
+use crate::model::Model;
 use crate::motion::dynamics::{joint_torques, joint_torques_on, Body, LegTorques};
 use crate::motion::hip::HipTrajectory;
 use crate::motion::spatial_dynamics::SpatialSample;
@@ -436,20 +436,12 @@ pub fn motion(op: Op, body: &[u8]) -> Result<Motion> {
                         output: quiet,
                         ..job
                     };
-                    let plan = job.run()?;
-                    let h = plan.hip;
-                    let hip = HipTrajectory::two_knot(
-                        &job.model.gait,
-                        HipKnots {
-                            x_sd: h.x_sd,
-                            x_ed: h.x_ed,
-                        },
-                    );
-                    let knots = LateralKnots {
-                        y_s: h.y_s,
-                        y_e: h.y_e,
+                    let (model, hip, sway) = job.steady(&job.run()?)?;
+                    let lateral = &job.search.lateral;
+                    return match steps {
+                        Some(n) => Motion::spatial_walk(&model, lateral, &hip, &sway, n),
+                        None => Motion::spatial(&model, lateral, &hip, &sway),
                     };
-                    return spatial_motion(&job.model, &job.search.lateral, &hip, knots, steps);
                 }
             };
             let steps = job.output.steps;

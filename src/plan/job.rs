@@ -15,7 +15,7 @@ use crate::motion::sway::Sway;
 use crate::plan::design::{design_range, Design, Problem};
 use crate::plan::evaluate::Report;
 use crate::plan::optimise::{optimise_lateral_until, optimise_until, Optimised, Options};
-use crate::plan::search::{plan_with_delays, Grid, Plan, Stop};
+use crate::plan::search::{delay_models, plan_with_delays, Grid, Plan, Stop, MAX_GRID_POINTS};
 use crate::plan::spatial::{
     evaluate_lateral, plan_lateral, LateralHip, LateralPlan, LateralSearch, SpatialStage,
 };
@@ -213,40 +213,123 @@ pub struct LateralPlanJob {
     pub model: Model,
     pub grid: Grid,
     pub search: LateralSearch,
+    /// The heel-off delays to search too, if asked for: the decoupled
+    /// search is run on each delay's stage and the best 3-D margin wins.
+    pub delays: Option<Vec<f64>>,
     /// Return both stages' margin maps.
     pub map: bool,
     pub output: Output,
 }
 
-impl Job for LateralPlanJob {
-    type Output = LateralPlan;
-
-    fn run_until(&self, stop: Stop) -> Result<LateralPlan> {
-        let mut plan = plan_lateral(
-            &self.model,
-            &self.grid,
-            &self.search,
-            self.map,
-            self.output.series,
-            stop,
-        )?;
-        let gait = &self.model.gait;
+impl LateralPlanJob {
+    /// The model, steady hip and sway of a plan's answer: the best knots,
+    /// with the best heel-off delay when that was searched.
+    pub fn steady(&self, plan: &LateralPlan) -> Result<(Model, HipTrajectory, Sway)> {
         let h = &plan.hip;
+        let gait = Gait {
+            heel_off_delay: h.heel_off_delay.unwrap_or(self.model.gait.heel_off_delay),
+            ..self.model.gait
+        };
+        let model = self.model.with_gait(gait)?;
         let hip = HipTrajectory::two_knot(
-            gait,
+            &model.gait,
             HipKnots {
                 x_sd: h.x_sd,
                 x_ed: h.x_ed,
             },
         );
         let sway = Sway::two_knot(
-            gait,
+            &model.gait,
             LateralKnots {
                 y_s: h.y_s,
                 y_e: h.y_e,
             },
         );
-        plan.walk = walk_3d(&self.model, &self.search.lateral, &hip, &sway, self.output)?;
+        Ok((model, hip, sway))
+    }
+
+    /// The decoupled search on every delay's stage (the model's own delay
+    /// when none is searched); the largest 3-D margin wins, ties going to
+    /// the earliest delay, and the counts add up over all delays (as the
+    /// sagittal search over delays does).
+    fn search_delays(&self, stop: Stop) -> Result<LateralPlan> {
+        let delays = self.delays.as_deref();
+        let (xs, xe) = self.grid.axes()?;
+        let (ys, ye) = self.search.axes(self.grid.resolution)?;
+        let tries = delays.map_or(1, <[f64]>::len);
+        let points = (xs.len() * xe.len()).max(ys.len() * ye.len());
+        if points * tries > MAX_GRID_POINTS {
+            return Err(Error::field(
+                "search.resolution",
+                format!(
+                    "{points} grid points for each of {tries} heel-off delays exceed \
+                     {MAX_GRID_POINTS}"
+                ),
+            ));
+        }
+        let (mut evaluated, mut infeasible) = ([0; 2], [0; 2]);
+        let mut best: Option<LateralPlan> = None;
+        for model in delay_models(&self.model, delays)? {
+            let found = plan_lateral(
+                &model,
+                &self.grid,
+                &self.search,
+                self.map,
+                self.output.series,
+                stop,
+            );
+            match found {
+                Ok(mut plan) => {
+                    let s = &plan.search;
+                    evaluated = [
+                        evaluated[0] + s.evaluated,
+                        evaluated[1] + s.lateral.evaluated,
+                    ];
+                    infeasible = [
+                        infeasible[0] + s.infeasible,
+                        infeasible[1] + s.lateral.infeasible,
+                    ];
+                    if best.as_ref().is_none_or(|b| plan.margin.min > b.margin.min) {
+                        plan.hip.heel_off_delay = delays.map(|_| model.gait.heel_off_delay);
+                        best = Some(plan);
+                    }
+                }
+                Err(Error::NoFeasiblePoint {
+                    evaluated: e,
+                    infeasible: i,
+                    ..
+                }) => {
+                    evaluated[0] += e;
+                    infeasible[0] += i;
+                }
+                Err(Error::Cancelled { evaluated: e }) => {
+                    return Err(Error::Cancelled {
+                        evaluated: evaluated[0] + evaluated[1] + e,
+                    })
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        let mut plan = best.ok_or(Error::NoFeasiblePoint {
+            evaluated: evaluated[0] + evaluated[1],
+            infeasible: infeasible[0] + infeasible[1],
+            lower_hip: None,
+        })?;
+        plan.search.evaluated = evaluated[0];
+        plan.search.infeasible = infeasible[0];
+        plan.search.lateral.evaluated = evaluated[1];
+        plan.search.lateral.infeasible = infeasible[1];
+        Ok(plan)
+    }
+}
+
+impl Job for LateralPlanJob {
+    type Output = LateralPlan;
+
+    fn run_until(&self, stop: Stop) -> Result<LateralPlan> {
+        let mut plan = self.search_delays(stop)?;
+        let (model, hip, sway) = self.steady(&plan)?;
+        plan.walk = walk_3d(&model, &self.search.lateral, &hip, &sway, self.output)?;
         Ok(plan)
     }
 

@@ -344,6 +344,25 @@ pub fn delay_axis(range: [f64; 3], model: &Model) -> Result<Vec<f64>> {
         .ok_or_else(|| Error::field(field, format!("gives more than {MAX_DELAYS} delays")))
 }
 
+/// `model` once per heel-off delay of `delays` (just `model` without), in
+/// order: the foot trajectories change with the delay, so each gets its
+/// own stage.
+pub fn delay_models(model: &Model, delays: Option<&[f64]>) -> Result<Vec<Model>> {
+    match delays {
+        None => Ok(vec![*model]),
+        Some(ds) => ds
+            .iter()
+            .map(|&d| {
+                let gait = crate::model::Gait {
+                    heel_off_delay: d,
+                    ..model.gait
+                };
+                model.with_gait(gait)
+            })
+            .collect(),
+    }
+}
+
 /// Searches `grid`, then reports the best point as `evaluate` would.
 pub fn plan(model: &Model, grid: &Grid, with_map: bool, with_series: bool) -> Result<Plan> {
     plan_with_delays(model, grid, None, with_map, with_series, &|| false)
@@ -372,19 +391,7 @@ pub fn plan_with_delays(
             ),
         ));
     }
-    let models: Vec<Model> = match delays {
-        None => vec![*model],
-        Some(ds) => ds
-            .iter()
-            .map(|&d| {
-                let gait = crate::model::Gait {
-                    heel_off_delay: d,
-                    ..model.gait
-                };
-                model.with_gait(gait)
-            })
-            .collect::<Result<_>>()?,
-    };
+    let models = delay_models(model, delays)?;
     let (mut evaluated, mut infeasible) = (0, 0);
     let mut best: Option<(SearchResult, Stage)> = None;
     for m in &models {

@@ -769,6 +769,10 @@ pub struct LateralPlanHip {
     pub x_ed: f64,
     pub y_s: f64,
     pub y_e: f64,
+    /// The best heel-off delay `T_h` (s), when `search.heel_off_delay` was
+    /// searched.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub heel_off_delay: Option<f64>,
 }
 
 /// The `plan` response with the lateral plane (docs/api.md "The lateral
@@ -895,6 +899,7 @@ pub fn plan_lateral(
             x_ed: knots.x_ed,
             y_s: sway.y_s,
             y_e: sway.y_e,
+            heel_off_delay: None,
         },
         margin: report.margin,
         search: LateralSearchSummary {
