@@ -44,7 +44,10 @@ LATERAL_CASES = {
                   "shin": {"inertia_roll": 0.085, "inertia_yaw": 0.01},
                   "foot": {"inertia_roll": 0.004, "inertia_yaw": 0.012}},
         "hip": {"x_sd": 0.15, "x_ed": 0.30, "y_s": -0.04, "y_e": 0.05}},
+    # The 3-D optimiser's optimum: the hip and sway through its x and y knots.
+    "paper-fig8 lateral optimum": {"preset": "paper-fig8", "lateral": {}},
 }
+LATERAL_OPS = {"paper-fig8 lateral optimum": "optimise"}
 
 
 # Terrain cases (docs/terrain.md's check values): paper-fig7 on a slope of
@@ -157,11 +160,12 @@ def main(gaitplan, work, svg=None):
     print("kinematic, 3-D: mj_inverse of the floating root and the 6-DoF legs, root wrench -> "
           "(ZMP x, y); joint torques less gaitplan's ground contacts")
     for name, request in LATERAL_CASES.items():
+        op = LATERAL_OPS.get(name, "evaluate")
         # The steady period and the 3-D walk around it (docs/walk.md §7).
         for label, req in [("steady period", request),
                            ("walk of 2 steps", {**request, "steps": 2})]:
             case = f"{name}-{label.split()[0]}".replace(" ", "-").replace(",", "").replace("/", "-")
-            ex, ey, tau, root = kinematic.lateral_errors(export(gaitplan, work, case, req))
+            ex, ey, tau, root = kinematic.lateral_errors(export(gaitplan, work, case, req, op=op))
             ok = max(ex.max(), ey.max()) <= ZMP_TOLERANCE and tau.max() <= TORQUE_TOLERANCE \
                 and root.max() <= TORQUE_TOLERANCE
             print(f"  {name} {label}: {len(ex)} samples, max |ZMP - zmp_x| = {ex.max():.3e} m, "

@@ -3,8 +3,9 @@
 //! URDF chains whose forward kinematics at the exported joint angles are
 //! gaitplan's own link frames.
 
-use gaitplan::export::{export_json, motion, Format, Motion, Op, JOINTS_3D};
+use gaitplan::export::{efforts_3d, export_json, motion, Format, Motion, Op, JOINTS_3D};
 use gaitplan::motion::spatial::Frame;
+use gaitplan::plan::Job;
 use serde_json::Value;
 use std::collections::HashMap;
 
@@ -404,8 +405,81 @@ fn the_csv_and_the_joint_trajectory_carry_twelve_joints_and_the_3d_torques() {
     assert_eq!(points[40]["effort"][7].as_f64().unwrap(), rows[40][c]);
 }
 
+/// A 3-D optimise exports its optimum: the hip and sway through the
+/// optimised x and y knots, whose twelve joints' peak torques are the
+/// answer's, and with `steps` the 3-D walk around them, as the answer's
+/// walk reports it.
 #[test]
-fn a_lateral_plan_exports_its_best_point_and_optimise_is_refused() {
+fn a_lateral_optimise_exports_its_optimum() {
+    let body = r#"{"preset": "paper-fig8", "lateral": {}}"#;
+    let m = motion(Op::Optimise, body.as_bytes()).unwrap();
+    let answer = gaitplan::api::decode_json::<gaitplan::api::OptimiseRequest>(body.as_bytes())
+        .unwrap()
+        .call_job()
+        .unwrap()
+        .run()
+        .unwrap();
+    let v = serde_json::to_value(&answer).unwrap();
+    let s = &m.spatial.as_ref().unwrap().samples;
+    assert_eq!(s.len(), m.model.samples + 1);
+    let knots = v["hip"]["knots"].as_array().unwrap();
+    assert!((s[0].body.hip.x.v - knots[0]["x"].as_f64().unwrap()).abs() < 1e-15);
+    let y = v["hip"]["y_knots"].as_array().unwrap();
+    // The even step's y_h at its first knot (t = 0).
+    assert_eq!(y[0]["t"].as_f64().unwrap(), 0.0);
+    assert!((s[0].body.hip.y.v - y[0]["y"].as_f64().unwrap()).abs() < 1e-15);
+    for (k, joint) in JOINTS_3D.iter().enumerate() {
+        let peak = s.iter().map(|x| efforts_3d(x)[k].abs()).fold(0.0, f64::max);
+        assert_eq!(
+            peak,
+            v["actuators"]["peak_torque"][joint].as_f64().unwrap(),
+            "{joint}"
+        );
+    }
+    let walk = r#"{"preset": "paper-fig8", "lateral": {}, "steps": 2}"#;
+    let w = motion(Op::Optimise, walk.as_bytes()).unwrap();
+    let ws = &w.spatial.as_ref().unwrap().samples;
+    let answer = gaitplan::api::decode_json::<gaitplan::api::OptimiseRequest>(walk.as_bytes())
+        .unwrap()
+        .call_job()
+        .unwrap()
+        .run()
+        .unwrap();
+    let report = serde_json::to_value(&answer).unwrap();
+    assert_eq!(ws[0].body.time, 0.0);
+    assert_eq!(
+        ws.last().unwrap().body.time,
+        report["walk"]["duration"].as_f64().unwrap()
+    );
+    for (k, joint) in JOINTS_3D.iter().enumerate() {
+        let peak = ws
+            .iter()
+            .map(|x| efforts_3d(x)[k].abs())
+            .fold(0.0, f64::max);
+        assert_eq!(
+            peak,
+            report["walk"]["actuators"]["peak_torque"][joint]
+                .as_f64()
+                .unwrap(),
+            "walk {joint}"
+        );
+    }
+    // Every export format writes it.
+    for format in [
+        Format::Csv,
+        Format::Mjcf,
+        Format::Urdf,
+        Format::JointTrajectory,
+    ] {
+        assert!(!export_json(Op::Optimise, format, walk.as_bytes())
+            .unwrap()
+            .files
+            .is_empty());
+    }
+}
+
+#[test]
+fn a_lateral_plan_exports_its_best_point() {
     let plan = r#"{"preset": "paper-fig8", "lateral": {}, "search": {"resolution": 0.02}}"#;
     let m = motion(Op::Plan, plan.as_bytes()).unwrap();
     let best = gaitplan::api::plan_answer_json(plan.as_bytes()).unwrap();
@@ -442,8 +516,6 @@ fn a_lateral_plan_exports_its_best_point_and_optimise_is_refused() {
             .unwrap_or("")
             .to_string()
     };
-    let optimise = r#"{"preset": "paper-fig8", "lateral": {}, "steps": 2}"#;
-    assert_eq!(field(Op::Optimise, optimise), "lateral");
     let slope = r#"{"preset": "paper-fig8", "lateral": {}, "terrain": {"kind": "slope", "angle": 0.1},
         "hip": {"x_sd": 0.17, "x_ed": 0.325}}"#;
     assert_eq!(field(Op::Evaluate, slope), "terrain");

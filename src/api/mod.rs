@@ -618,19 +618,6 @@ impl OptimiseRequest {
         Ok((model, o, lateral))
     }
 
-    /// The sagittal planner job of this request (exports use it); with
-    /// `lateral` see [`Self::call_job`].
-    pub fn job(&self) -> Result<OptimiseJob> {
-        let job = self.call_job()?;
-        if job.lateral.is_some() {
-            return Err(Error::field(
-                "lateral",
-                "exports of a 3-D optimise are not available; omit lateral",
-            ));
-        }
-        Ok(job)
-    }
-
     /// The planner job of this request: sagittal, or the joint x and y
     /// optimisation with `lateral`.
     pub fn call_job(&self) -> Result<OptimiseJob> {

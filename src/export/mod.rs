@@ -16,7 +16,7 @@ pub mod urdf;
 
 use crate::api::{EvaluateRequest, OptimiseRequest, PlanRequest};
 use crate::model::error::{Error, Result};
-use crate::model::lateral::{Lateral, LateralKnots};
+use crate::model::lateral::Lateral;
 use crate::model::Model;
 use crate::motion::dynamics::{joint_torques, joint_torques_on, Body, LegTorques};
 use crate::motion::hip::HipTrajectory;
@@ -423,7 +423,8 @@ pub fn motion(op: Op, body: &[u8]) -> Result<Motion> {
             let job = decode::<EvaluateRequest>(body)?.job()?;
             let hip = job.steady_hip();
             if let Some((lateral, knots)) = &job.lateral {
-                return spatial_motion(&job.model, lateral, &hip, *knots, job.output.steps);
+                let sway = Sway::two_knot(&job.model.gait, *knots);
+                return spatial_motion(&job.model, lateral, &hip, &sway, job.output.steps);
             }
             (job.model, hip, job.output.steps)
         }
@@ -437,11 +438,7 @@ pub fn motion(op: Op, body: &[u8]) -> Result<Motion> {
                         ..job
                     };
                     let (model, hip, sway) = job.steady(&job.run()?)?;
-                    let lateral = &job.search.lateral;
-                    return match steps {
-                        Some(n) => Motion::spatial_walk(&model, lateral, &hip, &sway, n),
-                        None => Motion::spatial(&model, lateral, &hip, &sway),
-                    };
+                    return spatial_motion(&model, &job.search.lateral, &hip, &sway, steps);
                 }
             };
             let steps = job.output.steps;
@@ -453,13 +450,18 @@ pub fn motion(op: Op, body: &[u8]) -> Result<Motion> {
             (model, hip, steps)
         }
         Op::Optimise => {
-            let job = decode::<OptimiseRequest>(body)?.job()?;
+            let job = decode::<OptimiseRequest>(body)?.call_job()?;
             let steps = job.output.steps;
             let job = OptimiseJob {
                 output: quiet,
                 ..job
             };
-            let hip = job.steady_hip(&job.run()?);
+            let optimised = job.run()?;
+            let hip = job.steady_hip(&optimised);
+            // With the lateral plane: the optimised hip and sway families.
+            if let (Some((lateral, _)), Some(sway)) = (&job.lateral, job.steady_sway(&optimised)) {
+                return spatial_motion(&job.model, lateral, &hip, &sway, steps);
+            }
             (job.model, hip, steps)
         }
     };
@@ -469,19 +471,18 @@ pub fn motion(op: Op, body: &[u8]) -> Result<Motion> {
     }
 }
 
-/// The 3-D steady period of `hip` and the lateral knots `knots`, or with
-/// `steps` the 3-D walk around it.
+/// The 3-D steady period of `hip` and `sway`, or with `steps` the 3-D walk
+/// around it.
 fn spatial_motion(
     model: &Model,
     lateral: &Lateral,
     hip: &HipTrajectory,
-    knots: LateralKnots,
+    sway: &Sway,
     steps: Option<usize>,
 ) -> Result<Motion> {
-    let sway = Sway::two_knot(&model.gait, knots);
     match steps {
-        Some(n) => Motion::spatial_walk(model, lateral, hip, &sway, n),
-        None => Motion::spatial(model, lateral, hip, &sway),
+        Some(n) => Motion::spatial_walk(model, lateral, hip, sway, n),
+        None => Motion::spatial(model, lateral, hip, sway),
     }
 }
 

@@ -388,6 +388,15 @@ impl OptimiseJob {
         let (t, x): (Vec<f64>, Vec<f64>) = optimised.hip.knots.iter().map(|k| (k.t, k.x)).unzip();
         HipTrajectory::through(&self.model.gait, &t, &x)
     }
+
+    /// With the lateral plane, the steady sway through the optimised y
+    /// knots: they are the even step's `y_h` and `Sway::through` takes the
+    /// odd step's, their negatives.
+    pub fn steady_sway(&self, optimised: &Optimised) -> Option<Sway> {
+        let y = optimised.hip.y_knots.as_ref()?;
+        let (t, v): (Vec<f64>, Vec<f64>) = y.iter().map(|k| (k.t, -k.y)).unzip();
+        Some(Sway::through(&self.model.gait, &t, &v))
+    }
 }
 
 impl Job for OptimiseJob {
@@ -403,11 +412,7 @@ impl Job for OptimiseJob {
                 self.output.series,
                 stop,
             )?;
-            if let Some(y) = &out.hip.y_knots {
-                // The even step's `y_h` at the knots: `Sway::through` takes
-                // the odd step's, their negatives.
-                let (t, v): (Vec<f64>, Vec<f64>) = y.iter().map(|k| (k.t, -k.y)).unzip();
-                let sway = Sway::through(&self.model.gait, &t, &v);
+            if let Some(sway) = self.steady_sway(&out) {
                 out.walk = walk_3d(
                     &self.model,
                     lateral,
