@@ -159,7 +159,7 @@ fn a_single_candidate_is_what_plan_and_optimise_give() {
     let d = run(json!({"hip_search": {"knots_per_phase": 1}}));
     let c = &d.front[0];
     let o: OptimiseRequest = decode_json(br#"{"knots_per_phase": 1}"#).unwrap();
-    let o = o.job().and_then(|j| j.run()).unwrap();
+    let o = o.call_job().and_then(|j| j.run()).unwrap();
     assert_eq!(c.margin, o.margin.min);
     assert_eq!((c.hip.x_sd, c.hip.x_ed), (o.hip.x_sd, o.hip.x_ed));
     let knots: Vec<[f64; 2]> = o.hip.knots.iter().map(|k| [k.t, k.x]).collect();

@@ -244,7 +244,7 @@ fn evaluate_plan_and_optimise_read_a_urdf_robot_from_the_cli() {
             _ => serde_json::to_value(
                 gaitplan::api::decode_json::<gaitplan::api::OptimiseRequest>(body.as_bytes())
                     .unwrap()
-                    .job()
+                    .call_job()
                     .unwrap()
                     .run()
                     .unwrap(),

@@ -21,13 +21,7 @@ async fn an_abandoned_plan_stops_and_frees_its_slot_on_both_transports() {
 
     // HTTP: the client hangs up while the plan is held, and its
     // connection closes.
-    let gone = tokio::spawn(
-        http_client()
-            .post(s.url("/v1/plan"))
-            .header(FAULT, hold(102))
-            .body(PLAN)
-            .send(),
-    );
+    let gone = s.spawn_post("/v1/plan", &hold(102), PLAN);
     s.wait_held(&c, 1).await;
     gone.abort();
     assert!(gone.await.unwrap_err().is_cancelled());

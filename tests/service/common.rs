@@ -148,6 +148,23 @@ impl Running {
         wait_metric_at(client, &self.url(""), series, n).await
     }
 
+    /// Posts `body` to `path` with the fault header `fault` (see [`hold`])
+    /// in a task of its own: the test waits for the hold, then lets the
+    /// call finish, or aborts the task to hang up.
+    pub fn spawn_post(
+        &self,
+        path: &str,
+        fault: &str,
+        body: &'static str,
+    ) -> JoinHandle<reqwest::Result<reqwest::Response>> {
+        let request = http_client()
+            .post(self.url(path))
+            .header(FAULT, fault)
+            .body(body)
+            .send();
+        tokio::spawn(request)
+    }
+
     /// Waits until an evaluate is admitted: a slot is free (a planner that
     /// gave up records its cancellation a moment before it returns its
     /// slot).

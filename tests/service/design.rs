@@ -150,13 +150,7 @@ async fn an_abandoned_design_stops_before_its_other_candidates() {
     let full = 38.0 * (2601.0 + 1.0);
     let s = start_default().await;
     let c = http_client();
-    let gone = tokio::spawn(
-        http_client()
-            .post(s.url("/v1/design"))
-            .header(FAULT, hold(100))
-            .body(body)
-            .send(),
-    );
+    let gone = s.spawn_post("/v1/design", &hold(100), body);
     s.wait_held(&c, 1).await;
     gone.abort();
     assert!(gone.await.unwrap_err().is_cancelled());

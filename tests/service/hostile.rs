@@ -214,14 +214,7 @@ async fn a_storm_on_full_slots_is_shed_and_healthz_keeps_answering() {
         .build()
         .unwrap();
     let held: Vec<_> = (0..2)
-        .map(|_| {
-            tokio::spawn(
-                c.post(s.url("/v1/plan"))
-                    .header(FAULT, hold(1))
-                    .body(body)
-                    .send(),
-            )
-        })
+        .map(|_| s.spawn_post("/v1/plan", &hold(1), body))
         .collect();
     s.wait_held(&c, 2).await;
     let start = Instant::now();

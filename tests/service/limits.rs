@@ -17,12 +17,7 @@ async fn a_full_server_sheds_instead_of_queueing() {
     config.concurrency = NonZeroUsize::new(1);
     let s = start(config).await;
     let c = http_client();
-    let held = tokio::spawn(
-        c.post(s.url("/v1/plan"))
-            .header(FAULT, hold(1))
-            .body(PLAN)
-            .send(),
-    );
+    let held = s.spawn_post("/v1/plan", &hold(1), PLAN);
     s.wait_held(&c, 1).await;
 
     let r = s.post_evaluate(&c).await;

@@ -80,13 +80,7 @@ async fn an_abandoned_optimisation_stops_and_frees_its_slot() {
     let s = start(config).await;
     let c = http_client();
     // Held before its third SQP iteration: the client always leaves first.
-    let gone = tokio::spawn(
-        http_client()
-            .post(s.url("/v1/optimise"))
-            .header(FAULT, hold(3))
-            .body(r#"{"preset": "paper-fig8"}"#)
-            .send(),
-    );
+    let gone = s.spawn_post("/v1/optimise", &hold(3), r#"{"preset": "paper-fig8"}"#);
     s.wait_held(&c, 1).await;
     gone.abort();
     assert!(gone.await.unwrap_err().is_cancelled());

@@ -16,12 +16,7 @@ async fn an_in_flight_request_finishes_during_shutdown() {
     let mut s = start_default().await;
     let c = http_client();
     // Held in its slot until the drain begins: in flight by construction.
-    let held = tokio::spawn(
-        c.post(s.url("/v1/plan"))
-            .header(FAULT, hold(1))
-            .body(PLAN)
-            .send(),
-    );
+    let held = s.spawn_post("/v1/plan", &hold(1), PLAN);
     s.wait_held(&c, 1).await;
     let addr = s.http;
     s.signal();
@@ -49,12 +44,7 @@ async fn calls_past_the_drain_timeout_are_answered_503() {
     config.drain_timeout = Duration::from_millis(200);
     let mut s = start(config).await;
     let c = http_client();
-    let http = tokio::spawn(
-        c.post(s.url("/v1/plan"))
-            .header(FAULT, "stall=1")
-            .body(PLAN)
-            .send(),
-    );
+    let http = s.spawn_post("/v1/plan", "stall=1", PLAN);
     let mut planner = s.planner().await;
     let mut request =
         tonic::Request::new(to_typed::<pb::PlanRequest>(PLAN, "gaitplan.v1.PlanRequest"));
