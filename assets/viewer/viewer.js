@@ -368,7 +368,11 @@ async function exportFiles() {
   }
   for (const f of body.files) {
     const a = document.createElement("a");
-    a.href = URL.createObjectURL(new Blob([f.content], { type: f.media_type }));
+    // A binary file (the MCAP recording) comes as base64 (docs/api.md).
+    const data = f.encoding === "base64"
+      ? Uint8Array.from(atob(f.content), (c) => c.charCodeAt(0))
+      : f.content;
+    a.href = URL.createObjectURL(new Blob([data], { type: f.media_type }));
     a.download = f.name;
     a.textContent = f.name;
     a.className = "export-file";

@@ -9,7 +9,7 @@ use std::process::ExitCode;
 
 #[derive(Debug, Clone, PartialEq, clap::Args)]
 pub struct Args {
-    /// `mjcf`, `urdf`, `joint-trajectory` or `csv`.
+    /// `mjcf`, `urdf`, `joint-trajectory`, `csv` or `mcap`.
     #[arg(long, short)]
     pub format: String,
     /// Request JSON file, or `-` for standard input.
@@ -97,7 +97,7 @@ pub fn run(args: &Args) -> ExitCode {
     }
     for f in &export.files {
         let path = args.output.join(&f.name);
-        if let Err(e) = std::fs::write(&path, &f.content) {
+        if let Err(e) = std::fs::write(&path, f.bytes()) {
             eprintln!("gaitplan: cannot write {}: {e}", path.display());
             return ExitCode::from(1);
         }

@@ -1,5 +1,6 @@
 //! A planned motion taken out of gaitplan: the robot as MJCF or URDF, the
-//! trajectory as a ROS 2 `JointTrajectory` or a CSV (docs/simulation.md).
+//! trajectory as a ROS 2 `JointTrajectory` or a CSV (docs/simulation.md), or
+//! the whole walk as a ROS 2 recording in MCAP (docs/ros.md).
 //!
 //! Every sample is the planner's own [`Body`]: joint angles, rates and
 //! accelerations are the exact jets of `docs/model.md §6`, the torques the
@@ -9,8 +10,11 @@
 //! joints of the 6-DoF legs with the torques of
 //! [`crate::motion::spatial_dynamics`].
 
+mod cdr;
 pub mod csv;
 pub mod mjcf;
+pub mod recording;
+mod ros;
 pub mod trajectory;
 pub mod urdf;
 
@@ -25,6 +29,8 @@ use crate::motion::sway::Sway;
 use crate::plan::spatial::SpatialStage;
 use crate::plan::walk::Walk;
 use crate::plan::{Job, LateralPlanJob, OptimiseJob, Output, PlanCallJob, PlanJob};
+use base64::engine::general_purpose::STANDARD as BASE64;
+use base64::Engine;
 use serde::Serialize;
 use std::f64::consts::FRAC_PI_2;
 
@@ -63,6 +69,7 @@ pub enum Format {
     Urdf,
     JointTrajectory,
     Csv,
+    Mcap,
 }
 
 impl Format {
@@ -73,10 +80,12 @@ impl Format {
             "urdf" => Ok(Format::Urdf),
             "joint-trajectory" => Ok(Format::JointTrajectory),
             "csv" => Ok(Format::Csv),
+            "mcap" => Ok(Format::Mcap),
             other => Err(Error::field(
                 field,
                 format!(
-                    "unknown format {other:?}; use \"mjcf\", \"urdf\", \"joint-trajectory\" or \"csv\""
+                    "unknown format {other:?}; use \"mjcf\", \"urdf\", \"joint-trajectory\", \"csv\" \
+                     or \"mcap\""
                 ),
             )),
         }
@@ -111,7 +120,42 @@ impl Op {
 pub struct File {
     pub name: String,
     pub media_type: String,
+    /// The file's text, or for a binary file its bytes in `encoding`.
     pub content: String,
+    /// `"base64"` for a binary file (the MCAP recording); absent for text,
+    /// so that the text exports read as they always have.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub encoding: Option<String>,
+}
+
+impl File {
+    fn text(name: &str, media_type: &str, content: String) -> File {
+        File {
+            name: name.into(),
+            media_type: media_type.into(),
+            content,
+            encoding: None,
+        }
+    }
+
+    fn binary(name: &str, media_type: &str, bytes: &[u8]) -> File {
+        File {
+            name: name.into(),
+            media_type: media_type.into(),
+            content: BASE64.encode(bytes),
+            encoding: Some("base64".into()),
+        }
+    }
+
+    /// The file's bytes, as written to disk.
+    pub fn bytes(&self) -> Vec<u8> {
+        match self.encoding.as_deref() {
+            Some(_) => BASE64
+                .decode(&self.content)
+                .expect("binary files are written in base64"),
+            None => self.content.clone().into_bytes(),
+        }
+    }
 }
 
 /// The `export` response: the files of the format asked for.
@@ -166,6 +210,8 @@ impl Sample {
 #[derive(Debug, Clone)]
 pub struct SpatialMotion {
     pub lateral: Lateral,
+    /// The steady sway the motion was planned with.
+    pub sway: Sway,
     pub samples: Vec<SpatialSample>,
 }
 
@@ -233,6 +279,8 @@ pub struct Motion {
     pub samples: Vec<Sample>,
     /// Steady steps of the walk, `None` for one steady period.
     pub steps: Option<usize>,
+    /// The steady hip the motion was planned with (the walk's too).
+    pub hip: HipTrajectory,
     /// With the lateral plane: the 3-D samples.
     pub spatial: Option<SpatialMotion>,
 }
@@ -257,6 +305,7 @@ impl Motion {
             model: *model,
             samples,
             steps: None,
+            hip: hip.clone(),
             spatial: None,
         })
     }
@@ -273,8 +322,10 @@ impl Motion {
             model: *model,
             samples: Vec::new(),
             steps: None,
+            hip: hip.clone(),
             spatial: Some(SpatialMotion {
                 lateral: *lateral,
+                sway: sway.clone(),
                 samples,
             }),
         })
@@ -335,6 +386,7 @@ impl Motion {
             model: *model,
             samples,
             steps: Some(steps),
+            hip: hip.clone(),
             spatial: None,
         })
     }
@@ -361,54 +413,63 @@ impl Motion {
             model: *model,
             samples: Vec::new(),
             steps: Some(steps),
+            hip: hip.clone(),
             spatial: Some(SpatialMotion {
                 lateral: *lateral,
+                sway: sway.clone(),
                 samples,
             }),
         })
     }
 
+    /// The URDF document of the motion's robot (the `urdf` export).
+    pub fn urdf(&self) -> String {
+        match &self.spatial {
+            Some(m) => urdf::document_3d(&self.model.robot, &m.lateral),
+            None => urdf::document(&self.model.robot),
+        }
+    }
+
+    /// The joints of [`Self::urdf`], in [`Self::joint_names`] order.
+    pub fn urdf_joints(&self) -> Vec<urdf::Joint> {
+        urdf::joints(&self.model.robot, self.spatial.as_ref().map(|m| &m.lateral))
+    }
+
     /// The files of `format`.
-    pub fn export(&self, format: Format) -> Export {
+    pub fn export(&self, format: Format) -> Result<Export> {
         let files = match format {
             Format::Mjcf => vec![
-                File {
-                    name: mjcf::MODEL_FILE.into(),
-                    media_type: "application/xml".into(),
-                    content: match &self.spatial {
+                File::text(
+                    mjcf::MODEL_FILE,
+                    "application/xml",
+                    match &self.spatial {
                         Some(m) => mjcf::model_3d(&self.model, &m.lateral),
                         None => mjcf::model(&self.model, self.steps.map_or(2, |n| n as i64 + 2)),
                     },
-                },
-                File {
-                    name: mjcf::TRAJECTORY_FILE.into(),
-                    media_type: "text/csv".into(),
-                    content: match &self.spatial {
+                ),
+                File::text(
+                    mjcf::TRAJECTORY_FILE,
+                    "text/csv",
+                    match &self.spatial {
                         Some(_) => mjcf::trajectory_3d(self),
                         None => mjcf::trajectory(self),
                     },
-                },
+                ),
             ],
-            Format::Urdf => vec![File {
-                name: "gaitplan.urdf".into(),
-                media_type: "application/xml".into(),
-                content: match &self.spatial {
-                    Some(m) => urdf::document_3d(&self.model.robot, &m.lateral),
-                    None => urdf::document(&self.model.robot),
-                },
-            }],
-            Format::JointTrajectory => vec![File {
-                name: "joint_trajectory.json".into(),
-                media_type: "application/json".into(),
-                content: trajectory::json(self),
-            }],
-            Format::Csv => vec![File {
-                name: "joints.csv".into(),
-                media_type: "text/csv".into(),
-                content: csv::joints(self),
-            }],
+            Format::Urdf => vec![File::text("gaitplan.urdf", "application/xml", self.urdf())],
+            Format::JointTrajectory => vec![File::text(
+                "joint_trajectory.json",
+                "application/json",
+                trajectory::json(self),
+            )],
+            Format::Csv => vec![File::text("joints.csv", "text/csv", csv::joints(self))],
+            Format::Mcap => vec![File::binary(
+                recording::FILE,
+                "application/octet-stream",
+                &recording::mcap(self)?,
+            )],
         };
-        Export { files }
+        Ok(Export { files })
     }
 }
 
@@ -495,7 +556,7 @@ fn spatial_motion(
 
 /// Runs an export end to end: decode, plan, write the files.
 pub fn export_json(op: Op, format: Format, body: &[u8]) -> Result<Export> {
-    Ok(motion(op, body)?.export(format))
+    motion(op, body)?.export(format)
 }
 
 /// Shortest text that parses back to the same `f64`.

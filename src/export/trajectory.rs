@@ -7,16 +7,23 @@
 use super::Motion;
 use serde::Serialize;
 
-#[derive(Debug, Serialize)]
-struct Time {
-    sec: i32,
-    nanosec: u32,
+/// `builtin_interfaces/Duration` or `Time`: whole seconds and nanoseconds.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub(crate) struct Time {
+    pub sec: i32,
+    pub nanosec: u32,
+}
+
+/// `t` ≥ 0 seconds in whole nanoseconds, as every stamp of the exports
+/// counts it (the ROS 2 recording's log times too).
+pub(crate) fn nanoseconds(t: f64) -> i64 {
+    (t * 1e9).round() as i64
 }
 
 impl Time {
     /// `builtin_interfaces/Duration` of `t` ≥ 0 seconds, to the nanosecond.
-    fn of(t: f64) -> Time {
-        let ns = (t * 1e9).round() as i64;
+    pub(crate) fn of(t: f64) -> Time {
+        let ns = nanoseconds(t);
         Time {
             sec: (ns / 1_000_000_000) as i32,
             nanosec: (ns % 1_000_000_000) as u32,

@@ -50,19 +50,111 @@ fn link_3d(out: &mut String, name: &str, com: [f64; 3], mass: f64, i: [f64; 3], 
     );
 }
 
-fn joint(out: &mut String, name: &str, parent: &str, child: &str, xyz: [f64; 3], axis: &str) {
+/// One joint of the document: the text writes it and the ROS 2 recording's
+/// TF turns it ([`super::recording`]), so both describe one chain.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    pub name: String,
+    pub parent: String,
+    pub child: String,
+    /// The child frame's origin in the parent's frame (m).
+    pub origin: [f64; 3],
+    /// The unit axis the joint angle turns the child about (parent and
+    /// child axes agree at zero angle).
+    pub axis: [f64; 3],
+}
+
+impl Joint {
+    fn new(name: String, parent: String, child: String, origin: [f64; 3], axis: [f64; 3]) -> Joint {
+        Joint {
+            name,
+            parent,
+            child,
+            origin,
+            axis,
+        }
+    }
+}
+
+fn joint(out: &mut String, j: &Joint) {
+    let [x, y, z] = j.axis;
     let _ = writeln!(
         out,
-        r#"  <joint name="{name}" type="continuous">
-    <parent link="{parent}"/>
-    <child link="{child}"/>
+        r#"  <joint name="{}" type="continuous">
+    <parent link="{}"/>
+    <child link="{}"/>
     <origin xyz="{} {} {}" rpy="0 0 0"/>
-    <axis xyz="{axis}"/>
+    <axis xyz="{x} {y} {z}"/>
   </joint>"#,
-        num(xyz[0]),
-        num(xyz[1]),
-        num(xyz[2])
+        j.name,
+        j.parent,
+        j.child,
+        num(j.origin[0]),
+        num(j.origin[1]),
+        num(j.origin[2])
     );
+}
+
+/// The three joints of one planar leg (hip, knee, ankle), its hip at `y`.
+fn leg_joints(r: &Robot, side: &str, y: f64) -> [Joint; 3] {
+    let name = |l: &str| format!("{side}_{l}");
+    [
+        Joint::new(name("hip"), "trunk".into(), name("thigh"), [0.0, y, 0.0], MINUS_Y),
+        Joint::new(
+            name("knee"),
+            name("thigh"),
+            name("shin"),
+            [0.0, 0.0, -r.thigh.length],
+            PLUS_Y,
+        ),
+        Joint::new(
+            name("ankle"),
+            name("shin"),
+            name("foot"),
+            [0.0, 0.0, -r.shin.length],
+            MINUS_Y,
+        ),
+    ]
+}
+
+/// The six joints of one 3-D leg in [`super::JOINTS_3D`] order, its hip at `y`.
+fn leg_joints_3d(r: &Robot, side: &str, y: f64) -> [Joint; 6] {
+    let name = |l: &str| format!("{side}_{l}");
+    let j = |n: &str, parent: String, child: String, origin, axis| {
+        Joint::new(name(n), parent, child, origin, axis)
+    };
+    [
+        j("hip_yaw", "trunk".into(), name("hip_yaw_link"), [0.0, y, 0.0], PLUS_Z),
+        j("hip_roll", name("hip_yaw_link"), name("hip_roll_link"), [0.0; 3], PLUS_X),
+        j("hip", name("hip_roll_link"), name("thigh"), [0.0; 3], MINUS_Y),
+        j("knee", name("thigh"), name("shin"), [0.0, 0.0, -r.thigh.length], PLUS_Y),
+        j("ankle", name("shin"), name("ankle_link"), [0.0, 0.0, -r.shin.length], MINUS_Y),
+        j("ankle_roll", name("ankle_link"), name("foot"), [0.0; 3], PLUS_X),
+    ]
+}
+
+const PLUS_X: [f64; 3] = [1.0, 0.0, 0.0];
+const PLUS_Y: [f64; 3] = [0.0, 1.0, 0.0];
+const MINUS_Y: [f64; 3] = [0.0, -1.0, 0.0];
+const PLUS_Z: [f64; 3] = [0.0, 0.0, 1.0];
+
+/// Every joint of the document of `robot` (with `lateral`, of the 3-D
+/// document), in the order of the exports' joints ([`super::JOINTS`],
+/// [`super::JOINTS_3D`]).
+pub fn joints(robot: &Robot, lateral: Option<&Lateral>) -> Vec<Joint> {
+    match lateral {
+        None => [("left", LEG_OFFSET), ("right", -LEG_OFFSET)]
+            .into_iter()
+            .flat_map(|(side, y)| leg_joints(robot, side, y))
+            .collect(),
+        Some(l) => {
+            let half = 0.5 * l.hip_width;
+            [("left", half), ("right", -half)]
+                .into_iter()
+                .flat_map(|(side, y)| leg_joints_3d(robot, side, y))
+                .collect()
+        }
+    }
 }
 
 /// A box of `size` centred at `at`, as a collision or visual element.
@@ -149,30 +241,9 @@ pub fn document(robot: &Robot) -> String {
             f.inertia,
             &sole,
         );
-        joint(
-            &mut out,
-            &name("hip"),
-            "trunk",
-            &name("thigh"),
-            [0.0, y, 0.0],
-            "0 -1 0",
-        );
-        joint(
-            &mut out,
-            &name("knee"),
-            &name("thigh"),
-            &name("shin"),
-            [0.0, 0.0, -th.length],
-            "0 1 0",
-        );
-        joint(
-            &mut out,
-            &name("ankle"),
-            &name("shin"),
-            &name("foot"),
-            [0.0, 0.0, -sh.length],
-            "0 -1 0",
-        );
+        for j in leg_joints(r, side, y) {
+            joint(&mut out, &j);
+        }
     }
     out.push_str("</robot>\n");
     out
@@ -247,52 +318,8 @@ pub fn document_3d(robot: &Robot, lateral: &Lateral) -> String {
             i.foot.diagonal(),
             &sole,
         );
-        let chain: [(&str, String, String, [f64; 3], &str); 6] = [
-            (
-                "hip_yaw",
-                "trunk".into(),
-                name("hip_yaw_link"),
-                [0.0, y, 0.0],
-                "0 0 1",
-            ),
-            (
-                "hip_roll",
-                name("hip_yaw_link"),
-                name("hip_roll_link"),
-                [0.0; 3],
-                "1 0 0",
-            ),
-            (
-                "hip",
-                name("hip_roll_link"),
-                name("thigh"),
-                [0.0; 3],
-                "0 -1 0",
-            ),
-            (
-                "knee",
-                name("thigh"),
-                name("shin"),
-                [0.0, 0.0, -th.length],
-                "0 1 0",
-            ),
-            (
-                "ankle",
-                name("shin"),
-                name("ankle_link"),
-                [0.0, 0.0, -sh.length],
-                "0 -1 0",
-            ),
-            (
-                "ankle_roll",
-                name("ankle_link"),
-                name("foot"),
-                [0.0; 3],
-                "1 0 0",
-            ),
-        ];
-        for (j, parent, child, xyz, axis) in chain {
-            joint(&mut out, &name(j), &parent, &child, xyz, axis);
+        for j in leg_joints_3d(r, side, y) {
+            joint(&mut out, &j);
         }
     }
     out.push_str("</robot>\n");

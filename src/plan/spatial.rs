@@ -66,11 +66,8 @@ impl SpatialInstant {
     ) -> SpatialInstant {
         let r = &model.robot;
         let f = &r.foot;
-        let eps = model.sampling.contact_tolerance;
         let side_y = [0.5 * lateral.step_width, -0.5 * lateral.step_width];
-        let half = 0.5 * lateral.foot_width;
         let mut feet_sums = Sums3::default();
-        let mut corners = Vec::with_capacity(8);
         for (k, s) in feet.iter().enumerate() {
             let c = s.com(f);
             let com = Vec3::new(c.x, Jet::constant(side_y[k]), c.z);
@@ -78,14 +75,8 @@ impl SpatialInstant {
             // so `L̇ = −I_pitch θ̈ ŷ` exactly (no gyroscopic part).
             let l_dot = [0.0, -lateral.inertias.foot.pitch * s.angle.dd, 0.0];
             feet_sums.add(f.mass, &com, l_dot, r.gravity);
-            let own = leaving.filter(|&(j, _)| j == k).map(|(_, p)| p);
-            for p in contact_points(f, eps, s, own) {
-                let x = s.sole_point(f, p.along(f)).x.v;
-                corners.push([x, side_y[k] - half]);
-                corners.push([x, side_y[k] + half]);
-            }
         }
-        let polygon = Polygon::hull(&corners);
+        let polygon = support_polygon(model, lateral, feet, leaving);
         SpatialInstant {
             t,
             kind,
@@ -97,6 +88,32 @@ impl SpatialInstant {
             polygon,
         }
     }
+}
+
+/// The support polygon of the feet `feet` (left at `y = +W/2`, right at
+/// `−W/2`): the convex hull of the sole corners at their contact points;
+/// `leaving` does not count. Every evaluation instant's, and the ROS 2
+/// recording's at each sample.
+pub fn support_polygon(
+    model: &Model,
+    lateral: &Lateral,
+    feet: &[FootState; 2],
+    leaving: Option<(usize, Point)>,
+) -> Polygon {
+    let f = &model.robot.foot;
+    let eps = model.sampling.contact_tolerance;
+    let side_y = [0.5 * lateral.step_width, -0.5 * lateral.step_width];
+    let half = 0.5 * lateral.foot_width;
+    let mut corners = Vec::with_capacity(8);
+    for (k, s) in feet.iter().enumerate() {
+        let own = leaving.filter(|&(j, _)| j == k).map(|(_, p)| p);
+        for p in contact_points(f, eps, s, own) {
+            let x = s.sole_point(f, p.along(f)).x.v;
+            corners.push([x, side_y[k] - half]);
+            corners.push([x, side_y[k] + half]);
+        }
+    }
+    Polygon::hull(&corners)
 }
 
 /// [`LANES`] consecutive instants' hip-independent 3-D inputs, lane by lane.

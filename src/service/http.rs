@@ -242,12 +242,12 @@ async fn design(State(s): State<Arc<Shared>>, body: Negotiated) -> Result<Respon
     Ok(body.encode::<DesignRequest>(&out))
 }
 
-/// The planned motion as MJCF, URDF, a ROS 2 JointTrajectory or a CSV
-/// (docs/simulation.md).
+/// The planned motion as MJCF, URDF, a ROS 2 JointTrajectory, a CSV
+/// (docs/simulation.md) or a ROS 2 recording in MCAP (docs/ros.md).
 #[utoipa::path(
     post, path = "/v1/export", tag = "planner",
     params(
-        ("format" = String, Query, description = "`mjcf`, `urdf`, `joint-trajectory` or `csv`"),
+        ("format" = String, Query, description = "`mjcf`, `urdf`, `joint-trajectory`, `csv` or `mcap`"),
         ("op" = Option<String>, Query, description = "the request's call: `evaluate` (default), `plan` or `optimise`"),
     ),
     request_body(description = "An evaluate, plan or optimise request (JSON)", content(("application/json"))),
@@ -278,7 +278,7 @@ async fn export(
     let format = format.ok_or_else(|| {
         Error::field(
             "format",
-            "is required: ?format=mjcf|urdf|joint-trajectory|csv",
+            "is required: ?format=mjcf|urdf|joint-trajectory|csv|mcap",
         )
     })?;
     let out = s

@@ -13,6 +13,7 @@ async fn exports_every_format_and_names_bad_parameters() {
         ("urdf", vec!["gaitplan.urdf"]),
         ("joint-trajectory", vec!["joint_trajectory.json"]),
         ("csv", vec!["joints.csv"]),
+        ("mcap", vec!["gaitplan.mcap"]),
     ] {
         let r = client
             .post(s.url(&format!("/v1/export?format={format}")))
@@ -29,6 +30,11 @@ async fn exports_every_format_and_names_bad_parameters() {
             .map(|f| f["name"].as_str().unwrap())
             .collect();
         assert_eq!(got, names);
+        // Only the binary recording carries an encoding; text stays as it was.
+        for f in v["files"].as_array().unwrap() {
+            let want = (format == "mcap").then_some("base64");
+            assert_eq!(f.get("encoding").and_then(Value::as_str), want, "{format}");
+        }
     }
     for (query, field) in [
         ("?format=sdf", "format"),
@@ -58,7 +64,7 @@ async fn exports_every_format_and_names_bad_parameters() {
         "hip": {"x_sd": 0.17, "x_ed": 0.325, "y_s": -0.025, "y_e": 0.03}}"#;
     let walk = lateral.replace("\"lateral\": {},", "\"lateral\": {}, \"steps\": 2,");
     for body in [lateral, walk.as_str()] {
-        for format in ["mjcf", "urdf", "joint-trajectory", "csv"] {
+        for format in ["mjcf", "urdf", "joint-trajectory", "csv", "mcap"] {
             let r = client
                 .post(s.url(&format!("/v1/export?format={format}")))
                 .body(body.to_string())
