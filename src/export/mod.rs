@@ -14,7 +14,7 @@ mod cdr;
 pub mod csv;
 pub mod mjcf;
 pub mod recording;
-mod ros;
+pub mod ros;
 pub mod trajectory;
 pub mod urdf;
 

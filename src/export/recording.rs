@@ -164,7 +164,7 @@ pub fn roots(motion: &Motion) -> Vec<[f64; 6]> {
             .samples
             .iter()
             .map(|s| {
-                let q = &generalised_3d(&motion.model, s)[0];
+                let [q, _, _] = generalised_3d(&motion.model, s);
                 [q[0], q[1], q[2], q[3], q[4], q[5]]
             })
             .collect(),

@@ -1,7 +1,7 @@
 //! The ROS 2 messages of the recording ([`super::recording`], docs/ros.md):
 //! their interface definitions, as the `.msg` files of the ROS 2 packages
 //! state them (comments left out), and their CDR serialisation
-//! ([`super::cdr`]) field by field in the order of those definitions.
+//! (`src/export/cdr.rs`) field by field in the order of those definitions.
 //!
 //! A reader decodes a message from the schema the recording carries, so
 //! the text here and the writers below must agree; the readers of

@@ -9,7 +9,7 @@ use serde::Serialize;
 
 /// `builtin_interfaces/Duration` or `Time`: whole seconds and nanoseconds.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub(crate) struct Time {
+pub struct Time {
     pub sec: i32,
     pub nanosec: u32,
 }
@@ -22,7 +22,7 @@ pub(crate) fn nanoseconds(t: f64) -> i64 {
 
 impl Time {
     /// `builtin_interfaces/Duration` of `t` ≥ 0 seconds, to the nanosecond.
-    pub(crate) fn of(t: f64) -> Time {
+    pub fn of(t: f64) -> Time {
         let ns = nanoseconds(t);
         Time {
             sec: (ns / 1_000_000_000) as i32,

@@ -16,6 +16,9 @@
 //! `*_ankle_link`); inertias are the links' `diag(I_roll, I_pitch, I_yaw)`
 //! and the soles `w_f` wide. The base is left floating to the user, as in
 //! the planar document.
+//!
+//! The joints are data ([`joints`]): the document is written from them and
+//! the ROS 2 recording's TF ([`super::recording`]) turns them, one chain.
 
 use super::num;
 use crate::model::lateral::Lateral;
