@@ -180,7 +180,10 @@ fn frames(data: &[u8], stamp: u64) -> BTreeMap<String, (V, Q)> {
             }
             if let Some(&(o, r)) = out.get(parent) {
                 let d = rotate(r, *p);
-                out.insert(child.clone(), ([0, 1, 2].map(|k| o[k] + d[k]), compose(r, *q)));
+                out.insert(
+                    child.clone(),
+                    ([0, 1, 2].map(|k| o[k] + d[k]), compose(r, *q)),
+                );
             }
         }
         assert!(out.len() > before, "every frame reaches world");
@@ -215,17 +218,26 @@ fn kinematics(m: &Motion, i: usize, k: usize) -> (V, V, V) {
 fn series(m: &Motion) -> Series {
     let series = match (&m.spatial, m.steps) {
         (None, None) => Stage::new(&m.model).evaluate(&m.hip, true).unwrap().series,
-        (None, Some(n)) => Walk::new(&m.model, &m.hip, n).evaluate(true).unwrap().series,
-        (Some(s), None) => SpatialStage::new(&m.model, &s.lateral)
-            .unwrap()
-            .evaluate(&m.hip, &s.sway, true)
-            .unwrap()
-            .series,
-        (Some(s), Some(n)) => SpatialStage::new(&m.model, &s.lateral)
-            .unwrap()
-            .evaluate_walk(&Walk::new(&m.model, &m.hip, n), &s.sway, true)
-            .unwrap()
-            .series,
+        (None, Some(n)) => {
+            Walk::new(&m.model, &m.hip, n)
+                .evaluate(true)
+                .unwrap()
+                .series
+        }
+        (Some(s), None) => {
+            SpatialStage::new(&m.model, &s.lateral)
+                .unwrap()
+                .evaluate(&m.hip, &s.sway, true)
+                .unwrap()
+                .series
+        }
+        (Some(s), Some(n)) => {
+            SpatialStage::new(&m.model, &s.lateral)
+                .unwrap()
+                .evaluate_walk(&Walk::new(&m.model, &m.hip, n), &s.sway, true)
+                .unwrap()
+                .series
+        }
     };
     series.unwrap()
 }
@@ -242,7 +254,16 @@ fn check(body: &str) {
     let counts: BTreeMap<&str, usize> = topics.iter().map(|(k, v)| (k.as_str(), v.len())).collect();
     let want: BTreeMap<&str, usize> = recording::TOPICS
         .iter()
-        .map(|(t, _)| (*t, if *t == "/robot_description" || *t == "/joint_trajectory" { 1 } else { n }))
+        .map(|(t, _)| {
+            (
+                *t,
+                if *t == "/robot_description" || *t == "/joint_trajectory" {
+                    1
+                } else {
+                    n
+                },
+            )
+        })
         .collect();
     assert_eq!(counts, want);
     let stats = summary.stats.as_ref().unwrap();
@@ -251,15 +272,27 @@ fn check(body: &str) {
     assert!(stats.chunk_count >= 1, "chunked");
     assert!(!summary.chunk_indexes.is_empty(), "indexed");
     for (id, c) in &summary.channels {
-        let (_, def) = recording::TOPICS.iter().find(|(t, _)| *t == c.topic).unwrap();
+        let (_, def) = recording::TOPICS
+            .iter()
+            .find(|(t, _)| *t == c.topic)
+            .unwrap();
         assert_eq!(c.schema.as_ref().unwrap().name, def.name);
-        assert_eq!(stats.channel_message_counts[id] as usize, counts[c.topic.as_str()]);
+        assert_eq!(
+            stats.channel_message_counts[id] as usize,
+            counts[c.topic.as_str()]
+        );
     }
     assert_eq!(stats.message_end_time, ns(rows[n - 1][0]));
 
     // /robot_description: the URDF export.
     let mut c = Cdr::new(&topics["/robot_description"][0].1);
-    assert_eq!(c.string(), export_json(Op::Evaluate, Format::Urdf, body.as_bytes()).unwrap().files[0].content);
+    assert_eq!(
+        c.string(),
+        export_json(Op::Evaluate, Format::Urdf, body.as_bytes())
+            .unwrap()
+            .files[0]
+            .content
+    );
     c.done();
 
     // /joint_states: the CSV's angle, velocity and torque columns, bit for bit.
@@ -298,15 +331,30 @@ fn check(body: &str) {
     // /tf: the chain puts the knees, ankles and feet where the planner does.
     for (i, (t, data)) in topics["/tf"].iter().enumerate() {
         let f = frames(data, *t);
-        assert_eq!(f.len(), 2 + names.len(), "world, trunk and a link per joint");
+        assert_eq!(
+            f.len(),
+            2 + names.len(),
+            "world, trunk and a link per joint"
+        );
         for (k, side) in ["left", "right"].iter().enumerate() {
             let (knee, ankle, forward) = kinematics(&m, i, k);
             let shin = f[&format!("{side}_shin")];
             let foot = f[&format!("{side}_foot")];
-            assert!(close(shin.0, knee, 1e-12), "{side} knee at {i}: {:?} {knee:?}", shin.0);
-            assert!(close(foot.0, ankle, 1e-12), "{side} ankle at {i}: {:?} {ankle:?}", foot.0);
+            assert!(
+                close(shin.0, knee, 1e-12),
+                "{side} knee at {i}: {:?} {knee:?}",
+                shin.0
+            );
+            assert!(
+                close(foot.0, ankle, 1e-12),
+                "{side} ankle at {i}: {:?} {ankle:?}",
+                foot.0
+            );
             let x = rotate(foot.1, [1.0, 0.0, 0.0]);
-            assert!(close(x, forward, 1e-12), "{side} foot axis at {i}: {x:?} {forward:?}");
+            assert!(
+                close(x, forward, 1e-12),
+                "{side} foot axis at {i}: {x:?} {forward:?}"
+            );
         }
     }
 
@@ -331,15 +379,25 @@ fn check(body: &str) {
         let zmp = point("/zmp");
         let y = if s.zmp_y.is_empty() { 0.0 } else { s.zmp_y[k] };
         if !slope {
-            assert!(close([zmp[0], zmp[1], 0.0], [s.zmp_x[k], y, 0.0], 1e-12), "zmp at {i}");
+            assert!(
+                close([zmp[0], zmp[1], 0.0], [s.zmp_x[k], y, 0.0], 1e-12),
+                "zmp at {i}"
+            );
         }
         let com = point("/com");
         let hip_y = if s.hip_y.is_empty() { 0.0 } else { s.hip_y[k] };
-        assert!(close(com, [s.hip_x[k], hip_y, s.hip_z[k]], 1e-12), "hip at {i}");
+        assert!(
+            close(com, [s.hip_x[k], hip_y, s.hip_z[k]], 1e-12),
+            "hip at {i}"
+        );
         let mut c = Cdr::new(&topics["/margin"][i].1);
         let margin = c.f64();
         c.done();
-        assert!((margin - s.margin[k]).abs() < 1e-12, "margin at {i}: {margin} {}", s.margin[k]);
+        assert!(
+            (margin - s.margin[k]).abs() < 1e-12,
+            "margin at {i}: {margin} {}",
+            s.margin[k]
+        );
         let mut c = Cdr::new(&topics["/support_polygon"][i].1);
         c.header();
         let vertices: Vec<[f32; 3]> = (0..c.u32()).map(|_| [c.f32(), c.f32(), c.f32()]).collect();
@@ -347,7 +405,10 @@ fn check(body: &str) {
         let want: Vec<[f32; 2]> = if s.region.is_empty() {
             vec![[s.region_min[k] as f32, 0.0], [s.region_max[k] as f32, 0.0]]
         } else {
-            s.region[k].iter().map(|v| [v[0] as f32, v[1] as f32]).collect()
+            s.region[k]
+                .iter()
+                .map(|v| [v[0] as f32, v[1] as f32])
+                .collect()
         };
         if !slope {
             let got: Vec<[f32; 2]> = vertices.iter().map(|v| [v[0], v[1]]).collect();

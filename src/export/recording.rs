@@ -289,7 +289,12 @@ pub fn mcap(motion: &Motion) -> Result<Vec<u8>> {
         let tf = transforms(*root, &joints, &row.joints);
         put(&mut w, 3, t, ros::tf_message(stamp, &tf));
         put(&mut w, 4, t, ros::point_stamped(stamp, WORLD, s.zmp));
-        put(&mut w, 5, t, ros::point_stamped(stamp, WORLD, [root[0], root[1], root[2]]));
+        put(
+            &mut w,
+            5,
+            t,
+            ros::point_stamped(stamp, WORLD, [root[0], root[1], root[2]]),
+        );
         put(&mut w, 6, t, ros::polygon_stamped(stamp, WORLD, &s.region));
         put(&mut w, 7, t, ros::float64(s.margin));
     }
@@ -305,12 +310,18 @@ mod tests {
     fn quaternions_compose_turns_in_order() {
         let close = |a: [f64; 4], b: [f64; 4]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-15);
         let z = [0.0, 0.0, 1.0];
-        assert!(close(product(about(z, 0.5), about(z, 0.25)), about(z, 0.75)));
+        assert!(close(
+            product(about(z, 0.5), about(z, 0.25)),
+            about(z, 0.75)
+        ));
         // A quarter turn about x, then one about z: x → y → z → x, a third
         // of a turn about (1, 1, 1)/√3.
         let h = std::f64::consts::FRAC_PI_2;
         let q = product(about(z, h), about([1.0, 0.0, 0.0], h));
         assert!(close(q, [0.5; 4]), "{q:?}");
-        assert!(!close(product(about([1.0, 0.0, 0.0], h), about(z, h)), [0.5; 4]));
+        assert!(!close(
+            product(about([1.0, 0.0, 0.0], h), about(z, h)),
+            [0.5; 4]
+        ));
     }
 }

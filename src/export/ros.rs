@@ -288,7 +288,11 @@ mod tests {
              {bar}\nMSG: geometry_msgs/Transform\n{}\
              {bar}\nMSG: geometry_msgs/Vector3\n{}\
              {bar}\nMSG: geometry_msgs/Quaternion\n{}",
-            TRANSFORM_STAMPED.text, HEADER.text, TIME.text, TRANSFORM.text, VECTOR3.text,
+            TRANSFORM_STAMPED.text,
+            HEADER.text,
+            TIME.text,
+            TRANSFORM.text,
+            VECTOR3.text,
             QUATERNION.text
         );
         assert_eq!(s, want);

@@ -102,7 +102,13 @@ fn joint(out: &mut String, j: &Joint) {
 fn leg_joints(r: &Robot, side: &str, y: f64) -> [Joint; 3] {
     let name = |l: &str| format!("{side}_{l}");
     [
-        Joint::new(name("hip"), "trunk".into(), name("thigh"), [0.0, y, 0.0], MINUS_Y),
+        Joint::new(
+            name("hip"),
+            "trunk".into(),
+            name("thigh"),
+            [0.0, y, 0.0],
+            MINUS_Y,
+        ),
         Joint::new(
             name("knee"),
             name("thigh"),
@@ -127,12 +133,48 @@ fn leg_joints_3d(r: &Robot, side: &str, y: f64) -> [Joint; 6] {
         Joint::new(name(n), parent, child, origin, axis)
     };
     [
-        j("hip_yaw", "trunk".into(), name("hip_yaw_link"), [0.0, y, 0.0], PLUS_Z),
-        j("hip_roll", name("hip_yaw_link"), name("hip_roll_link"), [0.0; 3], PLUS_X),
-        j("hip", name("hip_roll_link"), name("thigh"), [0.0; 3], MINUS_Y),
-        j("knee", name("thigh"), name("shin"), [0.0, 0.0, -r.thigh.length], PLUS_Y),
-        j("ankle", name("shin"), name("ankle_link"), [0.0, 0.0, -r.shin.length], MINUS_Y),
-        j("ankle_roll", name("ankle_link"), name("foot"), [0.0; 3], PLUS_X),
+        j(
+            "hip_yaw",
+            "trunk".into(),
+            name("hip_yaw_link"),
+            [0.0, y, 0.0],
+            PLUS_Z,
+        ),
+        j(
+            "hip_roll",
+            name("hip_yaw_link"),
+            name("hip_roll_link"),
+            [0.0; 3],
+            PLUS_X,
+        ),
+        j(
+            "hip",
+            name("hip_roll_link"),
+            name("thigh"),
+            [0.0; 3],
+            MINUS_Y,
+        ),
+        j(
+            "knee",
+            name("thigh"),
+            name("shin"),
+            [0.0, 0.0, -r.thigh.length],
+            PLUS_Y,
+        ),
+        j(
+            "ankle",
+            name("shin"),
+            name("ankle_link"),
+            [0.0, 0.0, -r.shin.length],
+            MINUS_Y,
+        ),
+        j(
+            "ankle_roll",
+            name("ankle_link"),
+            name("foot"),
+            [0.0; 3],
+            PLUS_X,
+        ),
     ]
 }
 
