@@ -37,7 +37,7 @@ impl<'a> Cdr<'a> {
         Cdr { buf, at: 4 }
     }
     fn take(&mut self, n: usize) -> &'a [u8] {
-        while (self.at - 4) % n != 0 {
+        while !(self.at - 4).is_multiple_of(n) {
             assert_eq!(self.buf[self.at], 0, "padding is zero");
             self.at += 1;
         }

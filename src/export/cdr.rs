@@ -26,7 +26,7 @@ impl Default for Cdr {
 impl Cdr {
     /// Pads to a multiple of `n` bytes past the encapsulation header.
     fn align(&mut self, n: usize) {
-        while (self.buf.len() - ENCAPSULATION.len()) % n != 0 {
+        while !(self.buf.len() - ENCAPSULATION.len()).is_multiple_of(n) {
             self.buf.push(0);
         }
     }
