@@ -454,3 +454,17 @@ fn a_walk_on_a_slope_records_its_points_on_the_ground() {
         assert!(p[0] != 0.0);
     }
 }
+
+#[test]
+fn one_plan_gives_the_same_file_every_time() {
+    let bytes = || {
+        export_json(Op::Evaluate, Format::Mcap, LATERAL.as_bytes())
+            .unwrap()
+            .files[0]
+            .bytes()
+    };
+    let first = bytes();
+    for _ in 0..4 {
+        assert!(bytes() == first, "the same bytes");
+    }
+}

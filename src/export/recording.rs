@@ -299,7 +299,46 @@ pub fn mcap(motion: &Motion) -> Result<Vec<u8>> {
         put(&mut w, 7, t, ros::float64(s.margin));
     }
     w.finish().expect("the summary writes to memory");
-    Ok(w.into_inner().into_inner())
+    let mut bytes = w.into_inner().into_inner();
+    sort_summary(&mut bytes);
+    Ok(bytes)
+}
+
+/// The MCAP opcodes of a schema, a channel and the footer.
+const SCHEMA: u8 = 0x03;
+const CHANNEL: u8 = 0x04;
+const FOOTER: u8 = 0x02;
+
+/// The mcap writer repeats the schemas and channels in the summary in hash
+/// order, so that one plan would give different bytes from run to run:
+/// sorted by id within their groups (each group keeps its place and
+/// length, so the summary offsets stay right) the file is the same every
+/// time, and the footer's summary CRC is computed anew.
+fn sort_summary(bytes: &mut [u8]) {
+    // Footer: opcode, length, summary start, summary offset start, CRC;
+    // then the closing magic.
+    let footer = bytes.len() - 8 - (1 + 8 + 20);
+    assert_eq!(bytes[footer], FOOTER, "the writer ends in a footer");
+    let word = |b: &[u8], at: usize| u64::from_le_bytes(b[at..at + 8].try_into().unwrap());
+    let start = word(bytes, footer + 9) as usize;
+    let mut at = start;
+    while at < footer {
+        let op = bytes[at];
+        let group = at;
+        let mut records = Vec::new();
+        while at < footer && bytes[at] == op {
+            let end = at + 9 + word(bytes, at + 1) as usize;
+            records.push(bytes[at..end].to_vec());
+            at = end;
+        }
+        if op == SCHEMA || op == CHANNEL {
+            // Both records open with their u16 id.
+            records.sort_by_key(|r| u16::from_le_bytes([r[9], r[10]]));
+            bytes[group..at].copy_from_slice(&records.concat());
+        }
+    }
+    let crc = crc32fast::hash(&bytes[start..footer + 9 + 16]);
+    bytes[footer + 25..footer + 29].copy_from_slice(&crc.to_le_bytes());
 }
 
 #[cfg(test)]
