@@ -364,6 +364,57 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
         .collect();
     assert!(!names.is_empty(), "{exported}");
     assert_eq!(listed.split_whitespace().collect::<Vec<_>>(), names);
+    // The ROS 2 recording comes as base64: the link offers its bytes.
+    c.execute(
+        "window.exportedBlobs = [];
+         const make = URL.createObjectURL;
+         URL.createObjectURL = (b) => { window.exportedBlobs.push(b); return make(b); };",
+        vec![],
+    )
+    .await
+    .unwrap();
+    c.find(Locator::Id("export-format"))
+        .await
+        .unwrap()
+        .select_by_value("mcap")
+        .await
+        .unwrap();
+    c.find(Locator::Id("run-export"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    let start = Instant::now();
+    while text(&c, "export-files").await != "gaitplan.mcap" {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no gaitplan.mcap link"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    // The page's policy keeps scripts from loading blob: links, so the
+    // blob is read where the viewer makes it.
+    let got = c
+        .execute_async(
+            "const done = arguments[arguments.length - 1];
+             window.exportedBlobs.at(-1).arrayBuffer()
+               .then((b) => done(Array.from(new Uint8Array(b))));",
+            vec![],
+        )
+        .await
+        .unwrap();
+    let got: Vec<u8> = serde_json::from_value(got).unwrap();
+    let want = gaitplan::export::export_json(
+        gaitplan::export::Op::Plan,
+        gaitplan::export::Format::Mcap,
+        request.to_string().as_bytes(),
+    )
+    .unwrap();
+    assert!(
+        got == want.files[0].bytes(),
+        "the download is the recording's bytes"
+    );
     let best = text(&c, "best").await;
     let (x_sd, x_ed) = best.split_once(',').unwrap();
     assert_shown(x_sd, plan["hip"]["x_sd"].as_f64().unwrap(), 4, "x_sd");
