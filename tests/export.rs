@@ -125,6 +125,7 @@ fn plans_and_optimisations_export_their_best_hip() {
 #[test]
 fn bad_input_names_its_field() {
     let e = Format::parse("sdf", "format").unwrap_err();
+    assert!(e.to_string().contains("\"mcap\""), "{e}");
     assert_eq!(field_of(e), "format");
     let e = Op::parse("search", "op").unwrap_err();
     assert_eq!(field_of(e), "op");
@@ -179,6 +180,17 @@ fn the_cli_writes_the_files_and_reads_a_urdf_robot() {
     assert!((back.thigh.length - 0.43).abs() < 1e-12);
     assert!((back.foot.toe_length - 0.15).abs() < 1e-12);
     assert!((back.shin.length - robot.shin.length).abs() < 1e-12);
+    // A binary file is written as its bytes, not its base64.
+    let ok = run("mcap", "out");
+    assert!(ok.status.success());
+    let written = std::fs::read(dir.join("out/gaitplan.mcap")).unwrap();
+    assert_eq!(written[..8], *b"\x89MCAP0\r\n");
+    let body = gaitplan::cli::export::with_urdf(
+        FIG8.as_bytes().to_vec(),
+        std::fs::read_to_string(&urdf).unwrap(),
+    );
+    let want = export_json(Op::Evaluate, Format::Mcap, &body).unwrap();
+    assert!(written == want.files[0].bytes());
     let bad = run("sdf", "bad");
     assert_eq!(bad.status.code(), Some(2));
     let body: Value = serde_json::from_slice(&bad.stdout).unwrap();
