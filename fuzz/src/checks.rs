@@ -315,9 +315,14 @@ impl Request for PlanRequest {
     fn run_if_cheap(&self, (model, grid, delays): &Self::Resolved) {
         let (xs, xe) = grid.axes().expect("a resolved grid has axes");
         let tries = delays.as_ref().map_or(1, Vec::len);
+        // A 3-D plan over delays runs two grids per delay, the lateral one
+        // not bounded above: too slow to be cheap; each delay's search is
+        // the single-delay run fuzzed here.
+        let lateral_delays = self.lateral.is_some() && delays.is_some();
         if model.samples > CHEAP_SAMPLES / 4
             || xs.len() * xe.len() * tries > CHEAP_GRID
             || !cheap_steps(self.steps)
+            || lateral_delays
         {
             return;
         }
