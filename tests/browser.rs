@@ -223,6 +223,22 @@ async fn text(c: &Client, id: &str) -> String {
     .to_string()
 }
 
+/// Picks the export format `format` and asks for the export.
+async fn export_as(c: &Client, format: &str) {
+    c.find(Locator::Id("export-format"))
+        .await
+        .unwrap()
+        .select_by_value(format)
+        .await
+        .unwrap();
+    c.find(Locator::Id("run-export"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+}
+
 /// Waits until the element `id` shows a non-empty text, and returns it.
 async fn wait_text(c: &Client, id: &str) -> String {
     let start = Instant::now();
@@ -334,18 +350,7 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
     assert_shown(&shown, margin * 1e3, 3, "margin [mm]");
     // The plan exported as CSV: the files the API's export gives, offered
     // as downloads.
-    c.find(Locator::Id("export-format"))
-        .await
-        .unwrap()
-        .select_by_value("csv")
-        .await
-        .unwrap();
-    c.find(Locator::Id("run-export"))
-        .await
-        .unwrap()
-        .click()
-        .await
-        .unwrap();
+    export_as(&c, "csv").await;
     let listed = wait_text(&c, "export-files").await;
     let exported = reqwest::Client::new()
         .post(format!("{base}/v1/export?format=csv&op=plan"))
@@ -373,18 +378,7 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
     )
     .await
     .unwrap();
-    c.find(Locator::Id("export-format"))
-        .await
-        .unwrap()
-        .select_by_value("mcap")
-        .await
-        .unwrap();
-    c.find(Locator::Id("run-export"))
-        .await
-        .unwrap()
-        .click()
-        .await
-        .unwrap();
+    export_as(&c, "mcap").await;
     let start = Instant::now();
     while text(&c, "export-files").await != "gaitplan.mcap" {
         assert!(
