@@ -6,20 +6,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+. sim/common.sh
 venv=${GAITPLAN_MCAP_VENV:-${TMPDIR:-/tmp}/gaitplan-mcap}
-if [[ ! -x $venv/bin/python ]] ||
-  ! "$venv/bin/python" -c "import mcap, mcap_ros2, rosbags" 2>/dev/null; then
-  python3 -m venv "$venv"
-  timeout 300 "$venv/bin/pip" install --quiet --disable-pip-version-check -r sim/mcap-requirements.txt
-fi
-
-# scripts/test passes the binary its cargo test just built (GAITPLAN_BIN);
-# alone, this builds the release binary.
-bin=${GAITPLAN_BIN:-}
-if [[ -z $bin ]]; then
-  cargo build --locked --release --bin gaitplan
-  bin=target/release/gaitplan
-fi
+venv_with "$venv" sim/mcap-requirements.txt "import mcap, mcap_ros2, rosbags"
+bin=$(gaitplan_binary)
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 timeout 180 "$venv/bin/python" sim/mcap_check.py "$bin" "$work"

@@ -241,16 +241,20 @@ async fn export_as(c: &Client, format: &str) {
 
 /// Waits until the element `id` shows a non-empty text, and returns it.
 async fn wait_text(c: &Client, id: &str) -> String {
+    wait_text_until(c, id, "stays empty", |t| !t.is_empty()).await
+}
+
+/// Waits until the text of the element `id` is `done`, and returns it: the
+/// page's own event, polled; the 60 s cap only catches one that never comes
+/// (`what` says which).
+async fn wait_text_until(c: &Client, id: &str, what: &str, done: impl Fn(&str) -> bool) -> String {
     let start = Instant::now();
     loop {
         let t = text(c, id).await;
-        if !t.is_empty() {
+        if done(&t) {
             return t;
         }
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "#{id} stays empty"
-        );
+        assert!(start.elapsed() < Duration::from_secs(60), "#{id} {what}");
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
 }
@@ -379,14 +383,10 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
     .await
     .unwrap();
     export_as(&c, "mcap").await;
-    let start = Instant::now();
-    while text(&c, "export-files").await != "gaitplan.mcap" {
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "no gaitplan.mcap link"
-        );
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
+    wait_text_until(&c, "export-files", "has no gaitplan.mcap link", |t| {
+        t == "gaitplan.mcap"
+    })
+    .await;
     // The page's policy keeps scripts from loading blob: links, so the
     // blob is read where the viewer makes it.
     let got = c
@@ -462,14 +462,11 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
     // Play runs the clock; pause stops it.
     let play = c.find(Locator::Id("play")).await.unwrap();
     play.click().await.unwrap();
-    let start = Instant::now();
-    while number(&text(&c, "time").await) == series["t"][k + 1].as_f64().unwrap() {
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "playing moves the time"
-        );
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
+    let before = series["t"][k + 1].as_f64().unwrap();
+    wait_text_until(&c, "time", "stays put while playing", |t| {
+        number(t) != before
+    })
+    .await;
     play.click().await.unwrap();
     let paused = text(&c, "time").await;
     // However slow the page, a paused clock cannot move.
@@ -483,14 +480,7 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
         .click()
         .await
         .unwrap();
-    let start = Instant::now();
-    while text(&c, "call").await != "evaluate" {
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "no evaluate answer"
-        );
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
+    wait_text_until(&c, "call", "shows no evaluate answer", |t| t == "evaluate").await;
     assert_shown(
         &text(&c, "margin-min").await,
         margin * 1e3,
