@@ -27,10 +27,11 @@ pub struct Cancelled {
 }
 
 impl Cancelled {
-    /// Test builds: the work is about to start; the first check of a
-    /// `hold=N` (so `hold=1` waits here, off the planner's thread pool).
+    /// Test builds: one check towards a `hold=N`. The work's start is the
+    /// first (so `hold=1` waits there, off the planner's thread pool), then
+    /// every [`Self::is_set`].
     #[cfg(feature = "fault-injection")]
-    fn starting(&self) {
+    fn count_check(&self) {
         if let Some(hold) = &self.hold {
             hold.check(&self.flag);
         }
@@ -38,9 +39,7 @@ impl Cancelled {
 
     pub fn is_set(&self) -> bool {
         #[cfg(feature = "fault-injection")]
-        if let Some(hold) = &self.hold {
-            hold.check(&self.flag);
-        }
+        self.count_check();
         self.flag.load(Ordering::Relaxed)
     }
 }
@@ -152,7 +151,7 @@ impl Shared {
             let _span = span.enter();
             let _slot = slot;
             #[cfg(feature = "fault-injection")]
-            cancelled.starting();
+            cancelled.count_check();
             work(&cancelled)
         });
         let mut abandoned = self.abandoned.subscribe();
