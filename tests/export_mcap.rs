@@ -232,9 +232,10 @@ fn series(m: &Motion) -> Series {
                 .series
         }
         (Some(s), Some(n)) => {
+            let walk = Walk::new(&m.model, &m.hip, n);
             SpatialStage::new(&m.model, &s.lateral)
                 .unwrap()
-                .evaluate_walk(&Walk::new(&m.model, &m.hip, n), &s.sway, true)
+                .evaluate_walk(&walk, &walk.sway(&s.sway), true)
                 .unwrap()
                 .series
         }

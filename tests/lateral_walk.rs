@@ -111,9 +111,8 @@ fn the_steady_steps_in_3d_are_the_steady_period() {
         let core = stage.evaluate(&hip, &sway, true).unwrap();
         let cs = core.series.unwrap();
         let steps = 6;
-        let rep = stage
-            .evaluate_walk(&Walk::new(&m, &hip, steps), &sway, true)
-            .unwrap();
+        let walk = Walk::new(&m, &hip, steps);
+        let rep = stage.evaluate_walk(&walk, &walk.sway(&sway), true).unwrap();
         let st = &rep.margin.steady;
         close(st.min, core.margin.min, 1e-12, "steady min");
         close(
@@ -285,9 +284,8 @@ fn the_steady_steps_actuators_in_3d_are_the_steady_reports() {
             .actuators
             .unwrap();
         let steps = 6;
-        let rep = stage
-            .evaluate_walk(&Walk::new(&m, &hip, steps), &sway, true)
-            .unwrap();
+        let walk = Walk::new(&m, &hip, steps);
+        let rep = stage.evaluate_walk(&walk, &walk.sway(&sway), true).unwrap();
         let walk = rep.actuators.unwrap();
         let (cs, ws) = (core.series.unwrap(), walk.series.unwrap());
         assert_eq!(ws.t, rep.series.unwrap().t, "at the walk's samples");
@@ -386,7 +384,7 @@ fn without_sway_the_walks_pitch_torques_are_the_sagittal_walks() {
         let walk = Walk::new(&m, &hip, steps);
         let spatial = SpatialStage::new(&m, &l)
             .unwrap()
-            .evaluate_walk(&walk, &none, true)
+            .evaluate_walk(&walk, &walk.sway(&none), true)
             .unwrap()
             .actuators
             .unwrap();
@@ -416,7 +414,7 @@ fn without_sway_the_walks_pitch_torques_are_the_sagittal_walks() {
         // ... and are the spatial model's: at the export's samples, which
         // are the report's, every torque is the moment of everything below
         // its joint, summed directly.
-        let motion = Motion::spatial_walk(&m, &l, &hip, &none, steps).unwrap();
+        let motion = Motion::spatial_walk(&m, &l, &hip, &none, steps, None).unwrap();
         let samples = &motion.spatial.as_ref().unwrap().samples;
         assert_eq!(samples.len(), s.t.len());
         let g = m.robot.gravity;
@@ -460,5 +458,119 @@ fn without_sway_the_walks_pitch_torques_are_the_sagittal_walks() {
                 }
             }
         }
+    }
+}
+
+/// `optimise` shapes the 3-D walk's transitions on their margins
+/// (docs/walk.md §7): C² from rest to the steady steps and back, the steady
+/// steps untouched, each transition at least as good as the unshaped one,
+/// and the export the same walk.
+#[test]
+fn optimise_shapes_the_3d_walks_transitions() {
+    use gaitplan::export::{motion, Op};
+    use gaitplan::plan::job::spatial_walk;
+    use gaitplan::plan::optimise::Options;
+    let body = br#"{"preset": "paper-fig8", "lateral": {}, "knots_per_phase": 16, "steps": 6}"#;
+    let o = json(optimise_json(body).unwrap());
+    let margin = &o["walk"]["margin"];
+    let min = |phase: &str| margin[phase]["min"].as_f64().unwrap();
+    close(
+        min("steady"),
+        o["margin"]["min"].as_f64().unwrap(),
+        1e-12,
+        "steady",
+    );
+    // Measured: +36.99 mm at the start and +35.21 mm at the end, against
+    // −57.1 and −88.0 mm unshaped; the steady steps keep +49.68 mm.
+    assert!(min("start") > 0.0365 && min("end") > 0.035, "{margin}");
+    assert!((min("whole") - min("start").min(min("end"))).abs() < 1e-15);
+
+    // The unshaped walk around the same steady answer.
+    let m = model(Preset::PaperFig8);
+    let l = lateral(&m);
+    let hip = o["hip"]["knots"].as_array().unwrap();
+    let (t, x): (Vec<f64>, Vec<f64>) = hip
+        .iter()
+        .map(|k| (k["t"].as_f64().unwrap(), k["x"].as_f64().unwrap()))
+        .unzip();
+    let y = o["hip"]["y_knots"].as_array().unwrap();
+    let (ty, vy): (Vec<f64>, Vec<f64>) = y
+        .iter()
+        .map(|k| (k["t"].as_f64().unwrap(), -k["y"].as_f64().unwrap()))
+        .unzip();
+    let steady = HipTrajectory::through(&m.gait, &t, &x);
+    let sway = Sway::through(&m.gait, &ty, &vy);
+    let (stage, plain, plain_sway) = spatial_walk(&m, &l, &steady, &sway, 6, None).unwrap();
+    let unshaped = stage.evaluate_walk(&plain, &plain_sway, false).unwrap();
+    for (phase, before) in [
+        ("start", &unshaped.margin.start),
+        ("end", &unshaped.margin.end),
+    ] {
+        assert!(
+            min(phase) >= before.min,
+            "{phase}: {} < {}",
+            min(phase),
+            before.min
+        );
+    }
+    assert!(unshaped.margin.start.min < -0.05 && unshaped.margin.end.min < -0.08);
+
+    // C² at every knot of both shaped pieces, in x and y, and at rest at
+    // both ends.
+    let options = Options {
+        knots_per_phase: 16,
+        ..Options::default()
+    };
+    let (_, walk, walk_sway) =
+        spatial_walk(&m, &l, &steady, &sway, 6, Some((&options, &|| false))).unwrap();
+    let (xs, xe) = walk.transitions();
+    let (ys, ye) = walk_sway.transitions();
+    for p in [xs, xe, ys, ye] {
+        let k = p.knots();
+        assert!(k.len() >= 20);
+        for (i, &t) in k.iter().enumerate().skip(1).take(k.len() - 2) {
+            let (a, b) = (p.eval_segment(i - 1, t), p.eval_segment(i, t));
+            close(a.v, b.v, 1e-12, "knot value");
+            close(a.d, b.d, 1e-10, "knot rate");
+            close(a.dd, b.dd, 1e-8, "knot acceleration");
+        }
+    }
+    let te = walk.duration();
+    for t in [0.0, te] {
+        let (x, y) = (walk.hip(t), walk.hip_y(&walk_sway, t));
+        assert!(x.d.abs() < 1e-10 && x.dd.abs() < 1e-8 && y.d.abs() < 1e-10 && y.dd.abs() < 1e-8);
+        close(y.v, 0.0, 1e-12, "rest y");
+    }
+    let tc = m.gait.step_period;
+    for t in [2.0 * tc, 8.0 * tc] {
+        let h = 1e-7;
+        for f in [&(|t: f64| walk.hip(t)) as &dyn Fn(f64) -> Jet, &|t: f64| {
+            walk.hip_y(&walk_sway, t)
+        }] {
+            let (a, b) = (f(t - h), f(t + h));
+            close(a.v, b.v, 1e-6, "join value");
+            close(a.d, b.d, 1e-5, "join rate");
+            close(a.dd, b.dd, 1e-4, "join acceleration");
+        }
+    }
+
+    // The export is the answer's walk, sample for sample.
+    let series = &o["walk"]["series"];
+    assert!(series.is_null(), "series only on request");
+    let with_series = json(
+        optimise_json(
+            br#"{"preset": "paper-fig8", "lateral": {}, "knots_per_phase": 16, "steps": 6,
+                "output": {"series": true}}"#,
+        )
+        .unwrap(),
+    );
+    let s = &with_series["walk"]["series"];
+    let exported = motion(Op::Optimise, body).unwrap();
+    let samples = &exported.spatial.as_ref().unwrap().samples;
+    let (zx, zy) = (values(&s["zmp_x"]), values(&s["zmp_y"]));
+    assert_eq!(samples.len(), zx.len());
+    for (i, sample) in samples.iter().enumerate() {
+        close(sample.zmp[0], zx[i], 1e-12, "exported zmp_x");
+        close(sample.zmp[1], zy[i], 1e-12, "exported zmp_y");
     }
 }

@@ -147,7 +147,7 @@ fn hip_rises_along_the_footholds_line_and_is_c2() {
         // changes x, z and their rates by O(h) only.
         let (start, end) = w.transitions();
         let h = 1e-7;
-        let mut knots: Vec<f64> = start.knots().into_iter().chain(end.knots()).collect();
+        let mut knots: Vec<f64> = start.knots().iter().chain(end.knots()).copied().collect();
         knots.push(4.0 * tc);
         for t in knots {
             let (a, b) = (w.hip(t - h), w.hip(t + h));

@@ -26,6 +26,8 @@ use crate::motion::dynamics::{joint_torques, joint_torques_on, Body, LegTorques}
 use crate::motion::hip::HipTrajectory;
 use crate::motion::spatial_dynamics::SpatialSample;
 use crate::motion::sway::Sway;
+use crate::plan::optimise::Options;
+use crate::plan::search::Stop;
 use crate::plan::spatial::SpatialStage;
 use crate::plan::walk::Walk;
 use crate::plan::{Job, LateralPlanJob, OptimiseJob, Output, PlanCallJob, PlanJob};
@@ -393,17 +395,25 @@ impl Motion {
 
     /// The whole walk in 3-D (docs/walk.md §7) around the steady hip and
     /// sway, at the sagittal walk's sample times: the spatial inverse
-    /// dynamics of docs/model.md §11 at `(x_h, y_h)` of the walk.
+    /// dynamics of docs/model.md §11 at `(x_h, y_h)` of the walk, its
+    /// transitions shaped as `optimise` shapes them when `shaped` gives its
+    /// options.
     pub fn spatial_walk(
         model: &Model,
         lateral: &Lateral,
         hip: &HipTrajectory,
         sway: &Sway,
         steps: usize,
+        shaped: Option<&Options>,
     ) -> Result<Motion> {
-        let stage = SpatialStage::new(model, lateral)?;
-        let walk = Walk::new(model, hip, steps);
-        let walk_sway = walk.sway(sway);
+        let (stage, walk, walk_sway) = crate::plan::job::spatial_walk(
+            model,
+            lateral,
+            hip,
+            sway,
+            steps,
+            shaped.map(|o| (o, &(|| false) as Stop)),
+        )?;
         let samples = walk
             .sample_times()
             .into_iter()
@@ -485,7 +495,7 @@ pub fn motion(op: Op, body: &[u8]) -> Result<Motion> {
             let hip = job.steady_hip();
             if let Some((lateral, knots)) = &job.lateral {
                 let sway = Sway::two_knot(&job.model.gait, *knots);
-                return spatial_motion(&job.model, lateral, &hip, &sway, job.output.steps);
+                return spatial_motion(&job.model, lateral, &hip, &sway, job.output.steps, None);
             }
             (job.model, hip, job.output.steps)
         }
@@ -499,7 +509,7 @@ pub fn motion(op: Op, body: &[u8]) -> Result<Motion> {
                         ..job
                     };
                     let (model, hip, sway) = job.steady(&job.run()?)?;
-                    return spatial_motion(&model, &job.search.lateral, &hip, &sway, steps);
+                    return spatial_motion(&model, &job.search.lateral, &hip, &sway, steps, None);
                 }
             };
             let steps = job.output.steps;
@@ -521,7 +531,7 @@ pub fn motion(op: Op, body: &[u8]) -> Result<Motion> {
             let hip = job.steady_hip(&optimised);
             // With the lateral plane: the optimised hip and sway families.
             if let (Some((lateral, _)), Some(sway)) = (&job.lateral, job.steady_sway(&optimised)) {
-                return spatial_motion(&job.model, lateral, &hip, &sway, steps);
+                return spatial_motion(&job.model, lateral, &hip, &sway, steps, Some(&job.options));
             }
             (job.model, hip, steps)
         }
@@ -533,16 +543,17 @@ pub fn motion(op: Op, body: &[u8]) -> Result<Motion> {
 }
 
 /// The 3-D steady period of `hip` and `sway`, or with `steps` the 3-D walk
-/// around it.
+/// around it (shaped with `optimise`'s options when given).
 fn spatial_motion(
     model: &Model,
     lateral: &Lateral,
     hip: &HipTrajectory,
     sway: &Sway,
     steps: Option<usize>,
+    shaped: Option<&Options>,
 ) -> Result<Motion> {
     match steps {
-        Some(n) => Motion::spatial_walk(model, lateral, hip, sway, n),
+        Some(n) => Motion::spatial_walk(model, lateral, hip, sway, n, shaped),
         None => Motion::spatial(model, lateral, hip, sway),
     }
 }

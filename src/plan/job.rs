@@ -14,12 +14,14 @@ use crate::motion::hip::HipTrajectory;
 use crate::motion::sway::Sway;
 use crate::plan::design::{design_range, Design, Problem};
 use crate::plan::evaluate::Report;
-use crate::plan::optimise::{optimise_lateral_until, optimise_until, Optimised, Options};
+use crate::plan::optimise::{
+    optimise_lateral_until, optimise_until, shape_transitions, Optimised, Options,
+};
 use crate::plan::search::{delay_models, plan_with_delays, Grid, Plan, Stop, MAX_GRID_POINTS};
 use crate::plan::spatial::{
     evaluate_lateral, plan_lateral, LateralHip, LateralPlan, LateralSearch, SpatialStage,
 };
-use crate::plan::walk::{Walk, WalkReport};
+use crate::plan::walk::{Walk, WalkReport, WalkSway};
 use serde::Serialize;
 use std::sync::atomic::AtomicUsize;
 
@@ -412,14 +414,16 @@ impl Job for OptimiseJob {
                 self.output.series,
                 stop,
             )?;
-            if let Some(sway) = self.steady_sway(&out) {
-                out.walk = walk_3d(
+            if let (Some(sway), Some(steps)) = (self.steady_sway(&out), self.output.steps) {
+                let (stage, walk, sway) = spatial_walk(
                     &self.model,
                     lateral,
                     &self.steady_hip(&out),
                     &sway,
-                    self.output,
+                    steps,
+                    Some((&self.options, stop)),
                 )?;
+                out.walk = Some(stage.evaluate_walk(&walk, &sway, self.output.series)?);
             }
             return Ok(out);
         }
@@ -495,13 +499,31 @@ fn walk_3d(
     output
         .steps
         .map(|n| {
-            SpatialStage::new(model, lateral)?.evaluate_walk(
-                &Walk::new(model, hip, n),
-                sway,
-                output.series,
-            )
+            let (stage, walk, sway) = spatial_walk(model, lateral, hip, sway, n, None)?;
+            stage.evaluate_walk(&walk, &sway, output.series)
         })
         .transpose()
+}
+
+/// The 3-D walk of `steps` steps around the steady hip and sway
+/// (docs/walk.md §7) with the stage that evaluates it; `optimise` passes
+/// its options, and the walk's transitions are shaped on their margins.
+pub fn spatial_walk(
+    model: &Model,
+    lateral: &Lateral,
+    hip: &HipTrajectory,
+    sway: &Sway,
+    steps: usize,
+    shaped: Option<(&Options, Stop)>,
+) -> Result<(SpatialStage, Walk, WalkSway)> {
+    let stage = SpatialStage::new(model, lateral)?;
+    let walk = Walk::new(model, hip, steps);
+    let walk_sway = walk.sway(sway);
+    let (walk, walk_sway) = match shaped {
+        Some((options, stop)) => shape_transitions(&stage, walk, walk_sway, options, stop)?,
+        None => (walk, walk_sway),
+    };
+    Ok((stage, walk, walk_sway))
 }
 
 /// On a terrain, `unreachable` and `no_feasible_point` say how low the hip

@@ -26,7 +26,7 @@ use crate::motion::zmp::Region;
 use crate::plan::evaluate::{MarginSummary, Report, Stage};
 use crate::plan::report::{InstantKind, MarginReport, Sample, Series};
 use crate::plan::search::{Grid, MarginMap, Stop};
-use crate::plan::walk::{InstantScore, Walk, WalkReport, WalkSway};
+use crate::plan::walk::{InstantScore, Phase, Walk, WalkReport, WalkSway};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::f64::consts::FRAC_PI_2;
@@ -37,8 +37,8 @@ pub type LateralHip = (Lateral, LateralKnots);
 
 /// One evaluation instant with its hip-independent 3-D state.
 #[derive(Debug, Clone)]
-struct SpatialInstant {
-    t: f64,
+pub(crate) struct SpatialInstant {
+    pub(crate) t: f64,
     kind: InstantKind,
     sample: Option<usize>,
     feet: [FootState; 2],
@@ -55,7 +55,7 @@ impl SpatialInstant {
     /// The instant at `t` with the feet `feet` (left at `y = +W/2`, right at
     /// `−W/2`): their share of the ZMP sums and the support polygon of their
     /// contact points' sole corners; `leaving` does not count.
-    fn new(
+    pub(crate) fn new(
         model: &Model,
         lateral: &Lateral,
         t: f64,
@@ -418,6 +418,19 @@ impl SpatialStage {
     /// with its exact gradient (forward-mode duals through the spatial legs)
     /// and both leg lengths with theirs.
     pub fn linearise(&self, hip: &HipTrajectory, sway: &Sway) -> Result<Vec<SpatialLinearisation>> {
+        self.instants
+            .iter()
+            .map(|inst| self.linearise_at(inst, hip.eval(inst.t), sway.eval(inst.t)))
+            .collect()
+    }
+
+    /// [`Self::linearise`] at one instant for the hip `(x_h, y_h)`.
+    pub(crate) fn linearise_at(
+        &self,
+        inst: &SpatialInstant,
+        x: Jet,
+        y: Jet,
+    ) -> Result<SpatialLinearisation> {
         let lat = &self.lateral;
         let z_h = self.stage.model().gait.hip_height;
         let side_y = [0.5 * lat.step_width, -0.5 * lat.step_width];
@@ -429,33 +442,45 @@ impl SpatialStage {
                 Dual6::seed(j.dd, k + 2),
             )
         };
-        self.instants
+        let (sums, _) = self.legs_and_sums(inst, seed(x, 0), seed(y, 3))?;
+        let [zx, zy] = sums.zmp();
+        let gaps = inst
+            .planes
             .iter()
-            .map(|inst| {
-                let (x, y) = (hip.eval(inst.t), sway.eval(inst.t));
-                let (sums, _) = self.legs_and_sums(inst, seed(x, 0), seed(y, 3))?;
-                let [zx, zy] = sums.zmp();
-                let gaps = inst
-                    .planes
-                    .iter()
-                    .map(|&(n, c)| {
-                        let gap = zx * n[0] + zy * n[1];
-                        (gap.v - c, gap.g)
-                    })
-                    .collect();
-                let leg = |k: usize| {
-                    let a = &inst.feet[k].ankle;
-                    let d = [x.v - a.x.v, y.v + hip_y[k] - side_y[k], z_h - a.z.v];
-                    let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-                    (l, [d[0] / l, d[1] / l])
-                };
-                Ok(SpatialLinearisation {
-                    t: inst.t,
-                    gaps,
-                    legs: [leg(0), leg(1)],
-                })
+            .map(|&(n, c)| {
+                let gap = zx * n[0] + zy * n[1];
+                (gap.v - c, gap.g)
+            })
+            .collect();
+        let leg = |k: usize| {
+            let a = &inst.feet[k].ankle;
+            let d = [x.v - a.x.v, y.v + hip_y[k] - side_y[k], z_h - a.z.v];
+            let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            (l, [d[0] / l, d[1] / l])
+        };
+        Ok(SpatialLinearisation {
+            t: inst.t,
+            gaps,
+            legs: [leg(0), leg(1)],
+        })
+    }
+
+    /// The walk's evaluation instants of `phase` with their hip-independent
+    /// 3-D state, as [`Self::evaluate_walk`] builds them.
+    pub(crate) fn walk_instants(&self, walk: &Walk, phase: Phase) -> Vec<SpatialInstant> {
+        let model = self.stage.model();
+        walk.instants_of(phase)
+            .into_iter()
+            .map(|(i, feet)| {
+                SpatialInstant::new(model, &self.lateral, i.t, i.kind, None, &feet, i.leaving)
             })
             .collect()
+    }
+
+    /// The signed distance of the 3-D ZMP to the polygon at one instant for
+    /// the hip `(x_h, y_h)`.
+    pub(crate) fn distance(&self, inst: &SpatialInstant, x_h: Jet, y_h: Jet) -> Result<f64> {
+        Ok(self.measure(inst, x_h, y_h)?.d)
     }
 
     /// The 3-D margins of one hip: no series, for searches. [`LANES`]
@@ -553,23 +578,27 @@ impl SpatialStage {
         })
     }
 
-    /// The 3-D evaluation of a whole walk with the steady hip the walk was
-    /// built on and the steady sway `sway` (docs/model.md §11, docs/walk.md):
+    /// The 3-D evaluation of a whole walk with its lateral hip `sway`
+    /// ([`Walk::sway`], or shaped; docs/model.md §11, docs/walk.md §7):
     /// every instant of the walk with the hip `(x_h, y_h)` of
     /// [`Walk::hip`] and [`Walk::hip_y`], its feet's polygon and the signed
     /// distance, the phases' margins with `sagittal_min` and `lateral_min`,
     /// the twelve joints' peaks at the walk's samples (as the steady 3-D
     /// report's), and the 3-D series on request.
-    pub fn evaluate_walk(&self, walk: &Walk, sway: &Sway, with_series: bool) -> Result<WalkReport> {
+    pub fn evaluate_walk(
+        &self,
+        walk: &Walk,
+        sway: &WalkSway,
+        with_series: bool,
+    ) -> Result<WalkReport> {
         let model = self.stage.model();
-        let sway = walk.sway(sway);
         walk.evaluate_by(with_series, |at| {
             let i = at.instant;
             let inst =
                 SpatialInstant::new(model, &self.lateral, i.t, i.kind, None, &at.feet, i.leaving);
-            let m = self.measure(&inst, walk.hip(i.t), walk.hip_y(&sway, i.t))?;
+            let m = self.measure(&inst, walk.hip(i.t), walk.hip_y(sway, i.t))?;
             if let Some(a) = at.actuators {
-                let s = self.walk_sample(walk, &sway, i.t, at.feet)?;
+                let s = self.walk_sample(walk, sway, i.t, at.feet)?;
                 a.record_spatial(i.t, &s.joints, &s.torques);
             }
             if let Some(s) = at.series {

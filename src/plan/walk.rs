@@ -47,11 +47,11 @@ use serde::Serialize;
 /// Most steady steps a walk may have (docs/api.md `steps`).
 pub const MAX_STEPS: usize = 1000;
 
-/// A C² piecewise cubic `Σ c_p (t − t_i)^p` on three segments.
+/// A C² piecewise cubic `Σ c_p (t − t_i)^p` on consecutive segments.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Piecewise {
-    t: [f64; 4],
-    c: [[f64; 4]; 3],
+    t: Vec<f64>,
+    c: Vec<[f64; 4]>,
 }
 
 impl Piecewise {
@@ -94,14 +94,35 @@ impl Piecewise {
         let x = solve_dense(a, b);
         let seg = |i: usize| [x[4 * i], x[4 * i + 1], x[4 * i + 2], x[4 * i + 3]];
         Piecewise {
-            t,
-            c: [seg(0), seg(1), seg(2)],
+            t: t.to_vec(),
+            c: vec![seg(0), seg(1), seg(2)],
         }
     }
 
+    /// The cubic Hermite pieces through the knots `t` with the values `v`
+    /// and the slopes `s` (C¹; C² when the knots' curvatures agree, as
+    /// docs/walk.md §7's shaped transitions ask).
+    pub fn hermite(t: &[f64], v: &[f64], s: &[f64]) -> Self {
+        let c = t
+            .windows(2)
+            .enumerate()
+            .map(|(i, k)| {
+                let h = k[1] - k[0];
+                let dv = (v[i + 1] - v[i]) / h;
+                [
+                    v[i],
+                    s[i],
+                    (3.0 * dv - 2.0 * s[i] - s[i + 1]) / h,
+                    (s[i] + s[i + 1] - 2.0 * dv) / (h * h),
+                ]
+            })
+            .collect();
+        Piecewise { t: t.to_vec(), c }
+    }
+
     /// Breakpoints.
-    pub fn knots(&self) -> [f64; 4] {
-        self.t
+    pub fn knots(&self) -> &[f64] {
+        &self.t
     }
 
     /// Value, slope and curvature of segment `i` at `t`.
@@ -118,7 +139,8 @@ impl Piecewise {
 
     #[inline]
     pub fn eval(&self, t: f64) -> Jet {
-        let i = self.t[1..3].partition_point(|&k| k <= t);
+        let inner = &self.t[1..self.t.len() - 1];
+        let i = inner.partition_point(|&k| k <= t);
         self.eval_segment(i, t)
     }
 }
@@ -157,6 +179,12 @@ impl WalkSway {
     /// The two transition pieces (start, end).
     pub fn transitions(&self) -> (&Piecewise, &Piecewise) {
         (&self.start, &self.end)
+    }
+
+    /// The same sway with other transition pieces (docs/walk.md §7's
+    /// shaped transitions).
+    pub fn with_transitions(self, start: Piecewise, end: Piecewise) -> WalkSway {
+        WalkSway { start, end, ..self }
     }
 }
 
@@ -315,6 +343,46 @@ impl Walk {
     /// The two transition pieces (start, end).
     pub fn transitions(&self) -> (&Piecewise, &Piecewise) {
         (&self.start, &self.end)
+    }
+
+    /// The same walk with other transition pieces of the hip x (docs/walk.md
+    /// §7's shaped transitions).
+    pub fn with_transitions(self, start: Piecewise, end: Piecewise) -> Walk {
+        Walk { start, end, ..self }
+    }
+
+    /// The breakpoints a transition may use: every phase boundary of the
+    /// feet inside it (docs/walk.md §7), in order.
+    pub fn transition_boundaries(&self, phase: Phase) -> Vec<f64> {
+        let g = &self.model.gait;
+        let (tc, td, th) = (g.step_period, g.double_support, g.heel_off_delay);
+        let n = self.steps as f64;
+        // The step starts as `transitions` computes them.
+        let starts = match phase {
+            Phase::Start => [0.0, tc],
+            _ => [(n + 2.0) * tc, (n + 3.0) * tc],
+        };
+        let mut out = Vec::new();
+        for t0 in starts {
+            out.push(t0);
+            if th > 0.0 {
+                out.push(t0 + th);
+            }
+            out.push(t0 + td);
+        }
+        if phase == Phase::Start {
+            out.push(2.0 * tc);
+        }
+        out
+    }
+
+    /// The evaluation instants of `phase` with the feet there (absolute).
+    pub(crate) fn instants_of(&self, phase: Phase) -> Vec<(Instant, [FootState; 2])> {
+        self.instants()
+            .into_iter()
+            .filter(|i| self.phase_of(i.t, i.side) == phase)
+            .map(|i| (i, self.feet(i.t, i.side)))
+            .collect()
     }
 
     /// The exports' sample times: every `dt` from 0, plus `t_e` when the

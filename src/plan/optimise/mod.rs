@@ -15,6 +15,9 @@
 mod family;
 pub mod qp;
 mod spatial;
+mod walk;
+
+pub use walk::shape_transitions;
 
 pub use family::HipFamily;
 pub use spatial::LateralKnot;

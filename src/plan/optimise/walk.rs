@@ -1,0 +1,557 @@
+//! The 3-D walk's transitions shaped on its margin (docs/walk.md §7): the
+//! hip's `x_h` and `y_h` from rest to the steady steps, and back, each
+//! chosen by §9's trust-region SQP to maximise its own phase's 3-D margin.
+//!
+//! A transition is a C² cubic spline on the feet's phase boundaries, each
+//! segment between two of them cut into equal pieces no longer than
+//! `T_c / 8`. Its ends are fixed (rest: value, zero rate and acceleration;
+//! the join: the steady hip's value, rate and acceleration), so with
+//! knots `t_0 … t_K` the free parameters are the values at `t_2 … t_{K−2}`:
+//! the values at `t_1`, `t_{K−1}` and every slope follow from C² and the
+//! two end curvatures (one square linear system). The start point is the
+//! unshaped C² cubic of docs/walk.md §2, which this family holds exactly,
+//! and steps are accepted on the true phase minimum, so shaping never
+//! makes a transition worse.
+
+use super::qp::Qp;
+use super::{trust_region, Options, Point, Problem, Status, PROXIMAL, REACH_MARGIN};
+use crate::model::error::Result;
+use crate::model::spline::solve_dense;
+use crate::plan::search::Stop;
+use crate::plan::spatial::{SpatialInstant, SpatialStage};
+use crate::plan::walk::{Phase, Piecewise, Walk, WalkSway};
+
+/// The longest piece of a shaped transition, as a share of `T_c`.
+const PIECES_PER_PERIOD: f64 = 8.0;
+/// The fewest pieces between two phase boundaries: the double supports at
+/// rest are where the ZMP must cross from foot to foot fastest.
+const MIN_PIECES: f64 = 6.0;
+
+/// The hip's value, rate and acceleration at both ends of a transition,
+/// per coordinate (`x_h`, `y_h`).
+type Ends = [[[f64; 3]; 2]; 2];
+
+/// One transition's SQP.
+struct Transition<'a> {
+    stage: &'a SpatialStage,
+    instants: Vec<SpatialInstant>,
+    /// Knots `t_0 … t_K`.
+    t: Vec<f64>,
+    ends: Ends,
+    /// Per coordinate: the knots' values and slopes as `a + B·f` of the free
+    /// values `f` (rows `v_0 … v_K`, then `s_0 … s_K`).
+    affine: [(Vec<f64>, Vec<Vec<f64>>); 2],
+    /// Per instant: `∂(x, ẋ, ẍ)/∂f` (the same for `y` in its own `f`).
+    local: Vec<[Vec<f64>; 3]>,
+    options: Options,
+    reach_limit: f64,
+}
+
+/// Cubic Hermite weights of `(v_i, s_i, v_{i+1}, s_{i+1})` for the value,
+/// rate and acceleration at `u = (t − t_i)/h`.
+fn hermite_weights(u: f64, h: f64) -> [[f64; 4]; 3] {
+    let (u2, u3) = (u * u, u * u * u);
+    [
+        [
+            2.0 * u3 - 3.0 * u2 + 1.0,
+            h * (u3 - 2.0 * u2 + u),
+            -2.0 * u3 + 3.0 * u2,
+            h * (u3 - u2),
+        ],
+        [
+            (6.0 * u2 - 6.0 * u) / h,
+            3.0 * u2 - 4.0 * u + 1.0,
+            (-6.0 * u2 + 6.0 * u) / h,
+            3.0 * u2 - 2.0 * u,
+        ],
+        [
+            (12.0 * u - 6.0) / (h * h),
+            (6.0 * u - 4.0) / h,
+            (-12.0 * u + 6.0) / (h * h),
+            (6.0 * u - 2.0) / h,
+        ],
+    ]
+}
+
+impl Transition<'_> {
+    fn knots(&self) -> usize {
+        self.t.len() - 1
+    }
+
+    /// Free values per coordinate.
+    fn free(&self) -> usize {
+        self.knots() - 3
+    }
+
+    /// The segment holding `t` (a knot belongs to the segment it starts).
+    fn segment(&self, t: f64) -> usize {
+        self.t[1..self.knots()].partition_point(|&k| k <= t)
+    }
+
+    /// The values and slopes of coordinate `c` for its free values `f`:
+    /// the unknowns `v_1`, `v_{K−1}` and `s_1 … s_{K−1}` solve C² at the
+    /// inner knots and the two end curvatures.
+    fn solve(t: &[f64], ends: &[[f64; 3]; 2], f: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let k = t.len() - 1;
+        let mut v = vec![0.0; k + 1];
+        let mut s = vec![0.0; k + 1];
+        (v[0], s[0], v[k], s[k]) = (ends[0][0], ends[0][1], ends[1][0], ends[1][1]);
+        v[2..k - 1].copy_from_slice(f);
+        // Unknowns: v_1, v_{K−1}, s_1 … s_{K−1}; a full row over
+        // (v_0 … v_K, s_0 … s_K) is split into unknowns and knowns.
+        let unknown = |j: usize| -> Option<usize> {
+            match j {
+                1 => Some(0),
+                j if j == k - 1 => Some(1),
+                j if j >= k + 2 && j <= 2 * k => Some(j - k),
+                _ => None,
+            }
+        };
+        let n = k + 1;
+        let mut a = Vec::with_capacity(n);
+        let mut b = Vec::with_capacity(n);
+        let mut push = |row: Vec<(usize, f64)>, rhs: f64| {
+            let mut dense = vec![0.0; n];
+            let mut rhs = rhs;
+            for (j, w) in row {
+                match unknown(j) {
+                    Some(u) => dense[u] += w,
+                    None => rhs -= w * if j <= k { v[j] } else { s[j - k - 1] },
+                }
+            }
+            a.push(dense);
+            b.push(rhs);
+        };
+        // Acceleration of segment i at its start (u = 0) or end (u = 1).
+        let accel = |i: usize, u: f64| -> Vec<(usize, f64)> {
+            let w = hermite_weights(u, t[i + 1] - t[i])[2];
+            vec![
+                (i, w[0]),
+                (k + 1 + i, w[1]),
+                (i + 1, w[2]),
+                (k + 2 + i, w[3]),
+            ]
+        };
+        push(accel(0, 0.0), ends[0][2]);
+        for i in 1..k {
+            let mut row = accel(i - 1, 1.0);
+            row.extend(accel(i, 0.0).into_iter().map(|(j, w)| (j, -w)));
+            push(row, 0.0);
+        }
+        push(accel(k - 1, 1.0), ends[1][2]);
+        let x = solve_dense(a, b);
+        v[1] = x[0];
+        v[k - 1] = x[1];
+        s[1..k].copy_from_slice(&x[2..]);
+        (v, s)
+    }
+
+    fn piece(&self, c: usize, f: &[f64]) -> Piecewise {
+        let (v, s) = Self::solve(&self.t, &self.ends[c], f);
+        Piecewise::hermite(&self.t, &v, &s)
+    }
+
+    fn pieces(&self, p: &[f64]) -> [Piecewise; 2] {
+        let (fx, fy) = p.split_at(self.free());
+        [self.piece(0, fx), self.piece(1, fy)]
+    }
+
+    /// `∫ẍ² dt + ∫ÿ² dt` over the transition, with its gradient and
+    /// Hessian in `p` (exact: the curvatures are affine in `p`).
+    fn energy(&self, p: &[f64]) -> (f64, Vec<f64>, Vec<Vec<f64>>) {
+        let nf = self.free();
+        let k = self.knots();
+        let mut e = 0.0;
+        let mut grad = vec![0.0; 2 * nf];
+        let mut hess = vec![vec![0.0; 2 * nf]; 2 * nf];
+        for c in 0..2 {
+            let (a0, basis) = &self.affine[c];
+            let f = &p[c * nf..(c + 1) * nf];
+            let at = |j: usize| -> (f64, Vec<f64>) {
+                let row = &basis[j];
+                (
+                    a0[j] + row.iter().zip(f).map(|(b, x)| b * x).sum::<f64>(),
+                    row.clone(),
+                )
+            };
+            for i in 0..k {
+                let h = self.t[i + 1] - self.t[i];
+                let idx = [i, k + 1 + i, i + 1, k + 2 + i];
+                let curvature = |u: f64| {
+                    let w = hermite_weights(u, h)[2];
+                    let mut val = 0.0;
+                    let mut g = vec![0.0; nf];
+                    for (wj, &j) in w.iter().zip(&idx) {
+                        let (x, row) = at(j);
+                        val += wj * x;
+                        for (gk, r) in g.iter_mut().zip(row) {
+                            *gk += wj * r;
+                        }
+                    }
+                    (val, g)
+                };
+                let ((ca, ga), (cb, gb)) = (curvature(0.0), curvature(1.0));
+                // ∫ of the linear curvature: h(A² + AB + B²)/3.
+                e += h * (ca * ca + ca * cb + cb * cb) / 3.0;
+                for r in 0..nf {
+                    grad[c * nf + r] +=
+                        h * (2.0 * ca * ga[r] + cb * ga[r] + ca * gb[r] + 2.0 * cb * gb[r]) / 3.0;
+                    for q in 0..nf {
+                        hess[c * nf + r][c * nf + q] += h
+                            * (2.0 * ga[r] * ga[q]
+                                + ga[r] * gb[q]
+                                + gb[r] * ga[q]
+                                + 2.0 * gb[r] * gb[q])
+                            / 3.0;
+                    }
+                }
+            }
+        }
+        (e, grad, hess)
+    }
+}
+
+impl Problem for Transition<'_> {
+    fn point(&self, p: Vec<f64>) -> Result<Point> {
+        let [x, y] = self.pieces(&p);
+        let mut margin = f64::INFINITY;
+        for inst in &self.instants {
+            margin = margin.min(self.stage.distance(inst, x.eval(inst.t), y.eval(inst.t))?);
+        }
+        let objective = margin - self.options.smoothness_weight * self.energy(&p).0;
+        Ok(Point {
+            p,
+            margin,
+            objective,
+        })
+    }
+
+    fn step(&self, x: &Point, radius: f64) -> Result<(Vec<f64>, f64, String, bool)> {
+        let nf = self.free();
+        let n = 2 * nf;
+        let [px, py] = self.pieces(&x.p);
+        let lin = self
+            .instants
+            .iter()
+            .map(|inst| {
+                self.stage
+                    .linearise_at(inst, px.eval(inst.t), py.eval(inst.t))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        // ∂gap/∂p per half-plane: the ZMP's gradient in (x, ẋ, ẍ, y, ẏ, ÿ)
+        // times the local rows of both coordinates.
+        let gradient = |i: usize, g: &[f64; 6]| -> Vec<f64> {
+            let l = &self.local[i];
+            let mut a = vec![0.0; n];
+            for c in 0..2 {
+                for o in 0..3 {
+                    for (k, r) in l[o].iter().enumerate() {
+                        a[c * nf + k] += g[3 * c + o] * r;
+                    }
+                }
+            }
+            a
+        };
+        let rows: Vec<Vec<(f64, Vec<f64>)>> = lin
+            .iter()
+            .enumerate()
+            .map(|(i, l)| {
+                l.gaps
+                    .iter()
+                    .map(|(gap, g)| (*gap, gradient(i, g)))
+                    .collect()
+            })
+            .collect();
+        let l1 = |a: &[f64]| a.iter().map(|v| v.abs()).sum::<f64>() * radius;
+        // A half-plane whose gap stays above the best reachable `s` over the
+        // whole trust region never binds, and is left out.
+        let upper_bound = rows
+            .iter()
+            .flatten()
+            .map(|(gap, a)| gap + l1(a))
+            .fold(f64::INFINITY, f64::min);
+        let w = self.options.smoothness_weight;
+        let (_, grad, hess) = self.energy(&x.p);
+        let mut qp = Qp::new(n + 1);
+        for r in 0..n {
+            qp.q[r] = w * grad[r];
+            for c in 0..n {
+                qp.p[r][c] = w * hess[r][c];
+            }
+            qp.p[r][r] += PROXIMAL;
+        }
+        qp.q[n] = -1.0;
+        for (gap, a) in rows.iter().flatten() {
+            if gap - l1(a) <= upper_bound {
+                // gap + a·δ ≥ s.
+                let mut row: Vec<f64> = a.iter().map(|v| -v).collect();
+                row.push(1.0);
+                qp.row(row, *gap);
+            }
+        }
+        for (i, l) in lin.iter().enumerate() {
+            let b0 = &self.local[i][0];
+            for &(len, [dx, dy]) in &l.legs {
+                let mut row = vec![0.0; n + 1];
+                for (k, r) in b0.iter().enumerate() {
+                    row[k] = dx * r;
+                    row[nf + k] = dy * r;
+                }
+                if len + l1(&row[..n]) >= self.reach_limit {
+                    qp.row(row, self.reach_limit - len);
+                }
+            }
+        }
+        for k in 0..n {
+            let mut up = vec![0.0; n + 1];
+            up[k] = 1.0;
+            let down: Vec<f64> = up.iter().map(|v| -v).collect();
+            qp.row(up, radius);
+            qp.row(down, radius);
+        }
+        let sol = qp.solve();
+        if !sol.usable {
+            return Ok((vec![0.0; n], 0.0, sol.status, false));
+        }
+        let delta = sol.x[..n].to_vec();
+        let trial: Vec<f64> = x.p.iter().zip(&delta).map(|(a, b)| a + b).collect();
+        let predicted = (sol.x[n] - w * self.energy(&trial).0) - x.objective;
+        Ok((delta, predicted, sol.status, true))
+    }
+}
+
+/// The knots of a transition on `boundaries`: each segment cut into equal
+/// pieces no longer than `T_c / 8`.
+fn knots(boundaries: &[f64], tc: f64) -> Vec<f64> {
+    let longest = tc / PIECES_PER_PERIOD;
+    let mut t = vec![boundaries[0]];
+    for b in boundaries.windows(2) {
+        let pieces = ((b[1] - b[0]) / longest - 1e-9).ceil().max(MIN_PIECES) as usize;
+        for j in 1..pieces {
+            t.push(b[0] + (b[1] - b[0]) * j as f64 / pieces as f64);
+        }
+        t.push(b[1]);
+    }
+    t
+}
+
+/// The SQP of one transition of the walk whose unshaped C² pieces are `x0`,
+/// `y0`, and its start point (their values at the free knots).
+fn transition<'a>(
+    stage: &'a SpatialStage,
+    walk: &Walk,
+    phase: Phase,
+    [x0, y0]: [&Piecewise; 2],
+    options: &Options,
+) -> (Transition<'a>, Vec<f64>) {
+    let model = stage.model();
+    let t = knots(&walk.transition_boundaries(phase), model.gait.step_period);
+    let k = t.len() - 1;
+    let end_state = |p: &Piecewise, at: f64| {
+        let j = p.eval(at);
+        [j.v, j.d, j.dd]
+    };
+    let ends: Ends = [x0, y0].map(|p| [end_state(p, t[0]), end_state(p, t[k])]);
+    let nf = k - 3;
+    let flat = |(v, s): (Vec<f64>, Vec<f64>)| -> Vec<f64> { v.into_iter().chain(s).collect() };
+    let affine = ends.map(|e| {
+        let a0 = flat(Transition::solve(&t, &e, &vec![0.0; nf]));
+        let cols: Vec<Vec<f64>> = (0..nf)
+            .map(|j| {
+                let mut f = vec![0.0; nf];
+                f[j] = 1.0;
+                let c = flat(Transition::solve(&t, &e, &f));
+                c.iter().zip(&a0).map(|(c, a)| c - a).collect()
+            })
+            .collect();
+        // Rows per knot quantity, columns per free value.
+        let basis = (0..a0.len())
+            .map(|r| cols.iter().map(|c| c[r]).collect())
+            .collect();
+        (a0, basis)
+    });
+    let (lt, ls) = (model.robot.thigh.length, model.robot.shin.length);
+    let mut problem = Transition {
+        stage,
+        instants: stage.walk_instants(walk, phase),
+        t,
+        ends,
+        affine,
+        local: Vec::new(),
+        options: *options,
+        reach_limit: (lt + ls) * (1.0 - REACH_MARGIN),
+    };
+    problem.local = problem
+        .instants
+        .iter()
+        .map(|inst| {
+            let i = problem.segment(inst.t);
+            let h = problem.t[i + 1] - problem.t[i];
+            let w = hermite_weights((inst.t - problem.t[i]) / h, h);
+            let idx = [i, k + 1 + i, i + 1, k + 2 + i];
+            let basis = &problem.affine[0].1;
+            w.map(|wo| {
+                (0..nf)
+                    .map(|c| wo.iter().zip(&idx).map(|(w, &j)| w * basis[j][c]).sum())
+                    .collect()
+            })
+        })
+        .collect();
+    let start = [x0, y0]
+        .iter()
+        .flat_map(|p| problem.t[2..k - 1].iter().map(|&t| p.eval(t).v))
+        .collect();
+    (problem, start)
+}
+
+/// One transition of the walk shaped from its C² pieces: the best pieces
+/// found and why the SQP stopped.
+fn shape(
+    stage: &SpatialStage,
+    walk: &Walk,
+    phase: Phase,
+    pieces: [&Piecewise; 2],
+    options: &Options,
+    stop: Stop,
+) -> Result<([Piecewise; 2], Status)> {
+    let (problem, start) = transition(stage, walk, phase, pieces, options);
+    let x = problem.point(start)?;
+    let (best, _, status) = trust_region(&problem, x, options, stop)?;
+    Ok((problem.pieces(&best.p), status))
+}
+
+/// The walk and its lateral hip with both transitions shaped on their
+/// phases' 3-D margins (docs/walk.md §7).
+pub fn shape_transitions(
+    stage: &SpatialStage,
+    walk: Walk,
+    sway: WalkSway,
+    options: &Options,
+    stop: Stop,
+) -> Result<(Walk, WalkSway)> {
+    let (xs, xe) = walk.transitions();
+    let (ys, ye) = sway.transitions();
+    let ([x_start, y_start], _) = shape(stage, &walk, Phase::Start, [xs, ys], options, stop)?;
+    let ([x_end, y_end], _) = shape(stage, &walk, Phase::End, [xe, ye], options, stop)?;
+    Ok((
+        walk.with_transitions(x_start, x_end),
+        sway.with_transitions(y_start, y_end),
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::lateral::{Lateral, LateralKnots};
+    use crate::model::lateral::{LateralSpec, LinkOverrides};
+    use crate::model::Model;
+    use crate::model::{HipKnots, Preset, Robot, Sampling};
+    use crate::motion::hip::HipTrajectory;
+    use crate::motion::sway::Sway;
+
+    /// Each instant's gaps move with the free values as the local rows
+    /// say: central differences of the true ZMP against the model.
+    #[test]
+    fn the_linear_model_matches_central_differences() {
+        for preset in [Preset::PaperFig7, Preset::PaperFig8] {
+            let model = Model::new(Robot::default(), preset.gait(), Sampling::default()).unwrap();
+            let lateral = Lateral::new(
+                &model.robot,
+                LateralSpec::default(),
+                LinkOverrides::default(),
+            )
+            .unwrap();
+            let stage = SpatialStage::new(&model, &lateral).unwrap();
+            let gait = &model.gait;
+            let hip = HipTrajectory::two_knot(
+                gait,
+                HipKnots {
+                    x_sd: 0.17,
+                    x_ed: 0.3,
+                },
+            );
+            let sway = Sway::two_knot(
+                gait,
+                LateralKnots {
+                    y_s: -0.025,
+                    y_e: 0.03,
+                },
+            );
+            let walk = Walk::new(&model, &hip, 2);
+            let walk_sway = walk.sway(&sway);
+            for phase in [Phase::Start, Phase::End] {
+                let (xs, xe) = walk.transitions();
+                let (ys, ye) = walk_sway.transitions();
+                let pieces = if phase == Phase::Start {
+                    [xs, ys]
+                } else {
+                    [xe, ye]
+                };
+                let (problem, p) = transition(&stage, &walk, phase, pieces, &Options::default());
+                let n = p.len();
+                let [px, py] = problem.pieces(&p);
+                let h = 1e-6;
+                for (i, inst) in problem.instants.iter().enumerate().step_by(5) {
+                    let lin = stage
+                        .linearise_at(inst, px.eval(inst.t), py.eval(inst.t))
+                        .unwrap();
+                    for k in (0..n).step_by(3) {
+                        let gaps = |e: f64| {
+                            let mut q = p.clone();
+                            q[k] += e;
+                            let [qx, qy] = problem.pieces(&q);
+                            stage
+                                .linearise_at(inst, qx.eval(inst.t), qy.eval(inst.t))
+                                .unwrap()
+                                .gaps
+                        };
+                        let (up, down) = (gaps(h), gaps(-h));
+                        let (c, nf) = (k / problem.free(), problem.free());
+                        for (j, (_, g)) in lin.gaps.iter().enumerate() {
+                            let fd = (up[j].0 - down[j].0) / (2.0 * h);
+                            let model: f64 = (0..3)
+                                .map(|o| g[3 * c + o] * problem.local[i][o][k % nf])
+                                .sum();
+                            assert!(
+                                (fd - model).abs() < 1e-5 * (1.0 + fd.abs()),
+                                "{preset:?} {phase:?} t {} var {k}: {fd} vs {model}",
+                                inst.t
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_family_holds_its_ends_and_is_c2() {
+        let t = knots(&[0.0, 0.18, 0.9, 1.08, 1.8], 0.9);
+        let ends = [[0.05, 0.0, 0.0], [0.4, 0.3, -1.2]];
+        let f: Vec<f64> = (0..t.len() - 4).map(|j| 0.05 + 0.02 * j as f64).collect();
+        let (v, s) = Transition::solve(&t, &ends, &f);
+        let p = Piecewise::hermite(&t, &v, &s);
+        let k = t.len() - 1;
+        let a = p.eval_segment(0, t[0]);
+        let b = p.eval_segment(k - 1, t[k]);
+        for (j, e) in [(a, ends[0]), (b, ends[1])] {
+            assert!((j.v - e[0]).abs() < 1e-12 && (j.d - e[1]).abs() < 1e-10);
+            assert!((j.dd - e[2]).abs() < 1e-8, "{} vs {}", j.dd, e[2]);
+        }
+        for i in 1..k {
+            let (l, r) = (p.eval_segment(i - 1, t[i]), p.eval_segment(i, t[i]));
+            assert!((l.v - r.v).abs() < 1e-12 && (l.d - r.d).abs() < 1e-10);
+            assert!((l.dd - r.dd).abs() < 1e-8, "curvature at {}", t[i]);
+        }
+        for (j, &x) in f.iter().enumerate() {
+            assert!((p.eval(t[j + 2]).v - x).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn pieces_are_at_most_an_eighth_of_a_period_and_six_per_phase() {
+        let t = knots(&[0.0, 0.18, 0.9, 1.08, 1.8], 0.9);
+        assert!(t.windows(2).all(|w| w[1] - w[0] <= 0.9 / 8.0 + 1e-12));
+        assert_eq!(t.len(), 1 + 6 + 7 + 6 + 7);
+    }
+}
