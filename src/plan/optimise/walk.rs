@@ -273,12 +273,12 @@ impl Problem for Transition<'_> {
         let w = self.options.smoothness_weight;
         let (_, grad, hess) = self.energy(&x.p);
         let mut qp = Qp::new(n + 1);
-        for r in 0..n {
-            qp.q[r] = w * grad[r];
-            for c in 0..n {
-                qp.p[r][c] = w * hess[r][c];
+        for (r, (row, h)) in qp.p.iter_mut().zip(&hess).enumerate() {
+            for (p, h) in row.iter_mut().zip(h) {
+                *p = w * h;
             }
-            qp.p[r][r] += PROXIMAL;
+            row[r] += PROXIMAL;
+            qp.q[r] = w * grad[r];
         }
         qp.q[n] = -1.0;
         for (gap, a) in rows.iter().flatten() {
@@ -538,10 +538,10 @@ mod tests {
             assert!((j.v - e[0]).abs() < 1e-12 && (j.d - e[1]).abs() < 1e-10);
             assert!((j.dd - e[2]).abs() < 1e-8, "{} vs {}", j.dd, e[2]);
         }
-        for i in 1..k {
-            let (l, r) = (p.eval_segment(i - 1, t[i]), p.eval_segment(i, t[i]));
+        for (i, &ti) in t.iter().enumerate().take(k).skip(1) {
+            let (l, r) = (p.eval_segment(i - 1, ti), p.eval_segment(i, ti));
             assert!((l.v - r.v).abs() < 1e-12 && (l.d - r.d).abs() < 1e-10);
-            assert!((l.dd - r.dd).abs() < 1e-8, "curvature at {}", t[i]);
+            assert!((l.dd - r.dd).abs() < 1e-8, "curvature at {ti}");
         }
         for (j, &x) in f.iter().enumerate() {
             assert!((p.eval(t[j + 2]).v - x).abs() < 1e-12);
