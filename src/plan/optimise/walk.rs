@@ -315,7 +315,16 @@ impl Problem for Transition<'_> {
         }
         let delta = sol.x[..n].to_vec();
         let trial: Vec<f64> = x.p.iter().zip(&delta).map(|(a, b)| a + b).collect();
-        let predicted = (sol.x[n] - w * self.energy(&trial).0) - x.objective;
+        // The gain the model predicts, measured in the model: outside the
+        // polygon its smallest gap is above the true signed distance, and a
+        // gain counted from the true value would never be realised.
+        let model_now = rows
+            .iter()
+            .flatten()
+            .map(|(gap, _)| *gap)
+            .fold(f64::INFINITY, f64::min);
+        let energy_now = x.margin - x.objective;
+        let predicted = (sol.x[n] - w * self.energy(&trial).0) - (model_now - energy_now);
         Ok((delta, predicted, sol.status, true))
     }
 }
