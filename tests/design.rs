@@ -405,3 +405,244 @@ fn the_cli_answers_as_the_library_and_its_shards_merge_into_one_run() {
     assert_eq!(body["error"]["field"], "ranges.apex_x");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// 3 × 3 foot motions of fig8 in 3-D on the default 25 mm hip grid.
+fn small_3d() -> Value {
+    json!({
+        "preset": "paper-fig8",
+        "lateral": {},
+        "ranges": {"toe_off_angle": [-0.4, 0.0, 0.2], "apex_lift": [0.02, 0.16, 0.07]}
+    })
+}
+
+/// The gait of a candidate as request JSON.
+fn gait_json(c: &Candidate) -> Value {
+    json!(c.gait)
+}
+
+/// A 3-D design's candidate is what `evaluate` with `lateral` gives at its
+/// gait and four knots, and a single candidate is the decoupled 3-D `plan`.
+#[test]
+fn a_3d_design_is_scored_as_evaluate_and_plan_in_3d() {
+    let d = run(small_3d());
+    assert_eq!(d.counts.candidates, 9);
+    let best = d.recommended.as_ref().expect("a 3-D candidate");
+    let (y_s, y_e) = (best.hip.y_s.unwrap(), best.hip.y_e.unwrap());
+    let body = json!({"preset": "paper-fig8", "lateral": {}, "gait": gait_json(best),
+                      "hip": {"x_sd": best.hip.x_sd, "x_ed": best.hip.x_ed, "y_s": y_s, "y_e": y_e}});
+    let report = gaitplan::api::evaluate_json(body.to_string().as_bytes()).unwrap();
+    assert_eq!(best.margin, report.margin.min);
+    assert_eq!(best.sagittal_min, report.margin.sagittal_min);
+    assert_eq!(best.lateral_min, report.margin.lateral_min);
+    assert_eq!(best.friction_required, report.margin.friction_required);
+    assert_eq!(
+        best.peaks,
+        design::peaks(report.actuators.as_ref().unwrap())
+    );
+    // All twelve joints: six per quantity, each the larger of both legs.
+    let joints = ["hip", "knee", "ankle", "hip_yaw", "hip_roll", "ankle_roll"];
+    assert_eq!(best.peaks.len(), 12);
+    let a = report.actuators.as_ref().unwrap();
+    assert_eq!(
+        best.peaks["hip_roll_torque"],
+        a.peak_torque
+            .left_hip_roll
+            .unwrap()
+            .max(a.peak_torque.right_hip_roll.unwrap())
+    );
+    for j in joints {
+        assert!(best.peaks.contains_key(&format!("{j}_velocity")), "{j}");
+    }
+
+    let one = json!({"preset": "paper-fig8", "lateral": {}, "gait": gait_json(best)});
+    let single = run(one.clone());
+    let plan = json!({"preset": "paper-fig8", "lateral": {}, "gait": gait_json(best),
+                      "search": {"resolution": design::DEFAULT_RESOLUTION}});
+    let plan = gaitplan::api::plan_answer_json(plan.to_string().as_bytes()).unwrap();
+    let plan = serde_json::to_value(plan).unwrap();
+    let c = &single.front[0];
+    assert_eq!(json!(c.margin), plan["margin"]["min"]);
+    for k in ["x_sd", "x_ed", "y_s", "y_e"] {
+        assert_eq!(
+            serde_json::to_value(&c.hip).unwrap()[k],
+            plan["hip"][k],
+            "{k}"
+        );
+    }
+    let evaluated = plan["search"]["evaluated"].as_u64().unwrap()
+        + plan["search"]["lateral"]["evaluated"].as_u64().unwrap();
+    assert_eq!(single.counts.evaluated as u64, evaluated + 1);
+    // The sagittal design of the same gait is another answer, without the
+    // lateral fields.
+    let mut flat = one;
+    flat.as_object_mut().unwrap().remove("lateral");
+    let flat = run(flat);
+    let f = &flat.front[0];
+    assert_ne!(f.margin, c.margin);
+    assert_eq!((f.hip.y_s, f.sagittal_min), (None, None));
+    assert!(!f.peaks.contains_key("hip_roll_torque"));
+}
+
+/// With the 3-D optimiser, a candidate is `optimise` with `lateral`.
+#[test]
+fn a_3d_design_with_the_optimiser_is_optimise_in_3d() {
+    let d =
+        run(json!({"preset": "paper-fig8", "lateral": {}, "hip_search": {"knots_per_phase": 1}}));
+    let c = &d.front[0];
+    let o: OptimiseRequest =
+        decode_json(br#"{"preset": "paper-fig8", "lateral": {}, "knots_per_phase": 1}"#).unwrap();
+    let o = o.call_job().and_then(|j| j.run()).unwrap();
+    let o = serde_json::to_value(o).unwrap();
+    assert_eq!(json!(c.margin), o["margin"]["min"]);
+    assert_eq!(json!(c.hip.y_s), o["hip"]["y_s"]);
+    let y_knots: Vec<[f64; 2]> = o["hip"]["y_knots"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|k| [k["t"].as_f64().unwrap(), k["y"].as_f64().unwrap()])
+        .collect();
+    assert_eq!(c.hip.y_knots.as_deref(), Some(&y_knots[..]));
+    assert_eq!(
+        json!(c.peaks["ankle_roll_torque"]),
+        json!(o["actuators"]["peak_torque"]["left_ankle_roll"]
+            .as_f64()
+            .unwrap()
+            .max(
+                o["actuators"]["peak_torque"]["right_ankle_roll"]
+                    .as_f64()
+                    .unwrap()
+            ))
+    );
+}
+
+/// A hip-roll torque limit below the free recommendation's peak rejects it;
+/// the front is then exactly the non-dominated candidates within the limit
+/// over the margin and the hip-roll torque, each candidate planned alone.
+#[test]
+fn a_roll_limit_moves_the_choice_and_the_front() {
+    let free = run(small_3d());
+    let chosen = free.recommended.as_ref().unwrap();
+    let limit = chosen.peaks["hip_roll_torque"] - 0.5;
+    let mut v = small_3d();
+    v["limits"] = json!({"hip_roll": {"torque": limit}});
+    let d = run(v.clone());
+    assert_eq!(d.objectives, ["margin", "hip_roll_torque"]);
+    let problem = request(v).resolve().unwrap();
+    let mut alone = problem.clone();
+    alone.limits.clear();
+    let mut within = Vec::new();
+    let mut rejected = 0;
+    for k in 0..problem.candidates() {
+        let one = design::design_range(&alone, k..k + 1, &|| false, &AtomicUsize::new(0)).unwrap();
+        let c = one
+            .front
+            .into_iter()
+            .next()
+            .expect("every candidate feasible");
+        if c.peaks["hip_roll_torque"] > limit {
+            rejected += 1;
+        } else {
+            within.push(c);
+        }
+    }
+    assert!(rejected > 0 && !within.is_empty());
+    assert_eq!(d.counts.rejected["hip_roll_torque"], rejected);
+    let objectives: Vec<Objective> = d.objectives.iter().map(|o| Objective(o.clone())).collect();
+    let mut want: Vec<usize> = within
+        .iter()
+        .filter(|c| !within.iter().any(|e| dominates(&objectives, e, c)))
+        .map(|c| c.index)
+        .collect();
+    let mut got: Vec<usize> = d.front.iter().map(|c| c.index).collect();
+    want.sort();
+    got.sort();
+    assert_eq!(got, want);
+    let r = d.recommended.as_ref().unwrap();
+    assert_ne!(r.index, chosen.index);
+    assert!(r.peaks["hip_roll_torque"] <= limit && r.margin <= chosen.margin);
+    let best_within = within.iter().map(|c| c.margin).fold(f64::MIN, f64::max);
+    assert_eq!(r.margin, best_within);
+}
+
+#[test]
+fn bad_3d_input_names_the_field() {
+    let cases = [
+        (
+            json!({"lateral": {}, "limits": {"hip_roll": {"torque": -1.0}}}),
+            "limits.hip_roll.torque",
+        ),
+        (
+            json!({"lateral": {}, "limits": {"ankle_roll": {"velocity": "fast"}}}),
+            "limits.ankle_roll.velocity",
+        ),
+        (
+            json!({"limits": {"hip_roll": {"torque": 50.0}}}),
+            "limits.hip_roll",
+        ),
+        (
+            json!({"lateral": {}, "limits": {"left_hip_roll": {"torque": 50.0}}}),
+            "limits.left_hip_roll",
+        ),
+        (
+            json!({"lateral": {}, "limits": {"hip_pitch": {"torque": 50.0}}}),
+            "limits.hip_pitch",
+        ),
+        (
+            json!({"objectives": ["margin", "ankle_roll_torque"]}),
+            "objectives[1]",
+        ),
+        (
+            json!({"lateral": {}, "objectives": ["margin", "hip_roll_force"]}),
+            "objectives[1]",
+        ),
+        (
+            json!({"lateral": {"step_width": 0.05}}),
+            "lateral.step_width",
+        ),
+        (json!({"lateral": {"hip_width": 0}}), "lateral.hip_width"),
+        (json!({"lateral": {"width": 0.2}}), "lateral.width"),
+    ];
+    for (v, want) in cases {
+        assert_eq!(field_of(v.clone()), want, "{v}");
+    }
+    // The 3-D work bound counts the lateral stage's grid too.
+    // 26 candidates × 51² sagittal points fit; with 41² lateral ones more do not.
+    let mut v = json!({"ranges": {"apex_x": [0.2, 0.45, 0.01]},
+                       "hip_search": {"resolution": 0.005}});
+    assert_eq!(request(v.clone()).resolve().unwrap().candidates(), 26);
+    v["lateral"] = json!({});
+    assert_eq!(field_of(v), "hip_search.resolution");
+}
+
+/// The shards of a 3-D design with a roll objective merge into one run.
+#[test]
+fn shards_of_a_3d_design_merge_into_the_single_run() {
+    let mut v = small_3d();
+    v["objectives"] = json!(["margin", "ankle_roll_torque"]);
+    let problem = request(v).resolve().unwrap();
+    let whole = design::design(&problem).unwrap();
+    let shards = NonZeroUsize::new(3).unwrap();
+    let parts: Vec<Design> = (0..3)
+        .map(|i| {
+            let range = gaitplan::cli::batch::shard_range(problem.candidates(), i, shards);
+            let mut d =
+                design::design_range(&problem, range, &|| false, &AtomicUsize::new(0)).unwrap();
+            d.shard = Some(design::Shard { index: i, count: 3 });
+            d
+        })
+        .collect();
+    assert_eq!(design::merge(parts).unwrap(), whole);
+}
+
+#[test]
+fn the_cli_answers_a_3d_design_as_the_library() {
+    let dir = std::env::temp_dir().join(format!("gaitplan-design-3d-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let input = dir.join("design.json");
+    std::fs::write(&input, small_3d().to_string()).unwrap();
+    let (code, text) = cli(&["design", "--input", input.to_str().unwrap()]);
+    assert_eq!(code, 0, "{text}");
+    let got: Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(got, serde_json::to_value(run(small_3d())).unwrap());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

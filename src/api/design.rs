@@ -4,7 +4,7 @@
 
 use super::call::Call;
 use super::proto::pb;
-use super::{GaitInput, Inputs, RobotInput, SamplingInput, TerrainInput};
+use super::{GaitInput, Inputs, LateralInput, RobotInput, SamplingInput, TerrainInput};
 use crate::model::error::{Error, Result};
 use crate::plan::design::{self, Design, HipSearch, JointLimit, Objective, Problem};
 use serde::{Deserialize, Serialize};
@@ -39,7 +39,8 @@ pub struct DesignRequest {
     pub sampling: Option<SamplingInput>,
     /// `[from, to, step]` by gait field name.
     pub ranges: Option<BTreeMap<String, [f64; 3]>>,
-    /// By joint: `hip`, `knee`, `ankle` (both legs).
+    /// By joint: `hip`, `knee`, `ankle`, with `lateral` also `hip_yaw`,
+    /// `hip_roll`, `ankle_roll` (both legs).
     pub limits: Option<BTreeMap<String, LimitInput>>,
     /// m
     pub min_margin: Option<f64>,
@@ -49,6 +50,9 @@ pub struct DesignRequest {
     pub hip_search: Option<HipSearchInput>,
     /// The ground every candidate walks on (docs/api.md "Terrain").
     pub terrain: Option<TerrainInput>,
+    /// The lateral plane: every candidate planned and scored in 3-D
+    /// (docs/api.md "The lateral plane").
+    pub lateral: Option<LateralInput>,
 }
 
 fn finite(v: Option<f64>, field: &str) -> Result<Option<f64>> {
@@ -80,6 +84,8 @@ impl DesignRequest {
     /// The validated problem, its size bound checked.
     pub fn resolve(&self) -> Result<Problem> {
         let base = self.inputs().resolve()?;
+        let lateral =
+            super::resolve_lateral(&base, self.lateral.as_ref(), self.robot.as_ref(), None)?;
         let ranges = self.ranges.clone().unwrap_or_default();
         let mut axes = ranges
             .iter()
@@ -90,12 +96,7 @@ impl DesignRequest {
             && self.gait.as_ref().is_none_or(|g| g.apex_time.is_none());
         let mut limits = BTreeMap::new();
         for (joint, l) in self.limits.iter().flatten() {
-            if !design::JOINTS.contains(&joint.as_str()) {
-                return Err(Error::field(
-                    format!("limits.{joint}"),
-                    format!("unknown joint {joint:?}; use \"hip\", \"knee\" or \"ankle\""),
-                ));
-            }
+            check_joint(joint, lateral.is_some())?;
             for (what, v) in [("torque", l.torque), ("velocity", l.velocity)] {
                 if let Some(v) = v.filter(|v| !(v.is_finite() && *v >= 0.0)) {
                     return Err(Error::field(
@@ -113,7 +114,7 @@ impl DesignRequest {
             );
         }
         let objectives = match &self.objectives {
-            None => design::default_objectives(),
+            None => design::default_objectives(&limits, lateral.is_some()),
             Some(names) => {
                 if names.is_empty() {
                     return Err(Error::field(
@@ -124,7 +125,7 @@ impl DesignRequest {
                 let mut out: Vec<Objective> = Vec::new();
                 for (i, name) in names.iter().enumerate() {
                     let field = format!("objectives[{i}]");
-                    let o = Objective::parse(name, &field)?;
+                    let o = Objective::parse(name, &field, lateral.is_some())?;
                     if out.contains(&o) {
                         return Err(Error::field(field, format!("{name:?} is named twice")));
                     }
@@ -174,10 +175,43 @@ impl DesignRequest {
             min_margin: finite(self.min_margin, "min_margin")?,
             min_clearance: finite(self.min_clearance, "min_clearance")?,
             objectives,
+            lateral,
         };
         problem.check_size()?;
         Ok(problem)
     }
+}
+
+/// A limit's joint: one of [`design::JOINTS`], or with the lateral plane
+/// one of [`design::LATERAL_JOINTS`]; a side-prefixed name (as the 3-D
+/// report's actuators are keyed) is pointed to the joint of both legs.
+fn check_joint(joint: &str, lateral: bool) -> Result<()> {
+    let field = format!("limits.{joint}");
+    if design::JOINTS.contains(&joint) || (lateral && design::LATERAL_JOINTS.contains(&joint)) {
+        return Ok(());
+    }
+    if design::LATERAL_JOINTS.contains(&joint) {
+        return Err(Error::field(
+            field,
+            format!("{joint:?} is a joint of the lateral plane: add \"lateral\": {{}}"),
+        ));
+    }
+    let side = ["left_", "right_"]
+        .iter()
+        .find_map(|p| joint.strip_prefix(p))
+        .filter(|j| design::JOINTS.contains(j) || design::LATERAL_JOINTS.contains(j));
+    let reason = match side {
+        Some(j) => format!(
+            "a limit holds for both legs (a steady period's legs swap roles each step): \
+             name the joint {j:?}"
+        ),
+        None if lateral => format!(
+            "unknown joint {joint:?}; use \"hip\", \"knee\", \"ankle\", \"hip_yaw\", \
+             \"hip_roll\" or \"ankle_roll\""
+        ),
+        None => format!("unknown joint {joint:?}; use \"hip\", \"knee\" or \"ankle\""),
+    };
+    Err(Error::field(field, reason))
 }
 
 impl Call for DesignRequest {
@@ -244,6 +278,7 @@ impl TryFrom<pb::DesignRequest> for DesignRequest {
                 knots_per_phase: h.knots_per_phase,
             }),
             terrain: m.terrain.map(Into::into),
+            lateral: m.lateral.map(Into::into),
         })
     }
 }
@@ -266,8 +301,22 @@ impl From<&design::Candidate> for pb::DesignCandidate {
                         x: Some(x),
                     })
                     .collect(),
+                y_s: c.hip.y_s,
+                y_e: c.hip.y_e,
+                y_knots: c
+                    .hip
+                    .y_knots
+                    .iter()
+                    .flatten()
+                    .map(|&[t, y]| pb::LateralKnot {
+                        t: Some(t),
+                        y: Some(y),
+                    })
+                    .collect(),
             }),
             margin: Some(c.margin),
+            sagittal_min: c.sagittal_min,
+            lateral_min: c.lateral_min,
             peaks: c.peaks.clone().into_iter().collect(),
             swing_clearance: c.swing_clearance,
             terrain_clearance: c.terrain_clearance,

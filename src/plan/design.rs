@@ -10,17 +10,24 @@
 //! the Pareto front of the rest in the chosen objectives and the front
 //! member with the largest margin.
 //!
+//! With the lateral plane each candidate's hip is the decoupled 3-D plan
+//! (docs/model.md §11) or the 3-D optimiser's, its margin the 3-D signed
+//! distance, and its peaks those of all twelve joints.
+//!
 //! Candidates are numbered in a fixed order, so a design splits into
 //! shards by candidate number and the shards' fronts merge into exactly
 //! the front of one run ([`merge`]).
 
 use crate::model::error::{Error, Result};
+use crate::model::lateral::Lateral;
 use crate::model::{Gait, Model};
 use crate::motion::dynamics::Actuators;
 use crate::motion::hip::HipTrajectory;
 use crate::plan::evaluate::Stage;
 use crate::plan::optimise::{Options, START_RESOLUTION};
+use crate::plan::report::MarginReport;
 use crate::plan::search::{axis, grid_search_until, Grid, Stop};
+use crate::plan::spatial::{plan_lateral, LateralSearch};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -45,6 +52,10 @@ pub const PARAMETERS: [&str; 9] = [
 
 /// The actuated joints, each standing for both legs.
 pub const JOINTS: [&str; 3] = ["hip", "knee", "ankle"];
+
+/// The lateral plane's joints (docs/model.md §11), each standing for both
+/// legs: peaks, limits and objectives only with `lateral`.
+pub const LATERAL_JOINTS: [&str; 3] = ["hip_yaw", "hip_roll", "ankle_roll"];
 
 fn gait_slot<'a>(gait: &'a mut Gait, name: &str) -> Option<&'a mut f64> {
     Some(match name {
@@ -71,9 +82,29 @@ pub fn gait_values(gait: &Gait) -> BTreeMap<String, f64> {
 }
 
 /// The peaks of `<joint>_torque` (N·m) and `<joint>_velocity` (rad/s), each
-/// the larger of the two legs.
+/// the larger of the two legs; in 3-D also those of [`LATERAL_JOINTS`].
 pub fn peaks(a: &Actuators) -> BTreeMap<String, f64> {
     let (t, v) = (&a.peak_torque, &a.peak_velocity);
+    let both = |l: Option<f64>, r: Option<f64>| l.zip(r).map(|(l, r)| l.max(r));
+    let lateral = [
+        (
+            "hip_yaw",
+            both(t.left_hip_yaw, t.right_hip_yaw),
+            both(v.left_hip_yaw, v.right_hip_yaw),
+        ),
+        (
+            "hip_roll",
+            both(t.left_hip_roll, t.right_hip_roll),
+            both(v.left_hip_roll, v.right_hip_roll),
+        ),
+        (
+            "ankle_roll",
+            both(t.left_ankle_roll, t.right_ankle_roll),
+            both(v.left_ankle_roll, v.right_ankle_roll),
+        ),
+    ]
+    .into_iter()
+    .filter_map(|(j, t, v)| Some((j, t?, v?)));
     [
         (
             "hip",
@@ -92,6 +123,7 @@ pub fn peaks(a: &Actuators) -> BTreeMap<String, f64> {
         ),
     ]
     .into_iter()
+    .chain(lateral)
     .flat_map(|(j, t, v)| [(format!("{j}_torque"), t), (format!("{j}_velocity"), v)])
     .collect()
 }
@@ -113,24 +145,38 @@ pub const DEFAULT_RESOLUTION: f64 = 0.025;
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Objective(pub String);
 
+/// Is `name` the peak `<joint>_torque` or `<joint>_velocity` of one of `joints`?
+fn is_peak_of(joints: &[&str], name: &str) -> bool {
+    joints
+        .iter()
+        .any(|j| name == format!("{j}_torque") || name == format!("{j}_velocity"))
+}
+
 impl Objective {
-    /// Parses `margin`, `<joint>_torque` or `<joint>_velocity`.
-    pub fn parse(name: &str, field: &str) -> Result<Objective> {
-        let ok = name == "margin"
-            || JOINTS
-                .iter()
-                .any(|j| name == format!("{j}_torque") || name == format!("{j}_velocity"));
-        if ok {
-            Ok(Objective(name.to_string()))
-        } else {
-            Err(Error::field(
-                field,
-                format!(
-                    "unknown objective {name:?}; use \"margin\", \"<joint>_torque\" or \
-                     \"<joint>_velocity\" with joint hip, knee or ankle"
-                ),
-            ))
+    /// Parses `margin`, `<joint>_torque` or `<joint>_velocity`; the lateral
+    /// plane's joints only when `lateral`.
+    pub fn parse(name: &str, field: &str, lateral: bool) -> Result<Objective> {
+        if name == "margin" || is_peak_of(&JOINTS, name) {
+            return Ok(Objective(name.to_string()));
         }
+        if is_peak_of(&LATERAL_JOINTS, name) {
+            return if lateral {
+                Ok(Objective(name.to_string()))
+            } else {
+                Err(Error::field(
+                    field,
+                    format!("{name:?} is a joint of the lateral plane: add \"lateral\": {{}}"),
+                ))
+            };
+        }
+        Err(Error::field(
+            field,
+            format!(
+                "unknown objective {name:?}; use \"margin\", \"<joint>_torque\" or \
+                 \"<joint>_velocity\" with joint hip, knee or ankle (with \"lateral\" also \
+                 hip_yaw, hip_roll or ankle_roll)"
+            ),
+        ))
     }
 
     /// The candidate's value, signed so that smaller is better.
@@ -143,9 +189,32 @@ impl Objective {
     }
 }
 
-/// The default objectives: the paper's comparison.
-pub fn default_objectives() -> Vec<Objective> {
-    vec![Objective("margin".into()), Objective("knee_torque".into())]
+/// The default objectives: the paper's comparison. In 3-D, where twelve
+/// joints could be sized, the margin and every limited peak (the joints a
+/// robot team bounds are the ones it trades against the margin), or the
+/// paper's comparison when nothing is limited.
+pub fn default_objectives(limits: &BTreeMap<String, JointLimit>, lateral: bool) -> Vec<Objective> {
+    let paper = vec![Objective("margin".into()), Objective("knee_torque".into())];
+    if !lateral {
+        return paper;
+    }
+    let limited: Vec<Objective> = JOINTS
+        .iter()
+        .chain(&LATERAL_JOINTS)
+        .filter_map(|&j| limits.get(j).map(|l| (j, l)))
+        .flat_map(|(j, l)| {
+            [("torque", l.torque), ("velocity", l.velocity)]
+                .into_iter()
+                .filter(|(_, b)| b.is_some())
+                .map(move |(what, _)| Objective(format!("{j}_{what}")))
+        })
+        .collect();
+    if limited.is_empty() {
+        return paper;
+    }
+    std::iter::once(Objective("margin".into()))
+        .chain(limited)
+        .collect()
 }
 
 /// Upper bounds on one joint's peaks (either leg).
@@ -168,12 +237,14 @@ pub struct Problem {
     /// Each ranged parameter with its values, in [`PARAMETERS`] order.
     pub axes: Vec<(&'static str, Vec<f64>)>,
     pub hip_search: HipSearch,
-    /// By joint name ([`JOINTS`]).
+    /// By joint name ([`JOINTS`], and [`LATERAL_JOINTS`] in 3-D).
     pub limits: BTreeMap<String, JointLimit>,
     pub min_margin: Option<f64>,
     /// Least height of a swing-foot dip (docs/model.md §7's swing clearance).
     pub min_clearance: Option<f64>,
     pub objectives: Vec<Objective>,
+    /// The lateral plane: every candidate planned and scored in 3-D.
+    pub lateral: Option<Lateral>,
 }
 
 /// `[from, to, step]` of `ranges.<name>`, both ends included as for the
@@ -237,7 +308,8 @@ impl Problem {
 
     /// Hip points one candidate of step length `d` costs: its grid on the
     /// box of docs/model.md §5, or for the optimiser the 10 mm start grid
-    /// (§9); `None` past [`MAX_WORK`].
+    /// (§9), and in 3-D the lateral stage's grid on `[−W/2, W/2]²` (§11);
+    /// `None` past [`MAX_WORK`].
     fn hip_points(&self, d: f64) -> Option<usize> {
         let r = match self.hip_search {
             HipSearch::Grid { resolution } => resolution,
@@ -245,7 +317,11 @@ impl Problem {
         };
         let a = axis([0.0, 0.5 * d], r, MAX_WORK)?.len();
         let b = axis([0.5 * d, d], r, MAX_WORK)?.len();
-        a.checked_mul(b)
+        let lateral = match &self.lateral {
+            None => 0,
+            Some(l) => axis(l.search_box(), r, MAX_WORK)?.len().checked_pow(2)?,
+        };
+        a.checked_mul(b)?.checked_add(lateral)
     }
 
     /// Checks the bound of [`MAX_WORK`] candidates × hip points.
@@ -289,6 +365,14 @@ pub struct DesignHip {
     /// `[t, x]` of every knot (§9), step-local s and m; only when optimised.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub knots: Option<Vec<[f64; 2]>>,
+    /// The lateral knots (m), only with `lateral` (docs/model.md §11).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y_e: Option<f64>,
+    /// `[t, y]` of every lateral knot, only when optimised with `lateral`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y_knots: Option<Vec<[f64; 2]>>,
 }
 
 /// One evaluated foot motion.
@@ -299,9 +383,17 @@ pub struct Candidate {
     /// Its nine foot-motion values, by gait field name.
     pub gait: BTreeMap<String, f64>,
     pub hip: DesignHip,
-    /// Stability margin at that hip (m).
+    /// Stability margin at that hip (m); in 3-D the signed distance to the
+    /// support polygon.
     pub margin: f64,
-    /// `<joint>_torque` (N·m) and `<joint>_velocity` (rad/s), both legs.
+    /// With `lateral`: the ZMP's least gaps to the polygon's x and y
+    /// extents (m), as in evaluate's `margin`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sagittal_min: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lateral_min: Option<f64>,
+    /// `<joint>_torque` (N·m) and `<joint>_velocity` (rad/s), both legs; in
+    /// 3-D also the roll and yaw joints.
     pub peaks: BTreeMap<String, f64>,
     /// docs/model.md §7's swing clearance (m); absent without a dip.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -358,9 +450,96 @@ enum Outcome {
         evaluated: usize,
     },
     Found {
-        candidate: Candidate,
+        candidate: Box<Candidate>,
         evaluated: usize,
     },
+}
+
+/// What one candidate's hip search found: the hip, its report, its joints'
+/// peaks and the hip trajectories it cost.
+struct Searched {
+    hip: DesignHip,
+    margin: MarginReport,
+    actuators: Actuators,
+    evaluated: usize,
+}
+
+/// The hip of `model` by the problem's hip search, in the plane or in 3-D.
+fn search_hip(problem: &Problem, model: &Model, stop: Stop) -> Result<Searched> {
+    let two_knot = |x_sd, x_ed, y: Option<[f64; 2]>| DesignHip {
+        x_sd,
+        x_ed,
+        knots: None,
+        y_s: y.map(|y| y[0]),
+        y_e: y.map(|y| y[1]),
+        y_knots: None,
+    };
+    match (problem.hip_search, &problem.lateral) {
+        (HipSearch::Grid { resolution }, None) => {
+            let stage = Stage::new(model);
+            let found = grid_search_until(&stage, &Grid::paper(model, resolution), stop)?;
+            let trajectory = HipTrajectory::two_knot(&model.gait, found.best);
+            let report = stage.evaluate(&trajectory, false)?;
+            let actuators = crate::plan::evaluate::stage_actuators(&stage, &trajectory, false)?;
+            Ok(Searched {
+                hip: two_knot(found.best.x_sd, found.best.x_ed, None),
+                margin: report.margin,
+                actuators,
+                evaluated: found.evaluated + 1,
+            })
+        }
+        (HipSearch::Grid { resolution }, Some(lateral)) => {
+            let search = LateralSearch {
+                lateral: *lateral,
+                knots: lateral.default_knots(),
+                y_s: lateral.search_box(),
+                y_e: lateral.search_box(),
+            };
+            let grid = Grid::paper(model, resolution);
+            let p = plan_lateral(model, &grid, &search, false, false, stop)?;
+            Ok(Searched {
+                hip: two_knot(p.hip.x_sd, p.hip.x_ed, Some([p.hip.y_s, p.hip.y_e])),
+                margin: p.margin,
+                actuators: p.actuators,
+                evaluated: p.search.evaluated + p.search.lateral.evaluated + 1,
+            })
+        }
+        (HipSearch::Optimise { knots_per_phase }, lateral) => {
+            let options = Options {
+                knots_per_phase,
+                ..Options::default()
+            };
+            let o = match lateral {
+                None => crate::plan::optimise::optimise_until(model, &options, false, stop)?,
+                Some(l) => crate::plan::optimise::optimise_lateral_until(
+                    model,
+                    l,
+                    l.default_knots(),
+                    &options,
+                    false,
+                    stop,
+                )?,
+            };
+            let hip = DesignHip {
+                x_sd: o.hip.x_sd,
+                x_ed: o.hip.x_ed,
+                knots: Some(o.hip.knots.iter().map(|k| [k.t, k.x]).collect()),
+                y_s: o.hip.y_s,
+                y_e: o.hip.y_e,
+                y_knots: o
+                    .hip
+                    .y_knots
+                    .as_ref()
+                    .map(|ks| ks.iter().map(|k| [k.t, k.y]).collect()),
+            };
+            Ok(Searched {
+                hip,
+                margin: o.margin,
+                actuators: o.actuators.expect("optimise reports its actuators"),
+                evaluated: o.iterations.len() + 2,
+            })
+        }
+    }
 }
 
 /// The hip, margin, peaks and clearance of one foot motion.
@@ -368,91 +547,31 @@ fn evaluate_candidate(problem: &Problem, k: usize, stop: Stop) -> Result<Outcome
     let Ok(model) = problem.base.with_gait(problem.gait(k)) else {
         return Ok(Outcome::Invalid);
     };
-    let infeasible = |e: Error| match e {
-        Error::NoFeasiblePoint { evaluated, .. } => Ok(Outcome::Infeasible { evaluated }),
-        Error::Unreachable { .. } | Error::Airborne { .. } => {
-            Ok(Outcome::Infeasible { evaluated: 0 })
+    let found = match search_hip(problem, &model, stop) {
+        Ok(f) => f,
+        Err(Error::NoFeasiblePoint { evaluated, .. }) => {
+            return Ok(Outcome::Infeasible { evaluated })
         }
-        e => Err(e),
+        Err(Error::Unreachable { .. } | Error::Airborne { .. }) => {
+            return Ok(Outcome::Infeasible { evaluated: 0 })
+        }
+        Err(e) => return Err(e),
     };
-    let level = model.ground.is_level();
-    let (hip, margin, clearance, actuators, evaluated) = match problem.hip_search {
-        HipSearch::Grid { resolution } => {
-            let stage = Stage::new(&model);
-            let grid = Grid::paper(&model, resolution);
-            let found = match grid_search_until(&stage, &grid, stop) {
-                Ok(f) => f,
-                Err(e) => return infeasible(e),
-            };
-            let trajectory = HipTrajectory::two_knot(&model.gait, found.best);
-            let report = match stage.evaluate(&trajectory, false) {
-                Ok(r) => r,
-                Err(e) => return infeasible(e),
-            };
-            let actuators = match crate::plan::evaluate::stage_actuators(&stage, &trajectory, false)
-            {
-                Ok(a) => a,
-                Err(e) => return infeasible(e),
-            };
-            let hip = DesignHip {
-                x_sd: found.best.x_sd,
-                x_ed: found.best.x_ed,
-                knots: None,
-            };
-            let m = report.margin;
-            (
-                hip,
-                m.min,
-                (
-                    m.swing_clearance,
-                    m.terrain_clearance.filter(|_| !level),
-                    m.friction_required,
-                ),
-                actuators,
-                found.evaluated + 1,
-            )
-        }
-        HipSearch::Optimise { knots_per_phase } => {
-            let options = Options {
-                knots_per_phase,
-                ..Options::default()
-            };
-            let o = match crate::plan::optimise::optimise_until(&model, &options, false, stop) {
-                Ok(o) => o,
-                Err(e) => return infeasible(e),
-            };
-            let hip = DesignHip {
-                x_sd: o.hip.x_sd,
-                x_ed: o.hip.x_ed,
-                knots: Some(o.hip.knots.iter().map(|k| [k.t, k.x]).collect()),
-            };
-            let evaluated = o.iterations.len() + 2;
-            (
-                hip,
-                o.margin.min,
-                (
-                    o.margin.swing_clearance,
-                    o.margin.terrain_clearance.filter(|_| !level),
-                    o.margin.friction_required,
-                ),
-                o.actuators
-                    .expect("a sagittal optimise reports its actuators"),
-                evaluated,
-            )
-        }
-    };
+    let m = found.margin;
     Ok(Outcome::Found {
-        candidate: Candidate {
+        candidate: Box::new(Candidate {
             index: k,
             gait: gait_values(&model.gait),
-            hip,
-            margin,
-            peaks: peaks(&actuators),
-            swing_clearance: clearance.0,
-            terrain_clearance: clearance.1,
-            friction_required: clearance.2,
-        },
-        evaluated,
+            hip: found.hip,
+            margin: m.min,
+            sagittal_min: m.sagittal_min,
+            lateral_min: m.lateral_min,
+            peaks: peaks(&found.actuators),
+            swing_clearance: m.swing_clearance,
+            terrain_clearance: m.terrain_clearance.filter(|_| !model.ground.is_level()),
+            friction_required: m.friction_required,
+        }),
+        evaluated: found.evaluated,
     })
 }
 
@@ -616,7 +735,7 @@ pub fn design_range(
                     *counts.rejected.entry(name.clone()).or_default() += 1;
                 }
                 if broken.is_empty() {
-                    pool.push(candidate);
+                    pool.push(*candidate);
                 }
             }
         }
@@ -667,10 +786,11 @@ pub fn merge(parts: Vec<Design>) -> std::result::Result<Design, String> {
             ));
         }
         let complete = |c: &Candidate| {
+            let peak = |name: &String| name == "margin" || c.peaks.contains_key(name);
             JOINTS.iter().all(|j| {
                 c.peaks.contains_key(&format!("{j}_torque"))
                     && c.peaks.contains_key(&format!("{j}_velocity"))
-            })
+            }) && objectives.iter().all(peak)
         };
         if !p.front.iter().all(complete) {
             return Err(format!(
@@ -695,7 +815,7 @@ pub fn merge(parts: Vec<Design>) -> std::result::Result<Design, String> {
     }
     let objectives_parsed: Vec<Objective> = objectives
         .iter()
-        .map(|o| Objective::parse(o, "objectives"))
+        .map(|o| Objective::parse(o, "objectives", true))
         .collect::<Result<_>>()
         .map_err(|e| e.to_string())?;
     let (front, recommended) = front(&objectives_parsed, pool);

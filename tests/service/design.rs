@@ -162,3 +162,96 @@ async fn an_abandoned_design_stops_before_its_other_candidates() {
     assert!(done < 100.0, "{done} of {full} hip trajectories evaluated");
     s.stop().await.unwrap();
 }
+
+/// A 3-D design (`lateral`, a roll limit) answers alike on HTTP JSON and
+/// protobuf, gRPC and the NDJSON batch, and a bad roll limit is the same 422.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_3d_design_is_the_librarys_on_every_transport() {
+    let s = start_default().await;
+    let c = http_client();
+    let body = r#"{"preset": "paper-fig8", "lateral": {"step_width": 0.22},
+        "ranges": {"toe_off_angle": [-0.4, 0.0, 0.2]},
+        "limits": {"ankle_roll": {"torque": 60.0}}, "hip_search": {"resolution": 0.05}}"#;
+    let want = gaitplan::api::decode_json::<DesignRequest>(body.as_bytes())
+        .unwrap()
+        .job()
+        .and_then(|j| j.run())
+        .unwrap();
+    assert!(want.front.iter().all(|c| c.hip.y_s.is_some()));
+    assert_eq!(want.objectives, ["margin", "ankle_roll_torque"]);
+    let want_json = serde_json::to_value(&want).unwrap();
+
+    let r = c.post(s.url("/v1/design")).body(body).send().await.unwrap();
+    assert_eq!(r.status(), 200);
+    let got: Value = serde_json::from_slice(&r.bytes().await.unwrap()).unwrap();
+    assert_eq!(got, want_json);
+
+    let want_pb = pb::DesignResponse::from(&want);
+    assert!(want_pb.front.iter().all(|c| c.lateral_min.is_some()));
+    // The same request field by field; `lateral` is a `LateralInput`.
+    let mut request = proto_request();
+    request.preset = Some("paper-fig8".into());
+    request.ranges.remove("apex_lift");
+    request.limits = [(
+        "ankle_roll".to_string(),
+        pb::JointLimit {
+            torque: Some(60.0),
+            velocity: None,
+        },
+    )]
+    .into();
+    request.lateral = Some(pb::LateralInput {
+        step_width: Some(0.22),
+        ..pb::LateralInput::default()
+    });
+    let r = c
+        .post(s.url("/v1/design"))
+        .header("content-type", PROTOBUF)
+        .header("accept", PROTOBUF)
+        .body(request.encode_to_vec())
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    let got = pb::DesignResponse::decode(&r.bytes().await.unwrap()[..]).unwrap();
+    assert_eq!(got, want_pb);
+
+    let got = s
+        .planner()
+        .await
+        .design(request.clone())
+        .await
+        .unwrap()
+        .into_inner();
+    assert_eq!(got, want_pb);
+
+    let lines = format!("{}\n", body.replace('\n', " "));
+    let r = c
+        .post(s.url("/v1/batch?op=design"))
+        .body(lines)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    let line: Value = serde_json::from_str(r.text().await.unwrap().trim()).unwrap();
+    assert_eq!(line, want_json);
+
+    let bad = r#"{"lateral": {}, "limits": {"hip_roll": {"torque": -1}}}"#;
+    let r = c.post(s.url("/v1/design")).body(bad).send().await.unwrap();
+    assert_eq!(r.status(), 422);
+    let e: Value = serde_json::from_slice(&r.bytes().await.unwrap()).unwrap();
+    assert_eq!(e["error"]["field"], "limits.hip_roll.torque");
+    request.limits.insert(
+        "hip_roll".into(),
+        pb::JointLimit {
+            torque: Some(-1.0),
+            velocity: None,
+        },
+    );
+    let status = s.planner().await.design(request).await.unwrap_err();
+    assert_eq!(status.code(), tonic::Code::InvalidArgument);
+    assert_eq!(
+        status.metadata().get("gaitplan-error-field").unwrap(),
+        "limits.hip_roll.torque"
+    );
+}
