@@ -15,6 +15,7 @@ use std::io::BufRead;
 use std::net::TcpListener;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 const CHROMIUM: &str = "/usr/bin/chromium";
@@ -296,8 +297,16 @@ fn assert_shown(shown: &str, want: f64, decimals: i32, what: &str) {
     );
 }
 
+/// Sessions started by this process: each gets its own profile, since the
+/// tests run side by side and Chromium locks a profile to one browser.
+static SESSIONS: AtomicUsize = AtomicUsize::new(0);
+
 async fn session(driver: &str) -> Client {
-    let profile = std::env::temp_dir().join(format!("gaitplan-chromium-{}", std::process::id()));
+    let profile = std::env::temp_dir().join(format!(
+        "gaitplan-chromium-{}-{}",
+        std::process::id(),
+        SESSIONS.fetch_add(1, Ordering::Relaxed)
+    ));
     let caps = json!({
         "browserName": "chrome",
         "goog:chromeOptions": {
@@ -718,4 +727,241 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
         started.elapsed().as_secs_f64(),
         artifacts().display()
     );
+}
+
+/// Runs `script` in the page and returns what it returns.
+async fn js(c: &Client, script: &str) -> Value {
+    c.execute(script, vec![]).await.unwrap()
+}
+
+/// The lateral plane in the viewer: the toggle and widths in the form, a
+/// 3-D plan's margins as the API gives them, its top view and frontal plane
+/// following the timeline, the evaluate of its four knots, a 3-D walk, and a
+/// refused lateral field shown beside its input.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_viewer_draws_a_3d_plan_and_walk_in_chromium() {
+    let (_server, base) = serve(&[]);
+    let (_driver, driver) = chromedriver();
+    let c = session(&driver).await;
+    viewport(&c, 1280, 1000).await;
+    open(&c, &format!("{base}/")).await;
+    assert!(
+        !c.find(Locator::Id("lateral-views"))
+            .await
+            .unwrap()
+            .is_displayed()
+            .await
+            .unwrap(),
+        "no 3-D views before a 3-D answer"
+    );
+    field(&c, "preset")
+        .await
+        .select_by_value("paper-fig8")
+        .await
+        .unwrap();
+    js(
+        &c,
+        "document.getElementById('f-lateral').closest('details').open = true; return null;",
+    )
+    .await;
+    let width = field(&c, "lateral.step_width").await;
+    assert!(
+        !width.is_displayed().await.unwrap(),
+        "widths hidden while off"
+    );
+    field(&c, "lateral").await.click().await.unwrap();
+    width.send_keys("0.22").await.unwrap();
+    c.find(Locator::Id("run-plan"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    let shown = wait_text(&c, "margin-min").await;
+    let request = json!({"preset": "paper-fig8", "lateral": {"step_width": 0.22},
+                         "search": {"map": true}, "output": {"series": true}});
+    let (status, plan) = post(&base, "plan", &request, None).await;
+    assert_eq!(status, 200, "{plan}");
+    let m = &plan["margin"];
+    assert_shown(
+        &shown,
+        m["min"].as_f64().unwrap() * 1e3,
+        3,
+        "3-D margin [mm]",
+    );
+    for (id, key) in [
+        ("sagittal-min", "sagittal_min"),
+        ("lateral-min", "lateral_min"),
+    ] {
+        assert_shown(&text(&c, id).await, m[key].as_f64().unwrap() * 1e3, 3, key);
+    }
+    let best = text(&c, "best-y").await;
+    let (y_s, y_e) = best.split_once(',').unwrap();
+    assert_shown(y_s, plan["hip"]["y_s"].as_f64().unwrap(), 4, "y_s");
+    assert_shown(y_e, plan["hip"]["y_e"].as_f64().unwrap(), 4, "y_e");
+    assert!(
+        c.find(Locator::Id("lateral-views"))
+            .await
+            .unwrap()
+            .is_displayed()
+            .await
+            .unwrap(),
+        "the top view and the frontal plane are shown"
+    );
+
+    // Scrubbed: the readouts are the series' lateral ZMP, polygon and sway.
+    let series = &plan["series"];
+    let k = series["t"].as_array().unwrap().len() / 3;
+    c.execute(
+        "const s = document.getElementById('scrub'); s.value = arguments[0]; s.dispatchEvent(new Event('input', {bubbles: true}));",
+        vec![json!(k)],
+    )
+    .await
+    .unwrap();
+    assert_shown(
+        &text(&c, "zmp-y").await,
+        series["zmp_y"][k].as_f64().unwrap(),
+        4,
+        "ZMP y",
+    );
+    assert_shown(
+        &text(&c, "hip-y").await,
+        series["hip_y"][k].as_f64().unwrap(),
+        4,
+        "hip y",
+    );
+    let ys: Vec<f64> = series["region"][k]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v[1].as_f64().unwrap())
+        .collect();
+    let extent = text(&c, "polygon-y").await;
+    let (lo, hi) = extent.split_once(',').unwrap();
+    assert_shown(
+        lo,
+        ys.iter().copied().fold(f64::INFINITY, f64::min),
+        3,
+        "polygon y min",
+    );
+    assert_shown(
+        hi,
+        ys.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        3,
+        "polygon y max",
+    );
+    assert_shown(
+        &text(&c, "margin-now").await,
+        series["margin"][k].as_f64().unwrap() * 1e3,
+        2,
+        "3-D margin now [mm]",
+    );
+    // Both canvases drew something: some pixel is not blank.
+    for id in ["top", "frontal-plot"] {
+        let inked = js(
+            &c,
+            &format!(
+                "const c = document.getElementById('{id}'); \
+                 const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data; \
+                 return d.some((v, n) => n % 4 === 3 && v > 0);"
+            ),
+        )
+        .await;
+        assert_eq!(inked, json!(true), "#{id} is drawn");
+    }
+    js(
+        &c,
+        "document.getElementById('walk-panel').scrollIntoView(); return null;",
+    )
+    .await;
+    screenshot(&c, "plan-3d").await;
+    full_screenshot(&c, "plan-3d-full").await;
+    assert_eq!(console_errors(&c).await, Vec::<String>::new());
+
+    // Evaluate at the plan's four knots, filled in by the plan: its margin.
+    c.find(Locator::Id("run-evaluate"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    wait_text_until(&c, "call", "shows no evaluate answer", |t| t == "evaluate").await;
+    assert_shown(
+        &text(&c, "margin-min").await,
+        m["min"].as_f64().unwrap() * 1e3,
+        3,
+        "evaluated 3-D margin [mm]",
+    );
+
+    // A 3-D walk of two steps, from the page's address.
+    let link = c.current_url().await.unwrap().to_string();
+    assert!(
+        link.contains("lateral=1") && link.contains("lateral.step_width=0.22"),
+        "{link}"
+    );
+    let walk_link = link.replace("op=evaluate", "op=plan") + "&steps=2&view=walk";
+    open(&c, "about:blank").await;
+    open(&c, &walk_link).await;
+    let shown = wait_text(&c, "walk-min").await;
+    let mut walk = request.clone();
+    walk["steps"] = json!(2);
+    let (status, walked) = post(&base, "plan", &walk, None).await;
+    assert_eq!(status, 200, "{walked}");
+    let whole = walked["walk"]["margin"]["whole"]["min"].as_f64().unwrap();
+    assert_shown(&shown, whole * 1e3, 3, "3-D walk margin [mm]");
+    let n = walked["walk"]["series"]["t"].as_array().unwrap().len();
+    let k = n / 2;
+    c.execute(
+        "const s = document.getElementById('scrub'); s.value = arguments[0]; s.dispatchEvent(new Event('input', {bubbles: true}));",
+        vec![json!(k)],
+    )
+    .await
+    .unwrap();
+    assert_shown(
+        &text(&c, "zmp-y").await,
+        walked["walk"]["series"]["zmp_y"][k].as_f64().unwrap(),
+        4,
+        "walk ZMP y",
+    );
+    js(
+        &c,
+        "document.getElementById('walk-panel').scrollIntoView(); return null;",
+    )
+    .await;
+    screenshot(&c, "walk-3d").await;
+    assert_eq!(console_errors(&c).await, Vec::<String>::new());
+
+    // A refused lateral field: the server's message beside its input.
+    js(
+        &c,
+        "document.getElementById('f-lateral').closest('details').open = true; return null;",
+    )
+    .await;
+    let width = field(&c, "lateral.step_width").await;
+    width.clear().await.unwrap();
+    width.send_keys("0.05").await.unwrap();
+    c.find(Locator::Id("run-plan"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    let refused = wait_text(&c, "err-f-lateral-step_width").await;
+    let mut bad = walk.clone();
+    bad["lateral"]["step_width"] = json!(0.05);
+    let (status, error) = post(&base, "plan", &bad, None).await;
+    assert_eq!(status, 422, "{error}");
+    assert_eq!(error["error"]["field"], "lateral.step_width");
+    assert_eq!(refused, error["error"]["message"].as_str().unwrap());
+    assert_eq!(
+        width.attr("aria-invalid").await.unwrap().as_deref(),
+        Some("true")
+    );
+    screenshot(&c, "error-3d").await;
+    let errors = console_errors(&c).await;
+    assert!(
+        errors.len() == 1 && errors[0].contains("/v1/plan") && errors[0].contains("422"),
+        "{errors:?}"
+    );
+    c.close().await.unwrap();
 }

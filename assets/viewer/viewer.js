@@ -1,10 +1,11 @@
 // gaitplan viewer: a form for every request field, the three calls, and
 // drawings of the answer (stick figure, ZMP and margin plots, margin map,
-// optimiser iterations). Plain DOM and canvas, no dependencies; the page is
+// optimiser iterations; in 3-D a top view and the frontal plane). Plain DOM and canvas, no dependencies; the page is
 // served by the planner itself, so every call is same-origin.
 "use strict";
 
-// ---- the request's fields (docs/api.md "Inputs", "plan", "optimise", "Terrain")
+// ---- the request's fields (docs/api.md "Inputs", "plan", "optimise", "Terrain",
+// "The lateral plane")
 
 const PI = Math.PI;
 const link = (name, length, mass, inertia) => [
@@ -42,6 +43,12 @@ const GROUPS = [
     ["terrain.rise", "rise per step H (+ up, |H| ≤ 0.3)", "m", "required", { kind: "stairs" }],
     ["terrain.riser_offset", "riser offset d_r", "m", "(l_af + D_s − l_ab)/2", { kind: "stairs" }],
   ]},
+  { title: "Lateral plane (3-D)", fields: [
+    ["lateral", "plan in 3-D: sway, support polygon, lateral ZMP", "", "off", { bool: true, toggle: true }],
+    ["lateral.hip_width", "hip width (between the hip joints)", "m", 0.2, { lateral: true }],
+    ["lateral.foot_width", "foot width (the sole's)", "m", 0.1, { lateral: true }],
+    ["lateral.step_width", "step width W (between the ankles, ≥ foot width)", "m", "the hip width", { lateral: true }],
+  ]},
   { title: "Robot: trunk", fields: link("trunk", 0.6, 36, 0.69) },
   { title: "Robot: thigh", fields: link("thigh", 0.4, 7.0, 0.16) },
   { title: "Robot: shin", fields: link("shin", 0.4, 3.7, 0.08) },
@@ -62,6 +69,8 @@ const GROUPS = [
   { title: "Evaluate: hip knots", op: "evaluate", fields: [
     ["hip.x_sd", "hip x at the step start x_sd", "m", "required"],
     ["hip.x_ed", "hip x at the end of double support x_ed", "m", "required"],
+    ["hip.y_s", "hip y at the step start y_s (3-D)", "m", "−W/8", { lateral: true }],
+    ["hip.y_e", "hip y at the end of double support y_e (3-D)", "m", "W/8", { lateral: true }],
   ]},
   { title: "Plan: grid search", op: "plan", fields: [
     ["search.resolution", "resolution", "m", 0.005],
@@ -153,9 +162,11 @@ function buildForm() {
 
 function refreshForm() {
   const kind = input("terrain.kind").value;
+  const lateral = input("lateral").checked;
   for (const f of FIELDS) {
     const i = input(f.path);
     if (f.opt.kind) i.closest(".field").hidden = f.opt.kind !== kind;
+    if (f.opt.lateral) i.closest(".field").hidden = !lateral;
     if (!f.opt.choices && !f.opt.bool) i.placeholder = showDefault(f);
   }
 }
@@ -184,8 +195,12 @@ function build(op) {
   const req = {};
   const errors = {};
   const kind = input("terrain.kind").value;
+  const lateral = input("lateral").checked;
   for (const f of FIELDS) {
     if (f.path === "token" || (f.op && f.op !== op)) continue;
+    // The toggle is no request field: it switches `lateral` (an object) on.
+    if (f.opt.toggle) { if (lateral) req.lateral = {}; continue; }
+    if (f.opt.lateral && !lateral) continue;
     if (f.path.startsWith("terrain.") && (kind === "level" || (f.opt.kind && f.opt.kind !== kind))) continue;
     const i = input(f.path);
     if (f.opt.bool) { setPath(req, f.path, i.checked); continue; }
@@ -331,6 +346,10 @@ async function run(op) {
   if (body.hip && op !== "evaluate") {
     input("hip.x_sd").value = body.hip.x_sd;
     input("hip.x_ed").value = body.hip.x_ed;
+    if (body.hip.y_s != null) {
+      input("hip.y_s").value = body.hip.y_s;
+      input("hip.y_e").value = body.hip.y_e;
+    }
   }
   saveState();
   render();
@@ -388,10 +407,12 @@ const mm = (v) => (v == null ? "–" : (v * 1000).toFixed(3));
 function render() {
   const r = state.response;
   const m = r.margin;
-  const items = [["call", state.op, "call"], ["margin [mm]", mm(m.min), "margin-min"],
+  const items = [["call", state.op, "call"], [spatial() ? "3-D margin [mm]" : "margin [mm]", mm(m.min), "margin-min"],
     ["binding at t [s]", m.min_time.toFixed(4), "min-time"], ["kind", m.min_kind],
     ["mean margin [mm]", mm(m.mean)], ["swing clearance [mm]", mm(m.swing_clearance)]];
+  if (m.sagittal_min != null) items.push(["sagittal min [mm]", mm(m.sagittal_min), "sagittal-min"], ["lateral min [mm]", mm(m.lateral_min), "lateral-min"]);
   if (r.hip) items.push(["hip x_sd, x_ed [m]", `${r.hip.x_sd.toFixed(4)}, ${r.hip.x_ed.toFixed(4)}`, "best"]);
+  if (r.hip && r.hip.y_s != null) items.push(["hip y_s, y_e [m]", `${r.hip.y_s.toFixed(4)}, ${r.hip.y_e.toFixed(4)}`, "best-y"]);
   if (r.search) items.push(["grid points", `${r.search.evaluated} (${r.search.infeasible} infeasible)`]);
   if (r.status) items.push(["status", r.status], ["start margin [mm]", mm(r.start_margin)]);
   if (r.walk) items.push(["whole walk margin [mm]", mm(r.walk.margin.whole.min), "walk-min"]);
@@ -406,11 +427,21 @@ function render() {
   $("play").disabled = false;
   setTime(s.t[0]);
   $("map-panel").hidden = !(r.search && r.search.map);
+  $("lateral-views").hidden = !spatial();
   $("iter-panel").hidden = !r.iterations;
   drawAll();
 }
 
 const series = () => ($("view").value === "walk" && state.response.walk ? state.response.walk.series : state.response.series);
+
+/// Whether the answer is 3-D: its series carry the lateral ZMP and polygons.
+const spatial = () => { const s = series(); return !!(s.zmp_y && s.zmp_y.length === s.t.length && s.region); };
+
+/// The support polygon's y extent at sample i.
+function polygonY(s, i) {
+  const ys = s.region[i].map((v) => v[1]);
+  return [Math.min(...ys), Math.max(...ys)];
+}
 
 function nearest(t, x) {
   let lo = 0, hi = t.length - 1;
@@ -428,6 +459,12 @@ function setTime(t) {
   $("zmp").textContent = s.zmp_x[i].toFixed(4);
   $("region").textContent = `${s.region_min[i].toFixed(3)}, ${s.region_max[i].toFixed(3)}`;
   $("margin-now").textContent = (s.margin[i] * 1000).toFixed(2);
+  if (spatial()) {
+    const [lo, hi] = polygonY(s, i);
+    $("zmp-y").textContent = s.zmp_y[i].toFixed(4);
+    $("polygon-y").textContent = `${lo.toFixed(3)}, ${hi.toFixed(3)}`;
+    $("hip-y").textContent = s.hip_y[i].toFixed(4);
+  }
   return i;
 }
 
@@ -563,6 +600,112 @@ function drawStick() {
   const [sa, sb] = P([x0 + 0.05, z1 - 0.04]);
   ctx.fillRect(w - 20 - 0.1 * k, sb, 0.1 * k, 3); ctx.fillText("10 cm", w - 20 - 0.1 * k, sb - 4);
   void sa;
+}
+
+/// The lateral plane's widths of the answered request (docs/api.md "The
+/// lateral plane": the step width defaults to the hip width).
+function widths() {
+  const l = (state.request && state.request.lateral) || {};
+  const hip = l.hip_width != null ? l.hip_width : 0.2;
+  return { foot: l.foot_width != null ? l.foot_width : 0.1, step: l.step_width != null ? l.step_width : hip };
+}
+
+/// The top view (x forward, y to the left, one scale): the footprints (each
+/// place a sole lies flat), the feet at the scrubbed sample (dashed when off
+/// the ground), its support polygon, the ZMP's and the hip's paths with
+/// their points now.
+function drawTop() {
+  const { ctx, w, h } = canvas("top");
+  ctx.clearRect(0, 0, w, h);
+  if (!state.response || !spatial()) return;
+  const s = series();
+  const i = Number($("scrub").value);
+  const lan = value("robot.foot.ankle_height"), lab = value("robot.foot.heel_length"), laf = value("robot.foot.toe_length");
+  const { foot, step } = widths();
+  // A sole point's x and height at `along` from the ankle (model.md §2).
+  const sole = (side, n, along) => {
+    const a = s[side].angle[n];
+    return [s[side].x[n] + lan * Math.sin(a) + along * Math.cos(a), s[side].z[n] - lan * Math.cos(a) + along * Math.sin(a)];
+  };
+  let x0 = Infinity, x1 = -Infinity;
+  for (const side of ["left", "right"]) {
+    s.t.forEach((_, n) => { x0 = Math.min(x0, sole(side, n, -lab)[0]); x1 = Math.max(x1, sole(side, n, laf)[0]); });
+  }
+  const ys = [...s.zmp_y, ...s.hip_y, step / 2 + foot / 2, -step / 2 - foot / 2];
+  let y0 = Math.min(...ys) - 0.03, y1 = Math.max(...ys) + 0.03;
+  x0 -= 0.05; x1 += 0.05;
+  // A period fits the canvas; a whole walk is followed, 1.5 m in view.
+  const follow = $("view").value === "walk" && x1 - x0 > 1.5;
+  const k = Math.min((w - 20) / (follow ? 1.5 : x1 - x0), (h - 30) / (y1 - y0));
+  if (follow) x0 = s.hip_x[i] - w / 2 / k;
+  const ox = follow ? 0 : (w - k * (x1 - x0)) / 2, oy = (h - k * (y1 - y0)) / 2;
+  const P = ([x, y]) => [ox + (x - x0) * k, oy + (y1 - y) * k];
+  const path = (pts, close) => {
+    ctx.beginPath();
+    pts.forEach((q, n) => { const [a, b] = P(q); if (n) ctx.lineTo(a, b); else ctx.moveTo(a, b); });
+    if (close) ctx.closePath();
+  };
+  // the feet: left at y = +W/2, right at −W/2
+  const eps = value("sampling.contact_tolerance");
+  // One footprint per stance: consecutive ones of a foot lie two steps apart.
+  const apart = value("gait.step_length") / 2;
+  const rect = (heel, toe, y) => path([[heel, y - foot / 2], [toe, y - foot / 2], [toe, y + foot / 2], [heel, y + foot / 2]], true);
+  for (const [side, y] of [["left", step / 2], ["right", -step / 2]]) {
+    const color = css(side === "left" ? "--left" : "--right");
+    let last = -Infinity;
+    s.t.forEach((_, n) => {
+      const heel = sole(side, n, -lab), toe = sole(side, n, laf);
+      if (Math.max(Math.abs(heel[1]), Math.abs(toe[1])) > eps || Math.abs(heel[0] - last) < apart) return;
+      last = heel[0];
+      rect(heel[0], toe[0], y);
+      ctx.fillStyle = color; ctx.globalAlpha = 0.12; ctx.fill(); ctx.globalAlpha = 1;
+    });
+    const heel = sole(side, i, -lab), toe = sole(side, i, laf);
+    const down = Math.min(heel[1], toe[1]) <= eps;
+    rect(heel[0], toe[0], y);
+    ctx.strokeStyle = color; ctx.lineWidth = 2;
+    ctx.setLineDash(down ? [] : [4, 3]); ctx.stroke(); ctx.setLineDash([]);
+  }
+  // the support polygon now
+  path(s.region[i], true);
+  ctx.fillStyle = "rgba(26,127,55,0.22)"; ctx.fill();
+  ctx.strokeStyle = css("--region"); ctx.lineWidth = 2; ctx.stroke();
+  // the paths over the period (or walk)
+  const line = (xs, yv, color, width, dash = []) => {
+    path(xs.map((x, n) => [x, yv[n]]), false);
+    ctx.strokeStyle = color; ctx.lineWidth = width; ctx.setLineDash(dash); ctx.stroke(); ctx.setLineDash([]);
+  };
+  line(s.hip_x, s.hip_y, "#666", 1.5, [4, 3]);
+  line(s.zmp_x, s.zmp_y, css("--zmp"), 1.5);
+  const dot = (q, color, r) => { const [a, b] = P(q); ctx.fillStyle = color; ctx.beginPath(); ctx.arc(a, b, r, 0, 2 * PI); ctx.fill(); };
+  dot([s.hip_x[i], s.hip_y[i]], "#444", 5);
+  dot([s.zmp_x[i], s.zmp_y[i]], css("--zmp"), 5);
+  ctx.fillStyle = "#333"; ctx.textAlign = "left"; ctx.textBaseline = "alphabetic";
+  ctx.fillText(`t = ${s.t[i].toFixed(3)} s · y to the left`, 8, 16);
+  ctx.fillRect(w - 20 - 0.1 * k, h - 12, 0.1 * k, 3); ctx.fillText("10 cm", w - 20 - 0.1 * k, h - 16);
+}
+
+/// The frontal plane against time: the sway y_h and the ZMP's y inside the
+/// support polygon's y extent.
+function drawFrontal() {
+  if (!state.response || !spatial()) return;
+  const s = series();
+  const i = Number($("scrub").value);
+  const walk = $("view").value === "walk";
+  const m = walk ? state.response.walk.margin.whole : state.response.margin;
+  const extent = s.t.map((_, n) => polygonY(s, n));
+  const lo = extent.map((e) => e[0]), hi = extent.map((e) => e[1]);
+  plot("frontal-plot", {
+    x: s.t, xlabel: walk ? "time t [s]" : "time from the step start t [s]", ylabel: "y [m] (to the left)", cursor: s.t[i],
+    marks: [{ x: m.min_time, color: css("--zmp"), dash: [5, 4], label: `binding: ${m.min_kind} at ${m.min_time.toFixed(3)} s` }],
+    band: { lo, hi },
+    lines: [
+      { y: lo, color: css("--region"), label: "polygon y min" },
+      { y: hi, color: "#5b8f29", dash: [4, 3], label: "polygon y max" },
+      { y: s.zmp_y, color: css("--zmp"), width: 2, label: "ZMP y" },
+      { y: s.hip_y, color: "#444", width: 1.5, dash: [2, 3], label: "sway y_h" },
+    ],
+  });
 }
 
 function ticks(lo, hi, n) {
@@ -725,9 +868,17 @@ function drawIterations() {
     ...its.map((it, n) => el("tr", {}, el("td", {}, String(n + 1)), el("td", {}, mm(it.margin)), el("td", {}, mm(it.step)), el("td", {}, mm(it.trust_radius)))));
 }
 
-function drawAll() {
+/// What follows the clock: the sagittal view and plots, and in 3-D the top
+/// view and the frontal plane.
+function drawMoving() {
   drawStick();
   drawPlots();
+  drawTop();
+  drawFrontal();
+}
+
+function drawAll() {
+  drawMoving();
   drawMap();
   drawIterations();
 }
@@ -743,8 +894,7 @@ function frame(now) {
   const t0 = s.t[0], t1 = s.t[s.t.length - 1];
   if (t > t1) t = t0 + ((t - t0) % (t1 - t0 || 1));
   setTime(t);
-  drawStick();
-  drawPlots();
+  drawMoving();
   requestAnimationFrame(frame);
 }
 
@@ -778,8 +928,7 @@ function start() {
   $("scrub").addEventListener("input", () => {
     const s = series();
     setTime(s.t[Number($("scrub").value)]);
-    drawStick();
-    drawPlots();
+    drawMoving();
   });
   $("view").addEventListener("change", () => { saveState(); render(); });
   $("map").addEventListener("mousemove", (ev) => {
