@@ -574,3 +574,29 @@ fn optimise_shapes_the_3d_walks_transitions() {
         close(sample.zmp[1], zy[i], 1e-12, "exported zmp_y");
     }
 }
+
+/// `plan` shapes its walk's transitions too, with `optimise`'s defaults;
+/// `evaluate` at the same knots answers the unshaped walk.
+#[test]
+fn plan_shapes_the_3d_walk_and_evaluate_does_not() {
+    let p = json(
+        plan_answer_json(br#"{"preset": "paper-fig8", "lateral": {}, "steps": 6}"#).unwrap(),
+    );
+    let h = &p["hip"];
+    let e = json(
+        evaluate_json(
+            format!(
+                r#"{{"preset": "paper-fig8", "lateral": {{}}, "steps": 6,
+                    "hip": {{"x_sd": {}, "x_ed": {}, "y_s": {}, "y_e": {}}}}}"#,
+                h["x_sd"], h["x_ed"], h["y_s"], h["y_e"]
+            )
+            .as_bytes(),
+        )
+        .unwrap(),
+    );
+    let min = |r: &Value, phase: &str| r["walk"]["margin"][phase]["min"].as_f64().unwrap();
+    close(min(&p, "steady"), min(&e, "steady"), 1e-12, "steady");
+    // Measured: start −64.03 → +24.18 mm, end −92.15 → +34.72 mm.
+    assert!(min(&e, "start") < -0.064 && min(&e, "end") < -0.092);
+    assert!(min(&p, "start") > 0.024 && min(&p, "end") > 0.0347);
+}

@@ -509,7 +509,15 @@ pub fn motion(op: Op, body: &[u8]) -> Result<Motion> {
                         ..job
                     };
                     let (model, hip, sway) = job.steady(&job.run()?)?;
-                    return spatial_motion(&model, &job.search.lateral, &hip, &sway, steps, None);
+                    let shaped = Options::default();
+                    return spatial_motion(
+                        &model,
+                        &job.search.lateral,
+                        &hip,
+                        &sway,
+                        steps,
+                        Some(&shaped),
+                    );
                 }
             };
             let steps = job.output.steps;

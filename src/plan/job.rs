@@ -96,7 +96,14 @@ impl Job for EvaluateJob {
             let mut report =
                 evaluate_lateral(&self.model, lateral, self.hip, *knots, self.output.series)?;
             let sway = Sway::two_knot(&self.model.gait, *knots);
-            report.walk = walk_3d(&self.model, lateral, &self.steady_hip(), &sway, self.output)?;
+            report.walk = walk_3d(
+                &self.model,
+                lateral,
+                &self.steady_hip(),
+                &sway,
+                self.output,
+                None,
+            )?;
             return Ok(report);
         }
         let stage = crate::plan::stages::shared().stage(&self.model);
@@ -331,7 +338,14 @@ impl Job for LateralPlanJob {
     fn run_until(&self, stop: Stop) -> Result<LateralPlan> {
         let mut plan = self.search_delays(stop)?;
         let (model, hip, sway) = self.steady(&plan)?;
-        plan.walk = walk_3d(&model, &self.search.lateral, &hip, &sway, self.output)?;
+        plan.walk = walk_3d(
+            &model,
+            &self.search.lateral,
+            &hip,
+            &sway,
+            self.output,
+            Some((&Options::default(), stop)),
+        )?;
         Ok(plan)
     }
 
@@ -488,18 +502,20 @@ fn walk(model: &Model, hip: &HipTrajectory, output: Output) -> Result<Option<Wal
 }
 
 /// The whole walk in 3-D around the steady hip and sway (docs/model.md
-/// §11), when `output.steps` asks for one.
+/// §11), when `output.steps` asks for one; `plan` shapes its transitions
+/// with the default options (docs/walk.md §7).
 fn walk_3d(
     model: &Model,
     lateral: &Lateral,
     hip: &HipTrajectory,
     sway: &Sway,
     output: Output,
+    shaped: Option<(&Options, Stop)>,
 ) -> Result<Option<WalkReport>> {
     output
         .steps
         .map(|n| {
-            let (stage, walk, sway) = spatial_walk(model, lateral, hip, sway, n, None)?;
+            let (stage, walk, sway) = spatial_walk(model, lateral, hip, sway, n, shaped)?;
             stage.evaluate_walk(&walk, &sway, output.series)
         })
         .transpose()
