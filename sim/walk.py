@@ -1,0 +1,403 @@
+"""A plan walked in MuJoCo, open-loop or under the stabilizer
+(sim/stabilizer.py), with pushes and model errors (docs/simulation.md,
+*Closed loop*).
+
+usage: python sim/walk.py GAITPLAN_BINARY WORK_DIR --input REQUEST.json
+         [--op evaluate|plan|optimise] [--controller on|off]
+         [--push DIRECTION,PHASE,IMPULSE] [--trunk-mass-scale S]
+         [--trunk-com-shift DZ] [--robustness]
+prints one JSON object (see `report`).
+"""
+
+import argparse
+import copy
+import json
+import subprocess
+import sys
+
+import mujoco
+import numpy as np
+
+import dynamic
+import kinematic
+import stabilizer
+
+# The joint servos under the stabilizer: softer than the open-loop replay's
+# (sim/dynamic.py, kp 30 000, kv 600), which with MuJoCo's stiff heel and toe
+# contacts make the feet bounce (docs/simulation.md, *Closed loop*).
+KP = 3000.0  # N m / rad
+KV = 100.0   # N m s / rad
+TOLERANCE = 0.10     # trunk height and forward progress, relative to the plan
+PUSH_DURATION = 0.1  # s
+CONTROL_PERIOD = 1e-3  # s: the stabilizer at 1 kHz (the simulator steps at 2 kHz)
+DIRECTIONS = {"forward": (1.0, 0.0), "backward": (-1.0, 0.0), "left": (0.0, 1.0), "right": (0.0, -1.0)}
+# Push instants in a steady step, step-local (s) from the gait's timing:
+# the start of double support, the start, middle and end of single support
+# (a push ending at the end).
+PHASES = ("double_support_start", "single_support_start", "single_support_middle", "single_support_end")
+
+
+def export(gaitplan, work, request, op, name="plan"):
+    """`gaitplan export --format mjcf` of a request; returns its directory."""
+    path = f"{work}/{name}.json"
+    with open(path, "w") as f:
+        json.dump(request, f)
+    out = f"{work}/{name}-mjcf"
+    subprocess.run([gaitplan, "export", "--format", "mjcf", "--op", op, "--input", path,
+                    "--output", out], check=True, stderr=subprocess.DEVNULL)
+    return out
+
+
+def answer(gaitplan, work, request, op, name="plan"):
+    """gaitplan's own answer to the request (its margins)."""
+    path = f"{work}/{name}.json"
+    with open(path, "w") as f:
+        json.dump(request, f)
+    out = subprocess.run([gaitplan, op, "--input", path], check=True, capture_output=True, text=True)
+    return json.loads(out.stdout)
+
+
+def timing(request):
+    """(step period, double support, steps) of a request: its gait, else the defaults."""
+    gait = request.get("gait", {})
+    return gait.get("step_period", 0.9), gait.get("double_support", 0.18), request.get("steps")
+
+
+class Robot:
+    """The exported model with a position servo beside each motor (the
+    open-loop replay's, sim/dynamic.py), possibly with a model error."""
+
+    def __init__(self, directory, trunk_mass_scale=1.0, trunk_com_shift=0.0):
+        with open(f"{directory}/gaitplan.xml") as f:
+            xml = f.read()
+        nominal = mujoco.MjModel.from_xml_string(xml)
+        self.joints = [nominal.joint(i).name for i in range(nominal.njnt)]
+        self.actuated = [nominal.actuator(i).name for i in range(nominal.nu)]
+        servos = "".join(f'    <position name="{j}_servo" joint="{j}" kp="{KP}" kv="{KV}"/>\n'
+                         for j in self.actuated)
+        xml = xml.replace("  </actuator>", servos + "  </actuator>")
+        self.nominal = mujoco.MjModel.from_xml_string(xml)
+        self.model = mujoco.MjModel.from_xml_string(xml)
+        self.lateral = "root_y" in self.joints
+        trunk = self.model.body("trunk").id
+        self.trunk = trunk
+        self.perturbed = trunk_mass_scale != 1.0 or trunk_com_shift != 0.0
+        self.model.body_mass[trunk] *= trunk_mass_scale
+        self.model.body_inertia[trunk] *= trunk_mass_scale
+        self.model.body_ipos[trunk][2] += trunk_com_shift
+        _, self.table = kinematic.load(directory)
+        self.feet = [[g for g in range(self.model.ngeom)
+                      if self.model.geom_bodyid[g] == self.model.body(f"{s}_foot").id
+                      and self.model.geom_contype[g]] for s in ("left", "right")]
+        self.foot_of = {g: f for f, gs in enumerate(self.feet) for g in gs}
+        self.mass = float(self.nominal.body_subtreemass[trunk])
+
+
+class Walk:
+    """One simulated walk: the state, the stabilizer's state and the record.
+    `fork` copies it (the simulator's data included) to try pushes from a
+    common state."""
+
+    def __init__(self, robot, controller=True, gains=stabilizer.Gains()):
+        self.robot = robot
+        model, table = robot.model, robot.table
+        self.data = mujoco.MjData(model)
+        self.plan = stabilizer.Plan(robot.nominal, table, robot.joints, robot.feet, robot.lateral)
+        self.control = stabilizer.Stabilizer(robot.nominal, self.plan, robot.feet, robot.lateral, gains)
+        self.closed = controller
+        self.tau = np.stack([table[f"ctrl_{j}"] for j in robot.actuated], axis=1)
+        self.dofs = [model.jnt_dofadr[model.joint(j).id] for j in robot.actuated]
+        self.ref_q, self.ref_v = self.plan.qpos[:, self.dofs].copy(), self.plan.qvel[:, self.dofs].copy()
+        self.data.qpos[:] = self.plan.qpos[0]
+        self.data.qvel[:] = self.plan.qvel[0]
+        mujoco.mj_forward(model, self.data)
+        self.estimate = mujoco.MjData(robot.nominal) if robot.perturbed else None
+        self.dt = model.opt.timestep
+        self.every = max(1, int(round(CONTROL_PERIOD / self.dt)))
+        self.per_sample = int(round((self.plan.ts[1] - self.plan.ts[0]) / self.dt))
+        self.offsets = np.zeros(model.nv)
+        self.measured = np.zeros((2, 3))    # per foot: F_z, F_z x, F_z y over the control period
+        self.push = None                    # (start, end, force xyz)
+        self.k = 0
+        self.anchor = {}                    # loaded sphere -> where its contact began
+        self.slip = 0.0
+        self.record = {name: [] for name in ("t", "x", "z", "cop", "zmp", "zmp_feet")}
+        self.fell_at = None
+
+    def fork(self):
+        other = copy.copy(self)
+        other.data = copy.copy(self.data)
+        other.control = self.control.fork()
+        other.record = {name: list(v) for name, v in self.record.items()}
+        other.anchor = dict(self.anchor)
+        other.measured = self.measured.copy()
+        other.offsets = self.offsets.copy()
+        return other
+
+    def contacts(self):
+        """The contact forces of the step just taken: per foot F_z and its
+        moments, and the slip of every loaded sphere since it touched."""
+        model, data = self.robot.model, self.data
+        force = np.zeros(6)
+        feet = np.zeros((2, 3))
+        loaded = set()
+        for i in range(data.ncon):
+            contact = data.contact[i]
+            mujoco.mj_contactForce(model, data, i, force)
+            geom = contact.geom2 if contact.geom2 in self.robot.foot_of else contact.geom1
+            foot = self.robot.foot_of.get(geom)
+            if foot is None or force[0] <= 0:
+                continue
+            feet[foot] += force[0] * np.array([1.0, contact.pos[0], contact.pos[1]])
+            loaded.add(geom)
+            at = data.geom_xpos[geom][:2]
+            start = self.anchor.setdefault(geom, at.copy())
+            self.slip = max(self.slip, float(np.linalg.norm(at - start)))
+        for geom in list(self.anchor):
+            if geom not in loaded:
+                del self.anchor[geom]
+        return feet
+
+    def step_window(self):
+        """Simulates the window from sample k to k + 1 (5 ms) and records
+        its centre of pressure (force-weighted over its steps)."""
+        model, data, plan, robot = self.robot.model, self.data, self.plan, self.robot
+        k = self.k
+        load = np.zeros(3)
+        nu = len(robot.actuated)
+        trunk = robot.trunk
+        for i in range(self.per_sample):
+            t = plan.ts[k] + i * self.dt
+            mujoco.mj_step1(model, data)
+            if self.closed and i % self.every == 0:
+                feet = self.measured / self.every
+                feet = [(f[0], f[1] / f[0], f[2] / f[0]) if f[0] > 1e-9 else (0.0, 0.0, 0.0) for f in feet]
+                state = data
+                if self.estimate is not None:  # the controller's own (nominal) model's CoM
+                    self.estimate.qpos[:], self.estimate.qvel[:] = data.qpos, data.qvel
+                    mujoco.mj_kinematics(robot.nominal, self.estimate)
+                    mujoco.mj_comPos(robot.nominal, self.estimate)
+                    state = self.estimate
+                mujoco.mj_subtreeVel(robot.nominal if self.estimate is not None else model, state)
+                self.offsets = self.control.update(state, t, self.every * self.dt, feet)
+                self.measured[:] = 0.0
+            ref, ref_vel = dynamic.hermite(t, plan.ts, self.ref_q, self.ref_v)
+            s = i / self.per_sample
+            data.ctrl[:nu] = (1 - s) * self.tau[k] + s * self.tau[k + 1] + KV * ref_vel
+            data.ctrl[nu:] = ref + self.offsets[self.dofs]
+            if self.push and self.push[0] <= t < self.push[1]:
+                data.xfrc_applied[trunk, :3] = self.push[2]
+            else:
+                data.xfrc_applied[trunk, :3] = 0.0
+            mujoco.mj_step2(model, data)
+            feet = self.contacts()
+            self.measured += feet
+            load += feet.sum(axis=0)
+        self.k += 1
+        rec = self.record
+        rec["t"].append(plan.ts[self.k])
+        rec["x"].append(data.qpos[0])
+        rec["z"].append(data.qpos[robot.joints.index("root_z")])
+        rec["cop"].append(load[1:] / load[0] if load[0] > 1e-9 else [np.nan, np.nan])
+        rec["zmp"].append(list(plan.zmp[self.k]) + ([0.0] if not robot.lateral else []))
+        # The planned ZMP relative to the feet where they are (the stabilizer's reference).
+        offset = self.control.feet_offset(data, plan.ts[self.k])
+        offset = np.zeros(2) if offset is None else np.append(offset, 0.0)[:2]
+        rec["zmp_feet"].append(np.array(rec["zmp"][-1]) + offset)
+        z_plan = plan.qpos[self.k, robot.joints.index("root_z")]
+        if not np.isfinite(data.qpos).all() or abs(data.qpos[robot.joints.index("root_z")] - z_plan) > TOLERANCE * z_plan:
+            self.fell_at = float(plan.ts[self.k])
+
+    def run(self, until=None):
+        """Steps to sample `until` (the end), stopping at a fall."""
+        until = len(self.plan.ts) - 1 if until is None else until
+        while self.k < until and self.fell_at is None:
+            self.step_window()
+        return self
+
+    def outcome(self):
+        """walked, fell_at, progress, trunk_height_error (see report)."""
+        plan, robot = self.plan, self.robot
+        z = robot.joints.index("root_z")
+        n = len(self.record["t"])
+        height = np.abs(np.array(self.record["z"]) - plan.qpos[1:n + 1, z]).max() / plan.qpos[:, z].min()
+        progress = (self.record["x"][-1] - plan.qpos[0, 0]) / (plan.qpos[-1, 0] - plan.qpos[0, 0])
+        walked = self.fell_at is None and n == len(plan.ts) - 1 \
+            and height <= TOLERANCE and abs(progress - 1) <= TOLERANCE
+        return walked, height, progress
+
+
+def cop_errors(walk, step_period, double_support, steps, reference="zmp_feet"):
+    """CoP - planned ZMP per phase (m): RMS and max of the distance. The
+    reference is the plan's ZMP relative to the feet where they stand
+    ("zmp_feet", what the stabilizer tracks) or in the world ("zmp")."""
+    t = np.array(walk.record["t"])
+    dims = 2 if walk.robot.lateral else 1  # the planar robot's contacts' y are its legs' offsets
+    e = np.linalg.norm((np.array(walk.record["cop"], dtype=float) - np.array(walk.record[reference]))[:, :dims], axis=1)
+    local = np.mod(t, step_period)
+    double = (local < double_support + 1e-9) | (local > step_period - 1e-9)
+    phases = {}
+    if steps is not None:
+        phases = {"start": (t < 2 * step_period), "steady": (t >= 2 * step_period) & (t < (steps + 2) * step_period),
+                  "end": t >= (steps + 2) * step_period}
+    phases.update({"single_support": ~double, "double_support": double})
+    out = {}
+    for name, inside in phases.items():
+        err = e[inside & np.isfinite(e)]
+        out[name] = {"rms": float(np.sqrt(np.mean(err**2))) if len(err) else None,
+                     "max": float(err.max()) if len(err) else None}
+    return out
+
+
+def report(walk, request):
+    """The JSON object walk.sh prints for one walk."""
+    walked, height, progress = walk.outcome()
+    step_period, double_support, steps = timing(request)
+    errors = cop_errors(walk, step_period, double_support, steps)
+    t = np.array(walk.record["t"])
+    e = np.array(walk.record["cop"], dtype=float)
+    return {"walked": bool(walked), "fell_at": walk.fell_at, "progress": float(progress),
+            "trunk_height_error": float(height), "simulated": float(t[-1]) if len(t) else 0.0,
+            "duration": float(walk.plan.ts[-1]),
+            "cop_rms": {k: v["rms"] for k, v in errors.items()},
+            "cop_max": {k: v["max"] for k, v in errors.items()},
+            "windows_without_contact": int(np.sum(~np.isfinite(e[:, 0]))),
+            "contact_slip": walk.slip}
+
+
+def push_instant(phase, step_period, double_support, step):
+    """The push's start (absolute, s) in steady step `step`."""
+    local = {"double_support_start": 0.0, "single_support_start": double_support,
+             "single_support_middle": 0.5 * (double_support + step_period),
+             "single_support_end": step_period - PUSH_DURATION}[phase]
+    return step * step_period + local
+
+
+def ankle_bound(walk, direction, start):
+    """m w d: d the planned ZMP's distance to the support polygon's edge in
+    the push's direction at its start (the impulse the ankle strategy can
+    take: it moves the DCM by J / (m w), the ZMP can follow it to the edge)."""
+    plan = walk.plan
+    k, _ = plan.at(start)
+    support = np.concatenate([walk.data.geom_xpos[np.array(walk.robot.feet[f])[plan.touching[k, f]]][:, :2]
+                              for f in range(2)])
+    u = np.array(direction)
+    zmp = np.append(plan.zmp[k], 0.0)[:2]
+    dims = 2 if walk.robot.lateral else 1
+    # The polygon's extent along u from the ZMP (its hull's farthest point
+    # along u bounds it for a convex polygon along an axis direction).
+    if dims == 1:
+        edge = support[:, 0].max() if u[0] > 0 else support[:, 0].min()
+        d = abs(edge - zmp[0])
+    else:
+        hull = stabilizer.convex_hull(support)
+        d = np.inf
+        for a, b in zip(hull, np.roll(hull, -1, axis=0)):  # ray from the ZMP along u
+            edge = b - a
+            den = u[0] * edge[1] - u[1] * edge[0]
+            if abs(den) < 1e-12:
+                continue
+            w = a - zmp
+            s = (w[0] * edge[1] - w[1] * edge[0]) / den
+            r = (w[0] * u[1] - w[1] * u[0]) / den
+            if s >= 0 and -1e-12 <= r <= 1 + 1e-12:
+                d = min(d, s)
+        d = 0.0 if not np.isfinite(d) else d
+    return walk.robot.mass * plan.omega * d, d
+
+
+def survives(walk, direction, start, impulse):
+    """The walk from `walk`'s state with the push applied completes within the tolerances."""
+    trial = walk.fork()
+    force = impulse / PUSH_DURATION * np.array([direction[0], direction[1], 0.0])
+    trial.push = (start, start + PUSH_DURATION, force)
+    trial.run()
+    return trial.outcome()[0]
+
+
+def largest(ok, high, iterations=7):
+    """Bisection for the largest x in [0, high] with ok(x), assuming ok is
+    monotone; (x, whether high itself was survived)."""
+    if ok(high):
+        return high, True
+    lo, hi = 0.0, high
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return lo, False
+
+
+def push_survival(robot, request, controller=True, gains=stabilizer.Gains(), phases=PHASES,
+                  directions=None, iterations=7):
+    """The largest impulse at the trunk's CoM (0.1 s) survived, per direction
+    and phase, as N s and as a fraction of m w d."""
+    step_period, double_support, steps = timing(request)
+    step = (steps // 2 + 2) if steps else 0   # a steady step in the middle of the walk
+    base = Walk(robot, controller, gains)
+    if directions is None:
+        directions = list(DIRECTIONS) if robot.lateral else ["forward", "backward"]
+    out = {}
+    for phase in phases:
+        start = push_instant(phase, step_period, double_support, step)
+        base.run(int(np.floor(start / (base.plan.ts[1] - base.plan.ts[0]) + 1e-9)))
+        for name in directions:
+            u = DIRECTIONS[name]
+            bound, d = ankle_bound(base, u, start)
+            high = max(3.0 * bound, 20.0)
+            impulse, capped = largest(lambda j: survives(base, u, start, j), high, iterations)
+            out[f"{name},{phase}"] = {"impulse": impulse, "at_least": capped, "m_omega_d": bound,
+                                      "d": d, "fraction": impulse / bound if bound > 0 else None,
+                                      "time": start}
+    return out
+
+
+def model_error_survival(directory, request, controller=True, gains=stabilizer.Gains(), iterations=6):
+    """The largest trunk mass error (scale above and below 1) and trunk CoM
+    height error (up and down, m) walked with the plan unchanged."""
+    walks = lambda **error: Walk(Robot(directory, **error), controller, gains).run().outcome()[0]
+    heavier, _ = largest(lambda x: walks(trunk_mass_scale=1 + x), 1.0, iterations)
+    lighter, _ = largest(lambda x: walks(trunk_mass_scale=1 - x), 0.9, iterations)
+    up, _ = largest(lambda x: walks(trunk_com_shift=x), 0.3, iterations)
+    down, _ = largest(lambda x: walks(trunk_com_shift=-x), 0.3, iterations)
+    return {"trunk_mass_scale": [1 - lighter, 1 + heavier], "trunk_com_shift": [-down, up]}
+
+
+def main(argv):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("gaitplan")
+    parser.add_argument("work")
+    parser.add_argument("--input", required=True)
+    parser.add_argument("--op", default="evaluate", choices=["evaluate", "plan", "optimise"])
+    parser.add_argument("--controller", default="on", choices=["on", "off"])
+    parser.add_argument("--push", help="DIRECTION,PHASE,IMPULSE: e.g. forward,single_support_middle,20")
+    parser.add_argument("--trunk-mass-scale", type=float, default=1.0)
+    parser.add_argument("--trunk-com-shift", type=float, default=0.0)
+    parser.add_argument("--robustness", action="store_true")
+    args = parser.parse_args(argv)
+    with open(args.input) as f:
+        request = json.load(f)
+    directory = export(args.gaitplan, args.work, request, args.op)
+    controller = args.controller == "on"
+    robot = Robot(directory, args.trunk_mass_scale, args.trunk_com_shift)
+    walk = Walk(robot, controller)
+    step_period, double_support, steps = timing(request)
+    if args.push:
+        name, phase, impulse = args.push.split(",")
+        if name not in DIRECTIONS or phase not in PHASES:
+            parser.error(f"--push: DIRECTION one of {list(DIRECTIONS)}, PHASE one of {list(PHASES)}")
+        start = push_instant(phase, step_period, double_support, (steps // 2 + 2) if steps else 0)
+        u = DIRECTIONS[name]
+        walk.push = (start, start + PUSH_DURATION, float(impulse) / PUSH_DURATION * np.array([u[0], u[1], 0.0]))
+    walk.run()
+    out = {"controller": controller, **report(walk, request)}
+    margin = answer(args.gaitplan, args.work, request, args.op).get("margin", {})
+    out["margin"] = margin.get("min")
+    if args.robustness:
+        out["pushes"] = push_survival(robot, request, controller)
+        out["model_error"] = model_error_survival(directory, request, controller)
+    print(json.dumps(out, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
