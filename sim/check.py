@@ -16,6 +16,7 @@ import numpy as np
 import dynamic
 import kinematic
 import plot
+import walk
 
 ZMP_TOLERANCE = 1e-9  # m
 
@@ -132,6 +133,59 @@ def cop_against_motion(r):
     return np.median(np.abs(e)), np.sqrt(np.mean(e**2)), np.median(np.abs(f))
 
 
+# The closed loop (sim/stabilizer.py; docs/simulation.md, *Closed loop*): the
+# sagittal optima of both presets with rolling feet (the contacts do not
+# slide), each as a walk of ten steady steps, at several knots_per_phase, and
+# each also with its hip moved by +-1e-4 m at every knot: all must walk.
+# A plan far outside the stable region must fall or leave the plan even so.
+def closed_loop_request(preset, knots, **gait):
+    return {"preset": preset, "knots_per_phase": knots, "steps": 10,
+            "gait": {"foot_model": "rolling", **gait}}
+
+
+CLOSED_LOOP_WALKING = [
+    ("paper-fig8 optimised, m = 0", closed_loop_request("paper-fig8", 0)),
+    ("paper-fig8 optimised, m = 4", closed_loop_request("paper-fig8", 4)),
+    ("paper-fig7 optimised, m = 2", closed_loop_request("paper-fig7", 2)),
+]
+HIP_SHIFT = 1e-4  # m
+CLOSED_LOOP_FALLING = ("margin -0.51 m (hip 0.25/0.25, z_h 0.68)",
+                       {"preset": "paper-fig8", "gait": {"hip_height": 0.68, "foot_model": "rolling"},
+                        "hip": {"x_sd": 0.25, "x_ed": 0.25}, "steps": 10})
+FALLING_MARGIN = -0.3  # m: the falling plan's margin is below it
+
+
+def closed_loop(gaitplan, work, failures):
+    """The closed-loop cases; prints each outcome and its CoP tracking."""
+    print("closed loop: the stabilizer at 1 kHz on servos kp "
+          f"{walk.KP:g} N m/rad, kv {walk.KV:g} N m s/rad, plus feed-forward torques")
+    for label, request in CLOSED_LOOP_WALKING:
+        name = label.replace(" ", "-").replace(",", "").replace("=", "")
+        directory = walk.export(gaitplan, work, request, "optimise", name)
+        margin = walk.answer(gaitplan, work, request, "optimise", name)["margin"]["min"]
+        for shift in (0.0, HIP_SHIFT, -HIP_SHIFT):
+            w = walk.Walk(walk.Robot(directory, hip_shift=shift)).run()
+            r = walk.report(w, request)
+            what = "plan" if shift == 0 else f"hip {shift:+g} m"
+            verdict = "walks" if r["walked"] else ("falls" if r["fell_at"] is not None else "leaves the plan")
+            print(f"  {label} (steady margin {1000 * margin:+.1f} mm), {what}: {verdict} "
+                  f"(simulated {r['simulated']:.2f} of {r['duration']:.2f} s, trunk height off by "
+                  f"{100 * r['trunk_height_error']:.1f} %, progress {100 * r['progress']:.1f} %); "
+                  f"CoP - planned ZMP steady RMS {1000 * (r['cop_rms']['steady'] or np.nan):.1f} mm, "
+                  f"max {1000 * (r['cop_max']['steady'] or np.nan):.1f} mm; contacts slipped "
+                  f"{1000 * r['contact_slip']:.1f} mm")
+            if not r["walked"]:
+                failures.append(f"closed loop, {label}, {what}: expected to walk 10 steps, it {verdict}")
+    label, request = CLOSED_LOOP_FALLING
+    directory = walk.export(gaitplan, work, request, "evaluate", "closed-fall")
+    margin = walk.answer(gaitplan, work, request, "evaluate", "closed-fall")["margin"]["min"]
+    r = walk.report(walk.Walk(walk.Robot(directory)).run(), request)
+    verdict = "walks the plan" if r["walked"] else ("falls" if r["fell_at"] is not None else "leaves the plan")
+    print(f"  {label}: {verdict} (simulated {r['simulated']:.2f} s, margin {margin:+.3f} m)")
+    if r["walked"] or margin >= FALLING_MARGIN:
+        failures.append(f"closed loop, {label}: margin {margin:+.3f} m, expected to fall, it {verdict}")
+
+
 def main(gaitplan, work, svg=None):
     start = time.monotonic()
     failures = []
@@ -200,6 +254,7 @@ def main(gaitplan, work, svg=None):
             ok, finished, _, _ = follows_plan(bare, duration)
             print(f"    without feed-forward: {'walks' if ok else 'falls' if not finished else 'leaves the plan'}"
                   f" (simulated {bare['t'][-1]:.2f} s)")
+    closed_loop(gaitplan, work, failures)
     print(f"MuJoCo check: {time.monotonic() - start:.1f} s")
     if failures:
         print("FAILED:\n  " + "\n  ".join(failures))

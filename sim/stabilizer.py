@@ -32,7 +32,7 @@ import mujoco
 import numpy as np
 
 GRAVITY = 9.81
-TOUCH = 2e-3  # m: a contact sphere within this of the ground touches in the plan
+TOUCH = 1e-3  # m: a contact sphere within this of the ground touches in the plan (gaitplan's contact_tolerance)
 
 
 @dataclass
@@ -48,10 +48,13 @@ class Gains:
     integrator_leak: float = 10.0  # s
     foot_damping: float = 100.0  # N m s/rad (D = 1/0.01)
     foot_return: float = 1.5     # s (T)
-    force_difference: float = 1e-4  # m/(N s) (K)
+    force_difference: float = 1e-3  # m/(N s) (K); Caron's 1e-4 leaves 65 mm RMS in double support
     force_return: float = 1.5    # s
     attitude: float = 0.3        # share of the trunk's pitch (and roll) error taken back
-    force_filter: float = 0.01   # s: the measured forces' low-pass (contact chatter)
+    height: float = 0.0          # share of the hip's height error taken back
+    swing_height: float = 1.0    # share of the hip's height error a swing foot takes out
+    early_contact: float = 1.0   # 1: force difference control also on a swing foot's early contact
+    force_filter: float = 0.005  # s: the measured forces' low-pass (contact chatter)
     sole_margin: float = 0.015   # m: desired CoPs kept this far inside a sole's edges
     max_tilt: float = 0.1        # rad: the foot damping's offset bound
     max_dz: float = 0.02         # m: the force difference's bound
@@ -78,7 +81,8 @@ def convex_hull(points):
 def nearest_in(points, p):
     """The point of the convex hull of `points` (n x dims) nearest to p."""
     if points.shape[1] == 1:
-        return np.clip(p, points.min(), points.max())
+        lo, hi = points[:, 0].min(), points[:, 0].max()
+        return np.array([lo if p[0] < lo else hi if p[0] > hi else p[0]])
     hull = convex_hull(points)
     if len(hull) == 1:
         return hull[0]
@@ -92,6 +96,12 @@ def nearest_in(points, p):
         if best is None or np.sum((p - q) ** 2) < np.sum((p - best) ** 2):
             best = q
     return p.copy() if inside else best
+
+
+def damped_solve(jac, rhs, damping=1e-3):
+    """J dq = rhs in the damped least-squares sense: a leg stretched straight
+    (knee at 0, J singular) gets a bounded step."""
+    return jac.T @ np.linalg.solve(jac @ jac.T + damping**2 * np.eye(len(rhs)), rhs)
 
 
 def shrunk(points, margin):
@@ -120,6 +130,7 @@ class Plan:
         self.com, self.com_vel = np.zeros((n, 3)), np.zeros((n, 3))
         self.touching = np.zeros((n, len(feet), len(feet[0])), dtype=bool)  # which spheres touch
         self.foot = np.zeros((n, len(feet), 3))  # the feet's (ankles') positions
+        self.corners = np.zeros((n, len(feet), len(feet[0]), 2))  # the spheres' (x, y)
         bodies = [model.geom_bodyid[spheres[0]] for spheres in feet]
         self.flat = np.zeros((n, len(feet)), dtype=bool)
         for k in range(n):
@@ -133,9 +144,25 @@ class Plan:
                 xyz = data.geom_xpos[spheres]
                 down = xyz[:, 2] - model.geom_size[spheres, 0] < TOUCH
                 self.touching[k, f] = down
+                self.corners[k, f] = xyz[:, :2]
                 self.foot[k, f] = data.xpos[bodies[f]]
                 self.flat[k, f] = down.all()
         self.omega = np.sqrt(GRAVITY / self.com[:, 2].mean())
+        # One array to interpolate per control period: CoM, its velocity, the
+        # ZMP, the feet, the configuration.
+        self.packed = np.hstack([self.com, self.com_vel, self.zmp, self.foot.reshape(n, -1), self.qpos])
+        z = self.zmp.shape[1]
+        self.slices = {"com": slice(0, 3), "com_vel": slice(3, 6), "zmp": slice(6, 6 + z),
+                       "foot": slice(6 + z, 12 + z), "qpos": slice(12 + z, None)}
+        self.touching_geoms = [[np.array(spheres)[self.touching[k, f]] for f, spheres in enumerate(feet)]
+                               for k in range(n)]
+        self.in_contact = self.touching.any(axis=2)
+
+    def reference(self, t):
+        """The plan at t (linear between samples): k, and a dict of its parts."""
+        k, s = self.at(t)
+        r = (1 - s) * self.packed[k] + s * self.packed[k + 1]
+        return k, {name: r[sl] for name, sl in self.slices.items()}
 
     def at(self, t):
         """Sample index k with ts[k] <= t and the fraction towards k + 1."""
@@ -166,6 +193,7 @@ class Stabilizer:
         # Rows of the foot Jacobian: the constrained directions (planar: x, z, pitch).
         self.rows = list(range(6)) if lateral else [0, 2, 4]
         self.pitch_dof = model.jnt_dofadr[model.joint("root_pitch").id]
+        self.z_dof = model.jnt_dofadr[model.joint("root_z").id]
         self.roll_dof = model.jnt_dofadr[model.joint("root_roll").id] if lateral else None
         self.filtered = None
         self.jacp, self.jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
@@ -179,14 +207,18 @@ class Stabilizer:
             setattr(other, name, None if value is None else value.copy())
         return other
 
-    def feet_offset(self, data, t):
+    def feet_offset(self, data, t, k=None, ref=None):
         """Where the feet in contact in the plan are, less where the plan
         has them (mean, m), or None in flight."""
         plan, d = self.plan, self.dims
-        k, s = plan.at(t)
-        offsets = [data.xpos[self.foot_bodies[f]][:d] - ((1 - s) * plan.foot[k, f] + s * plan.foot[k + 1, f])[:d]
-                   for f in range(2) if plan.touching[k, f].any()]
-        return np.mean(offsets, axis=0) if offsets else None
+        if ref is None:
+            k, ref = plan.reference(t)
+        feet = ref["foot"].reshape(2, 3)
+        offsets = [data.xpos[self.foot_bodies[f]][:d] - feet[f, :d]
+                   for f in range(2) if plan.in_contact[k, f]]
+        if not offsets:
+            return None
+        return offsets[0] if len(offsets) == 1 else 0.5 * (offsets[0] + offsets[1])
 
     def update(self, data, t, dt, feet):
         """Joint reference offsets (nv, zero on the root) for the next control
@@ -204,25 +236,22 @@ class Stabilizer:
         self.filtered[:, 1:] = moments / np.maximum(self.filtered[:, :1], 1e-9)
         feet = self.filtered
         w = plan.omega
-        k, s = plan.at(t)
-        lerp = lambda a: (1 - s) * a[k] + s * a[k + 1]
+        k, ref = plan.reference(t)
         d = self.dims
         c, cd = data.subtree_com[self.trunk], data.subtree_linvel[self.trunk]
         xi = (c + cd / w)[:d]
-        xi_ref = (lerp(plan.com) + lerp(plan.com_vel) / w)[:d]
-        dxi = xi - xi_ref
-        p_ref = lerp(plan.zmp)
-        p_d = p_ref + (1 + g.dcm_p / w) * dxi + (g.dcm_i / w) * self.integral
+        xi_ref = (ref["com"] + ref["com_vel"] / w)[:d]
+        p_ref = ref["zmp"]
         # The plan relative to the feet where they are: its ZMP and DCM moved
         # by the feet's offset from their planned places, the polygon the
         # actual soles' touching corners.
-        in_contact = plan.touching[k].any(axis=1)
-        offset = self.feet_offset(data, t)
+        in_contact = plan.in_contact[k]
+        offset = self.feet_offset(data, t, k, ref)
         if offset is not None:
             p_ref, xi_ref = p_ref + offset, xi_ref + offset
-            dxi = xi - xi_ref
-            p_d = p_ref + (1 + g.dcm_p / w) * dxi + (g.dcm_i / w) * self.integral
-        touching = [data.geom_xpos[np.array(self.spheres[f])[plan.touching[k, f]]][:, :d] for f in range(2)]
+        dxi = xi - xi_ref
+        p_d = p_ref + (1 + g.dcm_p / w) * dxi + (g.dcm_i / w) * self.integral
+        touching = [data.geom_xpos[plan.touching_geoms[k][f]][:, :d] for f in range(2)]
         support = np.concatenate(touching)
         saturated = False
         if len(support):
@@ -258,30 +287,43 @@ class Stabilizer:
             else:
                 self.tilt[f] += dt * (-self.tilt[f] / g.foot_return)
 
-        # Force difference control in double support: dF = F_left - F_right.
-        if all(in_contact) and total > 0:
+        # Force difference control in double support: dF = F_left - F_right;
+        # also when a swing foot touches early (its desired force is 0).
+        early = g.early_contact and min(feet[0][0], feet[1][0]) > 0.05 * total
+        if (all(in_contact) or early) and total > 0:
             err = (force_d[0] - force_d[1]) - (feet[0][0] - feet[1][0])
             self.dz += dt * (g.force_difference * err - self.dz / g.force_return)
             self.dz = float(np.clip(self.dz, -g.max_dz, g.max_dz))
         else:
             self.dz += dt * (-self.dz / g.force_return)
 
-        # The trunk's attitude: the stance legs turn the root back towards the
-        # plan's pitch (and roll); a swing leg takes out the root's actual
-        # error, so that its foot follows the plan's path relative to the
-        # stance foot, not the tilted trunk's.
-        qref = lerp(plan.qpos)
-        tilt = np.zeros(len(self.root_dofs))
+        # The root's error relative to the feet in contact (position less the
+        # feet's offset, and attitude). The stance legs take back a share of
+        # its attitude (and its height: the servos' compliance lets the legs
+        # sag); a swing leg takes out all of it, so that its foot follows the
+        # plan's path relative to the stance foot, not the tilted trunk's.
+        qref = ref["qpos"]
+        error = data.qpos[self.root_dofs] - qref[self.root_dofs]
+        if offset is not None:
+            error[:d] -= offset
+        stance = np.zeros(len(self.root_dofs))
         for dof in [self.pitch_dof] + ([self.roll_dof] if self.lateral else []):
-            tilt[dof] = data.qpos[dof] - qref[dof]
+            stance[dof] = -g.attitude * error[dof]
+        stance[self.z_dof] = -g.height * error[self.z_dof]
+        # A swing foot keeps its planned place relative to the hip along the
+        # ground (where a displaced trunk puts it is a step towards where the
+        # trunk went), its height and attitude relative to the stance foot.
+        swing = error.copy()
+        swing[:d] = 0.0
+        swing[self.z_dof] *= g.swing_height
         dq = np.zeros(self.model.nv)
         for f in range(2):
             mujoco.mj_jacBody(self.model, data, self.jacp, self.jacr, self.foot_bodies[f])
             jac = np.vstack([self.jacp, self.jacr])[self.rows]
             d_foot = np.zeros(len(self.rows))
             d_foot[1 if not self.lateral else 2] = (-0.5 if f == 0 else 0.5) * self.dz
-            dr = -g.attitude * tilt if in_contact[f] else tilt
+            dr = stance if in_contact[f] else swing
             rhs = d_foot - jac[:, self.root_dofs] @ dr
-            dq[self.leg_dofs[f]] = np.linalg.solve(jac[:, self.leg_dofs[f]], rhs)
+            dq[self.leg_dofs[f]] = damped_solve(jac[:, self.leg_dofs[f]], rhs)
             dq[self.ankle_dofs[f]] += self.tilt[f]
         return dq

@@ -67,7 +67,7 @@ class Robot:
     """The exported model with a position servo beside each motor (the
     open-loop replay's, sim/dynamic.py), possibly with a model error."""
 
-    def __init__(self, directory, trunk_mass_scale=1.0, trunk_com_shift=0.0):
+    def __init__(self, directory, trunk_mass_scale=1.0, trunk_com_shift=0.0, hip_shift=0.0):
         with open(f"{directory}/gaitplan.xml") as f:
             xml = f.read()
         nominal = mujoco.MjModel.from_xml_string(xml)
@@ -91,6 +91,44 @@ class Robot:
                       and self.model.geom_contype[g]] for s in ("left", "right")]
         self.foot_of = {g: f for f, gs in enumerate(self.feet) for g in gs}
         self.mass = float(self.nominal.body_subtreemass[trunk])
+        if hip_shift:
+            self.shift_hip(hip_shift)
+
+    def shift_hip(self, dx):
+        """Moves the plan's hip by dx forward at every sample (every knot of
+        its spline moved by dx), the legs re-solved so that the feet keep
+        their planned poses (Newton on each foot's Jacobian); the joint
+        rates get the change's derivative, the torques are kept (their
+        change is O(dx))."""
+        model, table = self.nominal, self.table
+        data = mujoco.MjData(model)
+        qpos = np.stack([table[f"qpos_{j}"] for j in self.joints], axis=1)
+        shifted = qpos.copy()
+        shifted[:, 0] += dx
+        lateral = self.lateral
+        rows = list(range(6)) if lateral else [0, 2, 4]
+        legs = [[model.jnt_dofadr[model.joint(j).id] for j in self.actuated if j.startswith(s)]
+                for s in ("left", "right")]
+        bodies = [model.body(f"{s}_foot").id for s in ("left", "right")]
+        jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+        for k in range(len(qpos)):
+            data.qpos[:] = qpos[k]
+            mujoco.mj_kinematics(model, data)
+            targets = [(data.xpos[b].copy(), data.xmat[b].reshape(3, 3).copy()) for b in bodies]
+            for _ in range(4):
+                data.qpos[:] = shifted[k]
+                mujoco.mj_kinematics(model, data)
+                for leg, body, (pos, rot) in zip(legs, bodies, targets):
+                    e = rot @ data.xmat[body].reshape(3, 3).T
+                    err = np.concatenate([pos - data.xpos[body],
+                                          0.5 * np.array([e[2, 1] - e[1, 2], e[0, 2] - e[2, 0], e[1, 0] - e[0, 1]])])
+                    mujoco.mj_jacBody(model, data, jacp, jacr, body)
+                    jac = np.vstack([jacp, jacr])[rows]
+                    shifted[k, leg] += stabilizer.damped_solve(jac[:, leg], err[rows])
+        rate = np.gradient(shifted - qpos, table["time"], axis=0)
+        for i, j in enumerate(self.joints):
+            table[f"qpos_{j}"] = shifted[:, i]
+            table[f"qvel_{j}"] = table[f"qvel_{j}"] + rate[:, i]
 
 
 class Walk:
@@ -123,6 +161,10 @@ class Walk:
         self.slip = 0.0
         self.record = {name: [] for name in ("t", "x", "z", "cop", "zmp", "zmp_feet")}
         self.fell_at = None
+
+    def plan_corners(self, k, f):
+        """The plan's touching contact spheres of foot f at sample k, (x, y)."""
+        return self.plan.corners[k, f][self.plan.touching[k, f]]
 
     def fork(self):
         other = copy.copy(self)
@@ -177,6 +219,7 @@ class Walk:
                     self.estimate.qpos[:], self.estimate.qvel[:] = data.qpos, data.qvel
                     mujoco.mj_kinematics(robot.nominal, self.estimate)
                     mujoco.mj_comPos(robot.nominal, self.estimate)
+                    mujoco.mj_comVel(robot.nominal, self.estimate)
                     state = self.estimate
                 mujoco.mj_subtreeVel(robot.nominal if self.estimate is not None else model, state)
                 self.offsets = self.control.update(state, t, self.every * self.dt, feet)
@@ -275,35 +318,42 @@ def push_instant(phase, step_period, double_support, step):
 
 def ankle_bound(walk, direction, start):
     """m w d: d the planned ZMP's distance to the support polygon's edge in
-    the push's direction at its start (the impulse the ankle strategy can
-    take: it moves the DCM by J / (m w), the ZMP can follow it to the edge)."""
+    the push's direction (the impulse the ankle strategy can take: it moves
+    the DCM by J / (m w), the ZMP can follow it to the edge). d is the
+    smallest over the push's samples (a push at the start of single support
+    is taken on the stance foot alone)."""
     plan = walk.plan
-    k, _ = plan.at(start)
-    support = np.concatenate([walk.data.geom_xpos[np.array(walk.robot.feet[f])[plan.touching[k, f]]][:, :2]
-                              for f in range(2)])
+    k0, _ = plan.at(start)
+    k1, _ = plan.at(start + PUSH_DURATION)
+    d = min(edge_distance(walk, direction, k) for k in range(k0, k1 + 1))
+    return walk.robot.mass * plan.omega * d, d
+
+
+def edge_distance(walk, direction, k):
+    """The planned ZMP's distance at sample k to the edge of the polygon of
+    the touching corners along `direction` (the feet where they are in the
+    simulation now, moved to the plan's sample by its feet offset)."""
+    plan = walk.plan
+    points = [walk.plan_corners(k, f) for f in range(2)]
+    support = np.concatenate(points)
     u = np.array(direction)
     zmp = np.append(plan.zmp[k], 0.0)[:2]
-    dims = 2 if walk.robot.lateral else 1
-    # The polygon's extent along u from the ZMP (its hull's farthest point
-    # along u bounds it for a convex polygon along an axis direction).
-    if dims == 1:
+    if not walk.robot.lateral:
         edge = support[:, 0].max() if u[0] > 0 else support[:, 0].min()
-        d = abs(edge - zmp[0])
-    else:
-        hull = stabilizer.convex_hull(support)
-        d = np.inf
-        for a, b in zip(hull, np.roll(hull, -1, axis=0)):  # ray from the ZMP along u
-            edge = b - a
-            den = u[0] * edge[1] - u[1] * edge[0]
-            if abs(den) < 1e-12:
-                continue
-            w = a - zmp
-            s = (w[0] * edge[1] - w[1] * edge[0]) / den
-            r = (w[0] * u[1] - w[1] * u[0]) / den
-            if s >= 0 and -1e-12 <= r <= 1 + 1e-12:
-                d = min(d, s)
-        d = 0.0 if not np.isfinite(d) else d
-    return walk.robot.mass * plan.omega * d, d
+        return max(0.0, (edge - zmp[0]) * u[0])
+    hull = stabilizer.convex_hull(support)
+    d = np.inf
+    for a, b in zip(hull, np.roll(hull, -1, axis=0)):  # the ray from the ZMP along u
+        edge = b - a
+        den = u[0] * edge[1] - u[1] * edge[0]
+        if abs(den) < 1e-12:
+            continue
+        w = a - zmp
+        s = (w[0] * edge[1] - w[1] * edge[0]) / den
+        r = (w[0] * u[1] - w[1] * u[0]) / den
+        if s >= 0 and -1e-12 <= r <= 1 + 1e-12:
+            d = min(d, s)
+    return 0.0 if not np.isfinite(d) else d
 
 
 def survives(walk, direction, start, impulse):
