@@ -149,6 +149,12 @@ CLOSED_LOOP_WALKING = [
     ("paper-fig7 optimised, m = 2", closed_loop_request("paper-fig7", 2)),
 ]
 HIP_SHIFT = 1e-4  # m
+# The 3-D optimum (fig8, lateral, m = 2): its steady period repeated for ten
+# steady steps (each the mirror image of the last; gaitplan's 3-D walks from
+# rest start 56 mm outside the stance sole sideways, docs/simulation.md).
+CLOSED_LOOP_3D = ("paper-fig8 lateral optimised, m = 2, 10 steady steps",
+                  {"preset": "paper-fig8", "knots_per_phase": 2, "lateral": {},
+                   "gait": {"foot_model": "rolling"}}, 10)
 CLOSED_LOOP_FALLING = ("margin -0.51 m (hip 0.25/0.25, z_h 0.68)",
                        {"preset": "paper-fig8", "gait": {"hip_height": 0.68, "foot_model": "rolling"},
                         "hip": {"x_sd": 0.25, "x_ed": 0.25}, "steps": 10})
@@ -176,6 +182,17 @@ def closed_loop(gaitplan, work, failures):
                   f"{1000 * r['contact_slip']:.1f} mm")
             if not r["walked"]:
                 failures.append(f"closed loop, {label}, {what}: expected to walk 10 steps, it {verdict}")
+    label, request, periods = CLOSED_LOOP_3D
+    directory = walk.export(gaitplan, work, request, "optimise", "closed-3d")
+    margin = walk.answer(gaitplan, work, request, "optimise", "closed-3d")["margin"]["min"]
+    for controller in (True, False):
+        r = walk.report(walk.Walk(walk.Robot(directory, periods=periods), controller).run(), request)
+        verdict = "walks" if r["walked"] else ("falls" if r["fell_at"] is not None else "leaves the plan")
+        print(f"  {label} (margin {1000 * margin:+.1f} mm), controller {'on' if controller else 'off'}: "
+              f"{verdict} (simulated {r['simulated']:.2f} of {r['duration']:.2f} s, progress "
+              f"{100 * r['progress']:.1f} %); CoP - planned ZMP RMS {1000 * r['cop_rms']['steady']:.1f} mm")
+        if controller and not r["walked"]:
+            failures.append(f"closed loop, {label}: expected to walk, it {verdict}")
     label, request = CLOSED_LOOP_FALLING
     directory = walk.export(gaitplan, work, request, "evaluate", "closed-fall")
     margin = walk.answer(gaitplan, work, request, "evaluate", "closed-fall")["margin"]["min"]

@@ -67,7 +67,7 @@ class Robot:
     """The exported model with a position servo beside each motor (the
     open-loop replay's, sim/dynamic.py), possibly with a model error."""
 
-    def __init__(self, directory, trunk_mass_scale=1.0, trunk_com_shift=0.0, hip_shift=0.0):
+    def __init__(self, directory, trunk_mass_scale=1.0, trunk_com_shift=0.0, hip_shift=0.0, periods=None):
         with open(f"{directory}/gaitplan.xml") as f:
             xml = f.read()
         nominal = mujoco.MjModel.from_xml_string(xml)
@@ -86,6 +86,8 @@ class Robot:
         self.model.body_inertia[trunk] *= trunk_mass_scale
         self.model.body_ipos[trunk][2] += trunk_com_shift
         _, self.table = kinematic.load(directory)
+        if periods:
+            self.table = steady_steps(self.table, self.joints, periods)
         self.feet = [[g for g in range(self.model.ngeom)
                       if self.model.geom_bodyid[g] == self.model.body(f"{s}_foot").id
                       and self.model.geom_contype[g]] for s in ("left", "right")]
@@ -270,6 +272,42 @@ class Walk:
         return walked, height, progress
 
 
+def mirrored(name):
+    """A column's name and sign in the mirror image of the gait about the
+    x-z plane (the next step of a steady period: the legs' roles swapped)."""
+    for a, b in (("left_", "right_"), ("right_", "left_")):
+        if a in name:
+            name = name.replace(a, b)
+            break
+    lateral = ("root_y", "root_yaw", "root_roll", "hip_yaw", "hip_roll", "ankle_roll")
+    flip = any(name.endswith(j) for j in lateral) or name in ("zmp_y",) or name.endswith("_y") \
+        or name.endswith("yaw_moment")
+    return name, -1.0 if flip else 1.0
+
+
+def steady_steps(table, joints, periods):
+    """The steady period of an export without `steps` repeated `periods`
+    times: each next step the mirror image of the last (legs swapped, the
+    lateral coordinates negated), moved on by the step (the hip's advance
+    over the period). Starts and ends in the steady gait, not at rest."""
+    n = len(table["time"])
+    period = table["time"][-1] - table["time"][0]
+    step = table["qpos_root_x"][-1] - table["qpos_root_x"][0]
+    forward = {"qpos_root_x", "zmp_x", "left_at_x", "right_at_x"}
+    out = {name: [] for name in table}
+    for j in range(periods):
+        rows = slice(0 if j == 0 else 1, n)
+        for name in table:
+            source, sign = mirrored(name) if j % 2 else (name, 1.0)
+            value = sign * table[source][rows]
+            if name == "time":
+                value = table["time"][rows] + j * period
+            elif name in forward:
+                value = value + j * step
+            out[name].append(value)
+    return {name: np.concatenate(parts) for name, parts in out.items()}
+
+
 def cop_errors(walk, step_period, double_support, steps, reference="zmp_feet"):
     """CoP - planned ZMP per phase (m): RMS and max of the distance. The
     reference is the plan's ZMP relative to the feet where they stand
@@ -279,7 +317,7 @@ def cop_errors(walk, step_period, double_support, steps, reference="zmp_feet"):
     e = np.linalg.norm((np.array(walk.record["cop"], dtype=float) - np.array(walk.record[reference]))[:, :dims], axis=1)
     local = np.mod(t, step_period)
     double = (local < double_support + 1e-9) | (local > step_period - 1e-9)
-    phases = {}
+    phases = {"steady": np.ones_like(t, dtype=bool)}  # a repeated steady period
     if steps is not None:
         phases = {"start": (t < 2 * step_period), "steady": (t >= 2 * step_period) & (t < (steps + 2) * step_period),
                   "end": t >= (steps + 2) * step_period}
