@@ -6,6 +6,7 @@ usage: python sim/check.py GAITPLAN_BINARY WORK_DIR [SVG]
 (SVG: where to draw planned ZMP vs simulated centre of pressure)
 """
 
+import concurrent.futures
 import json
 import subprocess
 import sys
@@ -161,46 +162,63 @@ CLOSED_LOOP_FALLING = ("margin -0.51 m (hip 0.25/0.25, z_h 0.68)",
 FALLING_MARGIN = -0.3  # m: the falling plan's margin is below it
 
 
+def closed_loop_walk(job):
+    """One closed-loop walk (a worker process's job): its report."""
+    directory, shift, periods, controller, request = job
+    robot = walk.Robot(directory, hip_shift=shift, periods=periods)
+    return walk.report(walk.Walk(robot, controller).run(), request)
+
+
+def verdict(r):
+    return "walks" if r["walked"] else ("falls" if r["fell_at"] is not None else "leaves the plan")
+
+
 def closed_loop(gaitplan, work, failures):
-    """The closed-loop cases; prints each outcome and its CoP tracking."""
+    """The closed-loop cases, simulated two at a time (the walks are
+    independent and deterministic); prints each outcome and its CoP tracking."""
     print("closed loop: the stabilizer at 1 kHz on servos kp "
           f"{walk.KP:g} N m/rad, kv {walk.KV:g} N m s/rad, plus feed-forward torques")
+    jobs, cases = [], []
     for label, request in CLOSED_LOOP_WALKING:
         name = label.replace(" ", "-").replace(",", "").replace("=", "")
         directory = walk.export(gaitplan, work, request, "optimise", name)
         margin = walk.answer(gaitplan, work, request, "optimise", name)["margin"]["min"]
         for shift in (0.0, HIP_SHIFT, -HIP_SHIFT):
-            w = walk.Walk(walk.Robot(directory, hip_shift=shift)).run()
-            r = walk.report(w, request)
-            what = "plan" if shift == 0 else f"hip {shift:+g} m"
-            verdict = "walks" if r["walked"] else ("falls" if r["fell_at"] is not None else "leaves the plan")
-            print(f"  {label} (steady margin {1000 * margin:+.1f} mm), {what}: {verdict} "
-                  f"(simulated {r['simulated']:.2f} of {r['duration']:.2f} s, trunk height off by "
-                  f"{100 * r['trunk_height_error']:.1f} %, progress {100 * r['progress']:.1f} %); "
-                  f"CoP - planned ZMP steady RMS {1000 * (r['cop_rms']['steady'] or np.nan):.1f} mm, "
-                  f"max {1000 * (r['cop_max']['steady'] or np.nan):.1f} mm; contacts slipped "
-                  f"{1000 * r['contact_slip']:.1f} mm")
-            if not r["walked"]:
-                failures.append(f"closed loop, {label}, {what}: expected to walk 10 steps, it {verdict}")
+            jobs.append((directory, shift, None, True, request))
+            cases.append(("sagittal", label, margin, shift))
     label, request, periods = CLOSED_LOOP_3D
     directory = walk.export(gaitplan, work, request, "optimise", "closed-3d")
     margin = walk.answer(gaitplan, work, request, "optimise", "closed-3d")["margin"]["min"]
     for controller in (True, False):
-        r = walk.report(walk.Walk(walk.Robot(directory, periods=periods), controller).run(), request)
-        verdict = "walks" if r["walked"] else ("falls" if r["fell_at"] is not None else "leaves the plan")
-        print(f"  {label} (margin {1000 * margin:+.1f} mm), controller {'on' if controller else 'off'}: "
-              f"{verdict} (simulated {r['simulated']:.2f} of {r['duration']:.2f} s, progress "
-              f"{100 * r['progress']:.1f} %); CoP - planned ZMP RMS {1000 * r['cop_rms']['steady']:.1f} mm")
-        if controller and not r["walked"]:
-            failures.append(f"closed loop, {label}: expected to walk, it {verdict}")
+        jobs.append((directory, 0.0, periods, controller, request))
+        cases.append(("3-D", label, margin, controller))
     label, request = CLOSED_LOOP_FALLING
     directory = walk.export(gaitplan, work, request, "evaluate", "closed-fall")
     margin = walk.answer(gaitplan, work, request, "evaluate", "closed-fall")["margin"]["min"]
-    r = walk.report(walk.Walk(walk.Robot(directory)).run(), request)
-    verdict = "walks the plan" if r["walked"] else ("falls" if r["fell_at"] is not None else "leaves the plan")
-    print(f"  {label}: {verdict} (simulated {r['simulated']:.2f} s, margin {margin:+.3f} m)")
-    if r["walked"] or margin >= FALLING_MARGIN:
-        failures.append(f"closed loop, {label}: margin {margin:+.3f} m, expected to fall, it {verdict}")
+    jobs.append((directory, 0.0, None, True, request))
+    cases.append(("falling", label, margin, None))
+    with concurrent.futures.ProcessPoolExecutor(max_workers=2) as pool:
+        reports = list(pool.map(closed_loop_walk, jobs))
+    for (kind, label, margin, what), r in zip(cases, reports):
+        run = (f"simulated {r['simulated']:.2f} of {r['duration']:.2f} s, trunk height off by "
+               f"{100 * r['trunk_height_error']:.1f} %, progress {100 * r['progress']:.1f} %")
+        if kind == "sagittal":
+            which = "plan" if what == 0 else f"hip {what:+g} m"
+            print(f"  {label} (steady margin {1000 * margin:+.1f} mm), {which}: {verdict(r)} ({run}); "
+                  f"CoP - planned ZMP steady RMS {1000 * (r['cop_rms']['steady'] or np.nan):.1f} mm, "
+                  f"max {1000 * (r['cop_max']['steady'] or np.nan):.1f} mm; contacts slipped "
+                  f"{1000 * r['contact_slip']:.1f} mm")
+            if not r["walked"]:
+                failures.append(f"closed loop, {label}, {which}: expected to walk 10 steps, it {verdict(r)}")
+        elif kind == "3-D":
+            print(f"  {label} (margin {1000 * margin:+.1f} mm), controller {'on' if what else 'off'}: "
+                  f"{verdict(r)} ({run}); CoP - planned ZMP RMS {1000 * (r['cop_rms']['steady'] or np.nan):.1f} mm")
+            if what and not r["walked"]:
+                failures.append(f"closed loop, {label}: expected to walk, it {verdict(r)}")
+        else:
+            print(f"  {label} (margin {margin:+.3f} m): {verdict(r)} ({run})")
+            if r["walked"] or margin >= FALLING_MARGIN:
+                failures.append(f"closed loop, {label}: margin {margin:+.3f} m, expected to fall, it {verdict(r)}")
 
 
 def main(gaitplan, work, svg=None):

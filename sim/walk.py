@@ -5,8 +5,10 @@
 usage: python sim/walk.py GAITPLAN_BINARY WORK_DIR --input REQUEST.json
          [--op evaluate|plan|optimise] [--controller on|off]
          [--push DIRECTION,PHASE,IMPULSE] [--trunk-mass-scale S]
-         [--trunk-com-shift DZ] [--robustness]
-prints one JSON object (see `report`).
+         [--trunk-com-shift DZ] [--robustness] [--periods N]
+prints one JSON object (see `report`): the walk's outcome and CoP tracking,
+with --robustness the pushes survived (`push_survival`) and the model
+errors (`model_error_survival`).
 """
 
 import argparse
@@ -415,12 +417,18 @@ def largest(ok, high, iterations=7):
     return lo, False
 
 
+def push_step(request, periods=None):
+    """The steady step pushed: the middle one of the walk."""
+    _, _, steps = timing(request)
+    return periods // 2 if periods else (steps // 2 + 2) if steps else 0
+
+
 def push_survival(robot, request, controller=True, gains=stabilizer.Gains(), phases=PHASES,
-                  directions=None, iterations=7):
+                  directions=None, iterations=7, periods=None):
     """The largest impulse at the trunk's CoM (0.1 s) survived, per direction
     and phase, as N s and as a fraction of m w d."""
     step_period, double_support, steps = timing(request)
-    step = (steps // 2 + 2) if steps else 0   # a steady step in the middle of the walk
+    step = push_step(request, periods)
     base = Walk(robot, controller, gains)
     if directions is None:
         directions = list(DIRECTIONS) if robot.lateral else ["forward", "backward"]
@@ -439,10 +447,11 @@ def push_survival(robot, request, controller=True, gains=stabilizer.Gains(), pha
     return out
 
 
-def model_error_survival(directory, request, controller=True, gains=stabilizer.Gains(), iterations=6):
+def model_error_survival(directory, request, controller=True, gains=stabilizer.Gains(), iterations=6,
+                         periods=None):
     """The largest trunk mass error (scale above and below 1) and trunk CoM
     height error (up and down, m) walked with the plan unchanged."""
-    walks = lambda **error: Walk(Robot(directory, **error), controller, gains).run().outcome()[0]
+    walks = lambda **error: Walk(Robot(directory, periods=periods, **error), controller, gains).run().outcome()[0]
     heavier, _ = largest(lambda x: walks(trunk_mass_scale=1 + x), 1.0, iterations)
     lighter, _ = largest(lambda x: walks(trunk_mass_scale=1 - x), 0.9, iterations)
     up, _ = largest(lambda x: walks(trunk_com_shift=x), 0.3, iterations)
@@ -461,19 +470,23 @@ def main(argv):
     parser.add_argument("--trunk-mass-scale", type=float, default=1.0)
     parser.add_argument("--trunk-com-shift", type=float, default=0.0)
     parser.add_argument("--robustness", action="store_true")
+    parser.add_argument("--periods", type=int, help="a request without steps: its steady period repeated "
+                        "this many times, each step the mirror image of the last")
     args = parser.parse_args(argv)
     with open(args.input) as f:
         request = json.load(f)
     directory = export(args.gaitplan, args.work, request, args.op)
     controller = args.controller == "on"
-    robot = Robot(directory, args.trunk_mass_scale, args.trunk_com_shift)
+    if args.periods and request.get("steps") is not None:
+        parser.error("--periods: for a request without steps")
+    robot = Robot(directory, args.trunk_mass_scale, args.trunk_com_shift, periods=args.periods)
     walk = Walk(robot, controller)
     step_period, double_support, steps = timing(request)
     if args.push:
         name, phase, impulse = args.push.split(",")
         if name not in DIRECTIONS or phase not in PHASES:
             parser.error(f"--push: DIRECTION one of {list(DIRECTIONS)}, PHASE one of {list(PHASES)}")
-        start = push_instant(phase, step_period, double_support, (steps // 2 + 2) if steps else 0)
+        start = push_instant(phase, step_period, double_support, push_step(request, args.periods))
         u = DIRECTIONS[name]
         walk.push = (start, start + PUSH_DURATION, float(impulse) / PUSH_DURATION * np.array([u[0], u[1], 0.0]))
     walk.run()
@@ -481,8 +494,8 @@ def main(argv):
     margin = answer(args.gaitplan, args.work, request, args.op).get("margin", {})
     out["margin"] = margin.get("min")
     if args.robustness:
-        out["pushes"] = push_survival(robot, request, controller)
-        out["model_error"] = model_error_survival(directory, request, controller)
+        out["pushes"] = push_survival(robot, request, controller, periods=args.periods)
+        out["model_error"] = model_error_survival(directory, request, controller, periods=args.periods)
     print(json.dumps(out, indent=2))
     return 0
 

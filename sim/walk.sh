@@ -4,6 +4,10 @@
 # prints one JSON object.
 #   sim/walk.sh --input REQUEST.json --op evaluate|plan|optimise [--controller on|off]
 #               [--push DIRECTION,PHASE,IMPULSE] [--trunk-mass-scale S] [--robustness]
+#               [--trunk-com-shift DZ] [--periods N]
+# DIRECTION: forward, backward, left, right; PHASE: double_support_start,
+# single_support_start, single_support_middle, single_support_end (of the
+# walk's middle steady step); IMPULSE in N s over 0.1 s at the trunk's CoM.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 args=()
