@@ -43,7 +43,7 @@ class Gains:
     dfz admittance 1e-4 m/(N s)); Kajita et al. 2010 / hrpsys Stabilizer
     (damping return time constants of about 1.5 s). Retuned for this robot
     where docs/simulation.md says so."""
-    dcm_p: float = 8.0           # 1/s, the DCM error's decay rate (k_p); retuned (4 and 16 fall)
+    dcm_p: float = 6.0           # 1/s, the DCM error's decay rate (k_p); retuned, Caron's 5 is (1 + k_p/w)
     dcm_i: float = 10.0          # 1/s^2 (k_i)
     integrator_leak: float = 10.0  # s
     foot_damping: float = 100.0  # N m s/rad (D = 1/0.01)
@@ -54,7 +54,7 @@ class Gains:
     height: float = 0.0          # share of the hip's height error taken back
     swing_height: float = 1.0    # share of the hip's height error a swing foot takes out
     early_contact: float = 1.0   # 1: force difference control also on a swing foot's early contact
-    force_filter: float = 0.005  # s: the measured forces' low-pass (contact chatter)
+    force_filter: float = 0.002  # s: the measured forces' low-pass (contact chatter)
     sole_margin: float = 0.015   # m: desired CoPs kept this far inside a sole's edges
     max_tilt: float = 0.1        # rad: the foot damping's offset bound
     max_dz: float = 0.02         # m: the force difference's bound

@@ -14,6 +14,7 @@ errors (`model_error_survival`).
 import argparse
 import copy
 import json
+import os
 import subprocess
 import sys
 
@@ -452,14 +453,21 @@ def model_error_survival(directory, request, controller=True, gains=stabilizer.G
     """The largest trunk mass error (scale above and below 1) and trunk CoM
     height error (up and down, m) walked with the plan unchanged."""
     walks = lambda **error: Walk(Robot(directory, periods=periods, **error), controller, gains).run().outcome()[0]
-    heavier, _ = largest(lambda x: walks(trunk_mass_scale=1 + x), 1.0, iterations)
-    lighter, _ = largest(lambda x: walks(trunk_mass_scale=1 - x), 0.9, iterations)
-    up, _ = largest(lambda x: walks(trunk_com_shift=x), 0.3, iterations)
-    down, _ = largest(lambda x: walks(trunk_com_shift=-x), 0.3, iterations)
-    return {"trunk_mass_scale": [1 - lighter, 1 + heavier], "trunk_com_shift": [-down, up]}
+    heavier, heavier_capped = largest(lambda x: walks(trunk_mass_scale=1 + x), 2.0, iterations)
+    lighter, lighter_capped = largest(lambda x: walks(trunk_mass_scale=1 - x), 0.9, iterations)
+    up, up_capped = largest(lambda x: walks(trunk_com_shift=x), 0.3, iterations)
+    down, down_capped = largest(lambda x: walks(trunk_com_shift=-x), 0.3, iterations)
+    # "at_least": the bracket's end itself was walked (the bisection's upper bound).
+    return {"trunk_mass_scale": {"low": 1 - lighter, "high": 1 + heavier,
+                                 "at_least": [lighter_capped, heavier_capped]},
+            "trunk_com_shift": {"down": -down, "up": up, "at_least": [down_capped, up_capped]}}
 
 
 def main(argv):
+    # MuJoCo prints its warnings (an unstable step, which counts as a fall)
+    # on standard output: the JSON object alone goes there.
+    out = os.fdopen(os.dup(1), "w")
+    os.dup2(2, 1)
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("gaitplan")
     parser.add_argument("work")
@@ -490,13 +498,14 @@ def main(argv):
         u = DIRECTIONS[name]
         walk.push = (start, start + PUSH_DURATION, float(impulse) / PUSH_DURATION * np.array([u[0], u[1], 0.0]))
     walk.run()
-    out = {"controller": controller, **report(walk, request)}
+    result = {"controller": controller, **report(walk, request)}
     margin = answer(args.gaitplan, args.work, request, args.op).get("margin", {})
-    out["margin"] = margin.get("min")
+    result["margin"] = margin.get("min")
     if args.robustness:
-        out["pushes"] = push_survival(robot, request, controller, periods=args.periods)
-        out["model_error"] = model_error_survival(directory, request, controller, periods=args.periods)
-    print(json.dumps(out, indent=2))
+        result["pushes"] = push_survival(robot, request, controller, periods=args.periods)
+        result["model_error"] = model_error_survival(directory, request, controller, periods=args.periods)
+    print(json.dumps(result, indent=2), file=out)
+    out.flush()
     return 0
 
 
