@@ -440,7 +440,7 @@ def push_survival(robot, request, controller=True, gains=stabilizer.Gains(), pha
         for name in directions:
             u = DIRECTIONS[name]
             bound, d = ankle_bound(base, u, start)
-            high = max(3.0 * bound, 20.0)
+            high = max(3.0 * bound, 60.0)
             impulse, capped = largest(lambda j: survives(base, u, start, j), high, iterations)
             out[f"{name},{phase}"] = {"impulse": impulse, "at_least": capped, "m_omega_d": bound,
                                       "d": d, "fraction": impulse / bound if bound > 0 else None,
