@@ -494,6 +494,8 @@ def main(argv):
         name, phase, impulse = args.push.split(",")
         if name not in DIRECTIONS or phase not in PHASES:
             parser.error(f"--push: DIRECTION one of {list(DIRECTIONS)}, PHASE one of {list(PHASES)}")
+        if not robot.lateral and DIRECTIONS[name][1]:
+            parser.error("--push: a planar export has no sideways motion; push it forward or backward")
         start = push_instant(phase, step_period, double_support, push_step(request, args.periods))
         u = DIRECTIONS[name]
         walk.push = (start, start + PUSH_DURATION, float(impulse) / PUSH_DURATION * np.array([u[0], u[1], 0.0]))
