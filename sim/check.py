@@ -148,6 +148,7 @@ CLOSED_LOOP_WALKING = [
     ("paper-fig8 optimised, m = 0", closed_loop_request("paper-fig8", 0)),
     ("paper-fig8 optimised, m = 4", closed_loop_request("paper-fig8", 4)),
     ("paper-fig7 optimised, m = 2", closed_loop_request("paper-fig7", 2)),
+    ("paper-fig7 optimised, m = 8", closed_loop_request("paper-fig7", 8)),
 ]
 HIP_SHIFT = 1e-4  # m
 # The 3-D optimum (fig8, lateral, m = 2): its steady period repeated for ten
