@@ -7,16 +7,18 @@ Every control period it reads the simulator's state and contact forces and
 returns offsets to the joint references:
 
 - DCM feedback to a desired ZMP, `p_d = p_ref + (1 + k_p/w) dxi + (k_i/w) I`,
-  saturated to the plan's support polygon, the integrator held while
+  saturated to the support polygon, the integrator held while
   saturated (and leaking, time constant `integrator_leak`);
 - the desired ZMP split between the feet (Kajita 2010's ratio: each foot's
   desired CoP is its sole's point nearest `p_d`, the load in inverse
   proportion to those points' distances to `p_d`);
 - foot damping: each flat, loaded foot's ankle pitch (and roll in 3-D)
   follows its desired CoP, `dtheta' = -(tau_d - tau)/D - dtheta/T`;
-- foot force difference control in double support: the legs lengthen and
-  shorten by `+-dz/2`, `dz' = K (dF_d - dF) - dz/T`;
-- the trunk's attitude held by a root correction;
+- foot force difference control in double support (and when a swing foot
+  touches early): the legs lengthen and shorten by `+-dz/2`,
+  `dz' = K (dF_d - dF) - dz/T`;
+- the trunk's attitude taken back by the stance legs, a swing leg's foot
+  kept on its planned path relative to the stance foot;
 - the corrections that move the trunk relative to the feet go through each
   leg's Jacobian (foot body, leg joints): `J_leg dq = d_foot - J_root dr`.
 
@@ -43,17 +45,16 @@ class Gains:
     dfz admittance 1e-4 m/(N s)); Kajita et al. 2010 / hrpsys Stabilizer
     (damping return time constants of about 1.5 s). Retuned for this robot
     where docs/simulation.md says so."""
-    dcm_p: float = 6.0           # 1/s, the DCM error's decay rate (k_p); retuned, Caron's 5 is (1 + k_p/w)
+    dcm_p: float = 6.0           # 1/s, the DCM error's decay rate (k_p); retuned (Caron's 5 = 1 + k_p/w)
     dcm_i: float = 10.0          # 1/s^2 (k_i)
     integrator_leak: float = 10.0  # s
     foot_damping: float = 100.0  # N m s/rad (D = 1/0.01)
     foot_return: float = 1.5     # s (T)
-    force_difference: float = 1e-3  # m/(N s) (K); Caron's 1e-4 leaves 65 mm RMS in double support
+    force_difference: float = 1e-3  # m/(N s) (K); retuned from Caron's 1e-4
     force_return: float = 1.5    # s
     attitude: float = 0.3        # share of the trunk's pitch (and roll) error taken back
-    height: float = 0.0          # share of the hip's height error taken back
     swing_height: float = 1.0    # share of the hip's height error a swing foot takes out
-    early_contact: float = 1.0   # 1: force difference control also on a swing foot's early contact
+    early_contact: bool = True   # force difference control also on a swing foot's early contact
     force_filter: float = 0.002  # s: the measured forces' low-pass (contact chatter)
     sole_margin: float = 0.015   # m: desired CoPs kept this far inside a sole's edges
     max_tilt: float = 0.1        # rad: the foot damping's offset bound
@@ -299,9 +300,9 @@ class Stabilizer:
 
         # The root's error relative to the feet in contact (position less the
         # feet's offset, and attitude). The stance legs take back a share of
-        # its attitude (and its height: the servos' compliance lets the legs
-        # sag); a swing leg takes out all of it, so that its foot follows the
-        # plan's path relative to the stance foot, not the tilted trunk's.
+        # its attitude; a swing leg takes out its tilt and height, so that its
+        # foot follows the plan's path relative to the stance foot, not the
+        # tilted trunk's.
         qref = ref["qpos"]
         error = data.qpos[self.root_dofs] - qref[self.root_dofs]
         if offset is not None:
@@ -309,7 +310,6 @@ class Stabilizer:
         stance = np.zeros(len(self.root_dofs))
         for dof in [self.pitch_dof] + ([self.roll_dof] if self.lateral else []):
             stance[dof] = -g.attitude * error[dof]
-        stance[self.z_dof] = -g.height * error[self.z_dof]
         # A swing foot keeps its planned place relative to the hip along the
         # ground (where a displaced trunk puts it is a step towards where the
         # trunk went), its height and attitude relative to the stance foot.
