@@ -371,9 +371,8 @@ def ankle_bound(walk, direction, start):
 
 
 def edge_distance(walk, direction, k):
-    """The planned ZMP's distance at sample k to the edge of the polygon of
-    the touching corners along `direction` (the feet where they are in the
-    simulation now, moved to the plan's sample by its feet offset)."""
+    """The planned ZMP's distance at sample k to the edge, along
+    `direction`, of the polygon of the plan's touching contact spheres."""
     plan = walk.plan
     points = [walk.plan_corners(k, f) for f in range(2)]
     support = np.concatenate(points)
