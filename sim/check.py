@@ -1,6 +1,7 @@
 """The MuJoCo check of .ci/run (docs/simulation.md): gaitplan's exports
-loaded in MuJoCo, kinematically (inverse dynamics -> ZMP) and dynamically
-(forward simulation on MuJoCo's contact model).
+loaded in MuJoCo, kinematically (inverse dynamics -> ZMP), dynamically
+(forward simulation on MuJoCo's contact model, open-loop) and in closed loop
+under the balance controller (sim/stabilizer.py, sim/walk.py).
 
 usage: python sim/check.py GAITPLAN_BINARY WORK_DIR [SVG]
 (SVG: where to draw planned ZMP vs simulated centre of pressure)

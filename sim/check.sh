@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # CI step: gaitplan's exports checked in MuJoCo (docs/simulation.md): the planar
-# and the 3-D (lateral plane) models kinematically, the planar walk dynamically; with
-# PyPI's mujoco (pinned in sim/requirements.txt) in a venv made here.
+# and the 3-D (lateral plane) models kinematically, the planar walk dynamically,
+# planar and 3-D walks under the balance controller; with PyPI's mujoco (pinned in
+# sim/requirements.txt) in a venv made here.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
