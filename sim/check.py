@@ -153,8 +153,9 @@ CLOSED_LOOP_WALKING = [
 ]
 HIP_SHIFT = 1e-4  # m
 # The 3-D optimum (fig8, lateral, m = 2): its steady period repeated for ten
-# steady steps (each the mirror image of the last; gaitplan's 3-D walks from
-# rest start 56 mm outside the stance sole sideways, docs/simulation.md).
+# steady steps (each the mirror image of the last). Its walk from rest, with
+# the unshaped C2 transitions, starts 56 mm outside the stance sole sideways
+# and falls (docs/simulation.md).
 CLOSED_LOOP_3D = ("paper-fig8 lateral optimised, m = 2, 10 steady steps",
                   {"preset": "paper-fig8", "knots_per_phase": 2, "lateral": {},
                    "gait": {"foot_model": "rolling"}}, 10)
