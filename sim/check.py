@@ -1,11 +1,13 @@
 """The MuJoCo check of .ci/run (docs/simulation.md): gaitplan's exports
-loaded in MuJoCo, kinematically (inverse dynamics -> ZMP) and dynamically
-(forward simulation on MuJoCo's contact model).
+loaded in MuJoCo, kinematically (inverse dynamics -> ZMP), dynamically
+(forward simulation on MuJoCo's contact model, open-loop) and in closed loop
+under the balance controller (sim/stabilizer.py, sim/walk.py).
 
 usage: python sim/check.py GAITPLAN_BINARY WORK_DIR [SVG]
 (SVG: where to draw planned ZMP vs simulated centre of pressure)
 """
 
+import concurrent.futures
 import json
 import subprocess
 import sys
@@ -16,6 +18,7 @@ import numpy as np
 import dynamic
 import kinematic
 import plot
+import walk
 
 ZMP_TOLERANCE = 1e-9  # m
 
@@ -132,6 +135,95 @@ def cop_against_motion(r):
     return np.median(np.abs(e)), np.sqrt(np.mean(e**2)), np.median(np.abs(f))
 
 
+# The closed loop (sim/stabilizer.py; docs/simulation.md, *Closed loop*): the
+# sagittal optima of both presets with rolling feet (the contacts do not
+# slide), each as a walk of ten steady steps, at several knots_per_phase, and
+# each also with its hip moved by +-1e-4 m at every knot: all must walk.
+# A plan far outside the stable region must fall or leave the plan even so.
+def closed_loop_request(preset, knots, **gait):
+    return {"preset": preset, "knots_per_phase": knots, "steps": 10,
+            "gait": {"foot_model": "rolling", **gait}}
+
+
+CLOSED_LOOP_WALKING = [
+    ("paper-fig8 optimised, m = 0", closed_loop_request("paper-fig8", 0)),
+    ("paper-fig8 optimised, m = 4", closed_loop_request("paper-fig8", 4)),
+    ("paper-fig7 optimised, m = 2", closed_loop_request("paper-fig7", 2)),
+    ("paper-fig7 optimised, m = 8", closed_loop_request("paper-fig7", 8)),
+]
+HIP_SHIFT = 1e-4  # m
+# The 3-D optimum (fig8, lateral, m = 2): its steady period repeated for ten
+# steady steps (each the mirror image of the last). Its walk from rest, with
+# the unshaped C2 transitions, starts 56 mm outside the stance sole sideways
+# and falls (docs/simulation.md).
+CLOSED_LOOP_3D = ("paper-fig8 lateral optimised, m = 2, 10 steady steps",
+                  {"preset": "paper-fig8", "knots_per_phase": 2, "lateral": {},
+                   "gait": {"foot_model": "rolling"}}, 10)
+CLOSED_LOOP_FALLING = ("margin -0.51 m (hip 0.25/0.25, z_h 0.68)",
+                       {"preset": "paper-fig8", "gait": {"hip_height": 0.68, "foot_model": "rolling"},
+                        "hip": {"x_sd": 0.25, "x_ed": 0.25}, "steps": 10})
+FALLING_MARGIN = -0.3  # m: the falling plan's margin is below it
+
+
+def closed_loop_walk(job):
+    """One closed-loop walk (a worker process's job): its report."""
+    directory, shift, periods, controller, request = job
+    robot = walk.Robot(directory, hip_shift=shift, periods=periods)
+    return walk.report(walk.Walk(robot, controller).run(), request)
+
+
+def verdict(r):
+    return "walks" if r["walked"] else ("falls" if r["fell_at"] is not None else "leaves the plan")
+
+
+def closed_loop(gaitplan, work, failures):
+    """The closed-loop cases, simulated two at a time (the walks are
+    independent and deterministic); prints each outcome and its CoP tracking."""
+    print("closed loop: the stabilizer at 1 kHz on servos kp "
+          f"{walk.KP:g} N m/rad, kv {walk.KV:g} N m s/rad, plus feed-forward torques")
+    jobs, cases = [], []
+    for label, request in CLOSED_LOOP_WALKING:
+        name = label.replace(" ", "-").replace(",", "").replace("=", "")
+        directory = walk.export(gaitplan, work, request, "optimise", name)
+        margin = walk.answer(gaitplan, work, request, "optimise", name)["margin"]["min"]
+        for shift in (0.0, HIP_SHIFT, -HIP_SHIFT):
+            jobs.append((directory, shift, None, True, request))
+            cases.append(("sagittal", label, margin, shift))
+    label, request, periods = CLOSED_LOOP_3D
+    directory = walk.export(gaitplan, work, request, "optimise", "closed-3d")
+    margin = walk.answer(gaitplan, work, request, "optimise", "closed-3d")["margin"]["min"]
+    for controller in (True, False):
+        jobs.append((directory, 0.0, periods, controller, request))
+        cases.append(("3-D", label, margin, controller))
+    label, request = CLOSED_LOOP_FALLING
+    directory = walk.export(gaitplan, work, request, "evaluate", "closed-fall")
+    margin = walk.answer(gaitplan, work, request, "evaluate", "closed-fall")["margin"]["min"]
+    jobs.append((directory, 0.0, None, True, request))
+    cases.append(("falling", label, margin, None))
+    with concurrent.futures.ProcessPoolExecutor(max_workers=2) as pool:
+        reports = list(pool.map(closed_loop_walk, jobs))
+    for (kind, label, margin, what), r in zip(cases, reports):
+        run = (f"simulated {r['simulated']:.2f} of {r['duration']:.2f} s, trunk height off by "
+               f"{100 * r['trunk_height_error']:.1f} %, progress {100 * r['progress']:.1f} %")
+        if kind == "sagittal":
+            which = "plan" if what == 0 else f"hip {what:+g} m"
+            print(f"  {label} (steady margin {1000 * margin:+.1f} mm), {which}: {verdict(r)} ({run}); "
+                  f"CoP - planned ZMP steady RMS {1000 * (r['cop_rms']['steady'] or np.nan):.1f} mm, "
+                  f"max {1000 * (r['cop_max']['steady'] or np.nan):.1f} mm; contacts slipped "
+                  f"{1000 * r['contact_slip']:.1f} mm")
+            if not r["walked"]:
+                failures.append(f"closed loop, {label}, {which}: expected to walk 10 steps, it {verdict(r)}")
+        elif kind == "3-D":
+            print(f"  {label} (margin {1000 * margin:+.1f} mm), controller {'on' if what else 'off'}: "
+                  f"{verdict(r)} ({run}); CoP - planned ZMP RMS {1000 * (r['cop_rms']['steady'] or np.nan):.1f} mm")
+            if what and not r["walked"]:
+                failures.append(f"closed loop, {label}: expected to walk, it {verdict(r)}")
+        else:
+            print(f"  {label} (margin {margin:+.3f} m): {verdict(r)} ({run})")
+            if r["walked"] or margin >= FALLING_MARGIN:
+                failures.append(f"closed loop, {label}: margin {margin:+.3f} m, expected to fall, it {verdict(r)}")
+
+
 def main(gaitplan, work, svg=None):
     start = time.monotonic()
     failures = []
@@ -200,6 +292,7 @@ def main(gaitplan, work, svg=None):
             ok, finished, _, _ = follows_plan(bare, duration)
             print(f"    without feed-forward: {'walks' if ok else 'falls' if not finished else 'leaves the plan'}"
                   f" (simulated {bare['t'][-1]:.2f} s)")
+    closed_loop(gaitplan, work, failures)
     print(f"MuJoCo check: {time.monotonic() - start:.1f} s")
     if failures:
         print("FAILED:\n  " + "\n  ".join(failures))
