@@ -153,12 +153,14 @@ CLOSED_LOOP_WALKING = [
 ]
 HIP_SHIFT = 1e-4  # m
 # The 3-D optimum (fig8, lateral, m = 2): its steady period repeated for ten
-# steady steps (each the mirror image of the last). Its walk from rest, with
-# the unshaped C2 transitions, starts 56 mm outside the stance sole sideways
-# and falls (docs/simulation.md).
-CLOSED_LOOP_3D = ("paper-fig8 lateral optimised, m = 2, 10 steady steps",
-                  {"preset": "paper-fig8", "knots_per_phase": 2, "lateral": {},
-                   "gait": {"foot_model": "rolling"}}, 10)
+# steady steps (each the mirror image of the last), and its walk of ten steps
+# from rest, whose transitions optimise shapes on their 3-D margins (docs/walk.md
+# §7; unshaped, the walk started 56 mm outside the stance sole and fell).
+LATERAL_OPTIMUM = {"preset": "paper-fig8", "knots_per_phase": 2, "lateral": {},
+                   "gait": {"foot_model": "rolling"}}
+CLOSED_LOOP_3D = [("paper-fig8 lateral optimised, m = 2, 10 steady steps", LATERAL_OPTIMUM, 10),
+                  ("paper-fig8 lateral optimised, m = 2, walk of 10 steps from rest",
+                   {**LATERAL_OPTIMUM, "steps": 10}, None)]
 CLOSED_LOOP_FALLING = ("margin -0.51 m (hip 0.25/0.25, z_h 0.68)",
                        {"preset": "paper-fig8", "gait": {"hip_height": 0.68, "foot_model": "rolling"},
                         "hip": {"x_sd": 0.25, "x_ed": 0.25}, "steps": 10})
@@ -189,12 +191,15 @@ def closed_loop(gaitplan, work, failures):
         for shift in (0.0, HIP_SHIFT, -HIP_SHIFT):
             jobs.append((directory, shift, None, True, request))
             cases.append(("sagittal", label, margin, shift))
-    label, request, periods = CLOSED_LOOP_3D
-    directory = walk.export(gaitplan, work, request, "optimise", "closed-3d")
-    margin = walk.answer(gaitplan, work, request, "optimise", "closed-3d")["margin"]["min"]
-    for controller in (True, False):
-        jobs.append((directory, 0.0, periods, controller, request))
-        cases.append(("3-D", label, margin, controller))
+    for n, (label, request, periods) in enumerate(CLOSED_LOOP_3D):
+        name = f"closed-3d-{n}"
+        directory = walk.export(gaitplan, work, request, "optimise", name)
+        answer = walk.answer(gaitplan, work, request, "optimise", name)
+        # A walk from rest is judged by its whole margin, start and stop included.
+        margin = (answer["walk"]["margin"]["whole"] if "walk" in answer else answer["margin"])["min"]
+        for controller in (True, False):
+            jobs.append((directory, 0.0, periods, controller, request))
+            cases.append(("3-D", label, margin, controller))
     label, request = CLOSED_LOOP_FALLING
     directory = walk.export(gaitplan, work, request, "evaluate", "closed-fall")
     margin = walk.answer(gaitplan, work, request, "evaluate", "closed-fall")["margin"]["min"]
