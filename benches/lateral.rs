@@ -90,6 +90,32 @@ fn bench(c: &mut Criterion) {
         });
     }
     g.finish();
+    // A walk of 8 steps from rest to rest, end to end: the steady optimum,
+    // then both transitions shaped on their 3-D margins (docs/walk.md §7).
+    let mut g = c.benchmark_group("lateral/walk");
+    g.sample_size(10);
+    for (name, body) in [
+        (
+            "optimise/fig8/m16/8_steps",
+            r#"{"preset": "paper-fig8", "lateral": {}, "knots_per_phase": 16, "steps": 8}"#,
+        ),
+        (
+            "plan/fig8/8_steps",
+            r#"{"preset": "paper-fig8", "lateral": {}, "steps": 8}"#,
+        ),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| match name.split('/').next() {
+                Some("plan") => gaitplan::api::plan_answer_json(black_box(body.as_bytes()))
+                    .map(drop)
+                    .unwrap(),
+                _ => gaitplan::api::optimise_json(black_box(body.as_bytes()))
+                    .map(drop)
+                    .unwrap(),
+            })
+        });
+    }
+    g.finish();
 }
 
 criterion_group!(benches, bench);

@@ -281,6 +281,45 @@ async fn post(base: &str, op: &str, body: &Value, token: Option<&str>) -> (u16, 
     )
 }
 
+/// Types `typed` into the field at `path` and plans: the page shows the
+/// server's 422 message for `bad` (the same request sent directly) beside
+/// that field, marks it invalid, and logs the refused request and nothing
+/// else. Returns the field.
+async fn refused_beside_its_input(
+    c: &Client,
+    base: &str,
+    path: &str,
+    typed: &str,
+    bad: &Value,
+    shot: &str,
+) -> Element {
+    let input = field(c, path).await;
+    input.clear().await.unwrap();
+    input.send_keys(typed).await.unwrap();
+    c.find(Locator::Id("run-plan"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    let shown = wait_text(c, &format!("err-f-{}", path.replace('.', "-"))).await;
+    let (status, error) = post(base, "plan", bad, None).await;
+    assert_eq!(status, 422, "{error}");
+    assert_eq!(error["error"]["field"], path);
+    assert_eq!(shown, error["error"]["message"].as_str().unwrap());
+    assert_eq!(
+        input.attr("aria-invalid").await.unwrap().as_deref(),
+        Some("true")
+    );
+    screenshot(c, shot).await;
+    let errors = console_errors(c).await;
+    assert!(
+        errors.len() == 1 && errors[0].contains("/v1/plan") && errors[0].contains("422"),
+        "{errors:?}"
+    );
+    input
+}
+
 fn number(s: &str) -> f64 {
     s.trim()
         .parse()
@@ -498,32 +537,10 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
     );
 
     // An invalid value: the server's 422 message next to the field it names.
-    let period = field(&c, "gait.step_period").await;
-    period.send_keys("-0.9").await.unwrap();
-    c.find(Locator::Id("run-plan"))
-        .await
-        .unwrap()
-        .click()
-        .await
-        .unwrap();
-    let shown = wait_text(&c, "err-f-gait-step_period").await;
     let mut bad = request.clone();
     bad["gait"] = json!({"step_period": -0.9});
-    let (status, error) = post(&base, "plan", &bad, None).await;
-    assert_eq!(status, 422, "{error}");
-    assert_eq!(error["error"]["field"], "gait.step_period");
-    assert_eq!(shown, error["error"]["message"].as_str().unwrap());
-    assert_eq!(
-        period.attr("aria-invalid").await.unwrap().as_deref(),
-        Some("true")
-    );
-    screenshot(&c, "error").await;
-    // The browser logs the refused request itself, and nothing else.
-    let errors = console_errors(&c).await;
-    assert!(
-        errors.len() == 1 && errors[0].contains("/v1/plan") && errors[0].contains("422"),
-        "{errors:?}"
-    );
+    let period =
+        refused_beside_its_input(&c, &base, "gait.step_period", "-0.9", &bad, "error").await;
     // A value that is no number never leaves the page.
     period.clear().await.unwrap();
     period.send_keys("fast").await.unwrap();
@@ -937,31 +954,8 @@ async fn the_viewer_draws_a_3d_plan_and_walk_in_chromium() {
         "document.getElementById('f-lateral').closest('details').open = true; return null;",
     )
     .await;
-    let width = field(&c, "lateral.step_width").await;
-    width.clear().await.unwrap();
-    width.send_keys("0.05").await.unwrap();
-    c.find(Locator::Id("run-plan"))
-        .await
-        .unwrap()
-        .click()
-        .await
-        .unwrap();
-    let refused = wait_text(&c, "err-f-lateral-step_width").await;
     let mut bad = walk.clone();
     bad["lateral"]["step_width"] = json!(0.05);
-    let (status, error) = post(&base, "plan", &bad, None).await;
-    assert_eq!(status, 422, "{error}");
-    assert_eq!(error["error"]["field"], "lateral.step_width");
-    assert_eq!(refused, error["error"]["message"].as_str().unwrap());
-    assert_eq!(
-        width.attr("aria-invalid").await.unwrap().as_deref(),
-        Some("true")
-    );
-    screenshot(&c, "error-3d").await;
-    let errors = console_errors(&c).await;
-    assert!(
-        errors.len() == 1 && errors[0].contains("/v1/plan") && errors[0].contains("422"),
-        "{errors:?}"
-    );
+    refused_beside_its_input(&c, &base, "lateral.step_width", "0.05", &bad, "error-3d").await;
     c.close().await.unwrap();
 }

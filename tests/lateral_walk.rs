@@ -579,9 +579,8 @@ fn optimise_shapes_the_3d_walks_transitions() {
 /// `evaluate` at the same knots answers the unshaped walk.
 #[test]
 fn plan_shapes_the_3d_walk_and_evaluate_does_not() {
-    let p = json(
-        plan_answer_json(br#"{"preset": "paper-fig8", "lateral": {}, "steps": 6}"#).unwrap(),
-    );
+    let p =
+        json(plan_answer_json(br#"{"preset": "paper-fig8", "lateral": {}, "steps": 6}"#).unwrap());
     let h = &p["hip"];
     let e = json(
         evaluate_json(
