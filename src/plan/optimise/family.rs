@@ -7,9 +7,9 @@
 //! rates at every evaluation instant are `B·y + drift` with a fixed basis
 //! `B` (one column per knot), built once per gait, `y_k = p_k − D_s·τ_k/T_c`
 //! for `x_h` and `y_k = p_k` for the sway. Locally each instant depends on
-//! two knots and the spline's moments there ([`Local`]). The acceleration
-//! energy `E = ∫ẍ_h² dt` over one step is a quadratic form `yᵀQy` in the
-//! knot values, and a tridiagonal one in the moments.
+//! two knots and the spline's moments there ([`Local`]), and the
+//! acceleration energy `E = ∫ẍ_h² dt` over one step is a tridiagonal
+//! quadratic form in the moments.
 
 use crate::model::jet::Jet;
 use crate::model::lateral::LateralKnots;
@@ -30,8 +30,6 @@ pub struct HipFamily {
     pub ed_index: usize,
     /// `∂(x_h, ẋ_h, ẍ_h)(t_i)/∂p_k` at every instant: rows `i`, columns `k`.
     pub basis: [Mat<f64>; 3],
-    /// `Q_kl = ∫ B_k'' B_l'' dt` over one step.
-    pub energy: Mat<f64>,
     /// Every instant's hip and rates as a function of four knot values and
     /// moments (see `Local`).
     pub local: Vec<Local>,
@@ -82,32 +80,13 @@ impl HipFamily {
                 }
             })
             .collect();
-        let at = |order: usize| {
-            Mat::from_fn(instants.len(), n, |i, k| {
-                let j = unit[k](instants[i]);
-                [j.v, j.d, j.dd][order]
-            })
-        };
-        let basis = [at(0), at(1), at(2)];
-        // B'' is linear on each segment: Simpson's rule integrates the
-        // product of two of them exactly.
-        let mut ends = times.clone();
-        ends.push(tc);
-        let mut energy = Mat::<f64>::zeros(n, n);
-        for w in ends.windows(2) {
-            let (a, b) = (w[0], w[1]);
-            let h = b - a;
-            let pts = [(a, 1.0), (0.5 * (a + b), 4.0), (b, 1.0)];
-            for k in 0..n {
-                for l in 0..n {
-                    let mut s = 0.0;
-                    for &(t, wt) in &pts {
-                        // Evaluate inside the segment so a knot's own side is used.
-                        let t = t.clamp(a + 1e-12 * h, b - 1e-12 * h);
-                        s += wt * unit[k](t).dd * unit[l](t).dd;
-                    }
-                    energy[(k, l)] += s * h / 6.0;
-                }
+        let mut basis = [0, 1, 2].map(|_| Mat::<f64>::zeros(instants.len(), n));
+        for (k, unit) in unit.iter().enumerate() {
+            for (i, &t) in instants.iter().enumerate() {
+                let j = unit(t);
+                basis[0][(i, k)] = j.v;
+                basis[1][(i, k)] = j.d;
+                basis[2][(i, k)] = j.dd;
             }
         }
         let mut family = HipFamily {
@@ -116,7 +95,6 @@ impl HipFamily {
             ed_index: m + 1,
             times,
             basis,
-            energy,
             local: Vec::new(),
         };
         family.local = instants.iter().map(|&t| family.local_at(t)).collect();
@@ -287,17 +265,14 @@ impl HipFamily {
         p.iter().zip(&self.times).map(|(x, t)| x - d * t).collect()
     }
 
-    /// `E(p) = ∫ẍ_h² dt` over one step (m²/s³).
+    /// `E(p) = ∫ẍ_h² dt` over one period (m²/s³): `ẍ_h` is linear on each
+    /// segment, so `E = Mᵀ Q_M M` in the moments exactly.
     pub fn acceleration_energy(&self, p: &[f64]) -> f64 {
-        let y = self.periodic_part(p);
-        let n = y.len();
-        let mut e = 0.0;
-        for k in 0..n {
-            for l in 0..n {
-                e += y[k] * self.energy[(k, l)] * y[l];
-            }
-        }
-        e
+        let m = self.moments(p);
+        self.moment_energy()
+            .iter()
+            .map(|&(k, l, v)| m[k] * v * m[l])
+            .sum()
     }
 
     /// RMS hip acceleration over one period (m/s²).

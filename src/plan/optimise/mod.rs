@@ -24,10 +24,9 @@ pub use spatial::LateralKnot;
 
 use crate::model::error::{Error, Result};
 use crate::model::{HipKnots, Model};
-use crate::plan::evaluate::{Linearisation, Stage};
+use crate::plan::evaluate::Stage;
 use crate::plan::report::{MarginReport, Series, Warning};
 use crate::plan::search::{grid_best, grid_search, Grid};
-use faer::{Col, Mat, Scale};
 use qp::Qp;
 use serde::Serialize;
 
@@ -224,98 +223,59 @@ impl Problem for Sqp<'_> {
         let fam = &self.family;
         let n = fam.len();
         let lin = self.stage.linearise(&fam.trajectory(&x.p))?;
-        // J = Σ_order diag(∂x_zmp/∂order) · B_order, with faer; one for each
-        // side of the region (they differ only where the region moves with
-        // the hip, on stairs).
-        let jacobian = |side: fn(&crate::plan::evaluate::Linearisation) -> [f64; 3]| {
-            Mat::from_fn(lin.len(), n, |i, k| {
-                let g = side(&lin[i]);
-                g[0] * fam.basis[0][(i, k)]
-                    + g[1] * fam.basis[1][(i, k)]
-                    + g[2] * fam.basis[2][(i, k)]
-            })
-        };
-        let jac = jacobian(|l| l.lower_gradient);
-        let jac_upper = jacobian(|l| l.upper_gradient);
-        let l1 = |i: usize, m: &Mat<f64>| (0..n).map(|k| m[(i, k)].abs()).sum::<f64>();
         // Rows that cannot bind inside the trust region are left out: the
         // model's value is at most U, and a row whose gap stays above U over
-        // the whole box never binds.
-        let reach_bound = |i: usize| l1(i, &jac).max(l1(i, &jac_upper)) * radius;
+        // the whole box never binds. ‖J_i‖₁ with J = Σ_order
+        // diag(∂x_zmp/∂order)·B_order, one for each side of the region (they
+        // differ only where the region moves with the hip, on stairs).
+        let l1 = |i: usize, g: [f64; 3]| {
+            (0..n)
+                .map(|k| {
+                    (0..3)
+                        .map(|o| g[o] * fam.basis[o][(i, k)])
+                        .sum::<f64>()
+                        .abs()
+                })
+                .sum::<f64>()
+        };
+        let reach_bound =
+            |i: usize| l1(i, lin[i].lower_gradient).max(l1(i, lin[i].upper_gradient)) * radius;
+        let bounds: Vec<f64> = (0..lin.len()).map(reach_bound).collect();
         let upper_bound = lin
             .iter()
-            .enumerate()
-            .map(|(i, r)| r.lower.min(r.upper) + reach_bound(i))
+            .zip(&bounds)
+            .map(|(r, b)| r.lower.min(r.upper) + b)
             .fold(f64::INFINITY, f64::min);
         let w = self.options.smoothness_weight;
-        let y = fam.periodic_part(&x.p);
-        // ∇(wE) = 2wQy; the Hessian of the QP in δ is ρI + 2wQ.
-        let grad = &fam.energy * Col::from_fn(n, |k| y[k]) * Scale(2.0 * w);
-        let mut qp = Qp::new(n + 1);
-        for k in 0..n {
-            qp.q[k] = grad[k];
-            for l in 0..n {
-                qp.p[k][l] = 2.0 * w * fam.energy[(k, l)];
-            }
-            qp.p[k][k] += PROXIMAL;
-        }
-        qp.q[n] = -1.0;
-        let row = |i: usize, sign: f64| {
-            let m = if sign > 0.0 { &jac_upper } else { &jac };
-            let mut a: Vec<f64> = (0..n).map(|k| sign * m[(i, k)]).collect();
-            a.push(1.0);
-            a
-        };
+        let mut qp = StepQp::new(&[(fam, &x.p)], w, radius);
         for (i, r) in lin.iter().enumerate() {
-            if r.lower - reach_bound(i) <= upper_bound {
-                qp.row(row(i, -1.0), r.lower);
+            // lower + ∇lower·δ ≥ s and upper − J_upper·δ ≥ s.
+            if r.lower - bounds[i] <= upper_bound {
+                let a = StepQp::local(0, fam, i, &r.lower_gradient, -1.0);
+                qp.row(&a, 1.0, r.lower);
             }
-            if r.upper - reach_bound(i) <= upper_bound {
-                qp.row(row(i, 1.0), r.upper);
+            if r.upper - bounds[i] <= upper_bound {
+                let a = StepQp::local(0, fam, i, &r.upper_gradient, 1.0);
+                qp.row(&a, 1.0, r.upper);
             }
-        }
-        self.reach_rows(&mut qp, &lin, radius);
-        let unit = |k: usize, sign: f64| {
-            let mut a = vec![0.0; n + 1];
-            a[k] = sign;
-            a
-        };
-        for k in 0..n {
-            qp.row(unit(k, 1.0), radius);
-            qp.row(unit(k, -1.0), radius);
-        }
-        for (k, [lo, hi]) in [(0, self.boxes.0), (fam.ed_index, self.boxes.1)] {
-            qp.row(unit(k, 1.0), hi - x.p[k]);
-            qp.row(unit(k, -1.0), x.p[k] - lo);
-        }
-        let sol = qp.solve();
-        if !sol.usable {
-            return Ok((vec![0.0; n], 0.0, sol.status, false));
-        }
-        let delta = sol.x[..n].to_vec();
-        let s = sol.x[n];
-        let trial: Vec<f64> = x.p.iter().zip(&delta).map(|(a, b)| a + b).collect();
-        let predicted = (s - w * fam.acceleration_energy(&trial)) - x.objective;
-        Ok((delta, predicted, sol.status, true))
-    }
-}
-
-impl Sqp<'_> {
-    /// `ℓ + (∂ℓ/∂x_h)·B₀δ ≤ (l_th + l_sh)(1 − κ)` for every leg and instant
-    /// that could reach the limit inside the trust region.
-    fn reach_rows(&self, qp: &mut Qp, lin: &[Linearisation], radius: f64) {
-        let fam = &self.family;
-        let n = fam.len();
-        for (i, r) in lin.iter().enumerate() {
+            // ℓ + (∂ℓ/∂x_h)·δx_h ≤ (l_th + l_sh)(1 − κ) where the limit is
+            // within reach.
             let b0: f64 = (0..n).map(|k| fam.basis[0][(i, k)].abs()).sum();
             for &(l, dl) in &r.legs {
                 if l + dl.abs() * b0 * radius >= self.reach_limit {
-                    let mut a: Vec<f64> = (0..n).map(|k| dl * fam.basis[0][(i, k)]).collect();
-                    a.push(0.0);
-                    qp.row(a, self.reach_limit - l);
+                    let a = StepQp::local(0, fam, i, &[dl, 0.0, 0.0], 1.0);
+                    qp.row(&a, 0.0, self.reach_limit - l);
                 }
             }
         }
+        qp.bound(0, self.boxes.0, x.p[0]);
+        qp.bound(fam.ed_index, self.boxes.1, x.p[fam.ed_index]);
+        let Some((delta, s, status)) = qp.solve(&[(0, n)]) else {
+            return Ok((vec![0.0; n], 0.0, qp.status, false));
+        };
+        let trial: Vec<f64> = x.p.iter().zip(&delta).map(|(a, b)| a + b).collect();
+        let predicted = (s - w * fam.acceleration_energy(&trial)) - x.objective;
+        Ok((delta, predicted, status, true))
     }
 }
 
