@@ -17,6 +17,7 @@ use super::qp::Qp;
 use super::{trust_region, Options, Point, Problem, Status, PROXIMAL, REACH_MARGIN};
 use crate::model::error::Result;
 use crate::model::spline::solve_dense;
+use crate::motion::foot::KNOT_TOLERANCE;
 use crate::plan::search::Stop;
 use crate::plan::spatial::{SpatialInstant, SpatialStage};
 use crate::plan::walk::{Phase, Piecewise, Walk, WalkSway};
@@ -330,16 +331,26 @@ impl Problem for Transition<'_> {
 }
 
 /// The knots of a transition on `boundaries`: each segment cut into equal
-/// pieces no longer than `T_c / 8`.
+/// pieces no longer than `T_c / 8`, at least [`MIN_PIECES`] of them. A
+/// boundary within [`KNOT_TOLERANCE`] of the last knot (a heel-off delay of
+/// almost 0 or almost `T_d`) is dropped, as the walk's instants snap; the
+/// transition's last boundary replaces the knot it is near instead.
 fn knots(boundaries: &[f64], tc: f64) -> Vec<f64> {
     let longest = tc / PIECES_PER_PERIOD;
     let mut t = vec![boundaries[0]];
-    for b in boundaries.windows(2) {
-        let pieces = ((b[1] - b[0]) / longest - 1e-9).ceil().max(MIN_PIECES) as usize;
-        for j in 1..pieces {
-            t.push(b[0] + (b[1] - b[0]) * j as f64 / pieces as f64);
+    for (i, &b) in boundaries.iter().enumerate().skip(1) {
+        let a = *t.last().expect("the first boundary is a knot");
+        if b - a <= KNOT_TOLERANCE {
+            if i == boundaries.len() - 1 && t.len() > 1 {
+                *t.last_mut().expect("checked") = b;
+            }
+            continue;
         }
-        t.push(b[1]);
+        let pieces = ((b - a) / longest - 1e-9).ceil().max(MIN_PIECES) as usize;
+        for j in 1..pieces {
+            t.push(a + (b - a) * j as f64 / pieces as f64);
+        }
+        t.push(b);
     }
     t
 }
@@ -554,6 +565,19 @@ mod tests {
         }
         for (j, &x) in f.iter().enumerate() {
             assert!((p.eval(t[j + 2]).v - x).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn boundaries_closer_than_the_knot_tolerance_merge() {
+        for b in [
+            vec![0.0, 1e-300, 0.18, 0.9, 0.9 + 1e-12, 1.08 - 1e-13, 1.08, 1.8],
+            vec![0.0, 0.18, 0.9, 1.08, 1.8 - 1e-12, 1.8],
+        ] {
+            let t = knots(&b, 0.9);
+            assert!(t.windows(2).all(|w| w[1] - w[0] > 1e-3), "{t:?}");
+            assert_eq!((t[0], *t.last().unwrap()), (0.0, 1.8));
+            assert_eq!(t.len(), 1 + 6 + 7 + 6 + 7);
         }
     }
 
