@@ -281,6 +281,29 @@ async fn post(base: &str, op: &str, body: &Value, token: Option<&str>) -> (u16, 
     )
 }
 
+/// Moves the viewer's time slider to sample `k`, as dragging it does.
+async fn scrub_to(c: &Client, k: usize) {
+    c.execute(
+        "const s = document.getElementById('scrub'); s.value = arguments[0]; s.dispatchEvent(new Event('input', {bubbles: true}));",
+        vec![json!(k)],
+    )
+    .await
+    .unwrap();
+}
+
+/// Each readout `(id, series key, decimals)` shows the series' value at
+/// sample `k`.
+async fn assert_readouts(c: &Client, series: &Value, k: usize, readouts: &[(&str, &str, i32)]) {
+    for &(id, key, decimals) in readouts {
+        assert_shown(
+            &text(c, id).await,
+            series[key][k].as_f64().unwrap(),
+            decimals,
+            key,
+        );
+    }
+}
+
 /// Types `typed` into the field at `path` and plans: the page shows the
 /// server's 422 message for `bad` (the same request sent directly) beside
 /// that field, marks it invalid, and logs the refused request and nothing
@@ -479,24 +502,8 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
     let n = series["t"].as_array().unwrap().len();
     let k = n * 2 / 3;
     let scrub = c.find(Locator::Id("scrub")).await.unwrap();
-    c.execute(
-        "const s = arguments[0]; s.value = arguments[1]; s.dispatchEvent(new Event('input', {bubbles: true}));",
-        vec![serde_json::to_value(&scrub).unwrap(), json!(k)],
-    )
-    .await
-    .unwrap();
-    assert_shown(
-        &text(&c, "time").await,
-        series["t"][k].as_f64().unwrap(),
-        3,
-        "t",
-    );
-    assert_shown(
-        &text(&c, "zmp").await,
-        series["zmp_x"][k].as_f64().unwrap(),
-        4,
-        "ZMP x",
-    );
+    scrub_to(&c, k).await;
+    assert_readouts(&c, series, k, &[("time", "t", 3), ("zmp", "zmp_x", 4)]).await;
     screenshot(&c, "scrubbed").await;
     full_screenshot(&c, "scrubbed-full").await;
     // The keyboard moves it too: one sample per arrow key.
@@ -829,24 +836,14 @@ async fn the_viewer_draws_a_3d_plan_and_walk_in_chromium() {
     // Scrubbed: the readouts are the series' lateral ZMP, polygon and sway.
     let series = &plan["series"];
     let k = series["t"].as_array().unwrap().len() / 3;
-    c.execute(
-        "const s = document.getElementById('scrub'); s.value = arguments[0]; s.dispatchEvent(new Event('input', {bubbles: true}));",
-        vec![json!(k)],
+    scrub_to(&c, k).await;
+    assert_readouts(
+        &c,
+        series,
+        k,
+        &[("zmp-y", "zmp_y", 4), ("hip-y", "hip_y", 4)],
     )
-    .await
-    .unwrap();
-    assert_shown(
-        &text(&c, "zmp-y").await,
-        series["zmp_y"][k].as_f64().unwrap(),
-        4,
-        "ZMP y",
-    );
-    assert_shown(
-        &text(&c, "hip-y").await,
-        series["hip_y"][k].as_f64().unwrap(),
-        4,
-        "hip y",
-    );
+    .await;
     let ys: Vec<f64> = series["region"][k]
         .as_array()
         .unwrap()
@@ -928,18 +925,8 @@ async fn the_viewer_draws_a_3d_plan_and_walk_in_chromium() {
     assert_shown(&shown, whole * 1e3, 3, "3-D walk margin [mm]");
     let n = walked["walk"]["series"]["t"].as_array().unwrap().len();
     let k = n / 2;
-    c.execute(
-        "const s = document.getElementById('scrub'); s.value = arguments[0]; s.dispatchEvent(new Event('input', {bubbles: true}));",
-        vec![json!(k)],
-    )
-    .await
-    .unwrap();
-    assert_shown(
-        &text(&c, "zmp-y").await,
-        walked["walk"]["series"]["zmp_y"][k].as_f64().unwrap(),
-        4,
-        "walk ZMP y",
-    );
+    scrub_to(&c, k).await;
+    assert_readouts(&c, &walked["walk"]["series"], k, &[("zmp-y", "zmp_y", 4)]).await;
     js(
         &c,
         "document.getElementById('walk-panel').scrollIntoView(); return null;",
