@@ -480,9 +480,9 @@ fn optimise_shapes_the_3d_walks_transitions() {
         1e-12,
         "steady",
     );
-    // Measured: +36.99 mm at the start and +35.21 mm at the end, against
+    // Measured: +42.92 mm at the start and +41.59 mm at the end, against
     // −57.1 and −88.0 mm unshaped; the steady steps keep +49.68 mm.
-    assert!(min("start") > 0.0365 && min("end") > 0.035, "{margin}");
+    assert!(min("start") > 0.0425 && min("end") > 0.0412, "{margin}");
     assert!((min("whole") - min("start").min(min("end"))).abs() < 1e-15);
 
     // The unshaped walk around the same steady answer.
@@ -527,7 +527,7 @@ fn optimise_shapes_the_3d_walks_transitions() {
     let (ys, ye) = walk_sway.transitions();
     for p in [xs, xe, ys, ye] {
         let k = p.knots();
-        assert!(k.len() >= 20);
+        assert!(k.len() >= 37);
         for (i, &t) in k.iter().enumerate().skip(1).take(k.len() - 2) {
             let (a, b) = (p.eval_segment(i - 1, t), p.eval_segment(i, t));
             close(a.v, b.v, 1e-12, "knot value");
@@ -569,9 +569,11 @@ fn optimise_shapes_the_3d_walks_transitions() {
     let samples = &exported.spatial.as_ref().unwrap().samples;
     let (zx, zy) = (values(&s["zmp_x"]), values(&s["zmp_y"]));
     assert_eq!(samples.len(), zx.len());
+    // The export's ZMP comes from its own Newton–Euler pass, the report's
+    // from the ZMP sums: the same walk to rounding.
     for (i, sample) in samples.iter().enumerate() {
-        close(sample.zmp[0], zx[i], 1e-12, "exported zmp_x");
-        close(sample.zmp[1], zy[i], 1e-12, "exported zmp_y");
+        close(sample.zmp[0], zx[i], 1e-10, "exported zmp_x");
+        close(sample.zmp[1], zy[i], 1e-10, "exported zmp_y");
     }
 }
 
@@ -595,7 +597,7 @@ fn plan_shapes_the_3d_walk_and_evaluate_does_not() {
     );
     let min = |r: &Value, phase: &str| r["walk"]["margin"][phase]["min"].as_f64().unwrap();
     close(min(&p, "steady"), min(&e, "steady"), 1e-12, "steady");
-    // Measured: start −64.03 → +24.18 mm, end −92.15 → +34.72 mm.
+    // Measured: start −64.03 → +24.18 mm, end −92.15 → +41.15 mm.
     assert!(min(&e, "start") < -0.064 && min(&e, "end") < -0.092);
-    assert!(min(&p, "start") > 0.024 && min(&p, "end") > 0.0347);
+    assert!(min(&p, "start") > 0.024 && min(&p, "end") > 0.0411);
 }

@@ -3,8 +3,8 @@
 //! chosen by §9's trust-region SQP to maximise its own phase's 3-D margin.
 //!
 //! A transition is a C² cubic spline on the feet's phase boundaries, each
-//! segment between two of them cut into equal pieces no longer than
-//! `T_c / 8`. Its ends are fixed (rest: value, zero rate and acceleration;
+//! segment between two of them cut into at least twelve equal pieces no
+//! longer than `T_c / 8`. Its ends are fixed (rest: value, zero rate and acceleration;
 //! the join: the steady hip's value, rate and acceleration), so with
 //! knots `t_0 … t_K` the free parameters are the values at `t_2 … t_{K−2}`:
 //! the values at `t_1`, `t_{K−1}` and every slope follow from C² and the
@@ -25,8 +25,9 @@ use crate::plan::walk::{Phase, Piecewise, Walk, WalkSway};
 /// The longest piece of a shaped transition, as a share of `T_c`.
 const PIECES_PER_PERIOD: f64 = 8.0;
 /// The fewest pieces between two phase boundaries: the double supports at
-/// rest are where the ZMP must cross from foot to foot fastest.
-const MIN_PIECES: f64 = 6.0;
+/// rest are where the ZMP must cross from foot to foot fastest (fig8's
+/// 6-step walk: +35.2 mm with 6, +40.4 mm with 10, +41.6 mm with 12).
+const MIN_PIECES: f64 = 12.0;
 
 /// The hip's value, rate and acceleration at both ends of a transition,
 /// per coordinate (`x_h`, `y_h`).
@@ -577,14 +578,14 @@ mod tests {
             let t = knots(&b, 0.9);
             assert!(t.windows(2).all(|w| w[1] - w[0] > 1e-3), "{t:?}");
             assert_eq!((t[0], *t.last().unwrap()), (0.0, 1.8));
-            assert_eq!(t.len(), 1 + 6 + 7 + 6 + 7);
+            assert_eq!(t.len(), 1 + 4 * 12);
         }
     }
 
     #[test]
-    fn pieces_are_at_most_an_eighth_of_a_period_and_six_per_phase() {
+    fn pieces_are_at_most_an_eighth_of_a_period_and_twelve_per_phase() {
         let t = knots(&[0.0, 0.18, 0.9, 1.08, 1.8], 0.9);
         assert!(t.windows(2).all(|w| w[1] - w[0] <= 0.9 / 8.0 + 1e-12));
-        assert_eq!(t.len(), 1 + 6 + 7 + 6 + 7);
+        assert_eq!(t.len(), 1 + 4 * 12);
     }
 }
