@@ -40,9 +40,11 @@ struct Transition<'a> {
     /// Knots `t_0 … t_K`.
     t: Vec<f64>,
     ends: Ends,
-    /// Per coordinate: the knots' values and slopes as `a + B·f` of the free
-    /// values `f` (rows `v_0 … v_K`, then `s_0 … s_K`).
-    affine: [(Vec<f64>, Vec<Vec<f64>>); 2],
+    /// The knots' values and slopes as `a_c + B·f` of coordinate `c`'s free
+    /// values `f` (rows `v_0 … v_K`, then `s_0 … s_K`): the ends only move
+    /// `a_c`, so both coordinates share `B`.
+    offsets: [Vec<f64>; 2],
+    basis: Vec<Vec<f64>>,
     /// Per instant: `∂(x, ẋ, ẍ)/∂f` (the same for `y` in its own `f`).
     local: Vec<[Vec<f64>; 3]>,
     options: Options,
@@ -167,13 +169,13 @@ impl Transition<'_> {
         let mut grad = vec![0.0; 2 * nf];
         let mut hess = vec![vec![0.0; 2 * nf]; 2 * nf];
         for c in 0..2 {
-            let (a0, basis) = &self.affine[c];
+            let a0 = &self.offsets[c];
             let f = &p[c * nf..(c + 1) * nf];
-            let at = |j: usize| -> (f64, Vec<f64>) {
-                let row = &basis[j];
+            let at = |j: usize| -> (f64, &[f64]) {
+                let row = &self.basis[j];
                 (
                     a0[j] + row.iter().zip(f).map(|(b, x)| b * x).sum::<f64>(),
-                    row.clone(),
+                    row,
                 )
             };
             for i in 0..k {
@@ -375,29 +377,28 @@ fn transition<'a>(
     let ends: Ends = [x0, y0].map(|p| [end_state(p, t[0]), end_state(p, t[k])]);
     let nf = k - 3;
     let flat = |(v, s): (Vec<f64>, Vec<f64>)| -> Vec<f64> { v.into_iter().chain(s).collect() };
-    let affine = ends.map(|e| {
-        let a0 = flat(Transition::solve(&t, &e, &vec![0.0; nf]));
-        let cols: Vec<Vec<f64>> = (0..nf)
-            .map(|j| {
-                let mut f = vec![0.0; nf];
-                f[j] = 1.0;
-                let c = flat(Transition::solve(&t, &e, &f));
-                c.iter().zip(&a0).map(|(c, a)| c - a).collect()
-            })
-            .collect();
-        // Rows per knot quantity, columns per free value.
-        let basis = (0..a0.len())
-            .map(|r| cols.iter().map(|c| c[r]).collect())
-            .collect();
-        (a0, basis)
-    });
+    let offsets = ends.map(|e| flat(Transition::solve(&t, &e, &vec![0.0; nf])));
+    // The solve is affine in `f`: its columns for unit `f`, less the offset
+    // (with coordinate x's ends; the linear part does not depend on them).
+    let cols: Vec<Vec<f64>> = (0..nf)
+        .map(|j| {
+            let mut f = vec![0.0; nf];
+            f[j] = 1.0;
+            let c = flat(Transition::solve(&t, &ends[0], &f));
+            c.iter().zip(&offsets[0]).map(|(c, a)| c - a).collect()
+        })
+        .collect();
+    let basis = (0..offsets[0].len())
+        .map(|r| cols.iter().map(|c| c[r]).collect())
+        .collect();
     let (lt, ls) = (model.robot.thigh.length, model.robot.shin.length);
     let mut problem = Transition {
         stage,
         instants: stage.walk_instants(walk, phase),
         t,
         ends,
-        affine,
+        offsets,
+        basis,
         local: Vec::new(),
         options: *options,
         reach_limit: (lt + ls) * (1.0 - REACH_MARGIN),
@@ -410,7 +411,7 @@ fn transition<'a>(
             let h = problem.t[i + 1] - problem.t[i];
             let w = hermite_weights((inst.t - problem.t[i]) / h, h);
             let idx = [i, k + 1 + i, i + 1, k + 2 + i];
-            let basis = &problem.affine[0].1;
+            let basis = &problem.basis;
             w.map(|wo| {
                 (0..nf)
                     .map(|c| wo.iter().zip(&idx).map(|(w, &j)| w * basis[j][c]).sum())
