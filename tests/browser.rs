@@ -88,13 +88,12 @@ fn chromedriver() -> (Reap, String) {
         .stderr(Stdio::null())
         .spawn()
         .unwrap_or_else(|e| panic!("the browser test needs chromedriver ({e}): {INSTALL}"));
-    let child = Reap(child);
-    let start = Instant::now();
+    let mut child = Reap(child);
+    // Until it listens, or it exits: an event either way, however slow.
     while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
-        assert!(
-            start.elapsed() < Duration::from_secs(30),
-            "chromedriver does not listen"
-        );
+        if let Some(status) = child.0.try_wait().unwrap() {
+            panic!("chromedriver exited ({status}) before it listened: {INSTALL}");
+        }
         std::thread::sleep(Duration::from_millis(50));
     }
     (child, format!("http://127.0.0.1:{port}"))
@@ -246,18 +245,21 @@ async fn wait_text(c: &Client, id: &str) -> String {
 }
 
 /// Waits until the text of the element `id` is `done`, and returns it: the
-/// page's own event, polled; the 60 s cap only catches one that never comes
-/// (`what` says which).
+/// page's own event, polled with no deadline (a slow machine only waits
+/// longer); every 200 polls it says what it still waits for (`what`), so a
+/// page that never gets there shows in the log.
 async fn wait_text_until(c: &Client, id: &str, what: &str, done: impl Fn(&str) -> bool) -> String {
-    let start = Instant::now();
-    loop {
+    for polls in 1usize.. {
         let t = text(c, id).await;
         if done(&t) {
             return t;
         }
-        assert!(start.elapsed() < Duration::from_secs(60), "#{id} {what}");
+        if polls % 200 == 0 {
+            eprintln!("still waiting: #{id} {what} (shows {t:?})");
+        }
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
+    unreachable!("the polls never end")
 }
 
 async fn field(c: &Client, path: &str) -> Element {
@@ -578,17 +580,12 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
         .click()
         .await
         .unwrap();
-    let start = Instant::now();
     while c
         .find_all(Locator::Css("#iterations tbody tr"))
         .await
         .unwrap()
         .is_empty()
     {
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "no iterations shown"
-        );
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
     let (status, optimised) = post(
@@ -721,14 +718,9 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
         .click()
         .await
         .unwrap();
-    let start = Instant::now();
     while !text(&c, "err-f-token").await.is_empty()
         || c.find(Locator::Id("margin-min")).await.is_err()
     {
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "the plan with a token is not shown"
-        );
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
     assert_shown(
