@@ -5,6 +5,7 @@
 //! evaluation of a search; per-call state lives elsewhere.
 
 pub mod error;
+pub mod footsteps;
 pub mod jet;
 pub mod lateral;
 pub mod spline;

@@ -32,6 +32,12 @@ impl HipTrajectory {
         }
     }
 
+    /// The knots' step-local times in `[0, T_c)`.
+    pub fn knot_times(&self) -> &[f64] {
+        let t = self.y.knots();
+        &t[..t.len() - 1]
+    }
+
     /// `x_h` with its velocity and acceleration at step-local time `t`
     /// (any `t`: the periodic part wraps, the drift does not).
     #[inline]

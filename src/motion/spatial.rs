@@ -289,6 +289,35 @@ pub fn spatial_leg_along<S: Lanewise>(
     leg: Leg,
     time: f64,
 ) -> Result<SpatialLeg<S>, Error> {
+    solve_leg(robot, hip, ankle, forward, None, leg, time)
+}
+
+/// [`spatial_leg_along`] for a foot facing anywhere (docs/model.md §12):
+/// the knee axis points to the foot's `left` `(−sin ψ, cos ψ)` instead of
+/// `+y`.
+#[inline(always)]
+pub fn spatial_leg_facing<S: Lanewise>(
+    robot: &Robot,
+    hip: Vec3<S>,
+    ankle: Vec3<S>,
+    forward: Vec3<S>,
+    left: [f64; 2],
+    leg: Leg,
+    time: f64,
+) -> Result<SpatialLeg<S>, Error> {
+    solve_leg(robot, hip, ankle, forward, Some(left), leg, time)
+}
+
+#[inline(always)]
+fn solve_leg<S: Lanewise>(
+    robot: &Robot,
+    hip: Vec3<S>,
+    ankle: Vec3<S>,
+    forward: Vec3<S>,
+    left: Option<[f64; 2]>,
+    leg: Leg,
+    time: f64,
+) -> Result<SpatialLeg<S>, Error> {
     let (lt, ls) = (robot.thigh.length, robot.shin.length);
     let v = hip - ankle;
     let l2 = v.dot(v);
@@ -307,7 +336,11 @@ pub fn spatial_leg_along<S: Lanewise>(
     let inv_l = l2.inv_sqrt();
     let d = v.times(inv_l);
     let normal = d.cross(forward);
-    let normal = normal.neg_where(normal.y.v.negative());
+    let toward_left = match left {
+        None => normal.y.v,
+        Some([a, b]) => normal.x.v * a + normal.y.v * b,
+    };
+    let normal = normal.neg_where(toward_left.negative());
     let n2 = normal.dot(normal);
     if !n2.v.all(|n2| n2 > 1e-24) {
         return Err(unreachable());

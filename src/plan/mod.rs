@@ -3,6 +3,7 @@
 
 pub mod design;
 pub mod evaluate;
+pub mod footsteps;
 pub mod job;
 pub mod optimise;
 pub mod report;

@@ -91,6 +91,12 @@ pub struct FootSeries {
     pub x: Vec<f64>,
     pub z: Vec<f64>,
     pub angle: Vec<f64>,
+    /// In a footstep walk (docs/model.md §12): the ankle's `y` (m).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub y: Vec<f64>,
+    /// In a footstep walk: the foot's heading (rad).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub yaw: Vec<f64>,
 }
 
 /// Time series over the `N + 1` samples (docs/api.md `series`).
@@ -122,6 +128,9 @@ pub struct Series {
     /// from the smallest `(x, y)`.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub region: Vec<Vec<[f64; 2]>>,
+    /// In a footstep walk (docs/model.md §12): the trunk's heading (rad).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub hip_yaw: Vec<f64>,
 }
 
 /// One sample of a series, as the steady evaluation and the walk see it.

@@ -18,7 +18,8 @@ use crate::motion::hip::HipTrajectory;
 use crate::motion::kinematics::JointAngles;
 use crate::motion::polygon::{Polygon, PolygonLanes};
 use crate::motion::spatial::{
-    forward, spatial_joints, spatial_leg_along, Frame, SpatialJoints, SpatialLeg, Sums3, Vec3,
+    forward, spatial_joints, spatial_leg_along, spatial_leg_facing, Frame, SpatialJoints,
+    SpatialLeg, Sums3, Vec3,
 };
 use crate::motion::spatial_dynamics::{self, SpatialBody, SpatialSample};
 use crate::motion::sway::Sway;
@@ -42,13 +43,52 @@ pub(crate) struct SpatialInstant {
     kind: InstantKind,
     sample: Option<usize>,
     feet: [FootState; 2],
+    /// The ankles (world) and the feet's forward axes.
+    ankles: [Vec3; 2],
+    forward: [Vec3; 2],
     /// The feet's share of the ZMP sums.
     feet_sums: Sums3,
     polygon: Polygon,
-    /// `[[x_min, x_max], [y_min, y_max]]` of the polygon.
+    /// `[[x_min, x_max], [y_min, y_max]]` of the polygon (along the
+    /// trunk's heading and across it when the walk turns).
     extent: [[f64; 2]; 2],
     /// The polygon's half-planes `n·z ≥ c`, for the optimiser.
     planes: Vec<([f64; 2], f64)>,
+    /// What turns at a footstep walk's instant; `None`: nothing yaws.
+    turn: Option<Box<Turn>>,
+}
+
+/// A footstep walk's turning trunk and feet at one instant (docs/model.md
+/// §12), none of it depending on the hip's position.
+#[derive(Debug, Clone)]
+pub(crate) struct Turn {
+    /// The trunk's centre of mass and the two hip joints from the hip.
+    trunk_offset: Vec3,
+    hip_offsets: [Vec3; 2],
+    /// The trunk's `L̇` (it yaws).
+    trunk_l_dot: [f64; 3],
+    trunk: Frame,
+    feet: [Frame; 2],
+    /// Each foot's left, `(−sin ψ, cos ψ)`.
+    left: [[f64; 2]; 2],
+    /// `(cos ψ_t, sin ψ_t)`: the extents' axes.
+    heading: [f64; 2],
+}
+
+/// A foot of a footstep walk at one instant: its stride-local sagittal
+/// state (phase, pitch, heights) and where it is in the world.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PlacedFoot {
+    pub state: FootState,
+    pub ankle: Vec3,
+    pub frame: Frame,
+}
+
+impl Turn {
+    fn along(&self, p: [f64; 2]) -> [f64; 2] {
+        let [c, s] = self.heading;
+        [c * p[0] + s * p[1], -s * p[0] + c * p[1]]
+    }
 }
 
 impl SpatialInstant {
@@ -82,10 +122,104 @@ impl SpatialInstant {
             kind,
             sample,
             feet: *feet,
+            ankles: [ankle(&feet[0], side_y[0]), ankle(&feet[1], side_y[1])],
+            forward: [forward(feet[0].angle), forward(feet[1].angle)],
             feet_sums,
             extent: polygon.extent(),
             planes: polygon.half_planes(),
             polygon,
+            turn: None,
+        }
+    }
+
+    /// The feet's sagittal states (stride-local in a footstep walk).
+    pub(crate) fn feet(&self) -> &[FootState; 2] {
+        &self.feet
+    }
+
+    /// A footstep walk's instant (docs/model.md §12): the placed feet, the
+    /// trunk turned by `yaw`, the hull of the yawed soles' touching corners.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn placed(
+        model: &Model,
+        lateral: &Lateral,
+        t: f64,
+        kind: InstantKind,
+        sample: Option<usize>,
+        feet: &[PlacedFoot; 2],
+        leaving: Option<(usize, Point)>,
+        yaw: Jet,
+    ) -> SpatialInstant {
+        let r = &model.robot;
+        let f = &r.foot;
+        let g = &model.gait;
+        let eps = model.sampling.contact_tolerance;
+        let half = 0.5 * lateral.foot_width;
+        let mut feet_sums = Sums3::default();
+        let mut corners = Vec::with_capacity(8);
+        for (k, p) in feet.iter().enumerate() {
+            let (x, z) = (p.frame.x, p.frame.z);
+            let below = f.com_below * f.ankle_height;
+            let along = -f.heel_length + f.com_along * (f.heel_length + f.toe_length);
+            let com = p.ankle + x.scale(along) - z.scale(below);
+            feet_sums.add(
+                f.mass,
+                &com,
+                p.frame.momentum_rate(&lateral.inertias.foot),
+                r.gravity,
+            );
+            let own = leaving.filter(|&(j, _)| j == k).map(|(_, q)| q);
+            for q in contact_points(f, eps, &p.state, own) {
+                let c = p.ankle + x.scale(q.along(f)) - z.scale(f.ankle_height);
+                let y = p.frame.y.value();
+                let c = c.value();
+                corners.push([c[0] - half * y[0], c[1] - half * y[1]]);
+                corners.push([c[0] + half * y[0], c[1] + half * y[1]]);
+            }
+        }
+        let polygon = Polygon::hull(&corners);
+        let (sy, cy) = yaw.sin_cos();
+        let (st, ct) = (g.trunk_angle - FRAC_PI_2).sin_cos();
+        let zero = Jet::constant(0.0);
+        let trunk = Frame {
+            x: Vec3::new(cy * ct, sy * ct, Jet::constant(st)),
+            y: Vec3::new(-sy, cy, zero),
+            z: Vec3::new(-(cy * st), -(sy * st), Jet::constant(ct)),
+        };
+        let reach = r.trunk.com_ratio * r.trunk.length;
+        let (sa, ca) = g.trunk_angle.sin_cos();
+        let trunk_offset = Vec3::new(
+            cy * (reach * ca),
+            sy * (reach * ca),
+            Jet::constant(reach * sa),
+        );
+        let w = 0.5 * lateral.hip_width;
+        let hip_offsets = [w, -w].map(|w| Vec3::new(-(sy * w), cy * w, zero));
+        let turn = Turn {
+            trunk_offset,
+            hip_offsets,
+            trunk_l_dot: trunk.momentum_rate(&lateral.inertias.trunk),
+            trunk,
+            feet: [feet[0].frame, feet[1].frame],
+            left: [0, 1].map(|k| {
+                let y = feet[k].frame.y.value();
+                [y[0], y[1]]
+            }),
+            heading: [cy.v, sy.v],
+        };
+        let turned: Vec<[f64; 2]> = polygon.vertices.iter().map(|&v| turn.along(v)).collect();
+        SpatialInstant {
+            t,
+            kind,
+            sample,
+            feet: [feet[0].state, feet[1].state],
+            ankles: [feet[0].ankle, feet[1].ankle],
+            forward: [feet[0].frame.x, feet[1].frame.x],
+            feet_sums,
+            extent: Polygon::hull(&turned).extent(),
+            planes: polygon.half_planes(),
+            polygon,
+            turn: Some(Box::new(turn)),
         }
     }
 }
@@ -270,7 +404,7 @@ impl SpatialStage {
         let (sums, legs) = self.legs_and_sums(inst, x_h, y_h)?;
         let z_h = self.stage.model().gait.hip_height;
         let zmp = sums.zmp();
-        let [x, y] = zmp;
+        let [x, y] = inst.turn.as_ref().map_or(zmp, |t| t.along(zmp));
         let [ex, ey] = inst.extent;
         Ok(Measured {
             sums,
@@ -292,19 +426,15 @@ impl SpatialStage {
         x_h: Jet<S>,
         y_h: Jet<S>,
     ) -> Result<(Sums3<S>, [SpatialLeg<S>; 2])> {
-        let side_y = [
-            0.5 * self.lateral.step_width,
-            -0.5 * self.lateral.step_width,
-        ];
-        let [l, r] = &inst.feet;
         let mut legs = [SpatialLeg::default(); 2];
         let sums = self.body(
             &inst.feet_sums.lift(),
-            &[ankle(l, side_y[0]).lift(), ankle(r, side_y[1]).lift()],
-            &[forward(l.angle).lift(), forward(r.angle).lift()],
+            &inst.ankles.map(|a| a.lift()),
+            &inst.forward.map(|a| a.lift()),
             x_h,
             y_h,
             inst.t,
+            inst.turn.as_deref(),
             |k, leg| legs[k] = leg,
         )?;
         if sums.den.value() <= 0.0 {
@@ -329,6 +459,7 @@ impl SpatialStage {
         x_h: Jet<S>,
         y_h: Jet<S>,
         t: f64,
+        turn: Option<&Turn>,
         mut keep: impl FnMut(usize, SpatialLeg<S>),
     ) -> Result<Sums3<S>> {
         let model = self.stage.model();
@@ -338,6 +469,35 @@ impl SpatialStage {
         let z_h = Jet::constant(model.gait.hip_height);
         let hip_y = [0.5 * lat.hip_width, -0.5 * lat.hip_width];
         let mut sums = *feet_sums;
+        let inertia = &lat.inertias;
+        if let Some(turn) = turn {
+            let hip = Vec3::new(x_h, y_h, z_h);
+            let lift = |v: [f64; 3]| [S::cst(v[0]), S::cst(v[1]), S::cst(v[2])];
+            sums.add(
+                r.trunk.mass,
+                &(hip + turn.trunk_offset.lift()),
+                lift(turn.trunk_l_dot),
+                g,
+            );
+            for (k, side) in [(0, Leg::Left), (1, Leg::Right)] {
+                let at = hip + turn.hip_offsets[k].lift();
+                let l = spatial_leg_facing(r, at, ankles[k], forward[k], turn.left[k], side, t)?;
+                sums.add(
+                    r.thigh.mass,
+                    &l.thigh_com,
+                    l.thigh.momentum_rate(&inertia.thigh),
+                    g,
+                );
+                sums.add(
+                    r.shin.mass,
+                    &l.shin_com,
+                    l.shin.momentum_rate(&inertia.shin),
+                    g,
+                );
+                keep(k, l);
+            }
+            return Ok(sums);
+        }
         let trunk = Vec3::new(
             x_h + Jet::constant(self.trunk_com.0),
             y_h,
@@ -345,7 +505,6 @@ impl SpatialStage {
         );
         // The trunk does not rotate: no angular momentum change.
         sums.add(r.trunk.mass, &trunk, [S::cst(0.0); 3], g);
-        let inertia = &lat.inertias;
         for (k, side) in [(0, Leg::Left), (1, Leg::Right)] {
             let hip = Vec3::new(x_h, y_h + Jet::constant(hip_y[k]), z_h);
             let l = spatial_leg_along(r, hip, ankles[k], forward[k], side, t)?;
@@ -453,8 +612,14 @@ impl SpatialStage {
             })
             .collect();
         let leg = |k: usize| {
-            let a = &inst.feet[k].ankle;
-            let d = [x.v - a.x.v, y.v + hip_y[k] - side_y[k], z_h - a.z.v];
+            let a = inst.ankles[k].value();
+            let d = match inst.turn.as_deref() {
+                None => [x.v - a[0], y.v + hip_y[k] - side_y[k], z_h - a[2]],
+                Some(turn) => {
+                    let o = turn.hip_offsets[k].value();
+                    [x.v + o[0] - a[0], y.v + o[1] - a[1], z_h - a[2]]
+                }
+            };
             let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
             (l, [d[0] / l, d[1] / l])
         };
@@ -475,6 +640,22 @@ impl SpatialStage {
                 SpatialInstant::new(model, &self.lateral, i.t, i.kind, None, &feet, i.leaving)
             })
             .collect()
+    }
+
+    /// One instant at the hip `(x_h, y_h)`: the signed distance and the
+    /// gaps to the polygon's extents, its sample pushed onto `series`.
+    pub(crate) fn score(
+        &self,
+        inst: &SpatialInstant,
+        x_h: Jet,
+        y_h: Jet,
+        series: Option<&mut Series>,
+    ) -> Result<(f64, [f64; 2])> {
+        let m = self.measure(inst, x_h, y_h)?;
+        if let Some(s) = series {
+            push_sample(s, inst, &m.solved, &self.trunk_frame, m.d);
+        }
+        Ok((m.d, m.gaps))
     }
 
     /// The signed distance of the 3-D ZMP to the polygon at one instant for
@@ -537,6 +718,7 @@ impl SpatialStage {
                     x_h,
                     y_h,
                     t,
+                    None,
                     |_, _| {},
                 )
                 .ok()?;
@@ -690,8 +872,10 @@ impl SpatialStage {
 
 fn push_sample(s: &mut Series, inst: &SpatialInstant, solved: &Solved, trunk: &Frame, d: f64) {
     let [ex, _] = inst.extent;
-    let joints =
-        [0, 1].map(|k| spatial_joints(trunk, &solved.legs[k], &Frame::pitched(inst.feet[k].angle)));
+    let joints = [0, 1].map(|k| match inst.turn.as_deref() {
+        None => spatial_joints(trunk, &solved.legs[k], &Frame::pitched(inst.feet[k].angle)),
+        Some(turn) => spatial_joints(&turn.trunk, &solved.legs[k], &turn.feet[k]),
+    });
     let pitch = |j: &SpatialJoints| JointAngles {
         hip: j.hip,
         knee: j.knee,
@@ -710,6 +894,17 @@ fn push_sample(s: &mut Series, inst: &SpatialInstant, solved: &Solved, trunk: &F
         feet: &inst.feet,
         joints: joints.each_ref().map(pitch),
     });
+    if let Some(turn) = inst.turn.as_deref() {
+        // The stride-local x above is the distance along the stride.
+        for (k, out) in [&mut s.left, &mut s.right].into_iter().enumerate() {
+            let a = inst.ankles[k].value();
+            let y = turn.feet[k].y.value();
+            *out.x.last_mut().expect("pushed above") = a[0];
+            out.y.push(a[1]);
+            out.yaw.push((-y[0]).atan2(y[1]));
+        }
+        s.hip_yaw.push(turn.heading[1].atan2(turn.heading[0]));
+    }
     s.zmp_y.push(solved.zmp[1]);
     s.hip_y.push(solved.hip[1]);
     s.region.push(inst.polygon.vertices.clone());

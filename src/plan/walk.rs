@@ -120,6 +120,13 @@ impl Piecewise {
         Piecewise { t: t.to_vec(), c }
     }
 
+    /// These pieces followed by `next`, which starts where they end.
+    pub fn then(mut self, next: Piecewise) -> Piecewise {
+        self.t.extend_from_slice(&next.t[1..]);
+        self.c.extend(next.c);
+        self
+    }
+
     /// Breakpoints.
     pub fn knots(&self) -> &[f64] {
         &self.t
@@ -563,6 +570,9 @@ pub struct WalkReport {
     pub actuators: Option<Actuators>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub series: Option<Series>,
+    /// A footstep walk's steps (docs/model.md §12), in landing order.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub footsteps: Option<Vec<crate::plan::footsteps::StepMargin>>,
 }
 
 /// One evaluation instant of a walk.
@@ -891,6 +901,7 @@ impl Walk {
             },
             actuators: Some(actuators),
             series,
+            footsteps: None,
         })
     }
 }

@@ -1,0 +1,651 @@
+//! Footstep walks (docs/model.md §12, docs/walk.md §8): the feet placed on a
+//! footstep plan by yawed rolling strides, the trunk turning with them, the
+//! hip of `evaluate` (the request's knots in each step's own frame) or of
+//! `optimise`, and the 3-D margin at every instant, per step and per phase.
+
+use crate::model::error::{Leg, Result};
+use crate::model::footsteps::{Footstep, Footsteps};
+use crate::model::jet::Jet;
+use crate::model::lateral::Lateral;
+use crate::model::spline::Spline;
+use crate::model::terrain::Ground;
+use crate::model::Model;
+use crate::motion::contact::{stride_clearance, stride_switches, Point};
+use crate::motion::foot::{FootPhase, FootState, FootTrajectory, Side, KNOT_TOLERANCE};
+use crate::motion::hip::HipTrajectory;
+use crate::motion::spatial::{Frame, Vec3};
+use crate::motion::sway::Sway;
+use crate::plan::report::{InstantKind, Series, Warning};
+use crate::plan::spatial::{PlacedFoot, SpatialInstant, SpatialStage};
+use crate::plan::walk::{Instant, PhaseMargin, Piecewise, WalkMargins, WalkReport};
+use serde::Serialize;
+
+/// A footstep walk: its plan, strides and hip `(x_h, y_h)` on `[0, t_e]`.
+#[derive(Debug, Clone)]
+pub struct FootstepWalk {
+    model: Model,
+    lateral: Lateral,
+    plan: Footsteps,
+    /// `strides[i]` lands on footstep `i ≥ 2` (`None` below).
+    strides: Vec<Option<FootTrajectory>>,
+    hip: [Piecewise; 2],
+}
+
+/// One step's margin (docs/api.md `walk.footsteps`): the instants from
+/// its start to its landing (the last step's up to `t_e`).
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct StepMargin {
+    /// `t_i`: heel strike on this footstep (s).
+    pub landing: f64,
+    pub from: f64,
+    pub to: f64,
+    pub min: f64,
+    pub min_time: f64,
+    pub min_kind: InstantKind,
+    pub sagittal_min: f64,
+    pub lateral_min: f64,
+}
+
+/// The quintic smoothstep `10u³ − 15u⁴ + 6u⁵` of `u = (t − a)/(b − a)`
+/// clamped to `[0, 1]`, with its rates: 0 and 1 with zero rate and
+/// curvature at both ends.
+fn smoothstep(t: f64, a: f64, b: f64) -> Jet {
+    if t <= a {
+        return Jet::constant(0.0);
+    }
+    if t >= b {
+        return Jet::constant(1.0);
+    }
+    let h = b - a;
+    let u = (t - a) / h;
+    let w = 1.0 - u;
+    Jet::new(
+        u * u * u * (10.0 + u * (-15.0 + 6.0 * u)),
+        30.0 * u * u * w * w / h,
+        60.0 * u * w * (w - u) / (h * h),
+    )
+}
+
+fn heading(yaw: f64) -> [f64; 2] {
+    let (s, c) = yaw.sin_cos();
+    [c, s]
+}
+
+/// The orientation `R_z(ψ) R_y(−θ)` of a foot (or the trunk) as jets.
+fn yawed(yaw: Jet, pitch: Jet) -> Frame {
+    let (sy, cy) = yaw.sin_cos();
+    let (sp, cp) = pitch.sin_cos();
+    Frame {
+        x: Vec3::new(cy * cp, sy * cp, sp),
+        y: Vec3::new(-sy, cy, Jet::constant(0.0)),
+        z: Vec3::new(-(cy * sp), -(sy * sp), cp),
+    }
+}
+
+impl FootstepWalk {
+    /// The walk of `plan` with the `evaluate` hip of docs/model.md §12: the
+    /// steady hip `steady` and sway `sway` (the request's knots) applied in
+    /// each step's frame, joined C² to rest.
+    pub fn new(
+        model: &Model,
+        lateral: &Lateral,
+        plan: Footsteps,
+        steady: &HipTrajectory,
+        sway: &Sway,
+    ) -> FootstepWalk {
+        let strides = (0..=plan.last())
+            .map(|i| {
+                (i >= 2).then(|| {
+                    let g = plan.gait(i);
+                    FootTrajectory::on(&model.robot, g, &Ground::level(g.step_length))
+                })
+            })
+            .collect();
+        let mut walk = FootstepWalk {
+            model: *model,
+            lateral: *lateral,
+            plan,
+            strides,
+            hip: std::array::from_fn(|_| Piecewise::hermite(&[0.0, 1.0], &[0.0; 2], &[0.0; 2])),
+        };
+        walk.hip = walk.evaluate_hip(steady, sway);
+        walk
+    }
+
+    /// The same walk with another hip `(x_h, y_h)` on `[0, t_e]`.
+    pub fn with_hip(self, hip: [Piecewise; 2]) -> FootstepWalk {
+        FootstepWalk { hip, ..self }
+    }
+
+    pub fn plan(&self) -> &Footsteps {
+        &self.plan
+    }
+
+    pub fn hip_pieces(&self) -> &[Piecewise; 2] {
+        &self.hip
+    }
+
+    /// `t_e` (s).
+    pub fn duration(&self) -> f64 {
+        self.plan.duration()
+    }
+
+    fn step(&self, i: usize) -> &Footstep {
+        &self.plan.footsteps()[i]
+    }
+
+    /// Where the hip stands at rest on footsteps `a` and `b`: above the
+    /// middle of their soles' centres.
+    fn rest(&self, a: usize, b: usize) -> [f64; 2] {
+        let f = &self.model.robot.foot;
+        let off = 0.5 * (f.toe_length - f.heel_length);
+        let centre = |i: usize| {
+            let s = self.step(i);
+            let h = heading(s.yaw);
+            [s.x + off * h[0], s.y + off * h[1]]
+        };
+        let (p, q) = (centre(a), centre(b));
+        [0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1])]
+    }
+
+    /// Step `i`'s knot map (docs/model.md §12): the steady hip's state at
+    /// its local time `tau` as `(t, [x, y] jets)` of the walk.
+    fn knot(&self, i: usize, tau: f64, steady: &HipTrajectory, sway: &Sway) -> (f64, [Jet; 2]) {
+        let base = &self.model.gait;
+        let (d, w_ref) = (base.step_length, self.lateral.step_width);
+        let g = self.plan.gait(i);
+        let (a, b) = (self.step(i - 2), self.step(i - 1));
+        let m = [0.5 * (a.x + b.x), 0.5 * (a.y + b.y)];
+        let h = heading(self.plan.mean_yaw(i - 2, i - 1));
+        let n = [-h[1], h[0]];
+        let gap = [b.x - a.x, b.y - a.y];
+        let along = (gap[0] * h[0] + gap[1] * h[1]).abs() / d;
+        let across = (gap[0] * n[0] + gap[1] * n[1]).abs() / w_ref;
+        // Double support maps onto T_{d,i}, single support onto the rest.
+        let (t, rate) = if tau <= base.double_support {
+            (
+                tau * g.double_support / base.double_support,
+                base.double_support / g.double_support,
+            )
+        } else {
+            let (ss, own) = (
+                base.step_period - base.double_support,
+                g.step_period - g.double_support,
+            );
+            (
+                g.double_support + (tau - base.double_support) * own / ss,
+                ss / own,
+            )
+        };
+        let x = steady.eval(tau);
+        let left_stance = b.side == Leg::Left;
+        let y = sway.eval(tau + if left_stance { base.step_period } else { 0.0 });
+        let u = Jet::new((x.v - 0.5 * d) * along, x.d * along, x.dd * along);
+        let v = Jet::new(y.v * across, y.d * across, y.dd * across);
+        let world = |k: usize, o: f64| {
+            let (p, q) = (h[k], n[k]);
+            Jet::new(
+                o + u.v * p + v.v * q,
+                rate * (u.d * p + v.d * q),
+                rate * rate * (u.dd * p + v.dd * q),
+            )
+        };
+        (self.plan.time(i - 1) + t, [world(0, m[0]), world(1, m[1])])
+    }
+
+    /// docs/model.md §12's evaluate hip, both coordinates.
+    fn evaluate_hip(&self, steady: &HipTrajectory, sway: &Sway) -> [Piecewise; 2] {
+        let l = self.plan.last();
+        let mut knots: Vec<(f64, [Jet; 2])> = Vec::new();
+        for i in 4..l {
+            for &tau in steady.knot_times() {
+                knots.push(self.knot(i, tau, steady, sway));
+            }
+        }
+        knots.push(self.knot(l, 0.0, steady, sway));
+        let times: Vec<f64> = knots.iter().map(|k| k.0).collect();
+        let (first, last) = (knots[0].1, knots[knots.len() - 1].1);
+        let (t3, tl1) = (times[0], times[times.len() - 1]);
+        let [r0, r1] = [self.rest(0, 1), self.rest(l - 1, l)];
+        let p = &self.plan;
+        [0, 1].map(|c| {
+            let values: Vec<f64> = knots.iter().map(|k| k.1[c].v).collect();
+            let spline = Spline::clamped(&times, &values, first[c].d, last[c].d);
+            let at = |t: f64| spline.eval(t);
+            let (join0, join1) = (at(t3), at(tl1));
+            let t2 = p.time(2);
+            let start = Piecewise::fit(
+                [0.0, t2, t2 + p.gait(3).double_support, t3],
+                [r0[c], 0.0, 0.0],
+                [join0.v, join0.d, join0.dd],
+            );
+            let te = p.duration();
+            let end = Piecewise::fit(
+                [tl1, tl1 + p.gait(l).double_support, p.time(l), te],
+                [join1.v, join1.d, join1.dd],
+                [r1[c], 0.0, 0.0],
+            );
+            let slopes: Vec<f64> = times.iter().map(|&t| at(t).d).collect();
+            let vals: Vec<f64> = times.iter().map(|&t| at(t).v).collect();
+            start
+                .then(Piecewise::hermite(&times, &vals, &slopes))
+                .then(end)
+        })
+    }
+
+    /// `(x_h, y_h)` at `t`; at rest outside the walk.
+    pub fn hip(&self, t: f64) -> [Jet; 2] {
+        let te = self.duration();
+        self.hip.each_ref().map(|p| {
+            if t <= 0.0 {
+                Jet::constant(p.eval(0.0).v)
+            } else if t >= te {
+                Jet::constant(p.eval(te).v)
+            } else {
+                p.eval(t)
+            }
+        })
+    }
+
+    /// The trunk's yaw `ψ_t(t)`.
+    pub fn trunk_yaw(&self, t: f64) -> Jet {
+        let p = &self.plan;
+        let l = p.last();
+        let mean = |k: usize| p.mean_yaw(k - 1, k);
+        if t <= 0.0 {
+            return Jet::constant(mean(1));
+        }
+        match (2..=l).find(|&k| t < p.time(k)) {
+            None => Jet::constant(mean(l)),
+            Some(k) => {
+                let (a, b) = (mean(k - 1), mean(k));
+                let s = smoothstep(t, p.time(k - 1), p.time(k));
+                Jet::new(a + s.v * (b - a), s.d * (b - a), s.dd * (b - a))
+            }
+        }
+    }
+
+    /// The first footstep of foot `k` (0 left, 1 right).
+    fn first_of(&self, k: usize) -> usize {
+        let want = if k == 0 { Leg::Left } else { Leg::Right };
+        usize::from(self.step(0).side != want)
+    }
+
+    /// Foot `k` at `t` on `side` of any boundary.
+    pub(crate) fn foot(&self, k: usize, t: f64, side: Side) -> PlacedFoot {
+        let p = &self.plan;
+        let l_an = self.model.robot.foot.ankle_height;
+        let begun = |i: usize| {
+            let t0 = p.time(i - 1);
+            t > t0 + KNOT_TOLERANCE || (t >= t0 - KNOT_TOLERANCE && side == Side::Right)
+        };
+        let first = self.first_of(k);
+        let stride = (first + 2..=p.last())
+            .step_by(2)
+            .take_while(|&i| begun(i))
+            .last();
+        let rest = |i: usize, phase: FootPhase| {
+            let s = self.step(i);
+            PlacedFoot {
+                state: FootState {
+                    ankle: crate::model::jet::Jet2::new(Jet::constant(0.0), Jet::constant(l_an)),
+                    angle: Jet::constant(0.0),
+                    phase,
+                },
+                ankle: Vec3::constant([s.x, s.y, l_an]),
+                frame: yawed(Jet::constant(s.yaw), Jet::constant(0.0)),
+            }
+        };
+        let Some(i) = stride else {
+            return rest(first, FootPhase::RestBefore);
+        };
+        let traj = self.strides[i].as_ref().expect("strides land on i ≥ 2");
+        let g = p.gait(i);
+        let tau = t - p.time(i - 1);
+        let state = traj.state(tau, side);
+        match state.phase {
+            FootPhase::RestBefore => return rest(i - 2, FootPhase::RestBefore),
+            FootPhase::RestAfter => return rest(i, FootPhase::RestAfter),
+            _ => {}
+        }
+        let (a, b) = (self.step(i - 2), self.step(i));
+        let ell = 2.0 * g.step_length;
+        let (ha, hb) = (heading(a.yaw), heading(b.yaw));
+        let beta = smoothstep(tau, g.double_support, g.step_period);
+        let s = state.ankle.x;
+        let coord = |c: usize, a0: f64, b0: f64| {
+            let q = (b0 - a0) - ell * hb[c];
+            let r = hb[c] - ha[c];
+            Jet::constant(a0) + s * ha[c] + beta * (s * r + Jet::constant(q))
+        };
+        let yaw = Jet::constant(a.yaw) + beta * (b.yaw - a.yaw);
+        PlacedFoot {
+            state,
+            ankle: Vec3::new(coord(0, a.x, b.x), coord(1, a.y, b.y), state.ankle.z),
+            frame: yawed(yaw, state.angle),
+        }
+    }
+
+    /// Every instant of the walk: samples every `dt` from 0 to `t_e`
+    /// (`t_e` itself from the left), every stride's phase boundaries from
+    /// both sides (0 only from the right, `t_e` only from the left) and
+    /// every contact switch, in time order.
+    fn instants(&self) -> Vec<Instant> {
+        let p = &self.plan;
+        let te = self.duration();
+        let f = &self.model.robot.foot;
+        let eps = self.model.sampling.contact_tolerance;
+        let mut bounds: Vec<f64> = Vec::new();
+        let mut switches = Vec::new();
+        for i in 2..=p.last() {
+            let t0 = p.time(i - 1);
+            let traj = self.strides[i].as_ref().expect("strides land on i ≥ 2");
+            bounds.push(t0);
+            bounds.extend(traj.bounds().map(|b| t0 + b));
+            let k = usize::from(self.step(i).side == Leg::Right);
+            let (heel, toe) = stride_switches(traj, f, eps);
+            for (times, point) in [(heel, Point::Heel), (toe, Point::Toe)] {
+                switches.extend(times.into_iter().map(|t| (t0 + t, (k, point))));
+            }
+        }
+        bounds.sort_by(f64::total_cmp);
+        bounds.dedup_by(|b, a| (*b - *a).abs() <= KNOT_TOLERANCE);
+        let snap = |t: f64| {
+            let i = bounds.partition_point(|&b| b < t - KNOT_TOLERANCE);
+            bounds
+                .get(i)
+                .copied()
+                .filter(|b| (b - t).abs() <= KNOT_TOLERANCE)
+        };
+        let (tc, n) = (self.model.gait.step_period, self.model.samples as f64);
+        let mut out = Vec::new();
+        let mut seen = std::collections::HashSet::new();
+        let last = (te * n / tc + 1e-6).floor() as usize;
+        for m in 0..=last {
+            let t = tc * m as f64 / n;
+            let at_end = (te - t).abs() <= KNOT_TOLERANCE;
+            let side = if at_end { Side::Left } else { Side::Right };
+            let (t, kind) = match snap(t) {
+                Some(b) if at_end => (b, InstantKind::PhaseBoundaryLeft),
+                Some(b) => (b, InstantKind::PhaseBoundaryRight),
+                None => (t, InstantKind::Sample),
+            };
+            seen.insert((t.to_bits(), side == Side::Left));
+            out.push(Instant {
+                t,
+                side,
+                kind,
+                sample: true,
+                leaving: None,
+            });
+        }
+        if out.last().is_some_and(|i| i.side == Side::Right) {
+            out.push(Instant {
+                t: te,
+                side: Side::Left,
+                kind: InstantKind::PhaseBoundaryLeft,
+                sample: true,
+                leaving: None,
+            });
+        }
+        for &b in bounds.iter().filter(|&&b| b <= te + KNOT_TOLERANCE) {
+            for side in [Side::Left, Side::Right] {
+                let outside = (side == Side::Left && b <= 0.0)
+                    || (side == Side::Right && b >= te - KNOT_TOLERANCE);
+                if !outside && seen.insert((b.to_bits(), side == Side::Left)) {
+                    out.push(Instant {
+                        t: b,
+                        side,
+                        kind: match side {
+                            Side::Left => InstantKind::PhaseBoundaryLeft,
+                            Side::Right => InstantKind::PhaseBoundaryRight,
+                        },
+                        sample: false,
+                        leaving: None,
+                    });
+                }
+            }
+        }
+        out.extend(switches.into_iter().map(|(t, leaving)| Instant {
+            t,
+            side: Side::Right,
+            kind: InstantKind::ContactSwitch,
+            sample: false,
+            leaving: Some(leaving),
+        }));
+        let rank = |k: InstantKind| match k {
+            InstantKind::PhaseBoundaryLeft => 0u8,
+            InstantKind::ContactSwitch => 1,
+            _ => 2,
+        };
+        out.sort_by(|a, b| a.t.total_cmp(&b.t).then(rank(a.kind).cmp(&rank(b.kind))));
+        out
+    }
+
+    /// The walk's instants with their hip-independent 3-D state.
+    pub(crate) fn spatial_instants(&self) -> Vec<(Instant, SpatialInstant)> {
+        self.instants()
+            .into_iter()
+            .map(|i| (i, self.spatial_instant(&i)))
+            .collect()
+    }
+
+    fn spatial_instant(&self, i: &Instant) -> SpatialInstant {
+        let feet = [0, 1].map(|k| self.foot(k, i.t, i.side));
+        SpatialInstant::placed(
+            &self.model,
+            &self.lateral,
+            i.t,
+            i.kind,
+            None,
+            &feet,
+            i.leaving,
+            self.trunk_yaw(i.t),
+        )
+    }
+
+    /// The boundaries of the optimiser's hip family (docs/model.md §12):
+    /// every phase boundary of the feet, in order, with the time from
+    /// which fewer pieces per interval suffice and until which.
+    pub(crate) fn hip_boundaries(&self) -> (Vec<f64>, [f64; 2]) {
+        let p = &self.plan;
+        let mut b = vec![0.0];
+        for i in 2..=p.last() {
+            let t0 = p.time(i - 1);
+            let g = p.gait(i);
+            b.push(t0);
+            if g.heel_off_delay > 0.0 {
+                b.push(t0 + g.heel_off_delay);
+            }
+            b.push(t0 + g.double_support);
+        }
+        b.push(p.time(p.last()));
+        b.push(self.duration());
+        b.sort_by(f64::total_cmp);
+        b.dedup_by(|x, y| (*x - *y).abs() <= KNOT_TOLERANCE);
+        (b, [p.time(3), p.time(p.last() - 1)])
+    }
+
+    /// Every instant scored at the walk's hip: the margins per step, per
+    /// phase (start `[0, t_3]`, steady `[t_3, t_{L−1}]`, end
+    /// `[t_{L−1}, t_e]`) and over the whole walk, and the 3-D series on
+    /// request.
+    pub fn evaluate(&self, stage: &SpatialStage, with_series: bool) -> Result<WalkReport> {
+        let mut series = with_series.then(Series::default);
+        let f = &self.model.robot.foot;
+        let mut scored = Vec::new();
+        for (i, inst) in self.spatial_instants() {
+            let [x, y] = self.hip(i.t);
+            let out = series.as_mut().filter(|_| i.sample);
+            let (d, gaps) = stage.score(&inst, x, y, out)?;
+            let pivot = if i.sample {
+                inst.feet()
+                    .iter()
+                    .map(|s| match s.phase {
+                        FootPhase::ToeOff => s.toe(f).z.v,
+                        FootPhase::HeelStrike => s.heel(f).z.v,
+                        _ => 0.0,
+                    })
+                    .fold(0.0f64, |m, h| m.max(h.abs()))
+            } else {
+                0.0
+            };
+            scored.push((i, d, gaps, pivot));
+        }
+        let p = &self.plan;
+        let l = p.last();
+        let te = self.duration();
+        let before = |i: &Instant, b: f64| {
+            i.t < b - KNOT_TOLERANCE || (i.t <= b + KNOT_TOLERANCE && i.side == Side::Left)
+        };
+        let within = |i: &Instant, a: f64, b: f64| !before(i, a) && (before(i, b) || b >= te);
+        let clearance = |a: f64, b: f64| {
+            (2..=l)
+                .filter(|&i| p.time(i - 1) >= a - KNOT_TOLERANCE && p.time(i) <= b + KNOT_TOLERANCE)
+                .filter_map(|i| stride_clearance(self.strides[i].as_ref()?, f))
+                .fold(None, |m: Option<f64>, c| Some(m.map_or(c, |m| m.min(c))))
+        };
+        let phase = |a: f64, b: f64| {
+            let mine: Vec<_> = scored.iter().filter(|s| within(&s.0, a, b)).collect();
+            let min = mine.iter().map(|s| s.1).fold(f64::INFINITY, f64::min);
+            let at = mine
+                .iter()
+                .find(|s| s.1 <= min + 1e-12)
+                .expect("every phase has instants");
+            let samples: Vec<f64> = mine.iter().filter(|s| s.0.sample).map(|s| s.1).collect();
+            let gap = |k: usize| mine.iter().map(|s| s.2[k]).fold(f64::INFINITY, f64::min);
+            let swing = clearance(a, b);
+            let warnings = swing
+                .filter(|&c| c < 0.0)
+                .map(|c| Warning {
+                    code: "swing_collision",
+                    message: format!("the swing foot goes {:.4} m below the ground", -c),
+                    time: None,
+                    height: None,
+                })
+                .into_iter()
+                .collect();
+            PhaseMargin {
+                from: a,
+                to: b,
+                min,
+                min_time: at.0.t,
+                min_kind: at.0.kind,
+                mean: samples.iter().sum::<f64>() / samples.len().max(1) as f64,
+                pivot_error: mine.iter().map(|s| s.3).fold(0.0, f64::max),
+                swing_clearance: swing,
+                events: mine
+                    .iter()
+                    .filter(|s| s.0.kind == InstantKind::ContactSwitch)
+                    .map(|s| s.0.t)
+                    .collect(),
+                warnings,
+                sagittal_min: Some(gap(0)),
+                lateral_min: Some(gap(1)),
+            }
+        };
+        let (t3, tl1) = (p.time(3), p.time(l - 1));
+        let steps = (2..=l)
+            .map(|i| {
+                let to = if i == l { te } else { p.time(i) };
+                let m = phase(p.time(i - 1), to);
+                StepMargin {
+                    landing: p.time(i),
+                    from: m.from,
+                    to,
+                    min: m.min,
+                    min_time: m.min_time,
+                    min_kind: m.min_kind,
+                    sagittal_min: m.sagittal_min.unwrap_or(f64::INFINITY),
+                    lateral_min: m.lateral_min.unwrap_or(f64::INFINITY),
+                }
+            })
+            .collect();
+        Ok(WalkReport {
+            steps: l - 1,
+            duration: te,
+            margin: WalkMargins {
+                start: phase(0.0, t3),
+                steady: phase(t3, tl1),
+                end: phase(tl1, te),
+                whole: phase(0.0, te),
+            },
+            actuators: None,
+            series,
+            footsteps: Some(steps),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::api::{decode_json, EvaluateRequest};
+    use crate::model::footsteps::FootstepSpec;
+
+    /// A resolved 3-D evaluate request with rolling feet.
+    fn setup(body: &str) -> (Model, Lateral, HipTrajectory, Sway) {
+        let req: EvaluateRequest = decode_json(body.as_bytes()).unwrap();
+        let (model, hip, lateral) = req.resolve_spatial().unwrap();
+        let (lateral, knots) = lateral.unwrap();
+        (
+            model,
+            lateral,
+            HipTrajectory::two_knot(&model.gait, hip),
+            Sway::two_knot(&model.gait, knots),
+        )
+    }
+
+    const FIG8: &str = r#"{"preset": "paper-fig8", "lateral": {}, "gait": {"foot_model": "rolling"},
+        "hip": {"x_sd": 0.17, "x_ed": 0.325, "y_s": -0.025, "y_e": 0.03}}"#;
+
+    fn walk_of(
+        model: &Model,
+        lateral: &Lateral,
+        specs: &[FootstepSpec],
+        h: &HipTrajectory,
+        s: &Sway,
+    ) -> FootstepWalk {
+        let plan = Footsteps::new(model, specs).unwrap();
+        FootstepWalk::new(model, lateral, plan, h, s)
+    }
+
+    #[test]
+    fn the_steps_list_walks_as_the_steps_walk() {
+        let (model, lateral, hip, sway) = setup(FIG8);
+        let n = 3;
+        let (stage, walk, walk_sway) =
+            crate::plan::job::spatial_walk(&model, &lateral, &hip, &sway, n, None).unwrap();
+        let old = stage.evaluate_walk(&walk, &walk_sway, true).unwrap();
+        let specs = Footsteps::of_steps(n, model.gait.step_length, lateral.step_width);
+        let fw = walk_of(&model, &lateral, &specs, &hip, &sway);
+        let new = fw.evaluate(&stage, true).unwrap();
+        assert!((new.duration - old.duration).abs() < 1e-12);
+        for (a, b) in [
+            (&new.margin.start, &old.margin.start),
+            (&new.margin.steady, &old.margin.steady),
+            (&new.margin.end, &old.margin.end),
+            (&new.margin.whole, &old.margin.whole),
+        ] {
+            assert!((a.min - b.min).abs() < 1e-9, "{} {}", a.min, b.min);
+            assert!((a.min_time - b.min_time).abs() < 1e-9);
+            assert!((a.mean - b.mean).abs() < 1e-9);
+            assert!((a.sagittal_min.unwrap() - b.sagittal_min.unwrap()).abs() < 1e-9);
+            assert!((a.lateral_min.unwrap() - b.lateral_min.unwrap()).abs() < 1e-9);
+        }
+        let (a, b) = (new.series.unwrap(), old.series.unwrap());
+        assert_eq!(a.t.len(), b.t.len());
+        for (x, y) in [
+            (&a.hip_x, &b.hip_x),
+            (&a.hip_y, &b.hip_y),
+            (&a.zmp_x, &b.zmp_x),
+            (&a.zmp_y, &b.zmp_y),
+            (&a.left.x, &b.left.x),
+            (&a.right.z, &b.right.z),
+        ] {
+            for (u, v) in x.iter().zip(y) {
+                assert!((u - v).abs() < 1e-9, "{u} {v}");
+            }
+        }
+    }
+}
