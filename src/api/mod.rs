@@ -275,6 +275,115 @@ pub struct OutputInput {
     pub series: Option<bool>,
 }
 
+/// One footstep of a footstep walk (docs/api.md `footsteps`).
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FootstepInput {
+    /// `"left"` or `"right"`.
+    pub side: Option<String>,
+    pub x: Option<f64>,
+    pub y: Option<f64>,
+    pub z: Option<f64>,
+    pub yaw: Option<f64>,
+    pub gait: Option<FootstepGaitInput>,
+}
+
+/// The gait fields of the step that lands on a footstep.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FootstepGaitInput {
+    /// Refused: the footsteps give the stride.
+    pub step_length: Option<f64>,
+    pub step_period: Option<f64>,
+    pub double_support: Option<f64>,
+    pub apex_time: Option<f64>,
+    pub apex_x: Option<f64>,
+    pub apex_lift: Option<f64>,
+    pub toe_off_angle: Option<f64>,
+    pub heel_strike_angle: Option<f64>,
+    pub heel_off_delay: Option<f64>,
+}
+
+/// The checked footstep plan of a request with `footsteps`, which must
+/// carry `lateral` and no `steps` (docs/api.md `footsteps`).
+fn resolve_footsteps(
+    model: &Model,
+    footsteps: Option<&[FootstepInput]>,
+    steps: Option<i64>,
+    lateral: bool,
+) -> Result<Option<crate::model::footsteps::Footsteps>> {
+    use crate::model::error::Leg;
+    use crate::model::footsteps::{FootstepSpec, Footsteps, StepGait, MAX_FOOTSTEPS};
+    let Some(list) = footsteps else {
+        return Ok(None);
+    };
+    if steps.is_some() {
+        return Err(Error::field(
+            "footsteps",
+            "give steps or footsteps, not both (steps: N is a straight footstep list)",
+        ));
+    }
+    if !lateral {
+        return Err(Error::field(
+            "footsteps",
+            "is a 3-D walk: give lateral too (\"lateral\": {} for the defaults)",
+        ));
+    }
+    if list.len() > MAX_FOOTSTEPS {
+        return Err(Error::field(
+            "footsteps",
+            format!(
+                "must hold at most {MAX_FOOTSTEPS} footsteps, got {}",
+                list.len()
+            ),
+        ));
+    }
+    let specs = list
+        .iter()
+        .enumerate()
+        .map(|(i, f)| {
+            let need = |v: Option<f64>, name: &str| {
+                v.ok_or_else(|| Error::field(format!("footsteps[{i}].{name}"), "is required"))
+            };
+            let side = match f.side.as_deref() {
+                Some("left") => Leg::Left,
+                Some("right") => Leg::Right,
+                other => {
+                    return Err(Error::field(
+                        format!("footsteps[{i}].side"),
+                        format!("must be \"left\" or \"right\", got {other:?}"),
+                    ))
+                }
+            };
+            let g = f.gait.clone().unwrap_or_default();
+            if g.step_length.is_some() {
+                return Err(Error::field(
+                    format!("footsteps[{i}].gait.step_length"),
+                    "is not a footstep's: the footsteps give each stride's length",
+                ));
+            }
+            Ok(FootstepSpec {
+                side,
+                x: need(f.x, "x")?,
+                y: need(f.y, "y")?,
+                z: f.z.unwrap_or(0.0),
+                yaw: f.yaw.unwrap_or(0.0),
+                gait: StepGait {
+                    step_period: g.step_period,
+                    double_support: g.double_support,
+                    apex_time: g.apex_time,
+                    apex_x: g.apex_x,
+                    apex_lift: g.apex_lift,
+                    toe_off_angle: g.toe_off_angle,
+                    heel_strike_angle: g.heel_strike_angle,
+                    heel_off_delay: g.heel_off_delay,
+                },
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Footsteps::new(model, &specs).map(Some)
+}
+
 /// The inputs every call shares (docs/api.md *Inputs*).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Inputs<'a> {
@@ -324,6 +433,8 @@ pub struct EvaluateRequest {
     pub steps: Option<i64>,
     /// The lateral plane (docs/api.md "The lateral plane"): 3-D when given.
     pub lateral: Option<LateralInput>,
+    /// A footstep walk instead of `steps` (docs/api.md `footsteps`).
+    pub footsteps: Option<Vec<FootstepInput>>,
 }
 
 impl EvaluateRequest {
@@ -365,6 +476,12 @@ impl EvaluateRequest {
             model,
             hip,
             output: output(self.series(), self.steps)?,
+            footsteps: resolve_footsteps(
+                &model,
+                self.footsteps.as_deref(),
+                self.steps,
+                lateral.is_some(),
+            )?,
             lateral,
         })
     }
@@ -563,6 +680,9 @@ pub struct OptimiseRequest {
     /// margin (docs/api.md "The lateral plane"); `start` may then carry
     /// `y_s`, `y_e`.
     pub lateral: Option<LateralInput>,
+    /// A footstep walk instead of `steps`, its hip optimised on the whole
+    /// walk's 3-D margin (docs/api.md `footsteps`).
+    pub footsteps: Option<Vec<FootstepInput>>,
 }
 
 impl OptimiseRequest {
@@ -626,6 +746,12 @@ impl OptimiseRequest {
             model,
             options,
             output: output(self.series(), self.steps)?,
+            footsteps: resolve_footsteps(
+                &model,
+                self.footsteps.as_deref(),
+                self.steps,
+                lateral.is_some(),
+            )?,
             lateral,
         })
     }

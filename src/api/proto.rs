@@ -219,6 +219,8 @@ impl TryFrom<pb::EvaluateRequest> for EvaluateRequest {
             steps: m.steps,
             terrain: m.terrain.map(Into::into),
             lateral: m.lateral.map(Into::into),
+            // Footstep walks are JSON-only in this version (docs/api.md).
+            footsteps: None,
         })
     }
 }
@@ -241,6 +243,8 @@ impl TryFrom<pb::OptimiseRequest> for OptimiseRequest {
             steps: m.steps,
             terrain: m.terrain.map(Into::into),
             lateral: m.lateral.map(Into::into),
+            // Footstep walks are JSON-only in this version (docs/api.md).
+            footsteps: None,
         })
     }
 }

@@ -492,6 +492,7 @@ pub fn motion(op: Op, body: &[u8]) -> Result<Motion> {
     let (model, hip, steps) = match op {
         Op::Evaluate => {
             let job = decode::<EvaluateRequest>(body)?.job()?;
+            refuse_footsteps(job.footsteps.is_some())?;
             let hip = job.steady_hip();
             if let Some((lateral, knots)) = &job.lateral {
                 let sway = Sway::two_knot(&job.model.gait, *knots);
@@ -530,6 +531,7 @@ pub fn motion(op: Op, body: &[u8]) -> Result<Motion> {
         }
         Op::Optimise => {
             let job = decode::<OptimiseRequest>(body)?.call_job()?;
+            refuse_footsteps(job.footsteps.is_some())?;
             let steps = job.output.steps;
             let job = OptimiseJob {
                 output: quiet,
@@ -574,4 +576,14 @@ pub fn export_json(op: Op, format: Format, body: &[u8]) -> Result<Export> {
 /// Shortest text that parses back to the same `f64`.
 pub(crate) fn num(v: f64) -> String {
     format!("{v:?}")
+}
+/// Footstep walks have no export yet (docs/api.md `footsteps`).
+fn refuse_footsteps(given: bool) -> Result<()> {
+    if given {
+        return Err(crate::model::error::Error::field(
+            "footsteps",
+            "footstep walks are not exported in this version: evaluate or optimise them",
+        ));
+    }
+    Ok(())
 }

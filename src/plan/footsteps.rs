@@ -578,13 +578,13 @@ impl FootstepWalk {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
+mod tests_support {
+    pub use super::*;
     use crate::api::{decode_json, EvaluateRequest};
-    use crate::model::footsteps::FootstepSpec;
+    pub use crate::model::footsteps::{FootstepSpec, StepGait};
 
     /// A resolved 3-D evaluate request with rolling feet.
-    fn setup(body: &str) -> (Model, Lateral, HipTrajectory, Sway) {
+    pub fn setup(body: &str) -> (Model, Lateral, HipTrajectory, Sway) {
         let req: EvaluateRequest = decode_json(body.as_bytes()).unwrap();
         let (model, hip, lateral) = req.resolve_spatial().unwrap();
         let (lateral, knots) = lateral.unwrap();
@@ -596,10 +596,10 @@ mod tests {
         )
     }
 
-    const FIG8: &str = r#"{"preset": "paper-fig8", "lateral": {}, "gait": {"foot_model": "rolling"},
+    pub const FIG8: &str = r#"{"preset": "paper-fig8", "lateral": {}, "gait": {"foot_model": "rolling"},
         "hip": {"x_sd": 0.17, "x_ed": 0.325, "y_s": -0.025, "y_e": 0.03}}"#;
 
-    fn walk_of(
+    pub fn walk_of(
         model: &Model,
         lateral: &Lateral,
         specs: &[FootstepSpec],
@@ -609,6 +609,76 @@ mod tests {
         let plan = Footsteps::new(model, specs).unwrap();
         FootstepWalk::new(model, lateral, plan, h, s)
     }
+
+    /// Footsteps along a centre line: both feet at rest at the origin, then
+    /// one footstep per `(advance, heading, gait)`, the last two side by
+    /// side.
+    pub fn along(steps: &[(f64, f64, StepGait)], width: f64) -> Vec<FootstepSpec> {
+        let mut c = [0.0f64, 0.0];
+        let place = |c: [f64; 2], yaw: f64, i: usize, gait: StepGait| {
+            let side = if i % 2 == 0 { Leg::Left } else { Leg::Right };
+            let w = if side == Leg::Left {
+                0.5 * width
+            } else {
+                -0.5 * width
+            };
+            FootstepSpec {
+                side,
+                x: c[0] - w * yaw.sin(),
+                y: c[1] + w * yaw.cos(),
+                z: 0.0,
+                yaw,
+                gait,
+            }
+        };
+        let mut out = vec![
+            place(c, 0.0, 0, StepGait::default()),
+            place(c, 0.0, 1, StepGait::default()),
+        ];
+        for (k, &(advance, yaw, gait)) in steps.iter().enumerate() {
+            c = [c[0] + advance * yaw.cos(), c[1] + advance * yaw.sin()];
+            out.push(place(c, yaw, k + 2, gait));
+        }
+        out
+    }
+
+    /// The issue's target walks with their names.
+    pub fn targets() -> Vec<(&'static str, Vec<FootstepSpec>)> {
+        let none = StepGait::default();
+        let straight = Footsteps::of_steps(6, 0.5, 0.2);
+        let quarter = std::f64::consts::FRAC_PI_2;
+        let mut turn: Vec<(f64, f64, StepGait)> = (1..=7)
+            .map(|k| (0.3, quarter * k as f64 / 7.0, none))
+            .collect();
+        turn.push((0.0, quarter, none));
+        let lengths = [0.2, 0.3, 0.4, 0.5, 0.4, 0.3, 0.2];
+        let periods = [0.8, 0.9, 1.0, 0.9, 0.8, 0.9, 1.0];
+        let mut varied: Vec<(f64, f64, StepGait)> = lengths
+            .iter()
+            .zip(periods)
+            .map(|(&l, p)| {
+                (
+                    l,
+                    0.0,
+                    StepGait {
+                        step_period: Some(p),
+                        ..none
+                    },
+                )
+            })
+            .collect();
+        varied.push((0.0, 0.0, none));
+        vec![
+            ("straight 6 steps", straight),
+            ("90 degree turn in 8 steps", along(&turn, 0.2)),
+            ("lengths 0.2-0.5 m, periods 0.8-1.0 s", along(&varied, 0.2)),
+        ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tests_support::*;
 
     #[test]
     fn the_steps_list_walks_as_the_steps_walk() {
@@ -646,6 +716,46 @@ mod tests {
             for (u, v) in x.iter().zip(y) {
                 assert!((u - v).abs() < 1e-9, "{u} {v}");
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod figures {
+    use super::tests_support::*;
+
+    #[test]
+    #[ignore = "prints the footstep targets' figures"]
+    fn print_targets() {
+        let only: Option<usize> = std::env::var("GP_ONLY").ok().and_then(|v| v.parse().ok());
+        for (k, (name, specs)) in targets().into_iter().enumerate() {
+            if only.is_some_and(|o| o != k) {
+                continue;
+            }
+            let (model, lateral, hip, sway) = setup(FIG8);
+            let stage = SpatialStage::new(&model, &lateral).unwrap();
+            let walk = walk_of(&model, &lateral, &specs, &hip, &sway);
+            let e = walk.evaluate(&stage, false).unwrap();
+            let t0 = std::time::Instant::now();
+            let (best, status) = crate::plan::optimise::optimise_footstep_walk(
+                &stage,
+                walk,
+                &crate::plan::optimise::Options::default(),
+                &|| false,
+            )
+            .unwrap();
+            let dt = t0.elapsed();
+            let o = best.evaluate(&stage, false).unwrap();
+            println!(
+                "{name}: evaluate whole {:.2} mm (start {:.2}, end {:.2}); optimise whole {:.2} mm (start {:.2}, steady {:.2}, end {:.2}) {status:?} in {dt:?}",
+                e.margin.whole.min * 1e3,
+                e.margin.start.min * 1e3,
+                e.margin.end.min * 1e3,
+                o.margin.whole.min * 1e3,
+                o.margin.start.min * 1e3,
+                o.margin.steady.min * 1e3,
+                o.margin.end.min * 1e3,
+            );
         }
     }
 }

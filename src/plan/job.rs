@@ -8,12 +8,15 @@
 //! once, here.
 
 use crate::model::error::{Error, Result};
+use crate::model::footsteps::Footsteps;
 use crate::model::lateral::{Lateral, LateralKnots};
 use crate::model::{Gait, HipKnots, Model};
 use crate::motion::hip::HipTrajectory;
 use crate::motion::sway::Sway;
 use crate::plan::design::{design_range, Design, Problem};
 use crate::plan::evaluate::Report;
+use crate::plan::footsteps::FootstepWalk;
+use crate::plan::optimise::optimise_footstep_walk;
 use crate::plan::optimise::{
     optimise_lateral_until, optimise_until, shape_transitions, Optimised, Options,
 };
@@ -66,6 +69,8 @@ pub struct EvaluateJob {
     pub output: Output,
     /// The lateral plane and its knots: evaluate in 3-D (docs/model.md §11).
     pub lateral: Option<LateralHip>,
+    /// A footstep walk to evaluate (docs/model.md §12), with `lateral`.
+    pub footsteps: Option<Footsteps>,
 }
 
 impl EvaluateJob {
@@ -96,14 +101,27 @@ impl Job for EvaluateJob {
             let mut report =
                 evaluate_lateral(&self.model, lateral, self.hip, *knots, self.output.series)?;
             let sway = Sway::two_knot(&self.model.gait, *knots);
-            report.walk = walk_3d(
-                &self.model,
-                lateral,
-                &self.steady_hip(),
-                &sway,
-                self.output,
-                None,
-            )?;
+            report.walk = match &self.footsteps {
+                Some(plan) => {
+                    let stage = SpatialStage::new(&self.model, lateral)?;
+                    let walk = FootstepWalk::new(
+                        &self.model,
+                        lateral,
+                        plan.clone(),
+                        &self.steady_hip(),
+                        &sway,
+                    );
+                    Some(walk.evaluate(&stage, self.output.series)?)
+                }
+                None => walk_3d(
+                    &self.model,
+                    lateral,
+                    &self.steady_hip(),
+                    &sway,
+                    self.output,
+                    None,
+                )?,
+            };
             return Ok(report);
         }
         let stage = crate::plan::stages::shared().stage(&self.model);
@@ -396,6 +414,8 @@ pub struct OptimiseJob {
     /// The lateral plane and the start's lateral knots: optimise the x and
     /// y knots together on the 3-D margin (docs/model.md §11).
     pub lateral: Option<LateralHip>,
+    /// A footstep walk whose hip to optimise (docs/model.md §12).
+    pub footsteps: Option<Footsteps>,
 }
 
 impl OptimiseJob {
@@ -428,6 +448,34 @@ impl Job for OptimiseJob {
                 self.output.series,
                 stop,
             )?;
+            if let Some(plan) = &self.footsteps {
+                // From the evaluate hip of the steady optimum's two-knot
+                // summary, which the whole walk's family holds exactly.
+                let g = &self.model.gait;
+                let h = &out.hip;
+                let hip = HipTrajectory::two_knot(
+                    g,
+                    HipKnots {
+                        x_sd: h.x_sd,
+                        x_ed: h.x_ed,
+                    },
+                );
+                let knots = LateralKnots {
+                    y_s: h.y_s.unwrap_or(sway.y_s),
+                    y_e: h.y_e.unwrap_or(sway.y_e),
+                };
+                let stage = SpatialStage::new(&self.model, lateral)?;
+                let walk = FootstepWalk::new(
+                    &self.model,
+                    lateral,
+                    plan.clone(),
+                    &hip,
+                    &Sway::two_knot(g, knots),
+                );
+                let (walk, _) = optimise_footstep_walk(&stage, walk, &self.options, stop)?;
+                out.walk = Some(walk.evaluate(&stage, self.output.series)?);
+                return Ok(out);
+            }
             if let (Some(sway), Some(steps)) = (self.steady_sway(&out), self.output.steps) {
                 let (stage, walk, sway) = spatial_walk(
                     &self.model,

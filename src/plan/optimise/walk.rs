@@ -18,6 +18,7 @@ use super::{trust_region, Options, Point, Problem, Status, PROXIMAL, REACH_MARGI
 use crate::model::error::Result;
 use crate::model::spline::solve_dense;
 use crate::motion::foot::KNOT_TOLERANCE;
+use crate::plan::footsteps::FootstepWalk;
 use crate::plan::search::Stop;
 use crate::plan::spatial::{SpatialInstant, SpatialStage};
 use crate::plan::walk::{Phase, Piecewise, Walk, WalkSway};
@@ -338,7 +339,7 @@ impl Problem for Transition<'_> {
 /// boundary within [`KNOT_TOLERANCE`] of the last knot (a heel-off delay of
 /// almost 0 or almost `T_d`) is dropped, as the walk's instants snap; the
 /// transition's last boundary replaces the knot it is near instead.
-fn knots(boundaries: &[f64], tc: f64) -> Vec<f64> {
+fn knots(boundaries: &[f64], tc: f64, min_pieces: impl Fn(f64) -> f64) -> Vec<f64> {
     let longest = tc / PIECES_PER_PERIOD;
     let mut t = vec![boundaries[0]];
     for (i, &b) in boundaries.iter().enumerate().skip(1) {
@@ -349,7 +350,7 @@ fn knots(boundaries: &[f64], tc: f64) -> Vec<f64> {
             }
             continue;
         }
-        let pieces = ((b - a) / longest - 1e-9).ceil().max(MIN_PIECES) as usize;
+        let pieces = ((b - a) / longest - 1e-9).ceil().max(min_pieces(a)) as usize;
         for j in 1..pieces {
             t.push(a + (b - a) * j as f64 / pieces as f64);
         }
@@ -358,17 +359,17 @@ fn knots(boundaries: &[f64], tc: f64) -> Vec<f64> {
     t
 }
 
-/// The SQP of one transition of the walk whose unshaped C² pieces are `x0`,
-/// `y0`, and its start point (their values at the free knots).
+/// The SQP on the knots `t` over `instants` of the hip whose C² pieces
+/// are `x0`, `y0` (held by the family), and its start point (their values
+/// at the free knots).
 fn transition<'a>(
     stage: &'a SpatialStage,
-    walk: &Walk,
-    phase: Phase,
+    t: Vec<f64>,
+    instants: Vec<SpatialInstant>,
     [x0, y0]: [&Piecewise; 2],
     options: &Options,
 ) -> (Transition<'a>, Vec<f64>) {
     let model = stage.model();
-    let t = knots(&walk.transition_boundaries(phase), model.gait.step_period);
     let k = t.len() - 1;
     let end_state = |p: &Piecewise, at: f64| {
         let j = p.eval(at);
@@ -394,7 +395,7 @@ fn transition<'a>(
     let (lt, ls) = (model.robot.thigh.length, model.robot.shin.length);
     let mut problem = Transition {
         stage,
-        instants: stage.walk_instants(walk, phase),
+        instants,
         t,
         ends,
         offsets,
@@ -436,7 +437,13 @@ fn shape(
     options: &Options,
     stop: Stop,
 ) -> Result<([Piecewise; 2], Status)> {
-    let (problem, start) = transition(stage, walk, phase, pieces, options);
+    let t = knots(
+        &walk.transition_boundaries(phase),
+        stage.model().gait.step_period,
+        |_| MIN_PIECES,
+    );
+    let instants = stage.walk_instants(walk, phase);
+    let (problem, start) = transition(stage, t, instants, pieces, options);
     let x = problem.point(start)?;
     let (best, _, status) = trust_region(&problem, x, options, stop)?;
     Ok((problem.pieces(&best.p), status))
@@ -459,6 +466,48 @@ pub fn shape_transitions(
         walk.with_transitions(x_start, x_end),
         sway.with_transitions(y_start, y_end),
     ))
+}
+
+/// A footstep walk's hip pieces are at most `T_c/4` long, and the
+/// intervals of the steps that leave and reach rest have at least six: the
+/// 90° turn of `plan::footsteps`' targets gives +43.7 mm in 79 s with
+/// §11's transitions' `T_c/8` and twelve, +37.0 mm in 13.6 s with these,
+/// +29.5 mm in 6.5 s with `T_c/2` and four (docs/performance.md).
+const FOOTSTEP_PIECES: f64 = 2.0;
+const LEAVING_PIECES: f64 = 6.0;
+
+/// A footstep walk's hip optimised on its whole 3-D margin (docs/model.md
+/// §12): §11's SQP over the C² splines from rest to rest on the feet's
+/// phase boundaries, started from the walk's own hip.
+pub fn optimise_footstep_walk(
+    stage: &SpatialStage,
+    walk: FootstepWalk,
+    options: &Options,
+    stop: Stop,
+) -> Result<(FootstepWalk, Status)> {
+    let (boundaries, [a, b]) = walk.hip_boundaries();
+    let t = knots(
+        &boundaries,
+        FOOTSTEP_PIECES * stage.model().gait.step_period,
+        |s| {
+            if s < a - KNOT_TOLERANCE || s >= b - KNOT_TOLERANCE {
+                LEAVING_PIECES
+            } else {
+                1.0
+            }
+        },
+    );
+    let instants = walk
+        .spatial_instants()
+        .into_iter()
+        .map(|(_, i)| i)
+        .collect();
+    let [x0, y0] = walk.hip_pieces();
+    let (problem, start) = transition(stage, t, instants, [x0, y0], options);
+    let x = problem.point(start)?;
+    let (best, _, status) = trust_region(&problem, x, options, stop)?;
+    let hip = problem.pieces(&best.p);
+    Ok((walk.with_hip(hip), status))
 }
 
 #[cfg(test)]
@@ -509,7 +558,9 @@ mod tests {
                 } else {
                     [xe, ye]
                 };
-                let (problem, p) = transition(&stage, &walk, phase, pieces, &Options::default());
+                let t = knots(&walk.transition_boundaries(phase), 0.9, |_| MIN_PIECES);
+                let instants = stage.walk_instants(&walk, phase);
+                let (problem, p) = transition(&stage, t, instants, pieces, &Options::default());
                 let n = p.len();
                 let [px, py] = problem.pieces(&p);
                 let h = 1e-6;
@@ -548,7 +599,7 @@ mod tests {
 
     #[test]
     fn the_family_holds_its_ends_and_is_c2() {
-        let t = knots(&[0.0, 0.18, 0.9, 1.08, 1.8], 0.9);
+        let t = knots(&[0.0, 0.18, 0.9, 1.08, 1.8], 0.9, |_| MIN_PIECES);
         let ends = [[0.05, 0.0, 0.0], [0.4, 0.3, -1.2]];
         let f: Vec<f64> = (0..t.len() - 4).map(|j| 0.05 + 0.02 * j as f64).collect();
         let (v, s) = Transition::solve(&t, &ends, &f);
@@ -576,7 +627,7 @@ mod tests {
             vec![0.0, 1e-300, 0.18, 0.9, 0.9 + 1e-12, 1.08 - 1e-13, 1.08, 1.8],
             vec![0.0, 0.18, 0.9, 1.08, 1.8 - 1e-12, 1.8],
         ] {
-            let t = knots(&b, 0.9);
+            let t = knots(&b, 0.9, |_| MIN_PIECES);
             assert!(t.windows(2).all(|w| w[1] - w[0] > 1e-3), "{t:?}");
             assert_eq!((t[0], *t.last().unwrap()), (0.0, 1.8));
             assert_eq!(t.len(), 1 + 4 * 12);
@@ -585,7 +636,7 @@ mod tests {
 
     #[test]
     fn pieces_are_at_most_an_eighth_of_a_period_and_twelve_per_phase() {
-        let t = knots(&[0.0, 0.18, 0.9, 1.08, 1.8], 0.9);
+        let t = knots(&[0.0, 0.18, 0.9, 1.08, 1.8], 0.9, |_| MIN_PIECES);
         assert!(t.windows(2).all(|w| w[1] - w[0] <= 0.9 / 8.0 + 1e-12));
         assert_eq!(t.len(), 1 + 4 * 12);
     }
