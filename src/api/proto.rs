@@ -219,10 +219,36 @@ impl TryFrom<pb::EvaluateRequest> for EvaluateRequest {
             steps: m.steps,
             terrain: m.terrain.map(Into::into),
             lateral: m.lateral.map(Into::into),
-            // Footstep walks are JSON-only in this version (docs/api.md).
-            footsteps: None,
+            footsteps: footsteps(m.footsteps),
         })
     }
+}
+
+/// The footsteps of a request; none when the list is empty (proto3 cannot
+/// tell an empty list from an absent one).
+fn footsteps(list: Vec<pb::FootstepInput>) -> Option<Vec<crate::api::FootstepInput>> {
+    (!list.is_empty()).then(|| {
+        list.into_iter()
+            .map(|f| crate::api::FootstepInput {
+                side: f.side,
+                x: f.x,
+                y: f.y,
+                z: f.z,
+                yaw: f.yaw,
+                gait: f.gait.map(|g| crate::api::FootstepGaitInput {
+                    step_length: g.step_length,
+                    step_period: g.step_period,
+                    double_support: g.double_support,
+                    apex_time: g.apex_time,
+                    apex_x: g.apex_x,
+                    apex_lift: g.apex_lift,
+                    toe_off_angle: g.toe_off_angle,
+                    heel_strike_angle: g.heel_strike_angle,
+                    heel_off_delay: g.heel_off_delay,
+                }),
+            })
+            .collect()
+    })
 }
 
 impl TryFrom<pb::OptimiseRequest> for OptimiseRequest {
@@ -243,8 +269,7 @@ impl TryFrom<pb::OptimiseRequest> for OptimiseRequest {
             steps: m.steps,
             terrain: m.terrain.map(Into::into),
             lateral: m.lateral.map(Into::into),
-            // Footstep walks are JSON-only in this version (docs/api.md).
-            footsteps: None,
+            footsteps: footsteps(m.footsteps),
         })
     }
 }
@@ -388,6 +413,21 @@ impl From<&WalkReport> for pb::Walk {
             }),
             actuators: w.actuators.as_ref().map(Into::into),
             series: w.series.as_ref().map(Into::into),
+            footsteps: w
+                .footsteps
+                .iter()
+                .flatten()
+                .map(|m| pb::StepMargin {
+                    landing: Some(m.landing),
+                    from: Some(m.from),
+                    to: Some(m.to),
+                    min: Some(m.min),
+                    min_time: Some(m.min_time),
+                    min_kind: serde_name(&m.min_kind),
+                    sagittal_min: Some(m.sagittal_min),
+                    lateral_min: Some(m.lateral_min),
+                })
+                .collect(),
         }
     }
 }
@@ -449,6 +489,8 @@ impl From<&FootSeries> for pb::FootSeries {
             x: f.x.clone(),
             z: f.z.clone(),
             angle: f.angle.clone(),
+            y: f.y.clone(),
+            yaw: f.yaw.clone(),
         }
     }
 }
@@ -497,6 +539,7 @@ impl From<&Series> for pb::Series {
                     y: p.iter().map(|v| v[1]).collect(),
                 })
                 .collect(),
+            hip_yaw: s.hip_yaw.clone(),
         }
     }
 }

@@ -258,11 +258,16 @@ pub fn protobuf_to_json(bytes: &[u8], message: &str) -> Value {
     v
 }
 
-/// Series keys of the lateral plane (docs/api.md "The lateral plane"). The
-/// JSON answer leaves them out when empty (the sagittal model), and proto3
+/// Series keys of the lateral plane (docs/api.md "The lateral plane") and
+/// of footstep walks (`hip_yaw`, the feet's `y` and `yaw`, the walk's
+/// `footsteps`). The JSON answer leaves them out when empty, and proto3
 /// cannot tell an empty repeated field from an absent one, so here an empty
 /// one is absent too.
-const LATERAL_ONLY: [&str; 10] = [
+const LATERAL_ONLY: [&str; 14] = [
+    "hip_yaw",
+    "y",
+    "yaw",
+    "footsteps",
     "zmp_y",
     "hip_y",
     "region",

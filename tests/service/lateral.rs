@@ -257,3 +257,97 @@ async fn lateral_optimisations_are_identical_on_every_transport() {
         "gRPC optimise",
     );
 }
+
+/// docs/api.md's footstep example: a turn with one slower, lower step.
+const FOOTSTEPS: &str = r#"[
+    {"side": "left",  "x": 0.0,  "y":  0.1},
+    {"side": "right", "x": 0.0,  "y": -0.1},
+    {"side": "left",  "x": 0.3,  "y":  0.12, "yaw": 0.15},
+    {"side": "right", "x": 0.55, "y": -0.05, "yaw": 0.3,
+     "gait": {"step_period": 0.8, "apex_lift": 0.05}},
+    {"side": "left",  "x": 0.7,  "y":  0.2,  "yaw": 0.3},
+    {"side": "right", "x": 0.75, "y":  0.02, "yaw": 0.3}]"#;
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn footstep_walks_are_identical_on_every_transport() {
+    let s = start_default().await;
+    let mut planner = s.planner().await;
+    let body = format!(
+        r#"{{"preset": "paper-fig8", "lateral": {{}}, "output": {{"series": true}},
+             "hip": {{"x_sd": 0.17, "x_ed": 0.325}}, "footsteps": {FOOTSTEPS}}}"#
+    );
+    let library = library_evaluate(&body);
+    let walk = &library["walk"];
+    assert_eq!(walk["footsteps"].as_array().unwrap().len(), 4);
+    assert_eq!(
+        walk["series"]["hip_yaw"].as_array().unwrap().len(),
+        walk["series"]["t"].as_array().unwrap().len()
+    );
+    assert_same(&cli_evaluate(&body), &library, "CLI footsteps");
+    let want_pb = as_protobuf_json(&polygons_as_protobuf(library.clone()));
+    assert_evaluate_on_the_network(&s, &mut planner, &body, &want_pb).await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bad_footsteps_are_422_naming_the_footstep_on_every_transport() {
+    let s = start_default().await;
+    let c = http_client();
+    let mut planner = s.planner().await;
+    let hip = r#""x_sd": 0.17, "x_ed": 0.325"#;
+    let swapped = FOOTSTEPS.replacen(
+        r#""side": "right", "x": 0.55"#,
+        r#""side": "left", "x": 0.55"#,
+        1,
+    );
+    let raised = FOOTSTEPS.replacen(
+        r#""x": 0.7,  "y":  0.2"#,
+        r#""x": 0.7, "z": 0.06, "y":  0.2"#,
+        1,
+    );
+    for (body, field) in [
+        (
+            format!(r#"{{"lateral": {{}}, "hip": {{{hip}}}, "footsteps": {swapped}}}"#),
+            "footsteps[3].side",
+        ),
+        (
+            format!(r#"{{"lateral": {{}}, "hip": {{{hip}}}, "footsteps": {raised}}}"#),
+            "footsteps[4].z",
+        ),
+        (
+            format!(r#"{{"hip": {{{hip}}}, "footsteps": {FOOTSTEPS}}}"#),
+            "footsteps",
+        ),
+    ] {
+        for ct in ["application/json", PROTOBUF] {
+            let payload = if ct == PROTOBUF {
+                json_to_protobuf(&body, "gaitplan.v1.EvaluateRequest")
+            } else {
+                body.clone().into_bytes()
+            };
+            let r = c
+                .post(s.url("/v1/evaluate"))
+                .header("content-type", ct)
+                .header("accept", "application/json")
+                .body(payload)
+                .send()
+                .await
+                .unwrap();
+            assert_eq!(r.status(), 422, "{body} as {ct}");
+            let e: Value = serde_json::from_slice(&r.bytes().await.unwrap()).unwrap();
+            assert_eq!(e["error"]["field"], field, "{body} as {ct}");
+        }
+        let status = planner
+            .evaluate(to_typed::<pb::EvaluateRequest>(
+                &body,
+                "gaitplan.v1.EvaluateRequest",
+            ))
+            .await
+            .unwrap_err();
+        assert_eq!(status.code(), tonic::Code::InvalidArgument, "{body}");
+        assert_eq!(
+            status.metadata().get("gaitplan-error-field").unwrap(),
+            field,
+            "{body}"
+        );
+    }
+}

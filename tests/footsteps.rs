@@ -1,0 +1,246 @@
+//! Footstep walks through the API (docs/api.md `footsteps`, docs/model.md
+//! §12): the `steps` list and its footsteps answer alike, a turning walk
+//! with its own timing evaluates and optimises to a positive margin, and
+//! every bad footstep is a 422 that names it, on the JSON transports.
+
+use gaitplan::api::{evaluate_json, optimise_json};
+use gaitplan::model::error::Error;
+use serde_json::{json, Value};
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+/// The footstep list of `steps: n` at step length `d`, width `w`.
+fn steps_list(n: usize, d: f64, w: f64) -> Vec<Value> {
+    let last = n + 4;
+    (0..=last)
+        .map(|i| {
+            let k = match i {
+                0 => 0,
+                i if i == last => i - 2,
+                i => i - 1,
+            };
+            let (side, y) = if i % 2 == 0 {
+                ("left", 0.5 * w)
+            } else {
+                ("right", -0.5 * w)
+            };
+            json!({"side": side, "x": k as f64 * d, "y": y})
+        })
+        .collect()
+}
+
+/// The example of docs/api.md `footsteps`: a turn with one slower, lower
+/// step.
+fn example() -> Value {
+    json!([
+        {"side": "left",  "x": 0.0,  "y":  0.1},
+        {"side": "right", "x": 0.0,  "y": -0.1},
+        {"side": "left",  "x": 0.3,  "y":  0.12, "yaw": 0.15},
+        {"side": "right", "x": 0.55, "y": -0.05, "yaw": 0.3,
+         "gait": {"step_period": 0.8, "apex_lift": 0.05}},
+        {"side": "left",  "x": 0.7,  "y":  0.2,  "yaw": 0.3},
+        {"side": "right", "x": 0.75, "y":  0.02, "yaw": 0.3}
+    ])
+}
+
+fn request(footsteps: Value) -> Value {
+    json!({"preset": "paper-fig8", "lateral": {}, "gait": {"foot_model": "rolling"},
+           "hip": {"x_sd": 0.17, "x_ed": 0.325, "y_s": -0.025, "y_e": 0.03},
+           "footsteps": footsteps})
+}
+
+fn evaluate(body: &Value) -> Value {
+    serde_json::to_value(evaluate_json(body.to_string().as_bytes()).unwrap()).unwrap()
+}
+
+fn field_of(body: &Value) -> String {
+    match evaluate_json(body.to_string().as_bytes()) {
+        Err(Error::InvalidField { field, .. }) => field,
+        other => panic!("{body} -> {other:?}"),
+    }
+}
+
+#[test]
+fn the_steps_walk_and_its_footsteps_answer_alike() {
+    let mut with_steps = request(Value::Null);
+    with_steps.as_object_mut().unwrap().remove("footsteps");
+    with_steps["steps"] = json!(2);
+    let a = evaluate(&with_steps);
+    let b = evaluate(&request(json!(steps_list(2, 0.5, 0.2))));
+    assert_eq!(a["margin"], b["margin"], "the steady answer is the same");
+    for phase in ["start", "steady", "end", "whole"] {
+        for key in ["min", "min_time", "mean", "sagittal_min", "lateral_min"] {
+            let (x, y) = (
+                a["walk"]["margin"][phase][key].as_f64().unwrap(),
+                b["walk"]["margin"][phase][key].as_f64().unwrap(),
+            );
+            assert!((x - y).abs() < 1e-9, "{phase}.{key}: {x} vs {y}");
+        }
+    }
+    assert!(a["walk"].get("footsteps").is_none());
+    assert_eq!(b["walk"]["footsteps"].as_array().unwrap().len(), 5);
+}
+
+#[test]
+fn a_turning_walk_lands_on_its_own_timing_and_reports_each_step() {
+    let v = evaluate(&request(example()));
+    let steps = v["walk"]["footsteps"].as_array().unwrap();
+    let landings: Vec<f64> = steps
+        .iter()
+        .map(|s| s["landing"].as_f64().unwrap())
+        .collect();
+    for (got, want) in landings.iter().zip([0.9, 1.7, 2.6, 3.5]) {
+        assert!((got - want).abs() < 1e-12, "{landings:?}");
+    }
+    assert!((v["walk"]["duration"].as_f64().unwrap() - 3.68).abs() < 1e-12);
+    let whole = v["walk"]["margin"]["whole"]["min"].as_f64().unwrap();
+    let least = steps
+        .iter()
+        .map(|s| s["min"].as_f64().unwrap())
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(whole, least, "the whole walk's minimum is a step's");
+}
+
+#[test]
+fn optimise_makes_the_turning_walk_stable_at_every_instant() {
+    let mut body = request(example());
+    let o = body.as_object_mut().unwrap();
+    o.remove("hip");
+    o.insert("knots_per_phase".into(), json!(2));
+    o.insert("output".into(), json!({"series": true}));
+    let v = serde_json::to_value(optimise_json(body.to_string().as_bytes()).unwrap()).unwrap();
+    let walk = &v["walk"];
+    let whole = walk["margin"]["whole"]["min"].as_f64().unwrap();
+    assert!(whole > 0.03, "whole walk margin {whole}");
+    let s = &walk["series"];
+    // The series carries the footstep walk's keys; the feet stand on
+    // their footsteps at the start and at the end.
+    let n = s["t"].as_array().unwrap().len();
+    for key in ["hip_yaw", "hip_y", "zmp_y"] {
+        assert_eq!(s[key].as_array().unwrap().len(), n, "{key}");
+    }
+    let at = |foot: &str, key: &str, i: usize| s[foot][key][i].as_f64().unwrap();
+    let steps = example();
+    for (foot, first, last) in [("left", 0, 4), ("right", 1, 5)] {
+        for (i, k) in [(0, first), (n - 1, last)] {
+            assert!((at(foot, "x", i) - steps[k]["x"].as_f64().unwrap()).abs() < 1e-12);
+            assert!((at(foot, "y", i) - steps[k]["y"].as_f64().unwrap()).abs() < 1e-12);
+            let yaw = steps[k]["yaw"].as_f64().unwrap_or(0.0);
+            assert!((at(foot, "yaw", i) - yaw).abs() < 1e-12);
+        }
+    }
+    let margins: Vec<f64> = s["margin"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m.as_f64().unwrap())
+        .collect();
+    assert!(margins.iter().all(|&m| m >= whole - 1e-12));
+}
+
+#[test]
+fn bad_footsteps_name_the_field() {
+    let base = example();
+    let with = |f: &dyn Fn(&mut Value)| {
+        let mut s = base.clone();
+        f(&mut s);
+        request(s)
+    };
+    let cases: Vec<(Value, &str)> = vec![
+        (request(json!(base.as_array().unwrap()[..5])), "footsteps"),
+        (with(&|s| s[3]["side"] = json!("left")), "footsteps[3].side"),
+        (with(&|s| s[2]["side"] = json!("up")), "footsteps[2].side"),
+        (with(&|s| s[4]["z"] = json!(0.06)), "footsteps[4].z"),
+        (
+            with(&|s| {
+                s[4].as_object_mut()
+                    .unwrap()
+                    .remove("x")
+                    .map(|_| ())
+                    .unwrap()
+            }),
+            "footsteps[4].x",
+        ),
+        (
+            with(&|s| s[3]["gait"]["step_length"] = json!(0.3)),
+            "footsteps[3].gait.step_length",
+        ),
+        (
+            with(&|s| s[3]["gait"]["double_support"] = json!(0.9)),
+            "footsteps[3].gait.double_support",
+        ),
+        (
+            with(&|s| s[0]["gait"] = json!({"apex_lift": 0.1})),
+            "footsteps[0].gait",
+        ),
+        (
+            with(&|s| {
+                s[4]["x"] = json!(0.3);
+                s[4]["y"] = json!(0.12);
+            }),
+            "footsteps[4]",
+        ),
+    ];
+    for (body, field) in cases {
+        assert_eq!(field_of(&body), field, "{body}");
+    }
+    let mut both = request(base.clone());
+    both["steps"] = json!(3);
+    assert_eq!(field_of(&both), "footsteps");
+    let mut flat = request(base.clone());
+    flat.as_object_mut().unwrap().remove("lateral");
+    flat["hip"] = json!({"x_sd": 0.17, "x_ed": 0.325});
+    assert_eq!(field_of(&flat), "footsteps");
+    let mut unknown = base.clone();
+    unknown[2]["pitch"] = json!(0.1);
+    assert!(matches!(
+        evaluate_json(request(unknown).to_string().as_bytes()),
+        Err(Error::InvalidJson { .. } | Error::InvalidField { .. })
+    ));
+    let mut many = steps_list(1, 0.5, 0.2);
+    many.resize(1001, many[5].clone());
+    assert_eq!(field_of(&request(json!(many))), "footsteps");
+}
+
+/// `gaitplan <args>` on `body` as its standard input: exit code and
+/// stdout.
+fn cli(args: &[&str], body: &str) -> (i32, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gaitplan"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(body.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    (
+        out.status.code().unwrap(),
+        String::from_utf8(out.stdout).unwrap(),
+    )
+}
+
+#[test]
+fn the_cli_and_the_batch_walk_footsteps_and_refuse_bad_ones() {
+    let good = request(example());
+    let (code, out) = cli(&["evaluate", "--input", "-"], &good.to_string());
+    assert_eq!(code, 0);
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["walk"], evaluate(&good)["walk"]);
+    let mut bad = example();
+    bad[3]["side"] = json!("left");
+    let lines = format!("{good}\n{}\n", request(bad));
+    let (_, out) = cli(&["batch", "--input", "-", "--output", "-"], &lines);
+    let out: Vec<Value> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(out.len(), 2);
+    assert_eq!(out[0]["walk"], evaluate(&good)["walk"]);
+    assert_eq!(out[1]["error"]["field"], "footsteps[3].side");
+}
