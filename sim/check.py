@@ -52,6 +52,51 @@ LATERAL_CASES = {
 }
 LATERAL_OPS = {"paper-fig8 lateral optimum": "optimise"}
 
+# Footstep walks (docs/model.md §12): docs/api.md's turning, stepping example
+# (one step slower and lower) as evaluate answers it and as optimise does,
+# and a quarter turn in eight steps with a side step, anisotropic inertias.
+FOOTSTEPS = [
+    {"side": "left", "x": 0.0, "y": 0.1},
+    {"side": "right", "x": 0.0, "y": -0.1},
+    {"side": "left", "x": 0.3, "y": 0.12, "yaw": 0.15},
+    {"side": "right", "x": 0.55, "y": -0.05, "yaw": 0.3,
+     "gait": {"step_period": 0.8, "apex_lift": 0.05}},
+    {"side": "left", "x": 0.7, "y": 0.2, "yaw": 0.3},
+    {"side": "right", "x": 0.75, "y": 0.02, "yaw": 0.3},
+]
+
+
+def quarter_turn(width=0.2, advance=0.3):
+    """Both feet at rest at the origin, then seven steps turning by pi/14
+    each and a closing step beside the last."""
+    out, c = [], np.zeros(2)
+    def place(c, yaw, i):
+        w = 0.5 * width if i % 2 == 0 else -0.5 * width
+        return {"side": "left" if i % 2 == 0 else "right",
+                "x": float(c[0] - w * np.sin(yaw)), "y": float(c[1] + w * np.cos(yaw)), "yaw": yaw}
+    out += [place(c, 0.0, 0), place(c, 0.0, 1)]
+    for k in range(1, 8):
+        yaw = np.pi / 2 * k / 7
+        c = c + advance * np.array([np.cos(yaw), np.sin(yaw)])
+        out.append(place(c, yaw, k + 1))
+    out.append(place(c, np.pi / 2, 9))
+    return out
+
+
+FOOTSTEP_CASES = [
+    ("footsteps, the api.md example, evaluate", "evaluate",
+     {"preset": "paper-fig8", "lateral": {}, "hip": {"x_sd": 0.17, "x_ed": 0.325},
+      "footsteps": FOOTSTEPS}),
+    ("footsteps, the api.md example, optimise", "optimise",
+     {"preset": "paper-fig8", "lateral": {}, "knots_per_phase": 2, "footsteps": FOOTSTEPS}),
+    ("footsteps, a quarter turn in 8 steps, anisotropic, evaluate", "evaluate",
+     {"preset": "paper-fig7", "lateral": {},
+      "robot": {"trunk": {"inertia_roll": 0.9, "inertia_yaw": 0.4},
+                "foot": {"inertia_roll": 0.004, "inertia_yaw": 0.012}},
+      "hip": {"x_sd": 0.17, "x_ed": 0.30, "y_s": -0.025, "y_e": 0.03},
+      "footsteps": quarter_turn()}),
+]
+
 
 # Terrain cases (docs/terrain.md's check values): paper-fig7 on a slope of
 # 0.1 rad, and up stairs of 0.1 m at hip height 0.595 m; the exported MJCF
@@ -273,6 +318,17 @@ def main(gaitplan, work, svg=None):
             if not ok:
                 failures.append(f"{case}: ZMP off by {ex.max():.3e}/{ey.max():.3e} m, "
                                 f"torques by {tau.max():.3e} N m, root residual {root.max():.3e}")
+    for name, op, request in FOOTSTEP_CASES:
+        case = name.replace(" ", "-").replace(",", "").replace(".", "")
+        ex, ey, tau, root = kinematic.lateral_errors(export(gaitplan, work, case, request, op=op))
+        ok = max(ex.max(), ey.max()) <= ZMP_TOLERANCE and tau.max() <= TORQUE_TOLERANCE \
+            and root.max() <= TORQUE_TOLERANCE
+        print(f"  {name}: {len(ex)} samples, max |ZMP - zmp_x| = {ex.max():.3e} m, "
+              f"|ZMP - zmp_y| = {ey.max():.3e} m, |torque - gaitplan's| = {tau.max():.3e} N m, "
+              f"root residual {root.max():.3e} {'ok' if ok else 'FAIL'}")
+        if not ok:
+            failures.append(f"{case}: ZMP off by {ex.max():.3e}/{ey.max():.3e} m, "
+                            f"torques by {tau.max():.3e} N m, root residual {root.max():.3e}")
     # Open loop the optimum's walk is a measurement, not a verdict: with no
     # balance controller an error in the divergent component of motion grows
     # like e^(omega t), and the same optimum 1e-6 m apart may walk or fall

@@ -95,9 +95,15 @@ def lateral_errors(directory):
     for k in range(len(table["time"])):
         data.qpos[:], data.qvel[:], data.qacc[:] = qpos[k], qvel[k], qacc[k]
         mujoco.mj_inverse(model, data)
-        fx, fy, fz, _, m_x, m_pitch = data.qfrc_inverse[:6]
+        fx, fy, fz, _, m_roll, m_pitch = data.qfrc_inverse[:6]
         x_h, y_h, z_h = qpos[k, :3]
-        zmp_x.append(abs(x_h + (m_pitch - z_h * fx) / fz - table["zmp_x"][k]))
+        # The roll and pitch hinges turn with the root's yaw (a footstep
+        # walk's trunk, docs/model.md §12): their axes are (c, s, 0) and
+        # (s, -c, 0), so the world moments are M_x = c m_roll + s m_pitch,
+        # M_y = s m_roll - c m_pitch (with no yaw m_x and -m_pitch).
+        c, s = np.cos(qpos[k, 3]), np.sin(qpos[k, 3])
+        m_x, m_y = c * m_roll + s * m_pitch, s * m_roll - c * m_pitch
+        zmp_x.append(abs(x_h + (-m_y - z_h * fx) / fz - table["zmp_x"][k]))
         zmp_y.append(abs(y_h + (m_x - z_h * fy) / fz - table["zmp_y"][k]))
         contact = np.zeros(model.nv)
         for side, body in zip(("left", "right"), feet):

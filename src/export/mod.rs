@@ -20,12 +20,14 @@ pub mod urdf;
 
 use crate::api::{EvaluateRequest, OptimiseRequest, PlanRequest};
 use crate::model::error::{Error, Result};
+use crate::model::jet::Jet;
 use crate::model::lateral::Lateral;
 use crate::model::Model;
 use crate::motion::dynamics::{joint_torques, joint_torques_on, Body, LegTorques};
 use crate::motion::hip::HipTrajectory;
 use crate::motion::spatial_dynamics::SpatialSample;
 use crate::motion::sway::Sway;
+use crate::plan::footsteps::FootstepWalk;
 use crate::plan::optimise::Options;
 use crate::plan::search::Stop;
 use crate::plan::spatial::SpatialStage;
@@ -222,10 +224,12 @@ pub struct SpatialMotion {
 pub fn generalised_3d(model: &Model, s: &SpatialSample) -> [Vec<f64>; 3] {
     let h = &s.body.hip;
     let pitch = model.gait.trunk_angle - FRAC_PI_2;
+    // A footstep walk's trunk yaws (docs/model.md §12).
+    let yaw = s.body.turn.as_ref().map_or(Jet::constant(0.0), |t| t.yaw);
     let mut out = [
-        vec![h.x.v, h.y.v, h.z.v, 0.0, 0.0, pitch],
-        vec![h.x.d, h.y.d, h.z.d, 0.0, 0.0, 0.0],
-        vec![h.x.dd, h.y.dd, h.z.dd, 0.0, 0.0, 0.0],
+        vec![h.x.v, h.y.v, h.z.v, yaw.v, 0.0, pitch],
+        vec![h.x.d, h.y.d, h.z.d, yaw.d, 0.0, 0.0],
+        vec![h.x.dd, h.y.dd, h.z.dd, yaw.dd, 0.0, 0.0],
     ];
     for j in joints_3d(s) {
         for (d, v) in j.iter().enumerate() {
@@ -432,6 +436,33 @@ impl Motion {
         })
     }
 
+    /// A footstep walk (docs/model.md §12) at its samples: the turned
+    /// body's inverse dynamics; `hip` and `sway` are the steady ones it was
+    /// planned from.
+    pub fn footstep_walk(
+        walk: &FootstepWalk,
+        lateral: &Lateral,
+        hip: &HipTrajectory,
+        sway: &Sway,
+    ) -> Result<Motion> {
+        let samples = walk
+            .sample_times()
+            .into_iter()
+            .map(|(t, side)| walk.sample(t, side))
+            .collect::<Result<_>>()?;
+        Ok(Motion {
+            model: *walk.model(),
+            samples: Vec::new(),
+            steps: Some(walk.plan().last() - 1),
+            hip: hip.clone(),
+            spatial: Some(SpatialMotion {
+                lateral: *lateral,
+                sway: sway.clone(),
+                samples,
+            }),
+        })
+    }
+
     /// The URDF document of the motion's robot (the `urdf` export).
     pub fn urdf(&self) -> String {
         match &self.spatial {
@@ -492,10 +523,13 @@ pub fn motion(op: Op, body: &[u8]) -> Result<Motion> {
     let (model, hip, steps) = match op {
         Op::Evaluate => {
             let job = decode::<EvaluateRequest>(body)?.job()?;
-            refuse_footsteps(job.footsteps.is_some())?;
             let hip = job.steady_hip();
             if let Some((lateral, knots)) = &job.lateral {
                 let sway = Sway::two_knot(&job.model.gait, *knots);
+                if let Some(plan) = &job.footsteps {
+                    let walk = FootstepWalk::new(&job.model, lateral, plan.clone(), &hip, &sway);
+                    return Motion::footstep_walk(&walk, lateral, &hip, &sway);
+                }
                 return spatial_motion(&job.model, lateral, &hip, &sway, job.output.steps, None);
             }
             (job.model, hip, job.output.steps)
@@ -531,14 +565,21 @@ pub fn motion(op: Op, body: &[u8]) -> Result<Motion> {
         }
         Op::Optimise => {
             let job = decode::<OptimiseRequest>(body)?.call_job()?;
-            refuse_footsteps(job.footsteps.is_some())?;
             let steps = job.output.steps;
-            let job = OptimiseJob {
+            // The steady optimum alone, then its footstep walk once.
+            let steady = OptimiseJob {
                 output: quiet,
-                ..job
+                footsteps: None,
+                ..job.clone()
             };
-            let optimised = job.run()?;
+            let optimised = steady.run()?;
             let hip = job.steady_hip(&optimised);
+            if let (Some((stage, walk)), Some(sway)) = (
+                job.footstep_walk(&optimised, &|| false)?,
+                job.steady_sway(&optimised),
+            ) {
+                return Motion::footstep_walk(&walk, stage.lateral(), &hip, &sway);
+            }
             // With the lateral plane: the optimised hip and sway families.
             if let (Some((lateral, _)), Some(sway)) = (&job.lateral, job.steady_sway(&optimised)) {
                 return spatial_motion(&job.model, lateral, &hip, &sway, steps, Some(&job.options));
@@ -576,14 +617,4 @@ pub fn export_json(op: Op, format: Format, body: &[u8]) -> Result<Export> {
 /// Shortest text that parses back to the same `f64`.
 pub(crate) fn num(v: f64) -> String {
     format!("{v:?}")
-}
-/// Footstep walks have no export yet (docs/api.md `footsteps`).
-fn refuse_footsteps(given: bool) -> Result<()> {
-    if given {
-        return Err(crate::model::error::Error::field(
-            "footsteps",
-            "footstep walks are not exported in this version: evaluate or optimise them",
-        ));
-    }
-    Ok(())
 }

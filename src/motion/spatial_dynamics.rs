@@ -30,9 +30,11 @@ use crate::model::Model;
 use crate::motion::contact::contact_region;
 use crate::motion::dynamics::{split_reaction, Actuators};
 use crate::motion::foot::FootState;
+use crate::motion::spatial::spatial_leg_facing;
 use crate::motion::spatial::{
     spatial_joints, spatial_leg, Frame, SpatialJoints, SpatialLeg, Sums3, Vec3,
 };
+use crate::motion::zmp::Region;
 use std::f64::consts::FRAC_PI_2;
 
 type V = [f64; 3];
@@ -99,6 +101,41 @@ pub struct SpatialBody {
     pub feet: [FootState; 2],
     /// `±W/2`.
     pub foot_y: [f64; 2],
+    /// A footstep walk's turning trunk and feet (docs/model.md §12).
+    pub turn: Option<BodyTurn>,
+}
+
+/// A foot of a footstep walk at one instant: its stride-local sagittal
+/// state (phase, pitch, heights) and where it is in the world.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlacedFoot {
+    pub state: FootState,
+    pub ankle: Vec3,
+    pub frame: Frame,
+}
+
+/// What turns in a footstep walk's body (docs/model.md §12): the trunk's
+/// yaw and `L̇`, each foot's frame, centre of mass and `L̇`, and the
+/// contact split's axes (the trunk's heading).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BodyTurn {
+    pub yaw: Jet,
+    pub trunk_l_dot: V,
+    pub feet: [PlacedFoot; 2],
+    pub foot_coms: [Vec3; 2],
+    pub foot_l_dots: [V; 2],
+    /// Each foot's touching corners' span along the heading.
+    pub regions: [Region; 2],
+    /// Each foot's centre line across the heading.
+    pub across: [f64; 2],
+}
+
+impl BodyTurn {
+    /// `(cos ψ_t, sin ψ_t)`.
+    fn heading(&self) -> [f64; 2] {
+        let (s, c) = self.yaw.v.sin_cos();
+        [c, s]
+    }
 }
 
 impl SpatialBody {
@@ -137,12 +174,101 @@ impl SpatialBody {
             legs,
             feet,
             foot_y,
+            turn: None,
+        })
+    }
+
+    /// A footstep walk's body (docs/model.md §12): the hip `(x_h, y_h)`, the
+    /// trunk turned by `yaw`, the placed feet; fails as [`Self::new`].
+    pub fn placed(
+        model: &Model,
+        lateral: &Lateral,
+        [x_h, y_h]: [Jet; 2],
+        feet: &[PlacedFoot; 2],
+        yaw: Jet,
+        time: f64,
+    ) -> Result<SpatialBody> {
+        let r = &model.robot;
+        let g = &model.gait;
+        let f = &r.foot;
+        let (sy, cy) = yaw.sin_cos();
+        let (st, ct) = (g.trunk_angle - FRAC_PI_2).sin_cos();
+        let zero = Jet::constant(0.0);
+        let trunk = Frame {
+            x: Vec3::new(cy * ct, sy * ct, Jet::constant(st)),
+            y: Vec3::new(-sy, cy, zero),
+            z: Vec3::new(-(cy * st), -(sy * st), Jet::constant(ct)),
+        };
+        let z_h = Jet::constant(g.hip_height);
+        let hip = Vec3::new(x_h, y_h, z_h);
+        let w = 0.5 * lateral.hip_width;
+        let legs = [(0, Leg::Left, w), (1, Leg::Right, -w)].map(|(k, side, w)| {
+            let at = hip + Vec3::new(-(sy * w), cy * w, zero);
+            let y = feet[k].frame.y.value();
+            spatial_leg_facing(
+                r,
+                at,
+                feet[k].ankle,
+                feet[k].frame.x,
+                [y[0], y[1]],
+                side,
+                time,
+            )
+        });
+        let [l, rr] = legs;
+        let legs = [l?, rr?];
+        let (sa, ca) = g.trunk_angle.sin_cos();
+        let reach = r.trunk.com_ratio * r.trunk.length;
+        let eps = model.sampling.contact_tolerance;
+        let (c, s) = (cy.v, sy.v);
+        let below = f.com_below * f.ankle_height;
+        let along = -f.heel_length + f.com_along * (f.heel_length + f.toe_length);
+        let half = 0.5 * lateral.foot_width;
+        let turn = BodyTurn {
+            yaw,
+            trunk_l_dot: trunk.momentum_rate(&lateral.inertias.trunk),
+            feet: *feet,
+            foot_coms: feet.map(|p| p.ankle + p.frame.x.scale(along) - p.frame.z.scale(below)),
+            foot_l_dots: feet.map(|p| p.frame.momentum_rate(&lateral.inertias.foot)),
+            regions: feet.map(|p| {
+                let mut region = Region::EMPTY;
+                for q in crate::motion::contact::contact_points(f, eps, &p.state, None) {
+                    let o = (p.ankle + p.frame.x.scale(q.along(f))).value();
+                    let y = p.frame.y.value();
+                    for side in [-half, half] {
+                        region.include(c * (o[0] + side * y[0]) + s * (o[1] + side * y[1]));
+                    }
+                }
+                region
+            }),
+            across: feet.map(|p| {
+                let a = p.ankle.value();
+                -s * a[0] + c * a[1]
+            }),
+        };
+        Ok(SpatialBody {
+            time,
+            hip,
+            trunk_com: hip
+                + Vec3::new(
+                    cy * (reach * ca),
+                    sy * (reach * ca),
+                    Jet::constant(reach * sa),
+                ),
+            trunk,
+            legs,
+            feet: feet.map(|p| p.state),
+            foot_y: [0.0; 2],
+            turn: Some(turn),
         })
     }
 
     /// Foot `k`'s frame: pitched by `θ_a`, level across.
     pub fn foot_frame(&self, k: usize) -> Frame {
-        Frame::pitched(self.feet[k].angle)
+        match &self.turn {
+            Some(t) => t.feet[k].frame,
+            None => Frame::pitched(self.feet[k].angle),
+        }
     }
 
     /// The six joint angles of each leg with their rates (left, right).
@@ -158,8 +284,8 @@ impl SpatialBody {
         let trunk = Link3 {
             mass: r.trunk.mass,
             com: self.trunk_com,
-            // The trunk does not rotate.
-            momentum_rate: [0.0; 3],
+            // The trunk rotates only when a footstep walk turns it.
+            momentum_rate: self.turn.as_ref().map_or([0.0; 3], |t| t.trunk_l_dot),
         };
         let leg = |k: usize| {
             let l = &self.legs[k];
@@ -177,11 +303,18 @@ impl SpatialBody {
                     momentum_rate: l.shin.momentum_rate(&i.shin),
                 },
                 // The foot pitches about its own principal y axis:
-                // `L̇ = −I_pitch θ̈ ŷ` exactly.
-                Link3 {
-                    mass: r.foot.mass,
-                    com: Vec3::new(c.x, Jet::constant(self.foot_y[k]), c.z),
-                    momentum_rate: [0.0, -i.foot.pitch * f.angle.dd, 0.0],
+                // `L̇ = −I_pitch θ̈ ŷ` exactly; a footstep walk's also yaws.
+                match &self.turn {
+                    Some(t) => Link3 {
+                        mass: r.foot.mass,
+                        com: t.foot_coms[k],
+                        momentum_rate: t.foot_l_dots[k],
+                    },
+                    None => Link3 {
+                        mass: r.foot.mass,
+                        com: Vec3::new(c.x, Jet::constant(self.foot_y[k]), c.z),
+                        momentum_rate: [0.0, -i.foot.pitch * f.angle.dd, 0.0],
+                    },
                 },
             ]
         };
@@ -250,6 +383,9 @@ pub fn contacts(
     zmp: [f64; 2],
 ) -> [Contact3; 2] {
     let (f, m) = body.ground_wrench(model, lateral);
+    if let Some(turn) = &body.turn {
+        return turned_contacts(turn, f, m, zmp);
+    }
     let foot = &model.robot.foot;
     let eps = model.sampling.contact_tolerance;
     let regions = [0, 1].map(|k| contact_region(foot, eps, &body.feet[k], None));
@@ -272,6 +408,37 @@ pub fn contacts(
         Contact3 {
             force: [c.force.0, f[1] * share[k], c.force.1],
             at: [c.x, body.foot_y[k] + offset, 0.0],
+            yaw_moment: tau_z * share[k],
+        }
+    })
+}
+
+/// [`contacts`] of a footstep walk's body: the same rule in the trunk's
+/// heading frame, along it as the sagittal split, across it on each foot's
+/// centre line shifted by the common offset (docs/model.md §12).
+fn turned_contacts(turn: &BodyTurn, f: V, m: V, zmp: [f64; 2]) -> [Contact3; 2] {
+    let [c, s] = turn.heading();
+    let along = |v: [f64; 2]| c * v[0] + s * v[1];
+    let across = |v: [f64; 2]| -s * v[0] + c * v[1];
+    let planar = split_reaction((along([f[0], f[1]]), f[2]), along(zmp), turn.regions);
+    let share = planar.map(|p| if f[2] != 0.0 { p.force.1 / f[2] } else { 0.0 });
+    let p = [zmp[0], zmp[1], 0.0];
+    let tau_z = sub(m, cross(p, f))[2];
+    let f_across = across([f[0], f[1]]);
+    let offset = across(zmp) - (share[0] * turn.across[0] + share[1] * turn.across[1]);
+    [0, 1].map(|k| {
+        if share[k] == 0.0 {
+            return Contact3 {
+                force: [0.0; 3],
+                at: p,
+                yaw_moment: 0.0,
+            };
+        }
+        let (fa, fc) = (planar[k].force.0, f_across * share[k]);
+        let (a, b) = (planar[k].x, turn.across[k] + offset);
+        Contact3 {
+            force: [c * fa - s * fc, s * fa + c * fc, planar[k].force.1],
+            at: [c * a - s * b, s * a + c * b, 0.0],
             yaw_moment: tau_z * share[k],
         }
     })

@@ -11,12 +11,14 @@ use crate::model::spline::Spline;
 use crate::model::terrain::Ground;
 use crate::model::Model;
 use crate::motion::contact::{stride_clearance, stride_switches, Point};
+use crate::motion::dynamics::{ActuatorSeries, Actuators};
 use crate::motion::foot::{FootPhase, FootState, FootTrajectory, Side, KNOT_TOLERANCE};
 use crate::motion::hip::HipTrajectory;
 use crate::motion::spatial::{Frame, Vec3};
+use crate::motion::spatial_dynamics::{self, PlacedFoot, SpatialBody, SpatialSample};
 use crate::motion::sway::Sway;
 use crate::plan::report::{InstantKind, Series, Warning};
-use crate::plan::spatial::{PlacedFoot, SpatialInstant, SpatialStage};
+use crate::plan::spatial::{SpatialInstant, SpatialStage};
 use crate::plan::walk::{Instant, PhaseMargin, Piecewise, WalkMargins, WalkReport};
 use serde::Serialize;
 
@@ -115,6 +117,10 @@ impl FootstepWalk {
     /// The same walk with another hip `(x_h, y_h)` on `[0, t_e]`.
     pub fn with_hip(self, hip: [Piecewise; 2]) -> FootstepWalk {
         FootstepWalk { hip, ..self }
+    }
+
+    pub fn model(&self) -> &Model {
+        &self.model
     }
 
     pub fn plan(&self) -> &Footsteps {
@@ -422,6 +428,32 @@ impl FootstepWalk {
         out
     }
 
+    /// The samples' times and sides: every `dt` from 0, and `t_e` from the
+    /// left (the exports' and the actuators' samples).
+    pub fn sample_times(&self) -> Vec<(f64, Side)> {
+        self.instants()
+            .into_iter()
+            .filter(|i| i.sample)
+            .map(|i| (i.t, i.side))
+            .collect()
+    }
+
+    /// The 3-D inverse dynamics at `t` on `side` of any boundary: the
+    /// turned body at the walk's hip and feet, its ZMP, contacts and the
+    /// twelve joints' torques (docs/model.md §11, §12).
+    pub fn sample(&self, t: f64, side: Side) -> Result<SpatialSample> {
+        let feet = [0, 1].map(|k| self.foot(k, t, side));
+        let body = SpatialBody::placed(
+            &self.model,
+            &self.lateral,
+            self.hip(t),
+            &feet,
+            self.trunk_yaw(t),
+            t,
+        )?;
+        spatial_dynamics::solve(&self.model, &self.lateral, body)
+    }
+
     /// The walk's instants with their hip-independent 3-D state.
     pub(crate) fn spatial_instants(&self) -> Vec<(Instant, SpatialInstant)> {
         self.instants()
@@ -472,10 +504,18 @@ impl FootstepWalk {
     /// request.
     pub fn evaluate(&self, stage: &SpatialStage, with_series: bool) -> Result<WalkReport> {
         let mut series = with_series.then(Series::default);
+        let mut actuators = Actuators {
+            series: with_series.then(ActuatorSeries::default),
+            ..Actuators::default()
+        };
         let f = &self.model.robot.foot;
         let mut scored = Vec::new();
         for (i, inst) in self.spatial_instants() {
             let [x, y] = self.hip(i.t);
+            if i.sample {
+                let s = self.sample(i.t, i.side)?;
+                actuators.record_spatial(i.t, &s.joints, &s.torques);
+            }
             let out = series.as_mut().filter(|_| i.sample);
             let (d, gaps) = stage.score(&inst, x, y, out)?;
             let pivot = if i.sample {
@@ -570,7 +610,7 @@ impl FootstepWalk {
                 end: phase(tl1, te),
                 whole: phase(0.0, te),
             },
-            actuators: None,
+            actuators: Some(actuators),
             series,
             footsteps: Some(steps),
         })

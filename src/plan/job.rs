@@ -435,6 +435,44 @@ impl OptimiseJob {
     }
 }
 
+impl OptimiseJob {
+    /// With `footsteps`: the walk optimised from the evaluate hip of the
+    /// steady optimum's two-knot summary `out` (which the whole walk's
+    /// family holds exactly), with the stage that scores it.
+    pub fn footstep_walk(
+        &self,
+        out: &Optimised,
+        stop: Stop,
+    ) -> Result<Option<(SpatialStage, FootstepWalk)>> {
+        let (Some(plan), Some((lateral, sway))) = (&self.footsteps, &self.lateral) else {
+            return Ok(None);
+        };
+        let g = &self.model.gait;
+        let h = &out.hip;
+        let hip = HipTrajectory::two_knot(
+            g,
+            HipKnots {
+                x_sd: h.x_sd,
+                x_ed: h.x_ed,
+            },
+        );
+        let knots = LateralKnots {
+            y_s: h.y_s.unwrap_or(sway.y_s),
+            y_e: h.y_e.unwrap_or(sway.y_e),
+        };
+        let stage = SpatialStage::new(&self.model, lateral)?;
+        let walk = FootstepWalk::new(
+            &self.model,
+            lateral,
+            plan.clone(),
+            &hip,
+            &Sway::two_knot(g, knots),
+        );
+        let (walk, _) = optimise_footstep_walk(&stage, walk, &self.options, stop)?;
+        Ok(Some((stage, walk)))
+    }
+}
+
 impl Job for OptimiseJob {
     type Output = Optimised;
 
@@ -448,31 +486,7 @@ impl Job for OptimiseJob {
                 self.output.series,
                 stop,
             )?;
-            if let Some(plan) = &self.footsteps {
-                // From the evaluate hip of the steady optimum's two-knot
-                // summary, which the whole walk's family holds exactly.
-                let g = &self.model.gait;
-                let h = &out.hip;
-                let hip = HipTrajectory::two_knot(
-                    g,
-                    HipKnots {
-                        x_sd: h.x_sd,
-                        x_ed: h.x_ed,
-                    },
-                );
-                let knots = LateralKnots {
-                    y_s: h.y_s.unwrap_or(sway.y_s),
-                    y_e: h.y_e.unwrap_or(sway.y_e),
-                };
-                let stage = SpatialStage::new(&self.model, lateral)?;
-                let walk = FootstepWalk::new(
-                    &self.model,
-                    lateral,
-                    plan.clone(),
-                    &hip,
-                    &Sway::two_knot(g, knots),
-                );
-                let (walk, _) = optimise_footstep_walk(&stage, walk, &self.options, stop)?;
+            if let Some((stage, walk)) = self.footstep_walk(&out, stop)? {
                 out.walk = Some(walk.evaluate(&stage, self.output.series)?);
                 return Ok(out);
             }

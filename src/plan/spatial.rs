@@ -21,7 +21,7 @@ use crate::motion::spatial::{
     forward, spatial_joints, spatial_leg_along, spatial_leg_facing, Frame, SpatialJoints,
     SpatialLeg, Sums3, Vec3,
 };
-use crate::motion::spatial_dynamics::{self, SpatialBody, SpatialSample};
+use crate::motion::spatial_dynamics::{self, PlacedFoot, SpatialBody, SpatialSample};
 use crate::motion::sway::Sway;
 use crate::motion::zmp::Region;
 use crate::plan::evaluate::{MarginSummary, Report, Stage};
@@ -73,15 +73,6 @@ pub(crate) struct Turn {
     left: [[f64; 2]; 2],
     /// `(cos ψ_t, sin ψ_t)`: the extents' axes.
     heading: [f64; 2],
-}
-
-/// A foot of a footstep walk at one instant: its stride-local sagittal
-/// state (phase, pitch, heights) and where it is in the world.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct PlacedFoot {
-    pub state: FootState,
-    pub ankle: Vec3,
-    pub frame: Frame,
 }
 
 impl Turn {
