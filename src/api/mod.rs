@@ -310,7 +310,7 @@ fn resolve_footsteps(
     model: &Model,
     footsteps: Option<&[FootstepInput]>,
     steps: Option<i64>,
-    lateral: bool,
+    lateral: Option<&Lateral>,
 ) -> Result<Option<crate::model::footsteps::Footsteps>> {
     use crate::model::error::Leg;
     use crate::model::footsteps::{FootstepSpec, Footsteps, StepGait, MAX_FOOTSTEPS};
@@ -323,12 +323,12 @@ fn resolve_footsteps(
             "give steps or footsteps, not both (steps: N is a straight footstep list)",
         ));
     }
-    if !lateral {
+    let Some(lateral) = lateral else {
         return Err(Error::field(
             "footsteps",
             "is a 3-D walk: give lateral too (\"lateral\": {} for the defaults)",
         ));
-    }
+    };
     if list.len() > MAX_FOOTSTEPS {
         return Err(Error::field(
             "footsteps",
@@ -381,7 +381,10 @@ fn resolve_footsteps(
             })
         })
         .collect::<Result<Vec<_>>>()?;
-    Footsteps::new(model, &specs).map(Some)
+    let plan = Footsteps::new(model, &specs)?;
+    // The geometry (overlapping soles, swings, turns) before any planning.
+    crate::plan::footsteps::FootstepWalk::feet(model, lateral, plan.clone())?;
+    Ok(Some(plan))
 }
 
 /// The inputs every call shares (docs/api.md *Inputs*).
@@ -480,7 +483,7 @@ impl EvaluateRequest {
                 &model,
                 self.footsteps.as_deref(),
                 self.steps,
-                lateral.is_some(),
+                lateral.as_ref().map(|l| &l.0),
             )?,
             lateral,
         })
@@ -750,7 +753,7 @@ impl OptimiseRequest {
                 &model,
                 self.footsteps.as_deref(),
                 self.steps,
-                lateral.is_some(),
+                lateral.as_ref().map(|l| &l.0),
             )?,
             lateral,
         })

@@ -527,7 +527,7 @@ pub fn motion(op: Op, body: &[u8]) -> Result<Motion> {
             if let Some((lateral, knots)) = &job.lateral {
                 let sway = Sway::two_knot(&job.model.gait, *knots);
                 if let Some(plan) = &job.footsteps {
-                    let walk = FootstepWalk::new(&job.model, lateral, plan.clone(), &hip, &sway);
+                    let walk = FootstepWalk::new(&job.model, lateral, plan.clone(), &hip, &sway)?;
                     return Motion::footstep_walk(&walk, lateral, &hip, &sway);
                 }
                 return spatial_motion(&job.model, lateral, &hip, &sway, job.output.steps, None);

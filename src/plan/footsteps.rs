@@ -4,7 +4,7 @@
 //! `optimise`, and the 3-D margin at every instant, per step and per phase.
 
 use crate::model::error::{Leg, Result};
-use crate::model::footsteps::{Footstep, Footsteps};
+use crate::model::footsteps::{wrap, Footstep, Footsteps};
 use crate::model::jet::Jet;
 use crate::model::lateral::Lateral;
 use crate::model::spline::Spline;
@@ -68,6 +68,46 @@ fn smoothstep(t: f64, a: f64, b: f64) -> Jet {
     )
 }
 
+/// The largest turn between the two feet standing together, and of one
+/// foot over its stride (rad, docs/api.md `footsteps`): each hip-yaw joint
+/// then turns at most a quarter turn from the trunk's heading.
+pub const MAX_TURN: f64 = std::f64::consts::FRAC_PI_2;
+
+/// Samples per swing at which the swinging sole is checked against the
+/// standing one.
+const SWING_CHECKS: usize = 32;
+
+/// The sole's four corners on the ground for the ankle `(x, y)` at yaw `ψ`.
+fn sole(f: &crate::model::Foot, width: f64, [x, y]: [f64; 2], yaw: f64) -> [[f64; 2]; 4] {
+    let [c, s] = heading(yaw);
+    let w = 0.5 * width;
+    [
+        (-f.heel_length, -w),
+        (f.toe_length, -w),
+        (f.toe_length, w),
+        (-f.heel_length, w),
+    ]
+    .map(|(a, b)| [x + a * c - b * s, y + a * s + b * c])
+}
+
+/// Whether two convex quadrilaterals share interior points (touching
+/// edges do not): no edge normal of either separates them.
+fn overlap(a: &[[f64; 2]; 4], b: &[[f64; 2]; 4]) -> bool {
+    let separated = |p: &[[f64; 2]; 4], q: &[[f64; 2]; 4]| {
+        (0..4).any(|i| {
+            let (u, v) = (p[i], p[(i + 1) % 4]);
+            let n = [v[1] - u[1], u[0] - v[0]];
+            let proj = |r: &[f64; 2]| n[0] * (r[0] - u[0]) + n[1] * (r[1] - u[1]);
+            let (pmax, qmin) = (
+                p.iter().map(proj).fold(f64::NEG_INFINITY, f64::max),
+                q.iter().map(proj).fold(f64::INFINITY, f64::min),
+            );
+            qmin >= pmax - 1e-12
+        })
+    };
+    !(separated(a, b) || separated(b, a))
+}
+
 fn heading(yaw: f64) -> [f64; 2] {
     let (s, c) = yaw.sin_cos();
     [c, s]
@@ -87,14 +127,24 @@ fn yawed(yaw: Jet, pitch: Jet) -> Frame {
 impl FootstepWalk {
     /// The walk of `plan` with the `evaluate` hip of docs/model.md §12: the
     /// steady hip `steady` and sway `sway` (the request's knots) applied in
-    /// each step's frame, joined C² to rest.
+    /// each step's frame, joined C² to rest. Fails naming the footstep when
+    /// two standing soles overlap, a swing passes through the standing
+    /// foot, or a turn exceeds [`MAX_TURN`].
     pub fn new(
         model: &Model,
         lateral: &Lateral,
         plan: Footsteps,
         steady: &HipTrajectory,
         sway: &Sway,
-    ) -> FootstepWalk {
+    ) -> Result<FootstepWalk> {
+        let mut walk = FootstepWalk::feet(model, lateral, plan)?;
+        walk.hip = walk.evaluate_hip(steady, sway);
+        Ok(walk)
+    }
+
+    /// The walk's feet alone (its hip still at the origin), checked as
+    /// [`Self::new`] checks them: what a request is validated with.
+    pub fn feet(model: &Model, lateral: &Lateral, plan: Footsteps) -> Result<FootstepWalk> {
         let strides = (0..=plan.last())
             .map(|i| {
                 (i >= 2).then(|| {
@@ -103,15 +153,77 @@ impl FootstepWalk {
                 })
             })
             .collect();
-        let mut walk = FootstepWalk {
+        let walk = FootstepWalk {
             model: *model,
             lateral: *lateral,
             plan,
             strides,
             hip: std::array::from_fn(|_| Piecewise::hermite(&[0.0, 1.0], &[0.0; 2], &[0.0; 2])),
         };
-        walk.hip = walk.evaluate_hip(steady, sway);
-        walk
+        walk.check()?;
+        Ok(walk)
+    }
+
+    /// The footsteps' geometry (docs/api.md `footsteps`, *Validation*).
+    fn check(&self) -> Result<()> {
+        use crate::model::error::Error;
+        let f = &self.model.robot.foot;
+        let w = self.lateral.foot_width;
+        let p = &self.plan;
+        let at = |i: usize| {
+            let s = self.step(i);
+            sole(f, w, s.point(), s.yaw)
+        };
+        for i in 1..=p.last() {
+            if overlap(&at(i), &at(i - 1)) {
+                return Err(Error::field(
+                    format!("footsteps[{i}]"),
+                    format!(
+                        "its sole overlaps footsteps[{}]'s, standing beside it",
+                        i - 1
+                    ),
+                ));
+            }
+            let turn = wrap(self.step(i).yaw - self.step(i - 1).yaw).abs();
+            let stride = if i >= 2 {
+                (self.step(i).yaw - self.step(i - 2).yaw).abs()
+            } else {
+                0.0
+            };
+            if turn > MAX_TURN + 1e-12 || stride > MAX_TURN + 1e-12 {
+                return Err(Error::field(
+                    format!("footsteps[{i}].yaw"),
+                    format!(
+                        "turns {turn:.3} rad from the other foot and {stride:.3} rad over its \
+                         stride: the hip-yaw joints allow at most {MAX_TURN:.3} rad"
+                    ),
+                ));
+            }
+        }
+        for i in 2..=p.last() {
+            let g = p.gait(i);
+            let k = usize::from(self.step(i).side == Leg::Right);
+            let stance = at(i - 1);
+            for j in 1..SWING_CHECKS {
+                let t = p.time(i - 1)
+                    + g.double_support
+                    + (g.step_period - g.double_support) * j as f64 / SWING_CHECKS as f64;
+                let foot = self.foot(k, t, Side::Right);
+                let a = foot.ankle.value();
+                let y = foot.frame.y.value();
+                if overlap(&sole(f, w, [a[0], a[1]], (-y[0]).atan2(y[1])), &stance) {
+                    return Err(Error::field(
+                        format!("footsteps[{i}]"),
+                        format!(
+                            "its swing passes through the foot standing on footsteps[{}] at \
+                             t = {t:.3} s",
+                            i - 1
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// The same walk with another hip `(x_h, y_h)` on `[0, t_e]`.
@@ -647,7 +759,7 @@ mod tests_support {
         s: &Sway,
     ) -> FootstepWalk {
         let plan = Footsteps::new(model, specs).unwrap();
-        FootstepWalk::new(model, lateral, plan, h, s)
+        FootstepWalk::new(model, lateral, plan, h, s).unwrap()
     }
 
     /// Footsteps along a centre line: both feet at rest at the origin, then
@@ -719,6 +831,105 @@ mod tests_support {
 #[cfg(test)]
 mod tests {
     use super::tests_support::*;
+
+    #[test]
+    fn the_hip_is_c2_from_rest_to_rest() {
+        let (model, lateral, hip, sway) = setup(FIG8);
+        for (name, specs) in targets() {
+            let walk = walk_of(&model, &lateral, &specs, &hip, &sway);
+            let te = walk.duration();
+            for p in walk.hip_pieces() {
+                let k = p.knots();
+                assert!(k[0] == 0.0 && (k[k.len() - 1] - te).abs() < 1e-12, "{name}");
+                for i in 1..k.len() - 1 {
+                    let (a, b) = (p.eval_segment(i - 1, k[i]), p.eval_segment(i, k[i]));
+                    for (u, v) in [(a.v, b.v), (a.d, b.d), (a.dd, b.dd)] {
+                        assert!((u - v).abs() < 1e-8, "{name} at {}: {u} vs {v}", k[i]);
+                    }
+                }
+                for t in [0.0, te] {
+                    let j = p.eval(t);
+                    assert!(
+                        j.d.abs() < 1e-9 && j.dd.abs() < 1e-9,
+                        "{name}: not at rest at {t}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn touching_corners_stay_put_and_the_feet_land_on_their_footsteps() {
+        let (model, lateral, hip, sway) = setup(FIG8);
+        let f = model.robot.foot;
+        let eps = model.sampling.contact_tolerance;
+        let half = 0.5 * lateral.foot_width;
+        for (name, specs) in targets() {
+            let walk = walk_of(&model, &lateral, &specs, &hip, &sway);
+            let mut worst = 0.0f64;
+            for k in 0..2 {
+                let mut held: std::collections::HashMap<(bool, bool), [f64; 3]> =
+                    Default::default();
+                let n = (walk.duration() / 1e-3) as usize;
+                for m in 0..=n {
+                    let p = walk.foot(k, m as f64 * 1e-3, Side::Right);
+                    let touching = crate::motion::contact::contact_points(&f, eps, &p.state, None);
+                    held.retain(|key, _| touching.iter().any(|q| (*q == Point::Toe) == key.0));
+                    for q in touching {
+                        for side in [false, true] {
+                            let w = if side { half } else { -half };
+                            let c = (p.ankle + p.frame.x.scale(q.along(&f)) + p.frame.y.scale(w)
+                                - p.frame.z.scale(f.ankle_height))
+                            .value();
+                            let first = *held.entry((q == Point::Toe, side)).or_insert(c);
+                            let d = ((c[0] - first[0]).powi(2) + (c[1] - first[1]).powi(2)).sqrt();
+                            worst = worst.max(d);
+                        }
+                    }
+                }
+            }
+            assert!(worst < 1e-4, "{name}: a touching corner slides {worst} m");
+            let plan = walk.plan();
+            for (i, s) in plan.footsteps().iter().enumerate().skip(2) {
+                let k = usize::from(s.side == Leg::Right);
+                let t = plan.time(i) + plan.gait(i).double_support + 1e-6;
+                let p = walk.foot(k, t.min(walk.duration()), Side::Right);
+                let a = p.ankle.value();
+                let y = p.frame.y.value();
+                assert!(
+                    (a[0] - s.x).abs() < 1e-12 && (a[1] - s.y).abs() < 1e-12,
+                    "{name} {i}"
+                );
+                assert!(
+                    ((-y[0]).atan2(y[1]) - wrap(s.yaw)).abs() < 1e-12,
+                    "{name} {i}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn overlapping_soles_swings_through_a_foot_and_sharp_turns_are_refused() {
+        let (model, lateral, _, _) = setup(FIG8);
+        let field = |specs: &[FootstepSpec]| {
+            let plan = Footsteps::new(&model, specs).unwrap();
+            match FootstepWalk::feet(&model, &lateral, plan) {
+                Err(crate::model::error::Error::InvalidField { field, .. }) => field,
+                other => panic!("{:?}", other.map(|_| ())),
+            }
+        };
+        let base = Footsteps::of_steps(2, 0.5, 0.2);
+        let mut s = base.clone();
+        s[1].y = 0.02;
+        assert_eq!(field(&s), "footsteps[1]");
+        // The right foot steps across to the left of the standing left foot.
+        let mut s = base.clone();
+        s[3].y = 0.3;
+        assert_eq!(field(&s), "footsteps[3]");
+        let mut s = base.clone();
+        s[4].yaw = 1.7;
+        assert_eq!(field(&s), "footsteps[4].yaw");
+    }
 
     #[test]
     fn the_steps_list_walks_as_the_steps_walk() {

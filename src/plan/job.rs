@@ -110,7 +110,7 @@ impl Job for EvaluateJob {
                         plan.clone(),
                         &self.steady_hip(),
                         &sway,
-                    );
+                    )?;
                     Some(walk.evaluate(&stage, self.output.series)?)
                 }
                 None => walk_3d(
@@ -467,7 +467,7 @@ impl OptimiseJob {
             plan.clone(),
             &hip,
             &Sway::two_knot(g, knots),
-        );
+        )?;
         let (walk, _) = optimise_footstep_walk(&stage, walk, &self.options, stop)?;
         Ok(Some((stage, walk)))
     }
