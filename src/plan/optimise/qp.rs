@@ -20,6 +20,8 @@ pub struct Qp {
     pub equalities: Vec<Vec<(usize, f64)>>,
     /// Rows `(a_r, b_r)`.
     pub rows: Vec<(Vec<f64>, f64)>,
+    /// Rows `a·x ≤ b` given by their nonzero entries, after `rows`.
+    pub sparse_rows: Vec<(Vec<(usize, f64)>, f64)>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -38,7 +40,13 @@ impl Qp {
             q: vec![0.0; n],
             equalities: Vec::new(),
             rows: Vec::new(),
+            sparse_rows: Vec::new(),
         }
+    }
+
+    /// A row `a·x ≤ b` by its nonzero entries.
+    pub fn sparse_row(&mut self, a: Vec<(usize, f64)>, b: f64) {
+        self.sparse_rows.push((a, b));
     }
 
     pub fn row(&mut self, a: Vec<f64>, b: f64) {
@@ -55,21 +63,44 @@ impl Qp {
                 row[c] += v;
             }
         }
-        let a = csc(eq + self.rows.len(), n, |r, c| {
-            if r < eq {
-                dense_eq[r][c]
-            } else {
-                self.rows[r - eq].0[c]
+        let dense = eq + self.rows.len();
+        let a = if self.sparse_rows.is_empty() {
+            csc(dense, n, |r, c| {
+                if r < eq {
+                    dense_eq[r][c]
+                } else {
+                    self.rows[r - eq].0[c]
+                }
+            })
+        } else {
+            let mut entries: Vec<(usize, usize, f64)> = Vec::new();
+            for (r, e) in self.equalities.iter().enumerate() {
+                entries.extend(e.iter().map(|&(c, v)| (c, r, v)));
             }
-        });
+            for (r, (row, _)) in self.rows.iter().enumerate() {
+                entries.extend(
+                    row.iter()
+                        .enumerate()
+                        .filter(|(_, v)| **v != 0.0)
+                        .map(|(c, &v)| (c, eq + r, v)),
+                );
+            }
+            for (r, (row, _)) in self.sparse_rows.iter().enumerate() {
+                entries.extend(row.iter().map(|&(c, v)| (c, dense + r, v)));
+            }
+            triplets(dense + self.sparse_rows.len(), n, entries)
+        };
         let b: Vec<f64> = std::iter::repeat_n(0.0, eq)
             .chain(self.rows.iter().map(|r| r.1))
+            .chain(self.sparse_rows.iter().map(|r| r.1))
             .collect();
         let mut cones = Vec::with_capacity(2);
         if eq > 0 {
             cones.push(SupportedConeT::ZeroConeT(eq));
         }
-        cones.push(SupportedConeT::NonnegativeConeT(self.rows.len()));
+        cones.push(SupportedConeT::NonnegativeConeT(
+            self.rows.len() + self.sparse_rows.len(),
+        ));
         let settings = DefaultSettingsBuilder::default()
             .verbose(false)
             .build()
@@ -95,6 +126,29 @@ impl Qp {
 }
 
 /// Column-compressed copy of the nonzeros of an `m × n` matrix given by entry.
+/// The `m × n` matrix of `(column, row, value)` entries, duplicates summed.
+fn triplets(m: usize, n: usize, mut entries: Vec<(usize, usize, f64)>) -> CscMatrix<f64> {
+    entries.sort_by_key(|&(c, r, _)| (c, r));
+    let mut colptr = vec![0; n + 1];
+    let mut rowval: Vec<usize> = Vec::with_capacity(entries.len());
+    let mut nzval: Vec<f64> = Vec::with_capacity(entries.len());
+    let mut last = None;
+    for (c, r, v) in entries {
+        if last == Some((c, r)) {
+            *nzval.last_mut().expect("a previous entry") += v;
+            continue;
+        }
+        last = Some((c, r));
+        rowval.push(r);
+        nzval.push(v);
+        colptr[c + 1] = rowval.len();
+    }
+    for c in 1..=n {
+        colptr[c] = colptr[c].max(colptr[c - 1]);
+    }
+    CscMatrix::new(m, n, colptr, rowval, nzval)
+}
+
 fn csc(m: usize, n: usize, at: impl Fn(usize, usize) -> f64) -> CscMatrix<f64> {
     let mut colptr = Vec::with_capacity(n + 1);
     let mut rowval = Vec::new();

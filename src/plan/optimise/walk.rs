@@ -276,49 +276,124 @@ impl Problem for Transition<'_> {
             .map(|(gap, a)| gap + l1(a))
             .fold(f64::INFINITY, f64::min);
         let w = self.options.smoothness_weight;
-        let (_, grad, hess) = self.energy(&x.p);
-        let mut qp = Qp::new(n + 1);
-        for (r, (row, h)) in qp.p.iter_mut().zip(&hess).enumerate() {
-            for (p, h) in row.iter_mut().zip(h) {
-                *p = w * h;
+        // The QP in every knot's value and slope (the C² conditions as
+        // equalities): each row then touches one segment's four entries
+        // per coordinate, and the KKT system stays sparse.
+        let k = self.knots();
+        let m = 2 * (k + 1);
+        let nv = 2 * m;
+        let value = |c: usize, j: usize| c * m + j;
+        let slope = |c: usize, j: usize| c * m + k + 1 + j;
+        // Segment i's (v_i, s_i, v_{i+1}, s_{i+1}) of coordinate c.
+        let entries =
+            |c: usize, i: usize| [value(c, i), slope(c, i), value(c, i + 1), slope(c, i + 1)];
+        let vs: Vec<(Vec<f64>, Vec<f64>)> = (0..2)
+            .map(|c| Self::solve(&self.t, &self.ends[c], &x.p[c * nf..(c + 1) * nf]))
+            .collect();
+        let mut qp = Qp::new(nv + 1);
+        for c in 0..2 {
+            let (v, sl) = &vs[c];
+            for i in 0..k {
+                let h = self.t[i + 1] - self.t[i];
+                let idx = entries(c, i);
+                let at = [v[i], sl[i], v[i + 1], sl[i + 1]];
+                let curvature = |u: f64| {
+                    let wts = hermite_weights(u, h)[2];
+                    (wts.iter().zip(&at).map(|(w, x)| w * x).sum::<f64>(), wts)
+                };
+                let ((ca, ga), (cb, gb)) = (curvature(0.0), curvature(1.0));
+                for r in 0..4 {
+                    qp.q[idx[r]] +=
+                        w * h * (2.0 * ca * ga[r] + cb * ga[r] + ca * gb[r] + 2.0 * cb * gb[r])
+                            / 3.0;
+                    for q in 0..4 {
+                        qp.p[idx[r]][idx[q]] += w
+                            * h
+                            * (2.0 * ga[r] * ga[q]
+                                + ga[r] * gb[q]
+                                + gb[r] * ga[q]
+                                + 2.0 * gb[r] * gb[q])
+                            / 3.0;
+                    }
+                }
             }
-            row[r] += PROXIMAL;
-            qp.q[r] = w * grad[r];
-        }
-        qp.q[n] = -1.0;
-        for (gap, a) in rows.iter().flatten() {
-            if gap - l1(a) <= upper_bound {
-                // gap + a·δ ≥ s.
-                let mut row: Vec<f64> = a.iter().map(|v| -v).collect();
-                row.push(1.0);
-                qp.row(row, *gap);
+            for j in 2..k - 1 {
+                qp.p[value(c, j)][value(c, j)] += PROXIMAL;
+            }
+            // The ends stay put; C² at the inner knots and the end
+            // curvatures keep their values.
+            for e in [value(c, 0), slope(c, 0), value(c, k), slope(c, k)] {
+                qp.equalities.push(vec![(e, 1.0)]);
+            }
+            let accel = |i: usize, u: f64, sign: f64| {
+                let wts = hermite_weights(u, self.t[i + 1] - self.t[i])[2];
+                entries(c, i)
+                    .into_iter()
+                    .zip(wts)
+                    .map(move |(e, w)| (e, sign * w))
+            };
+            qp.equalities.push(accel(0, 0.0, 1.0).collect());
+            qp.equalities.push(accel(k - 1, 1.0, 1.0).collect());
+            for i in 1..k {
+                qp.equalities
+                    .push(accel(i - 1, 1.0, 1.0).chain(accel(i, 0.0, -1.0)).collect());
             }
         }
-        for (i, l) in lin.iter().enumerate() {
+        qp.q[nv] = -1.0;
+        // Instant i's row over both coordinates' segment entries, for
+        // weights `g` of (x, ẋ, ẍ, y, ẏ, ÿ).
+        let local_row = |i: usize, g: [f64; 6], orders: usize| {
+            let t = self.instants[i].t;
+            let seg = self.segment(t);
+            let h = self.t[seg + 1] - self.t[seg];
+            let wts = hermite_weights((t - self.t[seg]) / h, h);
+            let mut row = Vec::with_capacity(8);
+            for c in 0..2 {
+                for (r, e) in entries(c, seg).into_iter().enumerate() {
+                    let a: f64 = (0..orders).map(|o| g[3 * c + o] * wts[o][r]).sum();
+                    row.push((e, a));
+                }
+            }
+            row
+        };
+        for (i, (l, plane_rows)) in lin.iter().zip(&rows).enumerate() {
+            for ((gap, a), (_, g)) in plane_rows.iter().zip(&l.gaps) {
+                if gap - l1(a) <= upper_bound {
+                    // gap + a·δ ≥ s.
+                    let mut row: Vec<(usize, f64)> = local_row(i, *g, 3)
+                        .into_iter()
+                        .map(|(e, v)| (e, -v))
+                        .collect();
+                    row.push((nv, 1.0));
+                    qp.sparse_row(row, *gap);
+                }
+            }
             let b0 = &self.local[i][0];
             for &(len, [dx, dy]) in &l.legs {
-                let mut row = vec![0.0; n + 1];
-                for (k, r) in b0.iter().enumerate() {
-                    row[k] = dx * r;
-                    row[nf + k] = dy * r;
-                }
-                if len + l1(&row[..n]) >= self.reach_limit {
-                    qp.row(row, self.reach_limit - len);
+                let reach: f64 = b0.iter().map(|r| r.abs()).sum::<f64>() * (dx.abs() + dy.abs());
+                if len + reach * radius >= self.reach_limit {
+                    qp.sparse_row(
+                        local_row(i, [dx, 0.0, 0.0, dy, 0.0, 0.0], 1),
+                        self.reach_limit - len,
+                    );
                 }
             }
         }
-        for k in 0..n {
-            let mut up = vec![0.0; n + 1];
-            up[k] = 1.0;
-            let down: Vec<f64> = up.iter().map(|v| -v).collect();
-            qp.row(up, radius);
-            qp.row(down, radius);
+        for c in 0..2 {
+            for j in 2..k - 1 {
+                qp.sparse_row(vec![(value(c, j), 1.0)], radius);
+                qp.sparse_row(vec![(value(c, j), -1.0)], radius);
+            }
         }
         let sol = qp.solve();
         if !sol.usable {
             return Ok((vec![0.0; n], 0.0, sol.status, false));
         }
-        let delta = sol.x[..n].to_vec();
+        let delta: Vec<f64> = (0..2)
+            .flat_map(|c| (2..k - 1).map(move |j| (c, j)))
+            .map(|(c, j)| sol.x[value(c, j)])
+            .collect();
+        let t_gain = sol.x[nv];
         let trial: Vec<f64> = x.p.iter().zip(&delta).map(|(a, b)| a + b).collect();
         // The gain the model predicts, measured in the model: outside the
         // polygon its smallest gap is above the true signed distance, and a
@@ -329,7 +404,7 @@ impl Problem for Transition<'_> {
             .map(|(gap, _)| *gap)
             .fold(f64::INFINITY, f64::min);
         let energy_now = x.margin - x.objective;
-        let predicted = (sol.x[n] - w * self.energy(&trial).0) - (model_now - energy_now);
+        let predicted = (t_gain - w * self.energy(&trial).0) - (model_now - energy_now);
         Ok((delta, predicted, sol.status, true))
     }
 }
@@ -473,7 +548,7 @@ pub fn shape_transitions(
 /// 90° turn of `plan::footsteps`' targets gives +43.7 mm in 79 s with
 /// §11's transitions' `T_c/8` and twelve, +37.0 mm in 13.6 s with these,
 /// +29.5 mm in 6.5 s with `T_c/2` and four (docs/performance.md).
-const FOOTSTEP_PIECES: f64 = 2.0;
+const FOOTSTEP_PIECES: f64 = 1.0;
 const LEAVING_PIECES: f64 = 6.0;
 
 /// A footstep walk's hip optimised on its whole 3-D margin (docs/model.md
