@@ -94,6 +94,11 @@ fn bench(c: &mut Criterion) {
     // then both transitions shaped on their 3-D margins (docs/walk.md §7).
     let mut g = c.benchmark_group("lateral/walk");
     g.sample_size(10);
+    // docs/walk.md §8's quarter turn in 8 steps as footsteps, optimised.
+    let turn = format!(
+        r#"{{"preset": "paper-fig8", "lateral": {{}}, "knots_per_phase": 16, "footsteps": {}}}"#,
+        quarter_turn()
+    );
     for (name, body) in [
         (
             "optimise/fig8/m16/8_steps",
@@ -102,6 +107,10 @@ fn bench(c: &mut Criterion) {
         (
             "plan/fig8/8_steps",
             r#"{"preset": "paper-fig8", "lateral": {}, "steps": 8}"#,
+        ),
+        (
+            "optimise/fig8/m16/footsteps_quarter_turn_8_steps",
+            turn.as_str(),
         ),
     ] {
         g.bench_function(name, |b| {
@@ -120,3 +129,29 @@ fn bench(c: &mut Criterion) {
 
 criterion_group!(benches, bench);
 criterion_main!(benches);
+
+/// Both feet at rest at the origin, seven steps of 0.3 m turning by π/14
+/// each, and a closing step beside the last (W = 0.2 m), as JSON.
+fn quarter_turn() -> String {
+    let (mut c, w) = ([0.0f64, 0.0], 0.1);
+    let place = |c: [f64; 2], yaw: f64, i: usize| {
+        let (side, w) = if i % 2 == 0 {
+            ("left", w)
+        } else {
+            ("right", -w)
+        };
+        format!(
+            r#"{{"side": "{side}", "x": {}, "y": {}, "yaw": {yaw}}}"#,
+            c[0] - w * yaw.sin(),
+            c[1] + w * yaw.cos()
+        )
+    };
+    let mut steps = vec![place(c, 0.0, 0), place(c, 0.0, 1)];
+    for k in 1..=7 {
+        let yaw = std::f64::consts::FRAC_PI_2 * k as f64 / 7.0;
+        c = [c[0] + 0.3 * yaw.cos(), c[1] + 0.3 * yaw.sin()];
+        steps.push(place(c, yaw, k + 1));
+    }
+    steps.push(place(c, std::f64::consts::FRAC_PI_2, 9));
+    format!("[{}]", steps.join(", "))
+}

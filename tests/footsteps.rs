@@ -5,6 +5,13 @@
 
 use gaitplan::api::{evaluate_json, optimise_json};
 use gaitplan::model::error::Error;
+use gaitplan::model::footsteps::Footsteps;
+use gaitplan::model::lateral::{Lateral, LateralKnots, LateralSpec, LinkOverrides};
+use gaitplan::model::{FootModel, Gait};
+use gaitplan::motion::hip::HipTrajectory;
+use gaitplan::motion::sway::Sway;
+use gaitplan::plan::footsteps::FootstepWalk;
+use gaitplan::{HipKnots, Model, Preset, Robot, Sampling};
 use serde_json::{json, Value};
 use std::io::Write;
 use std::process::{Command, Stdio};
@@ -243,4 +250,73 @@ fn the_cli_and_the_batch_walk_footsteps_and_refuse_bad_ones() {
     assert_eq!(out.len(), 2);
     assert_eq!(out[0]["walk"], evaluate(&good)["walk"]);
     assert_eq!(out[1]["error"]["field"], "footsteps[3].side");
+}
+
+/// fig8 with rolling feet in 3-D at the 5 mm plans' knots.
+fn fig8() -> (Model, Lateral, HipTrajectory, Sway) {
+    let gait = Gait {
+        foot_model: FootModel::Rolling,
+        ..Preset::PaperFig8.gait()
+    };
+    let model = Model::new(Robot::default(), gait, Sampling::default()).unwrap();
+    let lateral = Lateral::new(
+        &model.robot,
+        LateralSpec::default(),
+        LinkOverrides::default(),
+    )
+    .unwrap();
+    let hip = HipKnots {
+        x_sd: 0.17,
+        x_ed: 0.325,
+    };
+    let sway = LateralKnots {
+        y_s: -0.025,
+        y_e: 0.03,
+    };
+    (
+        model,
+        lateral,
+        HipTrajectory::two_knot(&model.gait, hip),
+        Sway::two_knot(&model.gait, sway),
+    )
+}
+
+#[test]
+fn the_steps_list_walks_as_the_3d_steps_walk_sample_for_sample() {
+    let (model, lateral, hip, sway) = fig8();
+    let n = 3;
+    let (stage, walk, walk_sway) =
+        gaitplan::plan::job::spatial_walk(&model, &lateral, &hip, &sway, n, None).unwrap();
+    let old = stage.evaluate_walk(&walk, &walk_sway, true).unwrap();
+    let specs = Footsteps::of_steps(n, model.gait.step_length, lateral.step_width);
+    let plan = Footsteps::new(&model, &specs).unwrap();
+    let fw = FootstepWalk::new(&model, &lateral, plan, &hip, &sway).unwrap();
+    let new = fw.evaluate(&stage, true).unwrap();
+    assert!((new.duration - old.duration).abs() < 1e-12);
+    for (a, b) in [
+        (&new.margin.start, &old.margin.start),
+        (&new.margin.steady, &old.margin.steady),
+        (&new.margin.end, &old.margin.end),
+        (&new.margin.whole, &old.margin.whole),
+    ] {
+        assert!((a.min - b.min).abs() < 1e-9, "{} {}", a.min, b.min);
+        assert!((a.min_time - b.min_time).abs() < 1e-9);
+        assert!((a.mean - b.mean).abs() < 1e-9);
+        assert!((a.sagittal_min.unwrap() - b.sagittal_min.unwrap()).abs() < 1e-9);
+        assert!((a.lateral_min.unwrap() - b.lateral_min.unwrap()).abs() < 1e-9);
+    }
+    let (a, b) = (new.series.unwrap(), old.series.unwrap());
+    assert_eq!(a.t.len(), b.t.len());
+    for (x, y) in [
+        (&a.hip_x, &b.hip_x),
+        (&a.hip_y, &b.hip_y),
+        (&a.zmp_x, &b.zmp_x),
+        (&a.zmp_y, &b.zmp_y),
+        (&a.left.x, &b.left.x),
+        (&a.right.z, &b.right.z),
+    ] {
+        for (u, v) in x.iter().zip(y) {
+            assert!((u - v).abs() < 1e-9, "{u} {v}");
+        }
+    }
 }

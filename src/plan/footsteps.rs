@@ -19,8 +19,7 @@ use crate::motion::spatial_dynamics::{self, PlacedFoot, SpatialBody, SpatialSamp
 use crate::motion::sway::Sway;
 use crate::plan::report::{InstantKind, Series, Warning};
 use crate::plan::spatial::{SpatialInstant, SpatialStage};
-use crate::plan::walk::{Instant, PhaseMargin, Piecewise, WalkMargins, WalkReport};
-use serde::Serialize;
+use crate::plan::walk::{Instant, PhaseMargin, Piecewise, StepMargin, WalkMargins, WalkReport};
 
 /// A footstep walk: its plan, strides and hip `(x_h, y_h)` on `[0, t_e]`.
 #[derive(Debug, Clone)]
@@ -31,21 +30,6 @@ pub struct FootstepWalk {
     /// `strides[i]` lands on footstep `i ≥ 2` (`None` below).
     strides: Vec<Option<FootTrajectory>>,
     hip: [Piecewise; 2],
-}
-
-/// One step's margin (docs/api.md `walk.footsteps`): the instants from
-/// its start to its landing (the last step's up to `t_e`).
-#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
-pub struct StepMargin {
-    /// `t_i`: heel strike on this footstep (s).
-    pub landing: f64,
-    pub from: f64,
-    pub to: f64,
-    pub min: f64,
-    pub min_time: f64,
-    pub min_kind: InstantKind,
-    pub sagittal_min: f64,
-    pub lateral_min: f64,
 }
 
 /// The quintic smoothstep `10u³ − 15u⁴ + 6u⁵` of `u = (t − a)/(b − a)`
@@ -732,24 +716,39 @@ impl FootstepWalk {
 #[cfg(test)]
 mod tests_support {
     pub use super::*;
-    use crate::api::{decode_json, EvaluateRequest};
     pub use crate::model::footsteps::{FootstepSpec, StepGait};
+    use crate::model::lateral::{LateralKnots, LateralSpec, LinkOverrides};
+    use crate::model::{FootModel, Gait, HipKnots, Preset, Robot, Sampling};
 
-    /// A resolved 3-D evaluate request with rolling feet.
-    pub fn setup(body: &str) -> (Model, Lateral, HipTrajectory, Sway) {
-        let req: EvaluateRequest = decode_json(body.as_bytes()).unwrap();
-        let (model, hip, lateral) = req.resolve_spatial().unwrap();
-        let (lateral, knots) = lateral.unwrap();
+    /// fig8 with rolling feet in 3-D at the 5 mm plans' knots `(0.17,
+    /// 0.325, −0.025, 0.03)`, default widths.
+    pub fn fig8() -> (Model, Lateral, HipTrajectory, Sway) {
+        let gait = Gait {
+            foot_model: FootModel::Rolling,
+            ..Preset::PaperFig8.gait()
+        };
+        let model = Model::new(Robot::default(), gait, Sampling::default()).unwrap();
+        let lateral = Lateral::new(
+            &model.robot,
+            LateralSpec::default(),
+            LinkOverrides::default(),
+        )
+        .unwrap();
+        let hip = HipKnots {
+            x_sd: 0.17,
+            x_ed: 0.325,
+        };
+        let sway = LateralKnots {
+            y_s: -0.025,
+            y_e: 0.03,
+        };
         (
             model,
             lateral,
             HipTrajectory::two_knot(&model.gait, hip),
-            Sway::two_knot(&model.gait, knots),
+            Sway::two_knot(&model.gait, sway),
         )
     }
-
-    pub const FIG8: &str = r#"{"preset": "paper-fig8", "lateral": {}, "gait": {"foot_model": "rolling"},
-        "hip": {"x_sd": 0.17, "x_ed": 0.325, "y_s": -0.025, "y_e": 0.03}}"#;
 
     pub fn walk_of(
         model: &Model,
@@ -834,7 +833,7 @@ mod tests {
 
     #[test]
     fn the_hip_is_c2_from_rest_to_rest() {
-        let (model, lateral, hip, sway) = setup(FIG8);
+        let (model, lateral, hip, sway) = fig8();
         for (name, specs) in targets() {
             let walk = walk_of(&model, &lateral, &specs, &hip, &sway);
             let te = walk.duration();
@@ -860,7 +859,7 @@ mod tests {
 
     #[test]
     fn touching_corners_stay_put_and_the_feet_land_on_their_footsteps() {
-        let (model, lateral, hip, sway) = setup(FIG8);
+        let (model, lateral, hip, sway) = fig8();
         let f = model.robot.foot;
         let eps = model.sampling.contact_tolerance;
         let half = 0.5 * lateral.foot_width;
@@ -910,7 +909,7 @@ mod tests {
 
     #[test]
     fn overlapping_soles_swings_through_a_foot_and_sharp_turns_are_refused() {
-        let (model, lateral, _, _) = setup(FIG8);
+        let (model, lateral, _, _) = fig8();
         let field = |specs: &[FootstepSpec]| {
             let plan = Footsteps::new(&model, specs).unwrap();
             match FootstepWalk::feet(&model, &lateral, plan) {
@@ -930,45 +929,6 @@ mod tests {
         s[4].yaw = 1.7;
         assert_eq!(field(&s), "footsteps[4].yaw");
     }
-
-    #[test]
-    fn the_steps_list_walks_as_the_steps_walk() {
-        let (model, lateral, hip, sway) = setup(FIG8);
-        let n = 3;
-        let (stage, walk, walk_sway) =
-            crate::plan::job::spatial_walk(&model, &lateral, &hip, &sway, n, None).unwrap();
-        let old = stage.evaluate_walk(&walk, &walk_sway, true).unwrap();
-        let specs = Footsteps::of_steps(n, model.gait.step_length, lateral.step_width);
-        let fw = walk_of(&model, &lateral, &specs, &hip, &sway);
-        let new = fw.evaluate(&stage, true).unwrap();
-        assert!((new.duration - old.duration).abs() < 1e-12);
-        for (a, b) in [
-            (&new.margin.start, &old.margin.start),
-            (&new.margin.steady, &old.margin.steady),
-            (&new.margin.end, &old.margin.end),
-            (&new.margin.whole, &old.margin.whole),
-        ] {
-            assert!((a.min - b.min).abs() < 1e-9, "{} {}", a.min, b.min);
-            assert!((a.min_time - b.min_time).abs() < 1e-9);
-            assert!((a.mean - b.mean).abs() < 1e-9);
-            assert!((a.sagittal_min.unwrap() - b.sagittal_min.unwrap()).abs() < 1e-9);
-            assert!((a.lateral_min.unwrap() - b.lateral_min.unwrap()).abs() < 1e-9);
-        }
-        let (a, b) = (new.series.unwrap(), old.series.unwrap());
-        assert_eq!(a.t.len(), b.t.len());
-        for (x, y) in [
-            (&a.hip_x, &b.hip_x),
-            (&a.hip_y, &b.hip_y),
-            (&a.zmp_x, &b.zmp_x),
-            (&a.zmp_y, &b.zmp_y),
-            (&a.left.x, &b.left.x),
-            (&a.right.z, &b.right.z),
-        ] {
-            for (u, v) in x.iter().zip(y) {
-                assert!((u - v).abs() < 1e-9, "{u} {v}");
-            }
-        }
-    }
 }
 
 #[cfg(test)]
@@ -983,7 +943,7 @@ mod figures {
             if only.is_some_and(|o| o != k) {
                 continue;
             }
-            let (model, lateral, hip, sway) = setup(FIG8);
+            let (model, lateral, hip, sway) = fig8();
             let stage = SpatialStage::new(&model, &lateral).unwrap();
             let walk = walk_of(&model, &lateral, &specs, &hip, &sway);
             let e = walk.evaluate(&stage, false).unwrap();

@@ -557,6 +557,21 @@ pub struct WalkMargins {
     pub whole: PhaseMargin,
 }
 
+/// One step's margin (docs/api.md `walk.footsteps`): the instants from
+/// its start to its landing (the last step's up to `t_e`).
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct StepMargin {
+    /// `t_i`: heel strike on this footstep (s).
+    pub landing: f64,
+    pub from: f64,
+    pub to: f64,
+    pub min: f64,
+    pub min_time: f64,
+    pub min_kind: InstantKind,
+    pub sagittal_min: f64,
+    pub lateral_min: f64,
+}
+
 /// docs/api.md's `walk` object.
 #[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct WalkReport {
@@ -572,7 +587,7 @@ pub struct WalkReport {
     pub series: Option<Series>,
     /// A footstep walk's steps (docs/model.md §12), in landing order.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub footsteps: Option<Vec<crate::plan::footsteps::StepMargin>>,
+    pub footsteps: Option<Vec<StepMargin>>,
 }
 
 /// One evaluation instant of a walk.
