@@ -156,6 +156,18 @@ impl Frame<f64> {
         }
     }
 
+    /// `R_z(ψ) R_y(−φ)`: [`Self::pitched`] by `φ`, then turned by `ψ` about
+    /// the vertical (a footstep walk's feet and trunk, docs/model.md §12).
+    pub fn yawed(yaw: Jet, phi: Jet) -> Frame {
+        let (sy, cy) = yaw.sin_cos();
+        let (sp, cp) = phi.sin_cos();
+        Frame {
+            x: Vec3::new(cy * cp, sy * cp, sp),
+            y: Vec3::new(-sy, cy, Jet::constant(0.0)),
+            z: Vec3::new(-(cy * sp), -(sy * sp), cp),
+        }
+    }
+
     /// `R` as rows of plain values.
     pub fn matrix(&self) -> [V; 3] {
         let (x, y, z) = (self.x.value(), self.y.value(), self.z.value());

@@ -114,6 +114,27 @@ pub struct PlacedFoot {
     pub frame: Frame,
 }
 
+/// A trunk turned by `yaw` (docs/model.md §12): its frame
+/// `R_z(ψ_t) R_y(θ_h − π/2)`, its centre of mass from the hip and the two
+/// hip joints from the hip, `±(w_h/2)(−sin ψ_t, cos ψ_t, 0)`, as jets.
+pub fn turned_trunk(model: &Model, lateral: &Lateral, yaw: Jet) -> (Frame, Vec3, [Vec3; 2]) {
+    let r = &model.robot;
+    let g = &model.gait;
+    let frame = Frame::yawed(yaw, Jet::constant(g.trunk_angle - FRAC_PI_2));
+    let (sy, cy) = yaw.sin_cos();
+    let (sa, ca) = g.trunk_angle.sin_cos();
+    let reach = r.trunk.com_ratio * r.trunk.length;
+    let com = Vec3::new(
+        cy * (reach * ca),
+        sy * (reach * ca),
+        Jet::constant(reach * sa),
+    );
+    let w = 0.5 * lateral.hip_width;
+    let zero = Jet::constant(0.0);
+    let hips = [w, -w].map(|w| Vec3::new(-(sy * w), cy * w, zero));
+    (frame, com, hips)
+}
+
 /// What turns in a footstep walk's body (docs/model.md §12): the trunk's
 /// yaw and `L̇`, each foot's frame, centre of mass and `L̇`, and the
 /// contact split's axes (the trunk's heading).
@@ -191,25 +212,16 @@ impl SpatialBody {
         let r = &model.robot;
         let g = &model.gait;
         let f = &r.foot;
-        let (sy, cy) = yaw.sin_cos();
-        let (st, ct) = (g.trunk_angle - FRAC_PI_2).sin_cos();
-        let zero = Jet::constant(0.0);
-        let trunk = Frame {
-            x: Vec3::new(cy * ct, sy * ct, Jet::constant(st)),
-            y: Vec3::new(-sy, cy, zero),
-            z: Vec3::new(-(cy * st), -(sy * st), Jet::constant(ct)),
-        };
-        let z_h = Jet::constant(g.hip_height);
-        let hip = Vec3::new(x_h, y_h, z_h);
-        let w = 0.5 * lateral.hip_width;
-        let legs = [(0, Leg::Left, w), (1, Leg::Right, -w)].map(|(k, side, w)| {
-            let at = hip + Vec3::new(-(sy * w), cy * w, zero);
+        let (trunk, trunk_offset, hip_offsets) = turned_trunk(model, lateral, yaw);
+        let hip = Vec3::new(x_h, y_h, Jet::constant(g.hip_height));
+        let legs = [(0, Leg::Left), (1, Leg::Right)].map(|(k, side)| {
             let y = feet[k].frame.y.value();
+            let (ankle, forward) = (feet[k].ankle, feet[k].frame.x);
             spatial_leg_facing(
                 r,
-                at,
-                feet[k].ankle,
-                feet[k].frame.x,
+                hip + hip_offsets[k],
+                ankle,
+                forward,
                 [y[0], y[1]],
                 side,
                 time,
@@ -217,10 +229,8 @@ impl SpatialBody {
         });
         let [l, rr] = legs;
         let legs = [l?, rr?];
-        let (sa, ca) = g.trunk_angle.sin_cos();
-        let reach = r.trunk.com_ratio * r.trunk.length;
         let eps = model.sampling.contact_tolerance;
-        let (c, s) = (cy.v, sy.v);
+        let (s, c) = yaw.v.sin_cos();
         let below = f.com_below * f.ankle_height;
         let along = -f.heel_length + f.com_along * (f.heel_length + f.toe_length);
         let half = 0.5 * lateral.foot_width;
@@ -249,12 +259,7 @@ impl SpatialBody {
         Ok(SpatialBody {
             time,
             hip,
-            trunk_com: hip
-                + Vec3::new(
-                    cy * (reach * ca),
-                    sy * (reach * ca),
-                    Jet::constant(reach * sa),
-                ),
+            trunk_com: hip + trunk_offset,
             trunk,
             legs,
             feet: feet.map(|p| p.state),

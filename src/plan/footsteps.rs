@@ -97,17 +97,6 @@ fn heading(yaw: f64) -> [f64; 2] {
     [c, s]
 }
 
-/// The orientation `R_z(ψ) R_y(−θ)` of a foot (or the trunk) as jets.
-fn yawed(yaw: Jet, pitch: Jet) -> Frame {
-    let (sy, cy) = yaw.sin_cos();
-    let (sp, cp) = pitch.sin_cos();
-    Frame {
-        x: Vec3::new(cy * cp, sy * cp, sp),
-        y: Vec3::new(-sy, cy, Jet::constant(0.0)),
-        z: Vec3::new(-(cy * sp), -(sy * sp), cp),
-    }
-}
-
 impl FootstepWalk {
     /// The walk of `plan` with the `evaluate` hip of docs/model.md §12: the
     /// steady hip `steady` and sway `sway` (the request's knots) applied in
@@ -395,7 +384,7 @@ impl FootstepWalk {
                     phase,
                 },
                 ankle: Vec3::constant([s.x, s.y, l_an]),
-                frame: yawed(Jet::constant(s.yaw), Jet::constant(0.0)),
+                frame: Frame::yawed(Jet::constant(s.yaw), Jet::constant(0.0)),
             }
         };
         let Some(i) = stride else {
@@ -424,7 +413,7 @@ impl FootstepWalk {
         PlacedFoot {
             state,
             ankle: Vec3::new(coord(0, a.x, b.x), coord(1, a.y, b.y), state.ankle.z),
-            frame: yawed(yaw, state.angle),
+            frame: Frame::yawed(yaw, state.angle),
         }
     }
 

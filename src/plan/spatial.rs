@@ -143,7 +143,6 @@ impl SpatialInstant {
     ) -> SpatialInstant {
         let r = &model.robot;
         let f = &r.foot;
-        let g = &model.gait;
         let eps = model.sampling.contact_tolerance;
         let half = 0.5 * lateral.foot_width;
         let mut feet_sums = Sums3::default();
@@ -169,23 +168,8 @@ impl SpatialInstant {
             }
         }
         let polygon = Polygon::hull(&corners);
-        let (sy, cy) = yaw.sin_cos();
-        let (st, ct) = (g.trunk_angle - FRAC_PI_2).sin_cos();
-        let zero = Jet::constant(0.0);
-        let trunk = Frame {
-            x: Vec3::new(cy * ct, sy * ct, Jet::constant(st)),
-            y: Vec3::new(-sy, cy, zero),
-            z: Vec3::new(-(cy * st), -(sy * st), Jet::constant(ct)),
-        };
-        let reach = r.trunk.com_ratio * r.trunk.length;
-        let (sa, ca) = g.trunk_angle.sin_cos();
-        let trunk_offset = Vec3::new(
-            cy * (reach * ca),
-            sy * (reach * ca),
-            Jet::constant(reach * sa),
-        );
-        let w = 0.5 * lateral.hip_width;
-        let hip_offsets = [w, -w].map(|w| Vec3::new(-(sy * w), cy * w, zero));
+        let (trunk, trunk_offset, hip_offsets) =
+            spatial_dynamics::turned_trunk(model, lateral, yaw);
         let turn = Turn {
             trunk_offset,
             hip_offsets,
@@ -196,7 +180,10 @@ impl SpatialInstant {
                 let y = feet[k].frame.y.value();
                 [y[0], y[1]]
             }),
-            heading: [cy.v, sy.v],
+            heading: {
+                let (s, c) = yaw.v.sin_cos();
+                [c, s]
+            },
         };
         let turned: Vec<[f64; 2]> = polygon.vertices.iter().map(|&v| turn.along(v)).collect();
         SpatialInstant {
@@ -461,44 +448,35 @@ impl SpatialStage {
         let hip_y = [0.5 * lat.hip_width, -0.5 * lat.hip_width];
         let mut sums = *feet_sums;
         let inertia = &lat.inertias;
-        if let Some(turn) = turn {
-            let hip = Vec3::new(x_h, y_h, z_h);
-            let lift = |v: [f64; 3]| [S::cst(v[0]), S::cst(v[1]), S::cst(v[2])];
-            sums.add(
-                r.trunk.mass,
-                &(hip + turn.trunk_offset.lift()),
-                lift(turn.trunk_l_dot),
-                g,
-            );
-            for (k, side) in [(0, Leg::Left), (1, Leg::Right)] {
-                let at = hip + turn.hip_offsets[k].lift();
-                let l = spatial_leg_facing(r, at, ankles[k], forward[k], turn.left[k], side, t)?;
-                sums.add(
-                    r.thigh.mass,
-                    &l.thigh_com,
-                    l.thigh.momentum_rate(&inertia.thigh),
-                    g,
-                );
-                sums.add(
-                    r.shin.mass,
-                    &l.shin_com,
-                    l.shin.momentum_rate(&inertia.shin),
-                    g,
-                );
-                keep(k, l);
+        let hip = Vec3::new(x_h, y_h, z_h);
+        // The trunk: turned with a footstep walk's feet, else upright and
+        // still (no angular momentum change).
+        match turn {
+            Some(turn) => {
+                let l_dot = turn.trunk_l_dot;
+                let l_dot = [S::cst(l_dot[0]), S::cst(l_dot[1]), S::cst(l_dot[2])];
+                sums.add(r.trunk.mass, &(hip + turn.trunk_offset.lift()), l_dot, g);
             }
-            return Ok(sums);
+            None => {
+                let trunk = Vec3::new(
+                    x_h + Jet::constant(self.trunk_com.0),
+                    y_h,
+                    Jet::constant(self.trunk_com.1),
+                );
+                sums.add(r.trunk.mass, &trunk, [S::cst(0.0); 3], g);
+            }
         }
-        let trunk = Vec3::new(
-            x_h + Jet::constant(self.trunk_com.0),
-            y_h,
-            Jet::constant(self.trunk_com.1),
-        );
-        // The trunk does not rotate: no angular momentum change.
-        sums.add(r.trunk.mass, &trunk, [S::cst(0.0); 3], g);
         for (k, side) in [(0, Leg::Left), (1, Leg::Right)] {
-            let hip = Vec3::new(x_h, y_h + Jet::constant(hip_y[k]), z_h);
-            let l = spatial_leg_along(r, hip, ankles[k], forward[k], side, t)?;
+            let l = match turn {
+                Some(turn) => {
+                    let at = hip + turn.hip_offsets[k].lift();
+                    spatial_leg_facing(r, at, ankles[k], forward[k], turn.left[k], side, t)?
+                }
+                None => {
+                    let at = Vec3::new(x_h, y_h + Jet::constant(hip_y[k]), z_h);
+                    spatial_leg_along(r, at, ankles[k], forward[k], side, t)?
+                }
+            };
             sums.add(
                 r.thigh.mass,
                 &l.thigh_com,
