@@ -135,7 +135,7 @@ criterion_main!(benches);
 fn quarter_turn() -> String {
     let (mut c, w) = ([0.0f64, 0.0], 0.1);
     let place = |c: [f64; 2], yaw: f64, i: usize| {
-        let (side, w) = if i % 2 == 0 {
+        let (side, w) = if i.is_multiple_of(2) {
             ("left", w)
         } else {
             ("right", -w)

@@ -26,7 +26,7 @@ fn steps_list(n: usize, d: f64, w: f64) -> Vec<Value> {
                 i if i == last => i - 2,
                 i => i - 1,
             };
-            let (side, y) = if i % 2 == 0 {
+            let (side, y) = if i.is_multiple_of(2) {
                 ("left", 0.5 * w)
             } else {
                 ("right", -0.5 * w)

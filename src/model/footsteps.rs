@@ -215,7 +215,11 @@ impl Footsteps {
         let last = steps + 4;
         (0..=last)
             .map(|i| {
-                let side = if i % 2 == 0 { Leg::Left } else { Leg::Right };
+                let side = if i.is_multiple_of(2) {
+                    Leg::Left
+                } else {
+                    Leg::Right
+                };
                 let k = match i {
                     0 => 0,
                     i if i == last => i - 2,

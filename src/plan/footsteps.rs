@@ -756,7 +756,11 @@ mod tests_support {
     pub fn along(steps: &[(f64, f64, StepGait)], width: f64) -> Vec<FootstepSpec> {
         let mut c = [0.0f64, 0.0];
         let place = |c: [f64; 2], yaw: f64, i: usize, gait: StepGait| {
-            let side = if i % 2 == 0 { Leg::Left } else { Leg::Right };
+            let side = if i.is_multiple_of(2) {
+                Leg::Left
+            } else {
+                Leg::Right
+            };
             let w = if side == Leg::Left {
                 0.5 * width
             } else {
@@ -829,10 +833,10 @@ mod tests {
             for p in walk.hip_pieces() {
                 let k = p.knots();
                 assert!(k[0] == 0.0 && (k[k.len() - 1] - te).abs() < 1e-12, "{name}");
-                for i in 1..k.len() - 1 {
-                    let (a, b) = (p.eval_segment(i - 1, k[i]), p.eval_segment(i, k[i]));
+                for (i, &at) in k.iter().enumerate().take(k.len() - 1).skip(1) {
+                    let (a, b) = (p.eval_segment(i - 1, at), p.eval_segment(i, at));
                     for (u, v) in [(a.v, b.v), (a.d, b.d), (a.dd, b.dd)] {
-                        assert!((u - v).abs() < 1e-8, "{name} at {}: {u} vs {v}", k[i]);
+                        assert!((u - v).abs() < 1e-8, "{name} at {at}: {u} vs {v}");
                     }
                 }
                 for t in [0.0, te] {

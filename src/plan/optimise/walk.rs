@@ -291,8 +291,7 @@ impl Problem for Transition<'_> {
             .map(|c| Self::solve(&self.t, &self.ends[c], &x.p[c * nf..(c + 1) * nf]))
             .collect();
         let mut qp = Qp::new(nv + 1);
-        for c in 0..2 {
-            let (v, sl) = &vs[c];
+        for (c, (v, sl)) in vs.iter().enumerate() {
             for i in 0..k {
                 let h = self.t[i + 1] - self.t[i];
                 let idx = entries(c, i);
