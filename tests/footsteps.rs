@@ -204,6 +204,11 @@ fn bad_footsteps_name_the_field() {
         evaluate_json(request(unknown).to_string().as_bytes()),
         Err(Error::InvalidJson { .. } | Error::InvalidField { .. })
     ));
+    // A stride of 1.5 m: the step would need the feet to leave the ground.
+    let mut far = base.clone();
+    far[4]["x"] = json!(1.8);
+    far[5]["x"] = json!(1.8);
+    assert_eq!(field_of(&request(far)), "footsteps[4]");
     let mut many = steps_list(1, 0.5, 0.2);
     many.resize(1001, many[5].clone());
     assert_eq!(field_of(&request(json!(many))), "footsteps");

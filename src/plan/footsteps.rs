@@ -3,7 +3,7 @@
 //! hip of `evaluate` (the request's knots in each step's own frame) or of
 //! `optimise`, and the 3-D margin at every instant, per step and per phase.
 
-use crate::model::error::{Leg, Result};
+use crate::model::error::{Error, Leg, Result};
 use crate::model::footsteps::{wrap, Footstep, Footsteps};
 use crate::model::jet::Jet;
 use crate::model::lateral::Lateral;
@@ -139,7 +139,6 @@ impl FootstepWalk {
 
     /// The footsteps' geometry (docs/api.md `footsteps`, *Validation*).
     fn check(&self) -> Result<()> {
-        use crate::model::error::Error;
         let f = &self.model.robot.foot;
         let w = self.lateral.foot_width;
         let p = &self.plan;
@@ -356,6 +355,36 @@ impl FootstepWalk {
         }
     }
 
+    /// `e` naming the footstep at fault (docs/api.md `footsteps`): for a leg
+    /// out of reach the one its foot stands on or is bound for at that
+    /// time, for feet that would leave the ground the one the step lands on.
+    pub fn name_footstep(&self, e: Error) -> Error {
+        let p = &self.plan;
+        if let Error::Airborne { time, .. } = e {
+            let i = (2..=p.last())
+                .find(|&i| time < p.time(i))
+                .unwrap_or(p.last());
+            return Error::field(
+                format!("footsteps[{i}]"),
+                format!("{e}: in the step that lands on footsteps[{i}]"),
+            );
+        }
+        let Error::Unreachable { leg, time, .. } = e else {
+            return e;
+        };
+        let k = usize::from(leg == Leg::Right);
+        let first = self.first_of(k);
+        let i = (first + 2..=p.last())
+            .step_by(2)
+            .take_while(|&i| time >= p.time(i - 1))
+            .last()
+            .unwrap_or(first);
+        Error::field(
+            format!("footsteps[{i}]"),
+            format!("{e}: the {leg} foot on or bound for footsteps[{i}] is out of the hip's reach"),
+        )
+    }
+
     /// The first footstep of foot `k` (0 left, 1 right).
     fn first_of(&self, k: usize) -> usize {
         let want = if k == 0 { Leg::Left } else { Leg::Right };
@@ -527,6 +556,11 @@ impl FootstepWalk {
     /// turned body at the walk's hip and feet, its ZMP, contacts and the
     /// twelve joints' torques (docs/model.md §11, §12).
     pub fn sample(&self, t: f64, side: Side) -> Result<SpatialSample> {
+        self.sample_unnamed(t, side)
+            .map_err(|e| self.name_footstep(e))
+    }
+
+    fn sample_unnamed(&self, t: f64, side: Side) -> Result<SpatialSample> {
         let feet = [0, 1].map(|k| self.foot(k, t, side));
         let body = SpatialBody::placed(
             &self.model,
@@ -588,6 +622,11 @@ impl FootstepWalk {
     /// `[t_{L−1}, t_e]`) and over the whole walk, and the 3-D series on
     /// request.
     pub fn evaluate(&self, stage: &SpatialStage, with_series: bool) -> Result<WalkReport> {
+        self.evaluate_unnamed(stage, with_series)
+            .map_err(|e| self.name_footstep(e))
+    }
+
+    fn evaluate_unnamed(&self, stage: &SpatialStage, with_series: bool) -> Result<WalkReport> {
         let mut series = with_series.then(Series::default);
         let mut actuators = Actuators {
             series: with_series.then(ActuatorSeries::default),

@@ -578,8 +578,10 @@ pub fn optimise_footstep_walk(
         .collect();
     let [x0, y0] = walk.hip_pieces();
     let (problem, start) = transition(stage, t, instants, [x0, y0], options);
-    let x = problem.point(start)?;
-    let (best, _, status) = trust_region(&problem, x, options, stop)?;
+    let solved = problem
+        .point(start)
+        .and_then(|x| trust_region(&problem, x, options, stop));
+    let (best, _, status) = solved.map_err(|e| walk.name_footstep(e))?;
     let hip = problem.pieces(&best.p);
     Ok((walk.with_hip(hip), status))
 }
