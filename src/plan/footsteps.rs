@@ -19,7 +19,9 @@ use crate::motion::spatial_dynamics::{self, PlacedFoot, SpatialBody, SpatialSamp
 use crate::motion::sway::Sway;
 use crate::plan::report::{InstantKind, Series, Warning};
 use crate::plan::spatial::{SpatialInstant, SpatialStage};
-use crate::plan::walk::{Instant, PhaseMargin, Piecewise, StepMargin, WalkMargins, WalkReport};
+use crate::plan::walk::{
+    timeline, Instant, PhaseMargin, Piecewise, StepMargin, WalkMargins, WalkReport,
+};
 
 /// A footstep walk: its plan, strides and hip `(x_h, y_h)` on `[0, t_e]`.
 #[derive(Debug, Clone)]
@@ -477,69 +479,8 @@ impl FootstepWalk {
                 .copied()
                 .filter(|b| (b - t).abs() <= KNOT_TOLERANCE)
         };
-        let (tc, n) = (self.model.gait.step_period, self.model.samples as f64);
-        let mut out = Vec::new();
-        let mut seen = std::collections::HashSet::new();
-        let last = (te * n / tc + 1e-6).floor() as usize;
-        for m in 0..=last {
-            let t = tc * m as f64 / n;
-            let at_end = (te - t).abs() <= KNOT_TOLERANCE;
-            let side = if at_end { Side::Left } else { Side::Right };
-            let (t, kind) = match snap(t) {
-                Some(b) if at_end => (b, InstantKind::PhaseBoundaryLeft),
-                Some(b) => (b, InstantKind::PhaseBoundaryRight),
-                None => (t, InstantKind::Sample),
-            };
-            seen.insert((t.to_bits(), side == Side::Left));
-            out.push(Instant {
-                t,
-                side,
-                kind,
-                sample: true,
-                leaving: None,
-            });
-        }
-        if out.last().is_some_and(|i| i.side == Side::Right) {
-            out.push(Instant {
-                t: te,
-                side: Side::Left,
-                kind: InstantKind::PhaseBoundaryLeft,
-                sample: true,
-                leaving: None,
-            });
-        }
-        for &b in bounds.iter().filter(|&&b| b <= te + KNOT_TOLERANCE) {
-            for side in [Side::Left, Side::Right] {
-                let outside = (side == Side::Left && b <= 0.0)
-                    || (side == Side::Right && b >= te - KNOT_TOLERANCE);
-                if !outside && seen.insert((b.to_bits(), side == Side::Left)) {
-                    out.push(Instant {
-                        t: b,
-                        side,
-                        kind: match side {
-                            Side::Left => InstantKind::PhaseBoundaryLeft,
-                            Side::Right => InstantKind::PhaseBoundaryRight,
-                        },
-                        sample: false,
-                        leaving: None,
-                    });
-                }
-            }
-        }
-        out.extend(switches.into_iter().map(|(t, leaving)| Instant {
-            t,
-            side: Side::Right,
-            kind: InstantKind::ContactSwitch,
-            sample: false,
-            leaving: Some(leaving),
-        }));
-        let rank = |k: InstantKind| match k {
-            InstantKind::PhaseBoundaryLeft => 0u8,
-            InstantKind::ContactSwitch => 1,
-            _ => 2,
-        };
-        out.sort_by(|a, b| a.t.total_cmp(&b.t).then(rank(a.kind).cmp(&rank(b.kind))));
-        out
+        let (tc, n) = (self.model.gait.step_period, self.model.samples);
+        timeline(tc, n, te, snap, bounds.iter().copied(), switches)
     }
 
     /// The samples' times and sides: every `dt` from 0, and `t_e` from the

@@ -630,6 +630,82 @@ fn rank(k: InstantKind) -> u8 {
     }
 }
 
+/// A walk's instants in time order (docs/walk.md §4): samples every
+/// `T_c/samples` from 0 to `t_e` (`t_e` itself from the left), a sample
+/// within 1e-9 s of a boundary taken there (`snap`); every boundary up to
+/// `t_e` from both sides (0 only from the right, `t_e` only from the left);
+/// every contact switch with the foot and point that leave.
+pub(crate) fn timeline(
+    tc: f64,
+    samples: usize,
+    te: f64,
+    snap: impl Fn(f64) -> Option<f64>,
+    bounds: impl IntoIterator<Item = f64>,
+    switches: impl IntoIterator<Item = (f64, (usize, Point))>,
+) -> Vec<Instant> {
+    let dt = tc / samples as f64;
+    let mut out = Vec::new();
+    let mut on_bounds = std::collections::HashSet::new();
+    let m = (te / dt + 1e-6).floor() as usize;
+    for i in 0..=m {
+        let t = tc * i as f64 / samples as f64;
+        let last = (te - t).abs() <= KNOT_TOLERANCE;
+        let side = if last { Side::Left } else { Side::Right };
+        let (t, kind) = match snap(t) {
+            Some(b) if last => (b, InstantKind::PhaseBoundaryLeft),
+            Some(b) => (b, InstantKind::PhaseBoundaryRight),
+            None => (t, InstantKind::Sample),
+        };
+        on_bounds.insert((t.to_bits(), side == Side::Left));
+        out.push(Instant {
+            t,
+            side,
+            kind,
+            sample: true,
+            leaving: None,
+        });
+    }
+    if out.last().is_some_and(|i| i.side == Side::Right) {
+        out.push(Instant {
+            t: te,
+            side: Side::Left,
+            kind: InstantKind::PhaseBoundaryLeft,
+            sample: true,
+            leaving: None,
+        });
+    }
+    for b in bounds {
+        if b > te + KNOT_TOLERANCE {
+            continue;
+        }
+        for side in [Side::Left, Side::Right] {
+            let outside = (side == Side::Left && b <= 0.0)
+                || (side == Side::Right && b >= te - KNOT_TOLERANCE);
+            if !outside && on_bounds.insert((b.to_bits(), side == Side::Left)) {
+                out.push(Instant {
+                    t: b,
+                    side,
+                    kind: match side {
+                        Side::Left => InstantKind::PhaseBoundaryLeft,
+                        Side::Right => InstantKind::PhaseBoundaryRight,
+                    },
+                    sample: false,
+                    leaving: None,
+                });
+            }
+        }
+    }
+    out.extend(switches.into_iter().map(|(t, leaving)| Instant {
+        t,
+        side: Side::Right,
+        kind: InstantKind::ContactSwitch,
+        sample: false,
+        leaving: Some(leaving),
+    }));
+    out.sort_by(|a, b| a.t.total_cmp(&b.t).then(rank(a.kind).cmp(&rank(b.kind))));
+    out
+}
+
 impl Walk {
     /// Samples every `dt` from 0 to `t_e` (plus `t_e` itself), every phase
     /// boundary of every stride from both sides (0 only from the right,
@@ -638,7 +714,6 @@ impl Walk {
         let g = &self.model.gait;
         let (tc, td, th) = (g.step_period, g.double_support, g.heel_off_delay);
         let te = self.duration();
-        let dt = tc / self.model.samples as f64;
         // The boundaries of step j, computed the same way wherever used so
         // that equal instants compare equal.
         let of_step = |j: usize| {
@@ -652,60 +727,14 @@ impl Walk {
                 .flatten()
                 .find(|&b| (t - b).abs() <= KNOT_TOLERANCE)
         };
-        let mut out = Vec::new();
-        let mut on_bounds = std::collections::HashSet::new();
-        let m = (te / dt + 1e-6).floor() as usize;
-        for i in 0..=m {
-            let t = tc * i as f64 / self.model.samples as f64;
-            let last = (te - t).abs() <= KNOT_TOLERANCE;
-            let side = if last { Side::Left } else { Side::Right };
-            let (t, kind) = match snap(t) {
-                Some(b) if last => (b, InstantKind::PhaseBoundaryLeft),
-                Some(b) => (b, InstantKind::PhaseBoundaryRight),
-                None => (t, InstantKind::Sample),
-            };
-            on_bounds.insert((t.to_bits(), side == Side::Left));
-            out.push(Instant {
-                t,
-                side,
-                kind,
-                sample: true,
-                leaving: None,
-            });
-        }
-        if out.last().is_some_and(|i| i.side == Side::Right) {
-            out.push(Instant {
-                t: te,
-                side: Side::Left,
-                kind: InstantKind::PhaseBoundaryLeft,
-                sample: true,
-                leaving: None,
-            });
-        }
-        for j in 0..=self.steps + 3 {
-            for (n, b) in of_step(j).into_iter().enumerate() {
-                // T_h = 0 makes the heel-off boundary the step start.
-                if (n == 1 && th <= 0.0) || b > te + KNOT_TOLERANCE {
-                    continue;
-                }
-                for side in [Side::Left, Side::Right] {
-                    let outside = (side == Side::Left && b <= 0.0)
-                        || (side == Side::Right && b >= te - KNOT_TOLERANCE);
-                    if !outside && on_bounds.insert((b.to_bits(), side == Side::Left)) {
-                        out.push(Instant {
-                            t: b,
-                            side,
-                            kind: match side {
-                                Side::Left => InstantKind::PhaseBoundaryLeft,
-                                Side::Right => InstantKind::PhaseBoundaryRight,
-                            },
-                            sample: false,
-                            leaving: None,
-                        });
-                    }
-                }
-            }
-        }
+        // T_h = 0 makes the heel-off boundary the step start.
+        let bounds = (0..=self.steps + 3).flat_map(|j| {
+            of_step(j)
+                .into_iter()
+                .enumerate()
+                .filter(|&(n, _)| n != 1 || th > 0.0)
+                .map(|(_, b)| b)
+        });
         let per_kind = [
             stride_switches(
                 &self.full,
@@ -718,19 +747,12 @@ impl Walk {
                 self.model.sampling.contact_tolerance,
             ),
         ];
-        for j in 0..=self.steps as i64 + 2 {
-            for (t, point) in self.contact_switches(j, &per_kind) {
-                out.push(Instant {
-                    t,
-                    side: Side::Right,
-                    kind: InstantKind::ContactSwitch,
-                    sample: false,
-                    leaving: Some(((j % 2) as usize, point)),
-                });
-            }
-        }
-        out.sort_by(|a, b| a.t.total_cmp(&b.t).then(rank(a.kind).cmp(&rank(b.kind))));
-        out
+        let switches = (0..=self.steps as i64 + 2).flat_map(|j| {
+            self.contact_switches(j, &per_kind)
+                .into_iter()
+                .map(move |(t, point)| (t, ((j % 2) as usize, point)))
+        });
+        timeline(tc, self.model.samples, te, snap, bounds, switches)
     }
 
     /// Margins per phase and over the whole walk, the actuators' peaks, and

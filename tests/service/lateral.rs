@@ -87,6 +87,47 @@ async fn lateral_reports_are_identical_on_every_transport() {
     }
 }
 
+/// `body` answers 422 naming `field` over HTTP JSON, HTTP protobuf and gRPC.
+async fn evaluate_is_422_naming(
+    s: &Running,
+    c: &reqwest::Client,
+    planner: &mut pb::planner_client::PlannerClient<tonic::transport::Channel>,
+    body: &str,
+    field: &str,
+) {
+    for ct in ["application/json", PROTOBUF] {
+        let payload = if ct == PROTOBUF {
+            json_to_protobuf(body, "gaitplan.v1.EvaluateRequest")
+        } else {
+            body.as_bytes().to_vec()
+        };
+        let r = c
+            .post(s.url("/v1/evaluate"))
+            .header("content-type", ct)
+            .header("accept", "application/json")
+            .body(payload)
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status(), 422, "{body} as {ct}");
+        let e: Value = serde_json::from_slice(&r.bytes().await.unwrap()).unwrap();
+        assert_eq!(e["error"]["field"], field, "{body} as {ct}");
+    }
+    let status = planner
+        .evaluate(to_typed::<pb::EvaluateRequest>(
+            body,
+            "gaitplan.v1.EvaluateRequest",
+        ))
+        .await
+        .unwrap_err();
+    assert_eq!(status.code(), tonic::Code::InvalidArgument, "{body}");
+    assert_eq!(
+        status.metadata().get("gaitplan-error-field").unwrap(),
+        field,
+        "{body}"
+    );
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn bad_lateral_input_is_422_naming_the_field_on_every_transport() {
     let s = start_default().await;
@@ -115,37 +156,7 @@ async fn bad_lateral_input_is_422_naming_the_field_on_every_transport() {
             "terrain",
         ),
     ] {
-        for ct in ["application/json", PROTOBUF] {
-            let payload = if ct == PROTOBUF {
-                json_to_protobuf(&body, "gaitplan.v1.EvaluateRequest")
-            } else {
-                body.clone().into_bytes()
-            };
-            let r = c
-                .post(s.url("/v1/evaluate"))
-                .header("content-type", ct)
-                .header("accept", "application/json")
-                .body(payload)
-                .send()
-                .await
-                .unwrap();
-            assert_eq!(r.status(), 422, "{body} as {ct}");
-            let e: Value = serde_json::from_slice(&r.bytes().await.unwrap()).unwrap();
-            assert_eq!(e["error"]["field"], field, "{body} as {ct}");
-        }
-        let status = planner
-            .evaluate(to_typed::<pb::EvaluateRequest>(
-                &body,
-                "gaitplan.v1.EvaluateRequest",
-            ))
-            .await
-            .unwrap_err();
-        assert_eq!(status.code(), tonic::Code::InvalidArgument, "{body}");
-        assert_eq!(
-            status.metadata().get("gaitplan-error-field").unwrap(),
-            field,
-            "{body}"
-        );
+        evaluate_is_422_naming(&s, &c, &mut planner, &body, field).await;
     }
 }
 
@@ -318,36 +329,6 @@ async fn bad_footsteps_are_422_naming_the_footstep_on_every_transport() {
             "footsteps",
         ),
     ] {
-        for ct in ["application/json", PROTOBUF] {
-            let payload = if ct == PROTOBUF {
-                json_to_protobuf(&body, "gaitplan.v1.EvaluateRequest")
-            } else {
-                body.clone().into_bytes()
-            };
-            let r = c
-                .post(s.url("/v1/evaluate"))
-                .header("content-type", ct)
-                .header("accept", "application/json")
-                .body(payload)
-                .send()
-                .await
-                .unwrap();
-            assert_eq!(r.status(), 422, "{body} as {ct}");
-            let e: Value = serde_json::from_slice(&r.bytes().await.unwrap()).unwrap();
-            assert_eq!(e["error"]["field"], field, "{body} as {ct}");
-        }
-        let status = planner
-            .evaluate(to_typed::<pb::EvaluateRequest>(
-                &body,
-                "gaitplan.v1.EvaluateRequest",
-            ))
-            .await
-            .unwrap_err();
-        assert_eq!(status.code(), tonic::Code::InvalidArgument, "{body}");
-        assert_eq!(
-            status.metadata().get("gaitplan-error-field").unwrap(),
-            field,
-            "{body}"
-        );
+        evaluate_is_422_naming(&s, &c, &mut planner, &body, field).await;
     }
 }
