@@ -57,39 +57,24 @@ impl Qp {
         let n = self.q.len();
         let upper = csc(n, n, |r, c| if r <= c { self.p[r][c] } else { 0.0 });
         let eq = self.equalities.len();
-        let mut dense_eq = vec![vec![0.0; n]; eq];
-        for (row, e) in dense_eq.iter_mut().zip(&self.equalities) {
-            for &(c, v) in e {
-                row[c] += v;
-            }
-        }
         let dense = eq + self.rows.len();
-        let a = if self.sparse_rows.is_empty() {
-            csc(dense, n, |r, c| {
-                if r < eq {
-                    dense_eq[r][c]
-                } else {
-                    self.rows[r - eq].0[c]
-                }
-            })
-        } else {
-            let mut entries: Vec<(usize, usize, f64)> = Vec::new();
-            for (r, e) in self.equalities.iter().enumerate() {
-                entries.extend(e.iter().map(|&(c, v)| (c, r, v)));
-            }
-            for (r, (row, _)) in self.rows.iter().enumerate() {
-                entries.extend(
-                    row.iter()
-                        .enumerate()
-                        .filter(|(_, v)| **v != 0.0)
-                        .map(|(c, &v)| (c, eq + r, v)),
-                );
-            }
-            for (r, (row, _)) in self.sparse_rows.iter().enumerate() {
-                entries.extend(row.iter().map(|&(c, v)| (c, dense + r, v)));
-            }
-            triplets(dense + self.sparse_rows.len(), n, entries)
-        };
+        // Row by row (the dense rows are stored so), as (column, row, value).
+        let mut entries: Vec<(usize, usize, f64)> = Vec::new();
+        for (r, e) in self.equalities.iter().enumerate() {
+            entries.extend(e.iter().map(|&(c, v)| (c, r, v)));
+        }
+        for (r, (row, _)) in self.rows.iter().enumerate() {
+            entries.extend(
+                row.iter()
+                    .enumerate()
+                    .filter(|(_, v)| **v != 0.0)
+                    .map(|(c, &v)| (c, eq + r, v)),
+            );
+        }
+        for (r, (row, _)) in self.sparse_rows.iter().enumerate() {
+            entries.extend(row.iter().map(|&(c, v)| (c, dense + r, v)));
+        }
+        let a = triplets(dense + self.sparse_rows.len(), n, entries);
         let b: Vec<f64> = std::iter::repeat_n(0.0, eq)
             .chain(self.rows.iter().map(|r| r.1))
             .chain(self.sparse_rows.iter().map(|r| r.1))
