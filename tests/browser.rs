@@ -938,3 +938,96 @@ async fn the_viewer_draws_a_3d_plan_and_walk_in_chromium() {
     refused_beside_its_input(&c, &base, "lateral.step_width", "0.05", &bad, "error-3d").await;
     c.close().await.unwrap();
 }
+
+/// A footstep walk in the viewer (docs/api.md "Footstep walks"): the
+/// footsteps field from the page's address, the whole walk's margin as the
+/// API gives it, the turned soles from above following the timeline, and a
+/// refused footstep shown beside the field.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_viewer_draws_a_footstep_walk_in_chromium() {
+    let (_server, base) = serve(&[]);
+    let (_driver, driver) = chromedriver();
+    let c = session(&driver).await;
+    viewport(&c, 1280, 1000).await;
+    let steps = json!([
+        {"side": "left", "x": 0.0, "y": 0.1},
+        {"side": "right", "x": 0.0, "y": -0.1},
+        {"side": "left", "x": 0.3, "y": 0.12, "yaw": 0.15},
+        {"side": "right", "x": 0.55, "y": -0.05, "yaw": 0.3, "gait": {"step_period": 0.8}},
+        {"side": "left", "x": 0.7, "y": 0.2, "yaw": 0.3},
+        {"side": "right", "x": 0.75, "y": 0.02, "yaw": 0.3}
+    ]);
+    let encoded: String =
+        url::form_urlencoded::byte_serialize(steps.to_string().as_bytes()).collect();
+    open(
+        &c,
+        &format!(
+            "{base}/#preset=paper-fig8&lateral=1&hip.x_sd=0.17&hip.x_ed=0.325&footsteps={encoded}\
+             &op=evaluate&view=walk"
+        ),
+    )
+    .await;
+    let shown = wait_text(&c, "walk-min").await;
+    let request = json!({"preset": "paper-fig8", "lateral": {}, "footsteps": steps,
+                         "hip": {"x_sd": 0.17, "x_ed": 0.325}, "output": {"series": true}});
+    let (status, walked) = post(&base, "evaluate", &request, None).await;
+    assert_eq!(status, 200, "{walked}");
+    let walk = &walked["walk"];
+    let whole = walk["margin"]["whole"]["min"].as_f64().unwrap();
+    assert_shown(&shown, whole * 1e3, 3, "footstep walk margin [mm]");
+    let series = &walk["series"];
+    let k = series["t"].as_array().unwrap().len() / 2;
+    scrub_to(&c, k).await;
+    assert_readouts(
+        &c,
+        series,
+        k,
+        &[("zmp-y", "zmp_y", 4), ("hip-y", "hip_y", 4)],
+    )
+    .await;
+    let inked = js(
+        &c,
+        "const c = document.getElementById('top'); \
+         const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data; \
+         return d.some((v, n) => n % 4 === 3 && v > 0);",
+    )
+    .await;
+    assert_eq!(inked, json!(true), "#top is drawn");
+    js(
+        &c,
+        "document.getElementById('walk-panel').scrollIntoView(); return null;",
+    )
+    .await;
+    screenshot(&c, "walk-footsteps").await;
+    assert_eq!(console_errors(&c).await, Vec::<String>::new());
+
+    // Two left feet in a row: the server's message beside the field.
+    let mut bad = steps.clone();
+    bad[3]["side"] = json!("left");
+    js(
+        &c,
+        "document.getElementById('f-footsteps').closest('details').open = true; return null;",
+    )
+    .await;
+    let input = field(&c, "footsteps").await;
+    input.clear().await.unwrap();
+    input.send_keys(&bad.to_string()).await.unwrap();
+    c.find(Locator::Id("run-evaluate"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    let shown = wait_text(&c, "err-f-footsteps").await;
+    let mut refused = request.clone();
+    refused["footsteps"] = bad;
+    let (status, error) = post(&base, "evaluate", &refused, None).await;
+    assert_eq!(status, 422, "{error}");
+    assert_eq!(error["error"]["field"], "footsteps[3].side");
+    assert_eq!(shown, error["error"]["message"].as_str().unwrap());
+    assert_eq!(
+        input.attr("aria-invalid").await.unwrap().as_deref(),
+        Some("true")
+    );
+    c.close().await.unwrap();
+}

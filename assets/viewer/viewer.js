@@ -48,6 +48,7 @@ const GROUPS = [
     ["lateral.hip_width", "hip width (between the hip joints)", "m", 0.2, { lateral: true }],
     ["lateral.foot_width", "foot width (the sole's)", "m", 0.1, { lateral: true }],
     ["lateral.step_width", "step width W (between the ankles, ≥ foot width)", "m", "the hip width", { lateral: true }],
+    ["footsteps", "footsteps instead of steps: a JSON list of {side, x, y, yaw, gait}", "", "none", { lateral: true, json: true }],
   ]},
   { title: "Robot: trunk", fields: link("trunk", 0.6, 36, 0.69) },
   { title: "Robot: thigh", fields: link("thigh", 0.4, 7.0, 0.16) },
@@ -140,6 +141,8 @@ function buildForm() {
         for (const c of f.opt.choices) {
           control.append(el("option", { value: c }, c === "" ? `default (${f.def})` : c));
         }
+      } else if (f.opt.json) {
+        control = el("textarea", { id, name: path, rows: 4, spellcheck: "false", "aria-describedby": `meta-${id} ${errId}` });
       } else if (f.opt.bool) {
         control = el("input", { id, name: path, type: "checkbox", checked: f.opt.checked, "aria-describedby": `meta-${id} ${errId}` });
       } else {
@@ -207,6 +210,10 @@ function build(op) {
     const raw = i.value.trim();
     if (raw === "") continue;
     if (f.opt.choices) { setPath(req, f.path, raw); continue; }
+    if (f.opt.json) {
+      try { setPath(req, f.path, JSON.parse(raw)); } catch (e) { errors[f.path] = `not JSON: ${e.message}`; }
+      continue;
+    }
     const p = parse(f, raw);
     if (p.error) errors[f.path] = p.error; else setPath(req, f.path, p.value);
   }
@@ -267,6 +274,8 @@ function clearErrors() {
 /// The input an error's `field` names: itself, its first part, or its nearest parent.
 function fieldFor(name) {
   if (!name) return null;
+  // `footsteps[3].side` is the footsteps field's.
+  name = name.replace(/\[\d+\]/g, "");
   for (let p = name; p; p = p.includes(".") ? p.slice(0, p.lastIndexOf(".")) : "") {
     if (byPath[p]) return byPath[p];
     const child = FIELDS.find((f) => f.path.startsWith(p + ".") && !input(f.path).closest(".field").hidden);
@@ -619,6 +628,7 @@ function drawTop() {
   ctx.clearRect(0, 0, w, h);
   if (!state.response || !spatial()) return;
   const s = series();
+  if (s.left.yaw && s.left.yaw.length === s.t.length) { drawFootsteps(ctx, w, h, s); return; }
   const i = Number($("scrub").value);
   const lan = value("robot.foot.ankle_height"), lab = value("robot.foot.heel_length"), laf = value("robot.foot.toe_length");
   const { foot, step } = widths();
@@ -682,6 +692,71 @@ function drawTop() {
   dot([s.zmp_x[i], s.zmp_y[i]], css("--zmp"), 5);
   ctx.fillStyle = "#333"; ctx.textAlign = "left"; ctx.textBaseline = "alphabetic";
   ctx.fillText(`t = ${s.t[i].toFixed(3)} s · y to the left`, 8, 16);
+  ctx.fillRect(w - 20 - 0.1 * k, h - 12, 0.1 * k, 3); ctx.fillText("10 cm", w - 20 - 0.1 * k, h - 16);
+}
+
+/// The top view of a footstep walk (docs/api.md "Footstep walks"): each
+/// foot's series carries its ankle's y and heading, so the soles are drawn
+/// turned, where they stood flat and where they are at the scrubbed sample,
+/// with the support polygon, the ZMP's and the hip's paths; the whole walk
+/// fits the canvas.
+function drawFootsteps(ctx, w, h, s) {
+  const i = Number($("scrub").value);
+  const lan = value("robot.foot.ankle_height"), lab = value("robot.foot.heel_length"), laf = value("robot.foot.toe_length");
+  const { foot } = widths();
+  const eps = value("sampling.contact_tolerance");
+  // The sole's outline at sample n, and whether it lies on the ground.
+  const sole = (side, n) => {
+    const f = s[side], a = f.angle[n], c = Math.cos(f.yaw[n]), sn = Math.sin(f.yaw[n]);
+    const at = (along, across) => {
+      const u = lan * Math.sin(a) + along * Math.cos(a);
+      return [f.x[n] + u * c - across * sn, f.y[n] + u * sn + across * c];
+    };
+    const heights = [-lab, laf].map((along) => f.z[n] - lan * Math.cos(a) + along * Math.sin(a));
+    return { pts: [at(-lab, -foot / 2), at(laf, -foot / 2), at(laf, foot / 2), at(-lab, foot / 2)], down: Math.max(...heights) <= eps };
+  };
+  const all = [];
+  for (const side of ["left", "right"]) s.t.forEach((_, n) => all.push(...sole(side, n).pts));
+  all.push(...s.hip_x.map((x, n) => [x, s.hip_y[n]]), ...s.zmp_x.map((x, n) => [x, s.zmp_y[n]]));
+  const x0 = Math.min(...all.map((q) => q[0])) - 0.05, x1 = Math.max(...all.map((q) => q[0])) + 0.05;
+  const y0 = Math.min(...all.map((q) => q[1])) - 0.05, y1 = Math.max(...all.map((q) => q[1])) + 0.05;
+  const k = Math.min((w - 20) / (x1 - x0), (h - 30) / (y1 - y0));
+  const ox = (w - k * (x1 - x0)) / 2, oy = (h - k * (y1 - y0)) / 2;
+  const P = ([x, y]) => [ox + (x - x0) * k, oy + (y1 - y) * k];
+  const path = (pts, close) => {
+    ctx.beginPath();
+    pts.forEach((q, n) => { const [a, b] = P(q); if (n) ctx.lineTo(a, b); else ctx.moveTo(a, b); });
+    if (close) ctx.closePath();
+  };
+  for (const side of ["left", "right"]) {
+    const color = css(side === "left" ? "--left" : "--right");
+    let last = null;
+    s.t.forEach((_, n) => {
+      const f = s[side], q = sole(side, n);
+      if (!q.down || (last && Math.hypot(f.x[n] - last[0], f.y[n] - last[1]) < 0.01)) return;
+      last = [f.x[n], f.y[n]];
+      path(q.pts, true);
+      ctx.fillStyle = color; ctx.globalAlpha = 0.12; ctx.fill(); ctx.globalAlpha = 1;
+    });
+    const q = sole(side, i);
+    path(q.pts, true);
+    ctx.strokeStyle = color; ctx.lineWidth = 2;
+    ctx.setLineDash(q.down ? [] : [4, 3]); ctx.stroke(); ctx.setLineDash([]);
+  }
+  path(s.region[i], true);
+  ctx.fillStyle = "rgba(26,127,55,0.22)"; ctx.fill();
+  ctx.strokeStyle = css("--region"); ctx.lineWidth = 2; ctx.stroke();
+  const line = (xs, yv, color, width, dash = []) => {
+    path(xs.map((x, n) => [x, yv[n]]), false);
+    ctx.strokeStyle = color; ctx.lineWidth = width; ctx.setLineDash(dash); ctx.stroke(); ctx.setLineDash([]);
+  };
+  line(s.hip_x, s.hip_y, "#666", 1.5, [4, 3]);
+  line(s.zmp_x, s.zmp_y, css("--zmp"), 1.5);
+  const dot = (q, color, r) => { const [a, b] = P(q); ctx.fillStyle = color; ctx.beginPath(); ctx.arc(a, b, r, 0, 2 * PI); ctx.fill(); };
+  dot([s.hip_x[i], s.hip_y[i]], "#444", 5);
+  dot([s.zmp_x[i], s.zmp_y[i]], css("--zmp"), 5);
+  ctx.fillStyle = "#333"; ctx.textAlign = "left"; ctx.textBaseline = "alphabetic";
+  ctx.fillText(`t = ${s.t[i].toFixed(3)} s · footsteps from above`, 8, 16);
   ctx.fillRect(w - 20 - 0.1 * k, h - 12, 0.1 * k, 3); ctx.fillText("10 cm", w - 20 - 0.1 * k, h - 16);
 }
 
