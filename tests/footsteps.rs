@@ -325,3 +325,41 @@ fn the_steps_list_walks_as_the_3d_steps_walk_sample_for_sample() {
         }
     }
 }
+
+#[test]
+fn the_exports_of_a_footstep_walk_are_its_report() {
+    use gaitplan::export::{motion, recording, Op};
+    let mut body = request(example());
+    body["output"] = json!({"series": true});
+    let walk = &evaluate(&body)["walk"];
+    let s = &walk["series"];
+    let m = motion(Op::Evaluate, body.to_string().as_bytes()).unwrap();
+    // The ROS 2 recording's ZMP, support polygon and margin at each sample
+    // are the report's, polygon vertex for vertex.
+    let support = recording::support(&m).unwrap();
+    assert_eq!(support.len(), s["t"].as_array().unwrap().len());
+    for (k, p) in support.iter().enumerate() {
+        assert!((p.zmp[0] - s["zmp_x"][k].as_f64().unwrap()).abs() < 1e-12);
+        assert!((p.zmp[1] - s["zmp_y"][k].as_f64().unwrap()).abs() < 1e-12);
+        assert!(
+            (p.margin - s["margin"][k].as_f64().unwrap()).abs() < 1e-12,
+            "sample {k}"
+        );
+        let region = s["region"][k].as_array().unwrap();
+        assert_eq!(p.region.len(), region.len(), "sample {k}");
+        for (v, w) in p.region.iter().zip(region) {
+            assert!((v[0] - w[0].as_f64().unwrap()).abs() < 1e-12);
+            assert!((v[1] - w[1].as_f64().unwrap()).abs() < 1e-12);
+        }
+    }
+    // The samples' torques are the walk's actuators' peaks.
+    let peak = |name: &str| walk["actuators"]["peak_torque"][name].as_f64().unwrap();
+    let spatial = m.spatial.as_ref().unwrap();
+    let left_knee = spatial
+        .samples
+        .iter()
+        .map(|s| s.torques[0].knee.abs())
+        .fold(0.0, f64::max);
+    assert!((left_knee - peak("left_knee")).abs() < 1e-9, "{left_knee}");
+    assert_eq!(m.model.gait.foot_model, gaitplan::model::FootModel::Rolling);
+}

@@ -351,7 +351,12 @@ pub fn model_3d(model: &Model, lateral: &Lateral) -> String {
         model,
         &format!(
             "gaitplan's 3-D biped (docs/simulation.md): joint angles as docs/model.md §11,\n     \
-             replay {TRAJECTORY_FILE} (qpos, qvel, qacc, motor torques, ground contacts per sample)."
+             replay {TRAJECTORY_FILE} (qpos, qvel, qacc, motor torques, ground contacts per sample);\n     \
+             feet: {} (docs/feet.md).",
+            match model.gait.foot_model {
+                crate::model::FootModel::Spline => "spline",
+                crate::model::FootModel::Rolling => "rolling, a touching toe or heel edge does not slide",
+            }
         ),
         &format!(r#" boundinertia="{}""#, num(INERTIA_BOUND)),
         &ground(model, -2, 4),

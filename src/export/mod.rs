@@ -450,8 +450,11 @@ impl Motion {
             .into_iter()
             .map(|(t, side)| walk.sample(t, side))
             .collect::<Result<_>>()?;
+        // Every stride of a footstep walk rolls (docs/model.md §12).
+        let mut model = *walk.model();
+        model.gait.foot_model = crate::model::FootModel::Rolling;
         Ok(Motion {
-            model: *walk.model(),
+            model,
             samples: Vec::new(),
             steps: Some(walk.plan().last() - 1),
             hip: hip.clone(),

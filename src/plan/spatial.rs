@@ -143,11 +143,8 @@ impl SpatialInstant {
     ) -> SpatialInstant {
         let r = &model.robot;
         let f = &r.foot;
-        let eps = model.sampling.contact_tolerance;
-        let half = 0.5 * lateral.foot_width;
         let mut feet_sums = Sums3::default();
-        let mut corners = Vec::with_capacity(8);
-        for (k, p) in feet.iter().enumerate() {
+        for p in feet {
             let (x, z) = (p.frame.x, p.frame.z);
             let below = f.com_below * f.ankle_height;
             let along = -f.heel_length + f.com_along * (f.heel_length + f.toe_length);
@@ -158,16 +155,8 @@ impl SpatialInstant {
                 p.frame.momentum_rate(&lateral.inertias.foot),
                 r.gravity,
             );
-            let own = leaving.filter(|&(j, _)| j == k).map(|(_, q)| q);
-            for q in contact_points(f, eps, &p.state, own) {
-                let c = p.ankle + x.scale(q.along(f)) - z.scale(f.ankle_height);
-                let y = p.frame.y.value();
-                let c = c.value();
-                corners.push([c[0] - half * y[0], c[1] - half * y[1]]);
-                corners.push([c[0] + half * y[0], c[1] + half * y[1]]);
-            }
         }
-        let polygon = Polygon::hull(&corners);
+        let polygon = placed_support_polygon(model, lateral, feet, leaving);
         let (trunk, trunk_offset, hip_offsets) =
             spatial_dynamics::turned_trunk(model, lateral, yaw);
         let turn = Turn {
@@ -223,6 +212,32 @@ pub fn support_polygon(
             let x = s.sole_point(f, p.along(f)).x.v;
             corners.push([x, side_y[k] - half]);
             corners.push([x, side_y[k] + half]);
+        }
+    }
+    Polygon::hull(&corners)
+}
+
+/// The support polygon of a footstep walk's placed feet (docs/model.md
+/// §12): the hull of the yawed soles' touching corners; `leaving` does not
+/// count. Every footstep instant's, and the ROS 2 recording's.
+pub fn placed_support_polygon(
+    model: &Model,
+    lateral: &Lateral,
+    feet: &[PlacedFoot; 2],
+    leaving: Option<(usize, Point)>,
+) -> Polygon {
+    let f = &model.robot.foot;
+    let eps = model.sampling.contact_tolerance;
+    let half = 0.5 * lateral.foot_width;
+    let mut corners = Vec::with_capacity(8);
+    for (k, p) in feet.iter().enumerate() {
+        let own = leaving.filter(|&(j, _)| j == k).map(|(_, q)| q);
+        for q in contact_points(f, eps, &p.state, own) {
+            let c =
+                (p.ankle + p.frame.x.scale(q.along(f)) - p.frame.z.scale(f.ankle_height)).value();
+            let y = p.frame.y.value();
+            corners.push([c[0] - half * y[0], c[1] - half * y[1]]);
+            corners.push([c[0] + half * y[0], c[1] + half * y[1]]);
         }
     }
     Polygon::hull(&corners)
