@@ -746,6 +746,20 @@ async fn the_viewer_plans_draws_and_reports_errors_in_chromium() {
 }
 
 /// Runs `script` in the page and returns what it returns.
+/// Whether the canvas `id` drew something: some pixel is not blank.
+async fn inked(c: &Client, id: &str) -> bool {
+    js(
+        c,
+        &format!(
+            "const c = document.getElementById('{id}'); \
+             const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data; \
+             return d.some((v, n) => n % 4 === 3 && v > 0);"
+        ),
+    )
+    .await
+        == json!(true)
+}
+
 async fn js(c: &Client, script: &str) -> Value {
     c.execute(script, vec![]).await.unwrap()
 }
@@ -862,18 +876,9 @@ async fn the_viewer_draws_a_3d_plan_and_walk_in_chromium() {
         2,
         "3-D margin now [mm]",
     );
-    // Both canvases drew something: some pixel is not blank.
+    // Both canvases drew something.
     for id in ["top", "frontal-plot"] {
-        let inked = js(
-            &c,
-            &format!(
-                "const c = document.getElementById('{id}'); \
-                 const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data; \
-                 return d.some((v, n) => n % 4 === 3 && v > 0);"
-            ),
-        )
-        .await;
-        assert_eq!(inked, json!(true), "#{id} is drawn");
+        assert!(inked(&c, id).await, "#{id} is drawn");
     }
     js(
         &c,
@@ -985,14 +990,7 @@ async fn the_viewer_draws_a_footstep_walk_in_chromium() {
         &[("zmp-y", "zmp_y", 4), ("hip-y", "hip_y", 4)],
     )
     .await;
-    let inked = js(
-        &c,
-        "const c = document.getElementById('top'); \
-         const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data; \
-         return d.some((v, n) => n % 4 === 3 && v > 0);",
-    )
-    .await;
-    assert_eq!(inked, json!(true), "#top is drawn");
+    assert!(inked(&c, "top").await, "#top is drawn");
     js(
         &c,
         "document.getElementById('walk-panel').scrollIntoView(); return null;",

@@ -676,11 +676,16 @@ function drawTop() {
     ctx.strokeStyle = color; ctx.lineWidth = 2;
     ctx.setLineDash(down ? [] : [4, 3]); ctx.stroke(); ctx.setLineDash([]);
   }
-  // the support polygon now
+  topOverlay(ctx, P, path, s, i, k, w, h, "y to the left");
+}
+
+/// What both top views draw over the feet: the support polygon at sample
+/// `i`, the hip's and the ZMP's paths with their points now, the time and
+/// a 10 cm scale (`P` maps (x, y) to the `w` × `h` canvas at `k` px/m).
+function topOverlay(ctx, P, path, s, i, k, w, h, label) {
   path(s.region[i], true);
   ctx.fillStyle = "rgba(26,127,55,0.22)"; ctx.fill();
   ctx.strokeStyle = css("--region"); ctx.lineWidth = 2; ctx.stroke();
-  // the paths over the period (or walk)
   const line = (xs, yv, color, width, dash = []) => {
     path(xs.map((x, n) => [x, yv[n]]), false);
     ctx.strokeStyle = color; ctx.lineWidth = width; ctx.setLineDash(dash); ctx.stroke(); ctx.setLineDash([]);
@@ -691,7 +696,7 @@ function drawTop() {
   dot([s.hip_x[i], s.hip_y[i]], "#444", 5);
   dot([s.zmp_x[i], s.zmp_y[i]], css("--zmp"), 5);
   ctx.fillStyle = "#333"; ctx.textAlign = "left"; ctx.textBaseline = "alphabetic";
-  ctx.fillText(`t = ${s.t[i].toFixed(3)} s · y to the left`, 8, 16);
+  ctx.fillText(`t = ${s.t[i].toFixed(3)} s · ${label}`, 8, 16);
   ctx.fillRect(w - 20 - 0.1 * k, h - 12, 0.1 * k, 3); ctx.fillText("10 cm", w - 20 - 0.1 * k, h - 16);
 }
 
@@ -743,21 +748,7 @@ function drawFootsteps(ctx, w, h, s) {
     ctx.strokeStyle = color; ctx.lineWidth = 2;
     ctx.setLineDash(q.down ? [] : [4, 3]); ctx.stroke(); ctx.setLineDash([]);
   }
-  path(s.region[i], true);
-  ctx.fillStyle = "rgba(26,127,55,0.22)"; ctx.fill();
-  ctx.strokeStyle = css("--region"); ctx.lineWidth = 2; ctx.stroke();
-  const line = (xs, yv, color, width, dash = []) => {
-    path(xs.map((x, n) => [x, yv[n]]), false);
-    ctx.strokeStyle = color; ctx.lineWidth = width; ctx.setLineDash(dash); ctx.stroke(); ctx.setLineDash([]);
-  };
-  line(s.hip_x, s.hip_y, "#666", 1.5, [4, 3]);
-  line(s.zmp_x, s.zmp_y, css("--zmp"), 1.5);
-  const dot = (q, color, r) => { const [a, b] = P(q); ctx.fillStyle = color; ctx.beginPath(); ctx.arc(a, b, r, 0, 2 * PI); ctx.fill(); };
-  dot([s.hip_x[i], s.hip_y[i]], "#444", 5);
-  dot([s.zmp_x[i], s.zmp_y[i]], css("--zmp"), 5);
-  ctx.fillStyle = "#333"; ctx.textAlign = "left"; ctx.textBaseline = "alphabetic";
-  ctx.fillText(`t = ${s.t[i].toFixed(3)} s · footsteps from above`, 8, 16);
-  ctx.fillRect(w - 20 - 0.1 * k, h - 12, 0.1 * k, 3); ctx.fillText("10 cm", w - 20 - 0.1 * k, h - 16);
+  topOverlay(ctx, P, path, s, i, k, w, h, "footsteps from above");
 }
 
 /// The frontal plane against time: the sway y_h and the ZMP's y inside the

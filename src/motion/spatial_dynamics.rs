@@ -135,6 +135,38 @@ pub fn turned_trunk(model: &Model, lateral: &Lateral, yaw: Jet) -> (Frame, Vec3,
     (frame, com, hips)
 }
 
+impl PlacedFoot {
+    /// The foot's centre of mass: docs/model.md §2's along the yawed sole.
+    pub fn com(&self, f: &crate::model::Foot) -> Vec3 {
+        let below = f.com_below * f.ankle_height;
+        let along = -f.heel_length + f.com_along * (f.heel_length + f.toe_length);
+        self.ankle + self.frame.x.scale(along) - self.frame.z.scale(below)
+    }
+
+    /// The sole corners on the ground `(x, y)` that count as touching
+    /// (docs/model.md §7's rules on the stride's heights, which the yaw does
+    /// not change); `leaving` does not count.
+    pub fn touching_corners(
+        &self,
+        f: &crate::model::Foot,
+        eps: f64,
+        width: f64,
+        leaving: Option<crate::motion::contact::Point>,
+    ) -> Vec<[f64; 2]> {
+        let half = 0.5 * width;
+        let y = self.frame.y.value();
+        crate::motion::contact::contact_points(f, eps, &self.state, leaving)
+            .into_iter()
+            .flat_map(|q| {
+                let c = (self.ankle + self.frame.x.scale(q.along(f))
+                    - self.frame.z.scale(f.ankle_height))
+                .value();
+                [-half, half].map(|w| [c[0] + w * y[0], c[1] + w * y[1]])
+            })
+            .collect()
+    }
+}
+
 /// What turns in a footstep walk's body (docs/model.md §12): the trunk's
 /// yaw and `L̇`, each foot's frame, centre of mass and `L̇`, and the
 /// contact split's axes (the trunk's heading).
@@ -231,23 +263,16 @@ impl SpatialBody {
         let legs = [l?, rr?];
         let eps = model.sampling.contact_tolerance;
         let (s, c) = yaw.v.sin_cos();
-        let below = f.com_below * f.ankle_height;
-        let along = -f.heel_length + f.com_along * (f.heel_length + f.toe_length);
-        let half = 0.5 * lateral.foot_width;
         let turn = BodyTurn {
             yaw,
             trunk_l_dot: trunk.momentum_rate(&lateral.inertias.trunk),
             feet: *feet,
-            foot_coms: feet.map(|p| p.ankle + p.frame.x.scale(along) - p.frame.z.scale(below)),
+            foot_coms: feet.map(|p| p.com(f)),
             foot_l_dots: feet.map(|p| p.frame.momentum_rate(&lateral.inertias.foot)),
             regions: feet.map(|p| {
                 let mut region = Region::EMPTY;
-                for q in crate::motion::contact::contact_points(f, eps, &p.state, None) {
-                    let o = (p.ankle + p.frame.x.scale(q.along(f))).value();
-                    let y = p.frame.y.value();
-                    for side in [-half, half] {
-                        region.include(c * (o[0] + side * y[0]) + s * (o[1] + side * y[1]));
-                    }
+                for q in p.touching_corners(f, eps, lateral.foot_width, None) {
+                    region.include(c * q[0] + s * q[1]);
                 }
                 region
             }),

@@ -145,16 +145,8 @@ impl SpatialInstant {
         let f = &r.foot;
         let mut feet_sums = Sums3::default();
         for p in feet {
-            let (x, z) = (p.frame.x, p.frame.z);
-            let below = f.com_below * f.ankle_height;
-            let along = -f.heel_length + f.com_along * (f.heel_length + f.toe_length);
-            let com = p.ankle + x.scale(along) - z.scale(below);
-            feet_sums.add(
-                f.mass,
-                &com,
-                p.frame.momentum_rate(&lateral.inertias.foot),
-                r.gravity,
-            );
+            let l_dot = p.frame.momentum_rate(&lateral.inertias.foot);
+            feet_sums.add(f.mass, &p.com(f), l_dot, r.gravity);
         }
         let polygon = placed_support_polygon(model, lateral, feet, leaving);
         let (trunk, trunk_offset, hip_offsets) =
@@ -228,17 +220,10 @@ pub fn placed_support_polygon(
 ) -> Polygon {
     let f = &model.robot.foot;
     let eps = model.sampling.contact_tolerance;
-    let half = 0.5 * lateral.foot_width;
     let mut corners = Vec::with_capacity(8);
     for (k, p) in feet.iter().enumerate() {
         let own = leaving.filter(|&(j, _)| j == k).map(|(_, q)| q);
-        for q in contact_points(f, eps, &p.state, own) {
-            let c =
-                (p.ankle + p.frame.x.scale(q.along(f)) - p.frame.z.scale(f.ankle_height)).value();
-            let y = p.frame.y.value();
-            corners.push([c[0] - half * y[0], c[1] - half * y[1]]);
-            corners.push([c[0] + half * y[0], c[1] + half * y[1]]);
-        }
+        corners.extend(p.touching_corners(f, eps, lateral.foot_width, own));
     }
     Polygon::hull(&corners)
 }
