@@ -83,6 +83,18 @@ def quarter_turn(width=0.2, advance=0.3):
     return out
 
 
+# Three strides up 0.08 m treads onto a landing (docs/model.md §12, raised
+# patches): each foot climbs 0.16 m per stride after the first.
+STAIRS = [
+    {"side": "left", "x": 0.0, "y": 0.1},
+    {"side": "right", "x": 0.0, "y": -0.1},
+    {"side": "left", "x": 0.3, "y": 0.1, "z": 0.08},
+    {"side": "right", "x": 0.6, "y": -0.1, "z": 0.16},
+    {"side": "left", "x": 0.9, "y": 0.1, "z": 0.24},
+    {"side": "right", "x": 1.2, "y": -0.1, "z": 0.24},
+    {"side": "left", "x": 1.2, "y": 0.1, "z": 0.24},
+]
+
 FOOTSTEP_CASES = [
     ("footsteps, the api.md example, evaluate", "evaluate",
      {"preset": "paper-fig8", "lateral": {}, "hip": {"x_sd": 0.17, "x_ed": 0.325},
@@ -95,6 +107,8 @@ FOOTSTEP_CASES = [
                 "foot": {"inertia_roll": 0.004, "inertia_yaw": 0.012}},
       "hip": {"x_sd": 0.17, "x_ed": 0.30, "y_s": -0.025, "y_e": 0.03},
       "footsteps": quarter_turn()}),
+    ("footsteps, up three treads onto a landing, optimise", "optimise",
+     {"preset": "paper-fig8", "lateral": {}, "knots_per_phase": 2, "footsteps": STAIRS}),
 ]
 
 

@@ -74,8 +74,9 @@ def lateral_errors(directory):
 
     - |ZMP - (zmp_x, zmp_y)| [m], the ZMP where mj_inverse's root wrench
       (F, and the moments about the hip point: the roll hinge about x, the
-      pitch hinge about -y) has no horizontal moment on the floor:
-      x = x_h + (M_-y - z_h F_x) / F_z, y = y_h + (M_x - z_h F_y) / F_z;
+      pitch hinge about -y) has no horizontal moment on the plane
+      z = zmp_z (the floor, or a footstep walk's patch):
+      x = x_h + (M_-y - (z_h - zmp_z) F_x) / F_z, likewise y with M_x;
     - |joint torque - gaitplan's| [N m]: qfrc_inverse less the generalised
       forces of gaitplan's ground contacts (each foot's force at its point,
       J_p^T F, and its free moment about z, J_r^T (0, 0, tau_z)), the
@@ -97,6 +98,9 @@ def lateral_errors(directory):
         mujoco.mj_inverse(model, data)
         fx, fy, fz, _, m_roll, m_pitch = data.qfrc_inverse[:6]
         x_h, y_h, z_h = qpos[k, :3]
+        # The ZMP's plane: a footstep walk's patch landed last (docs/model.md
+        # §12, raised patches), else the floor.
+        z_h = z_h - (table["zmp_z"][k] if "zmp_z" in table else 0.0)
         # The roll and pitch hinges turn with the root's yaw (a footstep
         # walk's trunk, docs/model.md §12): their axes are (c, s, 0) and
         # (s, -c, 0), so the world moments are M_x = c m_roll + s m_pitch,

@@ -396,6 +396,7 @@ impl From<&PhaseMargin> for pb::PhaseMargin {
             warnings: m.warnings.iter().map(Into::into).collect(),
             sagittal_min: m.sagittal_min,
             lateral_min: m.lateral_min,
+            terrain_clearance: m.terrain_clearance,
         }
     }
 }
@@ -540,6 +541,7 @@ impl From<&Series> for pb::Series {
                 })
                 .collect(),
             hip_yaw: s.hip_yaw.clone(),
+            zmp_z: s.zmp_z.clone(),
         }
     }
 }

@@ -26,6 +26,7 @@
 //! corner.
 
 use super::{generalised_3d, num, Motion, JOINTS, JOINTS_3D};
+use crate::model::footsteps::Footstep;
 use crate::model::lateral::Lateral;
 use crate::model::{Model, Robot};
 use std::fmt::Write;
@@ -343,8 +344,28 @@ fn header(out: &mut String, model: &Model, comment: &str, compiler: &str, ground
 
 /// The MJCF document of the 3-D robot (docs/model.md §11) on level ground:
 /// floating root, 6-DoF legs, the links' 3-D inertias (module docs).
-pub fn model_3d(model: &Model, lateral: &Lateral) -> String {
+pub fn model_3d(model: &Model, lateral: &Lateral, patches: &[Footstep]) -> String {
     let r = &model.robot;
+    let f = &r.foot;
+    let mut floor = ground(model, -2, 4);
+    // One box per raised patch: the footstep's sole rectangle, from the
+    // floor up to its height (docs/model.md §12).
+    for (k, p) in patches.iter().enumerate() {
+        let (s, c) = p.yaw.sin_cos();
+        let off = 0.5 * (f.toe_length - f.heel_length);
+        let _ = write!(
+            floor,
+            "\n    <geom name=\"patch_{k}\" type=\"box\" pos=\"{} {} {}\" euler=\"0 0 {}\" \
+             size=\"{} {} {}\" contype=\"1\" conaffinity=\"1\" rgba=\"0.75 0.8 0.85 1\"/>",
+            num(p.x + off * c),
+            num(p.y + off * s),
+            num(0.5 * p.z),
+            num(p.yaw),
+            num(0.5 * (f.toe_length + f.heel_length)),
+            num(0.5 * lateral.foot_width),
+            num(0.5 * p.z),
+        );
+    }
     let mut out = String::new();
     header(
         &mut out,
@@ -359,7 +380,7 @@ pub fn model_3d(model: &Model, lateral: &Lateral) -> String {
             }
         ),
         &format!(r#" boundinertia="{}""#, num(INERTIA_BOUND)),
-        &ground(model, -2, 4),
+        &floor,
     );
     out.push_str("    <body name=\"trunk\">\n");
     for (name, kind, axis) in [
@@ -398,7 +419,7 @@ pub fn trajectory_3d(motion: &Motion) -> String {
     for j in JOINTS_3D {
         let _ = write!(out, ",ctrl_{j}");
     }
-    out.push_str(",zmp_x,zmp_y");
+    out.push_str(",zmp_x,zmp_y,zmp_z");
     for side in ["left", "right"] {
         for c in [
             "force_x",
@@ -421,6 +442,7 @@ pub fn trajectory_3d(motion: &Motion) -> String {
         let mut values: Vec<f64> = generalised_3d(&motion.model, s).concat();
         values.extend(super::efforts_3d(s));
         values.extend(s.zmp);
+        values.push(s.body.turn.as_ref().map_or(0.0, |t| t.reference));
         for c in &s.contacts {
             values.extend(c.force);
             values.extend(c.at);

@@ -20,6 +20,7 @@ pub mod urdf;
 
 use crate::api::{EvaluateRequest, OptimiseRequest, PlanRequest};
 use crate::model::error::{Error, Result};
+use crate::model::footsteps::Footstep;
 use crate::model::jet::Jet;
 use crate::model::lateral::Lateral;
 use crate::model::Model;
@@ -217,6 +218,9 @@ pub struct SpatialMotion {
     /// The steady sway the motion was planned with.
     pub sway: Sway,
     pub samples: Vec<SpatialSample>,
+    /// A footstep walk's raised patches (docs/model.md §12): the footsteps
+    /// with `z > 0`, each once.
+    pub patches: Vec<Footstep>,
 }
 
 /// The generalised coordinates of the 3-D MJCF model: the floating root
@@ -333,6 +337,7 @@ impl Motion {
                 lateral: *lateral,
                 sway: sway.clone(),
                 samples,
+                patches: Vec::new(),
             }),
         })
     }
@@ -432,6 +437,7 @@ impl Motion {
                 lateral: *lateral,
                 sway: sway.clone(),
                 samples,
+                patches: Vec::new(),
             }),
         })
     }
@@ -450,6 +456,13 @@ impl Motion {
             .into_iter()
             .map(|(t, side)| walk.sample(t, side))
             .collect::<Result<_>>()?;
+        let mut patches: Vec<Footstep> = Vec::new();
+        for s in walk.plan().footsteps().iter().filter(|s| s.z > 0.0) {
+            let same = |p: &Footstep| (p.x, p.y, p.z, p.yaw) == (s.x, s.y, s.z, s.yaw);
+            if !patches.iter().any(same) {
+                patches.push(*s);
+            }
+        }
         // Every stride of a footstep walk rolls (docs/model.md §12).
         let mut model = *walk.model();
         model.gait.foot_model = crate::model::FootModel::Rolling;
@@ -462,6 +475,7 @@ impl Motion {
                 lateral: *lateral,
                 sway: sway.clone(),
                 samples,
+                patches,
             }),
         })
     }
@@ -487,7 +501,7 @@ impl Motion {
                     mjcf::MODEL_FILE,
                     "application/xml",
                     match &self.spatial {
-                        Some(m) => mjcf::model_3d(&self.model, &m.lateral),
+                        Some(m) => mjcf::model_3d(&self.model, &m.lateral, &m.patches),
                         None => mjcf::model(&self.model, self.steps.map_or(2, |n| n as i64 + 2)),
                     },
                 ),

@@ -19,7 +19,7 @@ use crate::model::error::Result;
 use crate::model::terrain::Ground;
 use crate::motion::zmp::Region;
 use crate::plan::evaluate::Stage;
-use crate::plan::spatial::{placed_support_polygon, support_polygon};
+use crate::plan::spatial::placed_support_polygon;
 use crate::plan::walk::Walk;
 use mcap::records::MessageHeader;
 use mcap::{WriteOptions, Writer};
@@ -144,13 +144,11 @@ pub fn support(motion: &Motion) -> Result<Vec<Support>> {
             .samples
             .iter()
             .map(|s| {
-                let polygon = match &s.body.turn {
-                    Some(turn) => placed_support_polygon(model, &m.lateral, &turn.feet, None),
-                    None => support_polygon(model, &m.lateral, &s.body.feet, None),
-                };
+                let polygon = placed_support_polygon(model, &m.lateral, s);
+                let z = s.body.turn.as_ref().map_or(0.0, |t| t.reference);
                 Support {
-                    zmp: [s.zmp[0], s.zmp[1], 0.0],
-                    region: polygon.vertices.iter().map(|v| [v[0], v[1], 0.0]).collect(),
+                    zmp: [s.zmp[0], s.zmp[1], z],
+                    region: polygon.vertices.iter().map(|v| [v[0], v[1], z]).collect(),
                     margin: polygon.signed_distance(s.zmp),
                 }
             })

@@ -2,6 +2,7 @@
 //! step's own gait and timing, checked once when the request is resolved.
 
 use crate::model::error::{Error, Leg, Result};
+use crate::model::terrain::MAX_RISE;
 use crate::model::{FootModel, Gait, Model};
 use std::f64::consts::PI;
 
@@ -11,6 +12,9 @@ pub const MAX_FOOTSTEPS: usize = 1000;
 /// The fewest: two at rest, the two steps that leave rest, one step and
 /// the step that comes to rest (the walk of `steps: 1`).
 pub const MIN_FOOTSTEPS: usize = 6;
+
+/// The highest raised patch a footstep may stand on (m, docs/model.md §12).
+pub const MAX_PATCH: f64 = 1.0;
 
 /// The per-step gait fields a footstep may set (docs/api.md `footsteps`);
 /// `None` keeps the request's (`apex_time` and `apex_x` scaled).
@@ -37,12 +41,14 @@ pub struct FootstepSpec {
     pub gait: StepGait,
 }
 
-/// One checked footstep: its heading unwrapped along its foot's sequence.
+/// One checked footstep: its heading unwrapped along its foot's sequence,
+/// `z` the height of the patch it stands on (0: the ground).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Footstep {
     pub side: Leg,
     pub x: f64,
     pub y: f64,
+    pub z: f64,
     pub yaw: f64,
 }
 
@@ -113,11 +119,24 @@ impl Footsteps {
                     "must lie within 10 km of the origin",
                 ));
             }
-            if s.z != 0.0 {
+            if !(0.0..=MAX_PATCH).contains(&s.z) {
                 return Err(Error::field(
                     format!("footsteps[{i}].z"),
-                    "must be 0: footstep walks are on level ground in this version (docs/api.md \
-                     `footsteps`)",
+                    format!(
+                        "must be a patch height from 0 (the ground) to {MAX_PATCH} m, got {}",
+                        s.z
+                    ),
+                ));
+            }
+            if i >= 2 && (s.z - specs[i - 2].z).abs() > MAX_RISE {
+                return Err(Error::field(
+                    format!("footsteps[{i}].z"),
+                    format!(
+                        "rises {:.3} m from footsteps[{}]: a stride climbs or descends at most \
+                         {MAX_RISE} m",
+                        s.z - specs[i - 2].z,
+                        i - 2
+                    ),
                 ));
             }
             if i >= 1 && s.side == specs[i - 1].side {
@@ -145,6 +164,7 @@ impl Footsteps {
                 side: s.side,
                 x: s.x,
                 y: s.y,
+                z: s.z,
                 yaw,
             });
         }
@@ -244,6 +264,11 @@ impl Footsteps {
         &self.steps
     }
 
+    /// Whether any footstep stands on a raised patch.
+    pub fn has_patches(&self) -> bool {
+        self.steps.iter().any(|s| s.z != 0.0)
+    }
+
     /// `L`: the last footstep's index.
     pub fn last(&self) -> usize {
         self.steps.len() - 1
@@ -317,8 +342,13 @@ mod tests {
         s[4].yaw = f64::NAN;
         assert_eq!(field(&s), "footsteps[4].yaw");
         let mut s = base.clone();
-        s[2].z = 0.05;
+        s[2].z = -0.05;
         assert_eq!(field(&s), "footsteps[2].z");
+        let mut s = base.clone();
+        s[4].z = 0.35;
+        assert_eq!(field(&s), "footsteps[4].z");
+        s[2].z = 0.2;
+        assert!(Footsteps::new(&m, &s).is_ok());
         let mut s = base.clone();
         s[3].gait.double_support = Some(2.0);
         assert_eq!(field(&s), "footsteps[3].gait.double_support");

@@ -10,7 +10,7 @@
 
 use crate::model::jet::{Jet, Jet2};
 use crate::model::spline::Spline;
-use crate::model::terrain::Ground;
+use crate::model::terrain::{Ground, Terrain};
 use crate::model::{Foot, FootModel, Gait, Robot, StrideEnds};
 
 /// Times within 1e-9 s of a knot count as that knot (docs/model.md §7).
@@ -187,6 +187,32 @@ impl FootTrajectory {
     /// stride of [`Self::on`]; 1: a walk's half stride, docs/walk.md), the
     /// apex on stairs above the higher of the treads of `P_0` and `P_1`.
     pub fn landing_on(robot: &Robot, gait: &Gait, ground: &Ground, landing: f64) -> FootTrajectory {
+        let apex_base = ground.apex_base(gait.apex_x);
+        FootTrajectory::stride(robot, gait, ground, landing, apex_base)
+    }
+
+    /// A footstep walk's stride (docs/model.md §12, *Raised patches*): from
+    /// the sole point `(0, 0)` to `(2D_s, rise)`, rolling about the toe on
+    /// the first patch and the heel on the second, the apex above the
+    /// higher of the two. On stairs of half that rise per step, whose
+    /// risers it does not use; level ground when `rise = 0`.
+    pub fn between(robot: &Robot, gait: &Gait, rise: f64) -> FootTrajectory {
+        let d_s = gait.step_length;
+        let ground = Terrain::Stairs {
+            rise: 0.5 * rise,
+            riser_offset: 0.5 * d_s,
+        }
+        .ground(d_s);
+        FootTrajectory::stride(robot, gait, &ground, 2.0, rise.max(0.0))
+    }
+
+    fn stride(
+        robot: &Robot,
+        gait: &Gait,
+        ground: &Ground,
+        landing: f64,
+        apex_base: f64,
+    ) -> FootTrajectory {
         let f = robot.foot;
         let g = gait;
         let (th, td, to, tc) = (
@@ -230,7 +256,7 @@ impl FootTrajectory {
         );
         let toe_pose = |a: Jet| pivot_ankle_at(&f, pivot_points[0], f.toe_length, a);
         let heel_pose = |a: Jet| pivot_ankle_at(&f, pivot_points[1], -f.heel_length, a);
-        let apex_z = l_an + g.apex_lift + ground.apex_base(g.apex_x);
+        let apex_z = l_an + g.apex_lift + apex_base;
         let (x, z) = match g.foot_model {
             FootModel::Spline => {
                 let b = toe_pose(Jet::constant(sigma + g.toe_off_angle));

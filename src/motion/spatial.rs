@@ -463,6 +463,19 @@ impl<S: Real> Sums3<S> {
         [self.num_x / self.den, self.num_y / self.den]
     }
 
+    /// The ZMP on the plane `z = h` (docs/model.md §12, *Raised patches*):
+    /// [`Self::zmp`] moved by `h·(F_x, F_y)/F_z`.
+    #[inline(always)]
+    pub fn zmp_on(&self, h: f64) -> [S; 2] {
+        if h == 0.0 {
+            return self.zmp();
+        }
+        [
+            (self.num_x + self.fx * h) / self.den,
+            (self.num_y + self.fy * h) / self.den,
+        ]
+    }
+
     /// `√(F_x² + F_y²)/F_z`: the friction the ground force needs.
     #[inline(always)]
     pub fn friction(&self) -> S {

@@ -109,9 +109,12 @@ pub struct SpatialBody {
 /// state (phase, pitch, heights) and where it is in the world.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlacedFoot {
+    /// The stride's sagittal state, heights from `patch`.
     pub state: FootState,
     pub ankle: Vec3,
     pub frame: Frame,
+    /// The height of the patch the foot stands on or rolls about (m).
+    pub patch: f64,
 }
 
 /// A trunk turned by `yaw` (docs/model.md §12): its frame
@@ -181,6 +184,10 @@ pub struct BodyTurn {
     pub regions: [Region; 2],
     /// Each foot's centre line across the heading.
     pub across: [f64; 2],
+    /// The height of the plane the ZMP is taken on (docs/model.md §12,
+    /// *Raised patches*) and each foot's patch above it (m).
+    pub reference: f64,
+    pub rise: [f64; 2],
 }
 
 impl BodyTurn {
@@ -231,21 +238,21 @@ impl SpatialBody {
         })
     }
 
-    /// A footstep walk's body (docs/model.md §12): the hip `(x_h, y_h)`, the
-    /// trunk turned by `yaw`, the placed feet; fails as [`Self::new`].
+    /// A footstep walk's body (docs/model.md §12): the hip `(x_h, y_h, z_h)`,
+    /// the trunk turned by `yaw`, the placed feet, the ZMP taken on the
+    /// plane `z = reference`; fails as [`Self::new`].
     pub fn placed(
         model: &Model,
         lateral: &Lateral,
-        [x_h, y_h]: [Jet; 2],
+        [x_h, y_h, z_h]: [Jet; 3],
         feet: &[PlacedFoot; 2],
-        yaw: Jet,
+        (yaw, reference): (Jet, f64),
         time: f64,
     ) -> Result<SpatialBody> {
         let r = &model.robot;
-        let g = &model.gait;
         let f = &r.foot;
         let (trunk, trunk_offset, hip_offsets) = turned_trunk(model, lateral, yaw);
-        let hip = Vec3::new(x_h, y_h, Jet::constant(g.hip_height));
+        let hip = Vec3::new(x_h, y_h, z_h);
         let legs = [(0, Leg::Left), (1, Leg::Right)].map(|(k, side)| {
             let y = feet[k].frame.y.value();
             let (ankle, forward) = (feet[k].ankle, feet[k].frame.x);
@@ -280,6 +287,8 @@ impl SpatialBody {
                 let a = p.ankle.value();
                 -s * a[0] + c * a[1]
             }),
+            reference,
+            rise: feet.map(|p| p.patch - reference),
         };
         Ok(SpatialBody {
             time,
@@ -367,7 +376,7 @@ impl SpatialBody {
     pub fn zmp(&self, model: &Model, lateral: &Lateral) -> Result<[f64; 2]> {
         let s = self.sums(model, lateral);
         if s.den > 0.0 {
-            Ok(s.zmp())
+            Ok(s.zmp_on(self.turn.as_ref().map_or(0.0, |t| t.reference)))
         } else {
             Err(Error::Airborne {
                 time: self.time,
@@ -450,12 +459,32 @@ fn turned_contacts(turn: &BodyTurn, f: V, m: V, zmp: [f64; 2]) -> [Contact3; 2] 
     let [c, s] = turn.heading();
     let along = |v: [f64; 2]| c * v[0] + s * v[1];
     let across = |v: [f64; 2]| -s * v[0] + c * v[1];
-    let planar = split_reaction((along([f[0], f[1]]), f[2]), along(zmp), turn.regions);
+    // On raised patches the split is made on the reference plane, each
+    // foot's corners projected along F (docs/model.md §12).
+    let r = [f[0] / f[2], f[1] / f[2]];
+    let (r_along, r_across) = (along(r), across(r));
+    let regions = [0, 1].map(|k| {
+        let mut region = turn.regions[k];
+        if turn.rise[k] != 0.0 && region.min <= region.max {
+            region.min -= r_along * turn.rise[k];
+            region.max -= r_along * turn.rise[k];
+        }
+        region
+    });
+    let shift = |v: f64, k: usize| {
+        if turn.rise[k] != 0.0 {
+            v * turn.rise[k]
+        } else {
+            0.0
+        }
+    };
+    let centre = [0, 1].map(|k| turn.across[k] - shift(r_across, k));
+    let planar = split_reaction((along([f[0], f[1]]), f[2]), along(zmp), regions);
     let share = planar.map(|p| if f[2] != 0.0 { p.force.1 / f[2] } else { 0.0 });
-    let p = [zmp[0], zmp[1], 0.0];
+    let p = [zmp[0], zmp[1], turn.reference];
     let tau_z = sub(m, cross(p, f))[2];
     let f_across = across([f[0], f[1]]);
-    let offset = across(zmp) - (share[0] * turn.across[0] + share[1] * turn.across[1]);
+    let offset = across(zmp) - (share[0] * centre[0] + share[1] * centre[1]);
     [0, 1].map(|k| {
         if share[k] == 0.0 {
             return Contact3 {
@@ -465,10 +494,15 @@ fn turned_contacts(turn: &BodyTurn, f: V, m: V, zmp: [f64; 2]) -> [Contact3; 2] 
             };
         }
         let (fa, fc) = (planar[k].force.0, f_across * share[k]);
-        let (a, b) = (planar[k].x, turn.across[k] + offset);
+        let (a, b) = (planar[k].x, centre[k] + offset);
+        // Back along F onto the foot's own patch: the same moment.
         Contact3 {
             force: [c * fa - s * fc, s * fa + c * fc, planar[k].force.1],
-            at: [c * a - s * b, s * a + c * b, 0.0],
+            at: [
+                c * a - s * b + shift(r[0], k),
+                s * a + c * b + shift(r[1], k),
+                turn.reference + turn.rise[k],
+            ],
             yaw_moment: tau_z * share[k],
         }
     })

@@ -8,9 +8,8 @@ use crate::model::footsteps::{wrap, Footstep, Footsteps};
 use crate::model::jet::Jet;
 use crate::model::lateral::Lateral;
 use crate::model::spline::Spline;
-use crate::model::terrain::Ground;
 use crate::model::Model;
-use crate::motion::contact::{stride_clearance, stride_switches, Point};
+use crate::motion::contact::{stride_clearance, stride_switches, Point, COLLISION_TOLERANCE};
 use crate::motion::dynamics::{ActuatorSeries, Actuators};
 use crate::motion::foot::{FootPhase, FootState, FootTrajectory, Side, KNOT_TOLERANCE};
 use crate::motion::hip::HipTrajectory;
@@ -31,6 +30,9 @@ pub struct FootstepWalk {
     plan: Footsteps,
     /// `strides[i]` lands on footstep `i ≥ 2` (`None` below).
     strides: Vec<Option<FootTrajectory>>,
+    /// On raised patches: each stride's terrain clearance `(gap, t)`, the
+    /// smallest counted local minimum (`None` when none counts).
+    clearances: Vec<Option<(f64, f64)>>,
     hip: [Piecewise; 2],
 }
 
@@ -94,6 +96,35 @@ fn overlap(a: &[[f64; 2]; 4], b: &[[f64; 2]; 4]) -> bool {
     !(separated(a, b) || separated(b, a))
 }
 
+/// `poly` clipped to the convex quadrilateral `clip` (counter-clockwise):
+/// Sutherland–Hodgman, one edge's half-plane at a time.
+fn clip(poly: &[[f64; 2]], clip: &[[f64; 2]; 4]) -> Vec<[f64; 2]> {
+    let mut out = poly.to_vec();
+    for i in 0..4 {
+        let (u, v) = (clip[i], clip[(i + 1) % 4]);
+        let side = |p: &[f64; 2]| (v[0] - u[0]) * (p[1] - u[1]) - (v[1] - u[1]) * (p[0] - u[0]);
+        let input = std::mem::take(&mut out);
+        for (j, p) in input.iter().enumerate() {
+            let q = &input[(j + 1) % input.len()];
+            let (sp, sq) = (side(p), side(q));
+            if sp >= 0.0 {
+                out.push(*p);
+            }
+            if (sp >= 0.0) != (sq >= 0.0) {
+                let w = sp / (sp - sq);
+                out.push([p[0] + w * (q[0] - p[0]), p[1] + w * (q[1] - p[1])]);
+            }
+        }
+        if out.is_empty() {
+            break;
+        }
+    }
+    out
+}
+
+/// The grid step of the terrain clearance (s, docs/model.md §12).
+const CLEARANCE_STEP: f64 = 1e-4;
+
 fn heading(yaw: f64) -> [f64; 2] {
     let (s, c) = yaw.sin_cos();
     [c, s]
@@ -123,20 +154,109 @@ impl FootstepWalk {
         let strides = (0..=plan.last())
             .map(|i| {
                 (i >= 2).then(|| {
-                    let g = plan.gait(i);
-                    FootTrajectory::on(&model.robot, g, &Ground::level(g.step_length))
+                    let rise = plan.footsteps()[i].z - plan.footsteps()[i - 2].z;
+                    FootTrajectory::between(&model.robot, plan.gait(i), rise)
                 })
             })
             .collect();
-        let walk = FootstepWalk {
+        let mut walk = FootstepWalk {
             model: *model,
             lateral: *lateral,
             plan,
             strides,
+            clearances: Vec::new(),
             hip: std::array::from_fn(|_| Piecewise::hermite(&[0.0, 1.0], &[0.0; 2], &[0.0; 2])),
         };
         walk.check()?;
+        if walk.plan.has_patches() {
+            walk.clearances = (0..=walk.plan.last())
+                .map(|i| if i >= 2 { walk.clearance(i) } else { None })
+                .collect();
+            walk.check_clearances()?;
+        }
         Ok(walk)
+    }
+
+    /// The swing onto footstep `i`'s gap to the terrain below it at `t`
+    /// (docs/model.md §12, *Raised patches*): the sole's corners above the
+    /// ground, and its height above each raised patch's top where the two
+    /// overlap seen from above.
+    fn gap(&self, i: usize, t: f64, side: Side) -> f64 {
+        let f = &self.model.robot.foot;
+        let w = 0.5 * self.lateral.foot_width;
+        let k = usize::from(self.step(i).side == Leg::Right);
+        let foot = self.foot(k, t, side);
+        let (a, fr) = (foot.ankle.value(), &foot.frame);
+        let [x, y, z] = [fr.x.value(), fr.y.value(), fr.z.value()];
+        let corners = [
+            (-f.heel_length, -w),
+            (f.toe_length, -w),
+            (f.toe_length, w),
+            (-f.heel_length, w),
+        ]
+        .map(|(u, v)| [0, 1, 2].map(|c| a[c] + u * x[c] + v * y[c] - f.ankle_height * z[c]));
+        let mut gap = corners.iter().map(|c| c[2]).fold(f64::INFINITY, f64::min);
+        // The sole's plane: height at (p, q) from its normal z.
+        let height = |p: &[f64; 2]| {
+            let c = &corners[0];
+            c[2] - (z[0] * (p[0] - c[0]) + z[1] * (p[1] - c[1])) / z[2]
+        };
+        let outline = corners.map(|c| [c[0], c[1]]);
+        let reach = f.heel_length.max(f.toe_length) + w;
+        for s in self.plan.footsteps().iter().filter(|s| s.z > 0.0) {
+            if (s.x - a[0]).hypot(s.y - a[1]) > 2.0 * reach {
+                continue;
+            }
+            let top = sole(f, self.lateral.foot_width, s.point(), s.yaw);
+            for v in clip(&outline, &top) {
+                gap = gap.min(height(&v) - s.z);
+            }
+        }
+        gap
+    }
+
+    /// The smallest of the counted local minima of [`Self::gap`] over the
+    /// swing onto footstep `i`, with its time: on the grid from lift-off
+    /// every [`CLEARANCE_STEP`], touchdown's left-hand limit closing it.
+    fn clearance(&self, i: usize) -> Option<(f64, f64)> {
+        let p = &self.plan;
+        let (lift, land) = (p.time(i - 1) + p.gait(i).double_support, p.time(i));
+        let mut grid: Vec<(f64, Side)> = vec![(lift, Side::Right)];
+        let mut j = 1;
+        loop {
+            let t = lift + j as f64 * CLEARANCE_STEP;
+            if t >= land - 1e-9 {
+                break;
+            }
+            grid.push((t, Side::Right));
+            j += 1;
+        }
+        grid.push((land, Side::Left));
+        let gaps: Vec<f64> = grid.iter().map(|&(t, side)| self.gap(i, t, side)).collect();
+        (1..gaps.len() - 1)
+            .filter(|&j| gaps[j] < gaps[j - 1] && gaps[j] <= gaps[j + 1])
+            .map(|j| (gaps[j], grid[j].0))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+    }
+
+    /// A swing that passes through a patch or the ground is refused,
+    /// naming the footstep it lands on.
+    fn check_clearances(&self) -> Result<()> {
+        for (i, c) in self.clearances.iter().enumerate() {
+            if let Some((gap, t)) = *c {
+                if gap < -COLLISION_TOLERANCE {
+                    return Err(Error::field(
+                        format!("footsteps[{i}]"),
+                        format!(
+                            "the swing onto it passes {:.4} m below a patch or the ground at t = \
+                             {t:.4} s: raise its gait.apex_lift or move the footstep",
+                            -gap
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// The footsteps' geometry (docs/api.md `footsteps`, *Validation*).
@@ -341,20 +461,48 @@ impl FootstepWalk {
 
     /// The trunk's yaw `ψ_t(t)`.
     pub fn trunk_yaw(&self, t: f64) -> Jet {
+        self.between_landings(t, |k| self.plan.mean_yaw(k - 1, k))
+    }
+
+    /// `ζ(t)`, how far the hip stands above `z_h` (docs/model.md §12,
+    /// *Raised patches*): the mean height of the two patches standing
+    /// after each landing, blended as the trunk's yaw.
+    pub fn hip_lift(&self, t: f64) -> Jet {
+        let z = |k: usize| self.step(k).z;
+        self.between_landings(t, |k| 0.5 * (z(k) + z(k - 1)))
+    }
+
+    /// `v(k)` at each landing `t_k` (`k ≥ 1`), the quintic smoothstep
+    /// between landings, constant before `t_1` and after `t_L`.
+    fn between_landings(&self, t: f64, v: impl Fn(usize) -> f64) -> Jet {
         let p = &self.plan;
         let l = p.last();
-        let mean = |k: usize| p.mean_yaw(k - 1, k);
         if t <= 0.0 {
-            return Jet::constant(mean(1));
+            return Jet::constant(v(1));
         }
         match (2..=l).find(|&k| t < p.time(k)) {
-            None => Jet::constant(mean(l)),
+            None => Jet::constant(v(l)),
             Some(k) => {
-                let (a, b) = (mean(k - 1), mean(k));
+                let (a, b) = (v(k - 1), v(k));
                 let s = smoothstep(t, p.time(k - 1), p.time(k));
                 Jet::new(a + s.v * (b - a), s.d * (b - a), s.dd * (b - a))
             }
         }
+    }
+
+    /// The patch the ZMP is taken on at `t` on `side` of a landing: the
+    /// footstep landed last (docs/model.md §12, *Raised patches*).
+    pub fn reference_height(&self, t: f64, side: Side) -> f64 {
+        let p = &self.plan;
+        let landed = |i: usize| {
+            t > p.time(i) + KNOT_TOLERANCE
+                || (t >= p.time(i) - KNOT_TOLERANCE && side == Side::Right)
+        };
+        let i = (2..=p.last())
+            .take_while(|&i| landed(i))
+            .last()
+            .unwrap_or(1);
+        self.step(i).z
     }
 
     /// `e` naming the footstep at fault (docs/api.md `footsteps`): for a leg
@@ -414,8 +562,9 @@ impl FootstepWalk {
                     angle: Jet::constant(0.0),
                     phase,
                 },
-                ankle: Vec3::constant([s.x, s.y, l_an]),
+                ankle: Vec3::constant([s.x, s.y, s.z + l_an]),
                 frame: Frame::yawed(Jet::constant(s.yaw), Jet::constant(0.0)),
+                patch: s.z,
             }
         };
         let Some(i) = stride else {
@@ -424,7 +573,7 @@ impl FootstepWalk {
         let traj = self.strides[i].as_ref().expect("strides land on i ≥ 2");
         let g = p.gait(i);
         let tau = t - p.time(i - 1);
-        let state = traj.state(tau, side);
+        let mut state = traj.state(tau, side);
         match state.phase {
             FootPhase::RestBefore => return rest(i - 2, FootPhase::RestBefore),
             FootPhase::RestAfter => return rest(i, FootPhase::RestAfter),
@@ -441,10 +590,18 @@ impl FootstepWalk {
             Jet::constant(a0) + s * ha[c] + beta * (s * r + Jet::constant(q))
         };
         let yaw = Jet::constant(a.yaw) + beta * (b.yaw - a.yaw);
+        let z = state.ankle.z + Jet::constant(a.z);
+        // Contact heights from the foot's own foothold's patch.
+        let mut patch = a.z;
+        if state.phase == FootPhase::HeelStrike {
+            state.ankle.z = state.ankle.z - Jet::constant(b.z - a.z);
+            patch = b.z;
+        }
         PlacedFoot {
             state,
-            ankle: Vec3::new(coord(0, a.x, b.x), coord(1, a.y, b.y), state.ankle.z),
+            ankle: Vec3::new(coord(0, a.x, b.x), coord(1, a.y, b.y), z),
             frame: Frame::yawed(yaw, state.angle),
+            patch,
         }
     }
 
@@ -503,12 +660,14 @@ impl FootstepWalk {
 
     fn sample_unnamed(&self, t: f64, side: Side) -> Result<SpatialSample> {
         let feet = [0, 1].map(|k| self.foot(k, t, side));
+        let [x, y] = self.hip(t);
+        let z = Jet::constant(self.model.gait.hip_height) + self.hip_lift(t);
         let body = SpatialBody::placed(
             &self.model,
             &self.lateral,
-            self.hip(t),
+            [x, y, z],
             &feet,
-            self.trunk_yaw(t),
+            (self.trunk_yaw(t), self.reference_height(t, side)),
             t,
         )?;
         spatial_dynamics::solve(&self.model, &self.lateral, body)
@@ -527,12 +686,11 @@ impl FootstepWalk {
         SpatialInstant::placed(
             &self.model,
             &self.lateral,
-            i.t,
-            i.kind,
-            None,
+            (i.t, i.kind),
             &feet,
             i.leaving,
             self.trunk_yaw(i.t),
+            (self.hip_lift(i.t), self.reference_height(i.t, i.side)),
         )
     }
 
@@ -604,11 +762,37 @@ impl FootstepWalk {
             i.t < b - KNOT_TOLERANCE || (i.t <= b + KNOT_TOLERANCE && i.side == Side::Left)
         };
         let within = |i: &Instant, a: f64, b: f64| !before(i, a) && (before(i, b) || b >= te);
+        let strides_in = |a: f64, b: f64| {
+            (2..=l).filter(move |&i| {
+                p.time(i - 1) >= a - KNOT_TOLERANCE && p.time(i) <= b + KNOT_TOLERANCE
+            })
+        };
+        let lowest = |c: &mut dyn Iterator<Item = f64>| {
+            c.fold(None, |m: Option<f64>, c| Some(m.map_or(c, |m| m.min(c))))
+        };
+        let patches = p.has_patches();
         let clearance = |a: f64, b: f64| {
-            (2..=l)
-                .filter(|&i| p.time(i - 1) >= a - KNOT_TOLERANCE && p.time(i) <= b + KNOT_TOLERANCE)
-                .filter_map(|i| stride_clearance(self.strides[i].as_ref()?, f))
-                .fold(None, |m: Option<f64>, c| Some(m.map_or(c, |m| m.min(c))))
+            let mut c = strides_in(a, b)
+                .filter(|_| !patches)
+                .filter_map(|i| stride_clearance(self.strides[i].as_ref()?, f));
+            lowest(&mut c)
+        };
+        let eps = self.model.sampling.contact_tolerance;
+        let terrain = |a: f64, b: f64| {
+            let mut near: Vec<(f64, f64)> = strides_in(a, b)
+                .filter_map(|i| *self.clearances.get(i)?)
+                .collect();
+            near.sort_by(|x, y| x.0.total_cmp(&y.0));
+            let graze = near.first().filter(|c| c.0 < eps).map(|&(gap, t)| Warning {
+                code: "terrain_graze",
+                message: format!(
+                    "the swing foot passes {gap:.4} m above a patch or the ground: within the \
+                     contact tolerance"
+                ),
+                time: Some(t),
+                height: Some(gap),
+            });
+            (near.first().map(|c| c.0), graze)
         };
         let phase = |a: f64, b: f64| {
             let mine: Vec<_> = scored.iter().filter(|s| within(&s.0, a, b)).collect();
@@ -620,6 +804,7 @@ impl FootstepWalk {
             let samples: Vec<f64> = mine.iter().filter(|s| s.0.sample).map(|s| s.1).collect();
             let gap = |k: usize| mine.iter().map(|s| s.2[k]).fold(f64::INFINITY, f64::min);
             let swing = clearance(a, b);
+            let (terrain_clearance, graze) = terrain(a, b);
             let warnings = swing
                 .filter(|&c| c < 0.0)
                 .map(|c| Warning {
@@ -629,6 +814,7 @@ impl FootstepWalk {
                     height: None,
                 })
                 .into_iter()
+                .chain(graze)
                 .collect();
             PhaseMargin {
                 from: a,
@@ -647,6 +833,7 @@ impl FootstepWalk {
                 warnings,
                 sagittal_min: Some(gap(0)),
                 lateral_min: Some(gap(1)),
+                terrain_clearance,
             }
         };
         let (t3, tl1) = (p.time(3), p.time(l - 1));

@@ -131,6 +131,10 @@ pub struct Series {
     /// In a footstep walk (docs/model.md §12): the trunk's heading (rad).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub hip_yaw: Vec<f64>,
+    /// In a footstep walk: the height of the plane `zmp_x`, `zmp_y` and
+    /// `region` are on (m), the patch landed last.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub zmp_z: Vec<f64>,
 }
 
 /// One sample of a series, as the steady evaluation and the walk see it.

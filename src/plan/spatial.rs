@@ -73,12 +73,34 @@ pub(crate) struct Turn {
     left: [[f64; 2]; 2],
     /// `(cos ψ_t, sin ψ_t)`: the extents' axes.
     heading: [f64; 2],
+    /// How far the hip stands above `z_h`, and the plane the ZMP is taken
+    /// on (docs/model.md §12, *Raised patches*).
+    lift: Jet,
+    reference: f64,
+    /// With the feet touching two patches: each foot's touching corners and
+    /// its patch above the reference, projected along the ground force.
+    stepped: Option<[(Vec<[f64; 2]>, f64); 2]>,
 }
 
 impl Turn {
     fn along(&self, p: [f64; 2]) -> [f64; 2] {
         let [c, s] = self.heading;
         [c * p[0] + s * p[1], -s * p[0] + c * p[1]]
+    }
+
+    /// On two patches, the support polygon on the reference plane for the
+    /// ground force `(F_x, F_y)/F_z = r`, and its extents along and across
+    /// the heading: the corners `c − r·rise` (docs/model.md §12).
+    fn projected(&self, r: [f64; 2]) -> Option<(Polygon, [[f64; 2]; 2])> {
+        let feet = self.stepped.as_ref()?;
+        let corners: Vec<[f64; 2]> = feet
+            .iter()
+            .flat_map(|(c, h)| c.iter().map(move |p| [p[0] - r[0] * h, p[1] - r[1] * h]))
+            .collect();
+        let polygon = Polygon::hull(&corners);
+        let turned: Vec<[f64; 2]> = polygon.vertices.iter().map(|&v| self.along(v)).collect();
+        let extent = Polygon::hull(&turned).extent();
+        Some((polygon, extent))
     }
 }
 
@@ -130,16 +152,14 @@ impl SpatialInstant {
 
     /// A footstep walk's instant (docs/model.md §12): the placed feet, the
     /// trunk turned by `yaw`, the hull of the yawed soles' touching corners.
-    #[allow(clippy::too_many_arguments)]
     pub(crate) fn placed(
         model: &Model,
         lateral: &Lateral,
-        t: f64,
-        kind: InstantKind,
-        sample: Option<usize>,
+        (t, kind): (f64, InstantKind),
         feet: &[PlacedFoot; 2],
         leaving: Option<(usize, Point)>,
         yaw: Jet,
+        (lift, reference): (Jet, f64),
     ) -> SpatialInstant {
         let r = &model.robot;
         let f = &r.foot;
@@ -148,9 +168,17 @@ impl SpatialInstant {
             let l_dot = p.frame.momentum_rate(&lateral.inertias.foot);
             feet_sums.add(f.mass, &p.com(f), l_dot, r.gravity);
         }
-        let polygon = placed_support_polygon(model, lateral, feet, leaving);
+        let eps = model.sampling.contact_tolerance;
+        let touching = [0, 1].map(|k| {
+            let own = leaving.filter(|&(j, _)| j == k).map(|(_, q)| q);
+            feet[k].touching_corners(f, eps, lateral.foot_width, own)
+        });
+        let polygon = Polygon::hull(&touching.concat());
+        let rise = feet.map(|p| p.patch - reference);
+        let two_heights = (0..2).any(|k| rise[k] != 0.0 && !touching[k].is_empty());
         let (trunk, trunk_offset, hip_offsets) =
             spatial_dynamics::turned_trunk(model, lateral, yaw);
+        let [a, b] = touching;
         let turn = Turn {
             trunk_offset,
             hip_offsets,
@@ -165,12 +193,15 @@ impl SpatialInstant {
                 let (s, c) = yaw.v.sin_cos();
                 [c, s]
             },
+            lift,
+            reference,
+            stepped: two_heights.then(|| [(a, rise[0]), (b, rise[1])]),
         };
         let turned: Vec<[f64; 2]> = polygon.vertices.iter().map(|&v| turn.along(v)).collect();
         SpatialInstant {
             t,
             kind,
-            sample,
+            sample: None,
             feet: [feet[0].state, feet[1].state],
             ankles: [feet[0].ankle, feet[1].ankle],
             forward: [feet[0].frame.x, feet[1].frame.x],
@@ -209,21 +240,27 @@ pub fn support_polygon(
     Polygon::hull(&corners)
 }
 
-/// The support polygon of a footstep walk's placed feet (docs/model.md
-/// §12): the hull of the yawed soles' touching corners; `leaving` does not
-/// count. Every footstep instant's, and the ROS 2 recording's.
-pub fn placed_support_polygon(
-    model: &Model,
-    lateral: &Lateral,
-    feet: &[PlacedFoot; 2],
-    leaving: Option<(usize, Point)>,
-) -> Polygon {
+/// The support polygon of a footstep walk's sample (docs/model.md §12): the
+/// hull of the yawed soles' touching corners, on raised patches projected
+/// along the ground force onto the plane the ZMP is taken on. The ROS 2
+/// recording's.
+pub fn placed_support_polygon(model: &Model, lateral: &Lateral, s: &SpatialSample) -> Polygon {
     let f = &model.robot.foot;
     let eps = model.sampling.contact_tolerance;
+    let Some(turn) = &s.body.turn else {
+        return support_polygon(model, lateral, &s.body.feet, None);
+    };
+    let (force, _) = s.body.ground_wrench(model, lateral);
+    let r = [force[0] / force[2], force[1] / force[2]];
     let mut corners = Vec::with_capacity(8);
-    for (k, p) in feet.iter().enumerate() {
-        let own = leaving.filter(|&(j, _)| j == k).map(|(_, q)| q);
-        corners.extend(p.touching_corners(f, eps, lateral.foot_width, own));
+    for (p, h) in turn.feet.iter().zip(turn.rise) {
+        for c in p.touching_corners(f, eps, lateral.foot_width, None) {
+            corners.push(if h != 0.0 {
+                [c[0] - r[0] * h, c[1] - r[1] * h]
+            } else {
+                c
+            });
+        }
     }
     Polygon::hull(&corners)
 }
@@ -317,6 +354,8 @@ struct Solved {
     hip: [f64; 3],
     zmp: [f64; 2],
     legs: [SpatialLeg; 2],
+    /// On two patches: the support polygon for this hip, and its extents.
+    projected: Option<(Polygon, [[f64; 2]; 2])>,
 }
 
 /// The hip-independent part of a 3-D evaluation: build once per model.
@@ -380,20 +419,33 @@ impl SpatialStage {
     /// The legs, the ZMP and its margins at one instant.
     fn measure(&self, inst: &SpatialInstant, x_h: Jet, y_h: Jet) -> Result<Measured> {
         let (sums, legs) = self.legs_and_sums(inst, x_h, y_h)?;
-        let z_h = self.stage.model().gait.hip_height;
-        let zmp = sums.zmp();
-        let [x, y] = inst.turn.as_ref().map_or(zmp, |t| t.along(zmp));
-        let [ex, ey] = inst.extent;
+        let turn = inst.turn.as_deref();
+        let z_h = self.hip_z(turn).v;
+        let zmp = sums.zmp_on(turn.map_or(0.0, |t| t.reference));
+        let [x, y] = turn.map_or(zmp, |t| t.along(zmp));
+        let projected = turn.and_then(|t| t.projected([sums.fx / sums.den, sums.fy / sums.den]));
+        let (polygon, [ex, ey]) = match &projected {
+            Some((p, e)) => (p, *e),
+            None => (&inst.polygon, inst.extent),
+        };
         Ok(Measured {
             sums,
+            d: polygon.signed_distance(zmp),
+            gaps: [(x - ex[0]).min(ex[1] - x), (y - ey[0]).min(ey[1] - y)],
             solved: Solved {
                 hip: [x_h.v, y_h.v, z_h],
                 zmp,
                 legs,
+                projected,
             },
-            d: inst.polygon.signed_distance(zmp),
-            gaps: [(x - ex[0]).min(ex[1] - x), (y - ey[0]).min(ey[1] - y)],
         })
+    }
+
+    /// The hip's height at an instant: `z_h`, raised on a footstep walk's
+    /// patches.
+    fn hip_z(&self, turn: Option<&Turn>) -> Jet {
+        let z_h = Jet::constant(self.stage.model().gait.hip_height);
+        turn.map_or(z_h, |t| z_h + t.lift)
     }
 
     /// Both legs and the ZMP sums for the hip `(x_h, y_h)`; the jets'
@@ -444,7 +496,7 @@ impl SpatialStage {
         let r = &model.robot;
         let lat = &self.lateral;
         let g = r.gravity;
-        let z_h = Jet::constant(model.gait.hip_height);
+        let z_h = self.hip_z(turn).lift();
         let hip_y = [0.5 * lat.hip_width, -0.5 * lat.hip_width];
         let mut sums = *feet_sums;
         let inertia = &lat.inertias;
@@ -560,7 +612,8 @@ impl SpatialStage {
         y: Jet,
     ) -> Result<SpatialLinearisation> {
         let lat = &self.lateral;
-        let z_h = self.stage.model().gait.hip_height;
+        let turn = inst.turn.as_deref();
+        let z_h = self.hip_z(turn).v;
         let side_y = [0.5 * lat.step_width, -0.5 * lat.step_width];
         let hip_y = [0.5 * lat.hip_width, -0.5 * lat.hip_width];
         let seed = |j: Jet, k: usize| {
@@ -571,9 +624,14 @@ impl SpatialStage {
             )
         };
         let (sums, _) = self.legs_and_sums(inst, seed(x, 0), seed(y, 3))?;
-        let [zx, zy] = sums.zmp();
-        let gaps = inst
-            .planes
+        let [zx, zy] = sums.zmp_on(turn.map_or(0.0, |t| t.reference));
+        // On two patches the polygon moves with the hip; it is held at
+        // this hip's (docs/model.md §12).
+        let r = [sums.fx.v / sums.den.v, sums.fy.v / sums.den.v];
+        let projected = turn.and_then(|t| t.projected(r)).map(|p| p.0.half_planes());
+        let gaps = projected
+            .as_ref()
+            .unwrap_or(&inst.planes)
             .iter()
             .map(|&(n, c)| {
                 let gap = zx * n[0] + zy * n[1];
@@ -582,7 +640,7 @@ impl SpatialStage {
             .collect();
         let leg = |k: usize| {
             let a = inst.ankles[k].value();
-            let d = match inst.turn.as_deref() {
+            let d = match turn {
                 None => [x.v - a[0], y.v + hip_y[k] - side_y[k], z_h - a[2]],
                 Some(turn) => {
                     let o = turn.hip_offsets[k].value();
@@ -840,7 +898,10 @@ impl SpatialStage {
 }
 
 fn push_sample(s: &mut Series, inst: &SpatialInstant, solved: &Solved, trunk: &Frame, d: f64) {
-    let [ex, _] = inst.extent;
+    let (polygon, [ex, _]) = match &solved.projected {
+        Some((p, e)) => (p, *e),
+        None => (&inst.polygon, inst.extent),
+    };
     let joints = [0, 1].map(|k| match inst.turn.as_deref() {
         None => spatial_joints(trunk, &solved.legs[k], &Frame::pitched(inst.feet[k].angle)),
         Some(turn) => spatial_joints(&turn.trunk, &solved.legs[k], &turn.feet[k]),
@@ -869,14 +930,16 @@ fn push_sample(s: &mut Series, inst: &SpatialInstant, solved: &Solved, trunk: &F
             let a = inst.ankles[k].value();
             let y = turn.feet[k].y.value();
             *out.x.last_mut().expect("pushed above") = a[0];
+            *out.z.last_mut().expect("pushed above") = a[2];
             out.y.push(a[1]);
             out.yaw.push((-y[0]).atan2(y[1]));
         }
         s.hip_yaw.push(turn.heading[1].atan2(turn.heading[0]));
+        s.zmp_z.push(turn.reference);
     }
     s.zmp_y.push(solved.zmp[1]);
     s.hip_y.push(solved.hip[1]);
-    s.region.push(inst.polygon.vertices.clone());
+    s.region.push(polygon.vertices.clone());
     let [l, r] = &joints;
     for (series, pick) in [
         (&mut s.joints, (|j: Jet| j.v) as fn(Jet) -> f64),

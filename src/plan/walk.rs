@@ -547,6 +547,10 @@ pub struct PhaseMargin {
     /// The same over the polygon's y extent (m).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lateral_min: Option<f64>,
+    /// A footstep walk on raised patches (docs/model.md §12): the swings'
+    /// smallest gap to the patches and the ground below them (m).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub terrain_clearance: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
@@ -925,6 +929,7 @@ impl Walk {
                 warnings,
                 sagittal_min: gap(0),
                 lateral_min: gap(1),
+                terrain_clearance: None,
             }
         };
         Ok(WalkReport {
