@@ -50,6 +50,20 @@ fn example() -> Value {
     ])
 }
 
+/// Up three 0.08 m treads onto a landing (docs/model.md §12, *Raised
+/// patches*).
+fn stairs() -> Value {
+    json!([
+        {"side": "left",  "x": 0.0, "y":  0.1},
+        {"side": "right", "x": 0.0, "y": -0.1},
+        {"side": "left",  "x": 0.3, "y":  0.1, "z": 0.08},
+        {"side": "right", "x": 0.6, "y": -0.1, "z": 0.16},
+        {"side": "left",  "x": 0.9, "y":  0.1, "z": 0.24},
+        {"side": "right", "x": 1.2, "y": -0.1, "z": 0.24},
+        {"side": "left",  "x": 1.2, "y":  0.1, "z": 0.24}
+    ])
+}
+
 fn request(footsteps: Value) -> Value {
     json!({"preset": "paper-fig8", "lateral": {}, "gait": {"foot_model": "rolling"},
            "hip": {"x_sd": 0.17, "x_ed": 0.325, "y_s": -0.025, "y_e": 0.03},
@@ -157,7 +171,8 @@ fn bad_footsteps_name_the_field() {
         (request(json!(base.as_array().unwrap()[..5])), "footsteps"),
         (with(&|s| s[3]["side"] = json!("left")), "footsteps[3].side"),
         (with(&|s| s[2]["side"] = json!("up")), "footsteps[2].side"),
-        (with(&|s| s[4]["z"] = json!(0.06)), "footsteps[4].z"),
+        (with(&|s| s[4]["z"] = json!(-0.06)), "footsteps[4].z"),
+        (with(&|s| s[4]["z"] = json!(0.35)), "footsteps[4].z"),
         (
             with(&|s| {
                 s[4].as_object_mut()
@@ -327,13 +342,70 @@ fn the_steps_list_walks_as_the_3d_steps_walk_sample_for_sample() {
 }
 
 #[test]
+fn a_climb_onto_patches_optimises_to_a_positive_margin_clear_of_every_patch() {
+    let mut body = request(stairs());
+    let o = body.as_object_mut().unwrap();
+    o.remove("hip");
+    o.insert("knots_per_phase".into(), json!(2));
+    o.insert("output".into(), json!({"series": true}));
+    let v = serde_json::to_value(optimise_json(body.to_string().as_bytes()).unwrap()).unwrap();
+    let m = &v["walk"]["margin"];
+    let whole = m["whole"]["min"].as_f64().unwrap();
+    assert!(whole > 0.03, "whole walk margin {whole}");
+    let clear = m["whole"]["terrain_clearance"].as_f64().unwrap();
+    assert!(clear > 0.01, "terrain clearance {clear}");
+    assert_eq!(m["whole"]["warnings"], json!([]));
+    assert_eq!(m["whole"]["swing_clearance"], Value::Null);
+    // The feet end on the landing, the hip above it.
+    let s = &v["walk"]["series"];
+    let last = |k: &str| s[k].as_array().unwrap().last().unwrap().as_f64().unwrap();
+    assert!(
+        (s["left"]["z"]
+            .as_array()
+            .unwrap()
+            .last()
+            .unwrap()
+            .as_f64()
+            .unwrap()
+            - 0.24
+            - 0.1)
+            .abs()
+            < 1e-12
+    );
+    assert!((last("zmp_z") - 0.24).abs() < 1e-15);
+    assert!((last("hip_z") - 0.24 - 0.75).abs() < 1e-12);
+    // Onto a patch as high as a stride may climb, with no lift: refused.
+    let mut high = stairs();
+    for (i, z) in [0.3, 0.3, 0.3, 0.3, 0.3].into_iter().enumerate() {
+        high[i + 2]["z"] = json!(z);
+    }
+    high[2]["gait"] = json!({"apex_lift": 0.0});
+    assert_eq!(field_of(&request(high)), "footsteps[2]");
+}
+
+#[test]
 fn the_exports_of_a_footstep_walk_are_its_report() {
-    use gaitplan::export::{motion, recording, Op};
-    let mut body = request(example());
+    for steps in [example(), stairs()] {
+        exports_are_the_report(steps);
+    }
+}
+
+fn exports_are_the_report(steps: Value) {
+    use gaitplan::export::{motion, recording, Format, Op};
+    let raised = steps
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|s| s["z"].as_f64().unwrap_or(0.0) > 0.0)
+        .count();
+    let mut body = request(steps);
     body["output"] = json!({"series": true});
     let walk = &evaluate(&body)["walk"];
     let s = &walk["series"];
     let m = motion(Op::Evaluate, body.to_string().as_bytes()).unwrap();
+    // One box per raised patch in the MJCF's floor.
+    let mjcf = &m.export(Format::Mjcf).unwrap().files[0];
+    assert_eq!(mjcf.content.matches("name=\"patch_").count(), raised);
     // The ROS 2 recording's ZMP, support polygon and margin at each sample
     // are the report's, polygon vertex for vertex.
     let support = recording::support(&m).unwrap();
@@ -341,6 +413,7 @@ fn the_exports_of_a_footstep_walk_are_its_report() {
     for (k, p) in support.iter().enumerate() {
         assert!((p.zmp[0] - s["zmp_x"][k].as_f64().unwrap()).abs() < 1e-12);
         assert!((p.zmp[1] - s["zmp_y"][k].as_f64().unwrap()).abs() < 1e-12);
+        assert_eq!(p.zmp[2], s["zmp_z"][k].as_f64().unwrap());
         assert!(
             (p.margin - s["margin"][k].as_f64().unwrap()).abs() < 1e-12,
             "sample {k}"

@@ -983,7 +983,30 @@ mod tests_support {
             ("straight 6 steps", straight),
             ("90 degree turn in 8 steps", along(&turn, 0.2)),
             ("lengths 0.2-0.5 m, periods 0.8-1.0 s", along(&varied, 0.2)),
+            ("up three 0.08 m treads onto a landing", stairs()),
         ]
+    }
+
+    /// Three strides up 0.08 m treads onto a landing: each foot climbs
+    /// 0.16 m per stride after the first (sim/check.py's case).
+    pub fn stairs() -> Vec<FootstepSpec> {
+        let mut s = along(
+            &[
+                (0.3, 0.0, StepGait::default()),
+                (0.3, 0.0, StepGait::default()),
+                (0.3, 0.0, StepGait::default()),
+                (0.3, 0.0, StepGait::default()),
+                (0.0, 0.0, StepGait::default()),
+            ],
+            0.2,
+        );
+        for (i, z) in [0.0, 0.0, 0.08, 0.16, 0.24, 0.24, 0.24]
+            .into_iter()
+            .enumerate()
+        {
+            s[i].z = z;
+        }
+        s
     }
 }
 
@@ -1056,7 +1079,9 @@ mod tests {
                 let a = p.ankle.value();
                 let y = p.frame.y.value();
                 assert!(
-                    (a[0] - s.x).abs() < 1e-12 && (a[1] - s.y).abs() < 1e-12,
+                    (a[0] - s.x).abs() < 1e-12
+                        && (a[1] - s.y).abs() < 1e-12
+                        && (a[2] - s.z - f.ankle_height).abs() < 1e-12,
                     "{name} {i}"
                 );
                 assert!(
@@ -1088,6 +1113,109 @@ mod tests {
         let mut s = base.clone();
         s[4].yaw = 1.7;
         assert_eq!(field(&s), "footsteps[4].yaw");
+        // Onto a 0.3 m patch with no lift: the toe dips below its top.
+        let mut s = stairs();
+        for (i, z) in [0.0, 0.0, 0.3, 0.3, 0.3, 0.3, 0.3].into_iter().enumerate() {
+            s[i].z = z;
+        }
+        s[2].gait.apex_lift = Some(0.0);
+        assert_eq!(field(&s), "footsteps[2]");
+        // The same walk with a lift clears it.
+        s[2].gait.apex_lift = Some(0.05);
+        let plan = Footsteps::new(&model, &s).unwrap();
+        assert!(FootstepWalk::feet(&model, &lateral, plan).is_ok());
+    }
+
+    #[test]
+    fn a_walk_raised_on_every_footstep_is_the_level_walk_lifted() {
+        let (model, lateral, hip, sway) = fig8();
+        let stage = SpatialStage::new(&model, &lateral).unwrap();
+        let level = along(
+            &[
+                (0.3, 0.0, StepGait::default()),
+                (0.3, 0.2, StepGait::default()),
+                (0.3, 0.4, StepGait::default()),
+                (0.0, 0.4, StepGait::default()),
+            ],
+            0.2,
+        );
+        let mut raised = level.clone();
+        for s in &mut raised {
+            s.z = 0.1;
+        }
+        let [a, b] = [&level, &raised].map(|specs| {
+            walk_of(&model, &lateral, specs, &hip, &sway)
+                .evaluate(&stage, true)
+                .unwrap()
+        });
+        let (sa, sb) = (a.series.unwrap(), b.series.unwrap());
+        assert_eq!(sa.t, sb.t);
+        let close = |u: &[f64], v: &[f64], shift: f64| {
+            u.iter().zip(v).all(|(x, y)| (x + shift - y).abs() < 1e-9)
+        };
+        assert!(close(&sa.margin, &sb.margin, 0.0));
+        assert!(close(&sa.zmp_x, &sb.zmp_x, 0.0) && close(&sa.zmp_y, &sb.zmp_y, 0.0));
+        assert!(close(&sa.hip_z, &sb.hip_z, 0.1) && close(&sa.left.z, &sb.left.z, 0.1));
+        assert!(sb.zmp_z.iter().all(|&z| z == 0.1) && sa.zmp_z.iter().all(|&z| z == 0.0));
+        assert!((a.margin.whole.min - b.margin.whole.min).abs() < 1e-9);
+    }
+
+    #[test]
+    fn on_two_patches_the_margin_is_the_zmps_distance_to_the_projected_soles() {
+        // Independently of the reference plane: the ZMP on z = 0 and every
+        // touching corner moved along the ground force by its own height.
+        let (model, lateral, hip, sway) = fig8();
+        let stage = SpatialStage::new(&model, &lateral).unwrap();
+        let walk = walk_of(&model, &lateral, &stairs(), &hip, &sway);
+        let report = walk.evaluate(&stage, true).unwrap();
+        let series = report.series.unwrap();
+        let f = &model.robot.foot;
+        let eps = model.sampling.contact_tolerance;
+        let mut two_heights = 0;
+        for (k, &(t, side)) in walk.sample_times().iter().enumerate() {
+            let s = walk.sample(t, side).unwrap();
+            let turn = s.body.turn.as_ref().unwrap();
+            let (force, moment) = s.body.ground_wrench(&model, &lateral);
+            let r = [force[0] / force[2], force[1] / force[2]];
+            // The ZMP on z = 0 from the wrench about the origin.
+            let zmp0 = [-moment[1] / force[2], moment[0] / force[2]];
+            let mut corners = Vec::new();
+            for p in &turn.feet {
+                for c in p.touching_corners(f, eps, lateral.foot_width, None) {
+                    corners.push([c[0] - r[0] * p.patch, c[1] - r[1] * p.patch]);
+                }
+            }
+            let heights: Vec<f64> = turn
+                .feet
+                .iter()
+                .filter(|p| {
+                    !p.touching_corners(f, eps, lateral.foot_width, None)
+                        .is_empty()
+                })
+                .map(|p| p.patch)
+                .collect();
+            if heights.windows(2).any(|w| w[0] != w[1]) {
+                two_heights += 1;
+            }
+            let d = crate::motion::polygon::Polygon::hull(&corners).signed_distance(zmp0);
+            assert!(
+                (d - series.margin[k]).abs() < 1e-9,
+                "t = {t}: {d} vs {}",
+                series.margin[k]
+            );
+            let h = series.zmp_z[k];
+            assert!(
+                (zmp0[0] + r[0] * h - series.zmp_x[k]).abs() < 1e-9,
+                "t = {t}"
+            );
+        }
+        assert!(two_heights > 50, "{two_heights} samples on two patches");
+        let lift = |t: f64| walk.hip_lift(t).v;
+        let plan = walk.plan();
+        for i in 2..=plan.last() {
+            let z = |j: usize| plan.footsteps()[j].z;
+            assert!((lift(plan.time(i)) - 0.5 * (z(i) + z(i - 1))).abs() < 1e-12);
+        }
     }
 }
 
