@@ -1127,6 +1127,53 @@ mod tests {
     }
 
     #[test]
+    fn a_swing_that_only_grazes_a_patch_is_warned_with_its_time() {
+        let (model, lateral, hip, sway) = fig8();
+        let stage = SpatialStage::new(&model, &lateral).unwrap();
+        let mut s = stairs();
+        for (i, z) in [0.0, 0.0, 0.16, 0.16, 0.16, 0.16, 0.16]
+            .into_iter()
+            .enumerate()
+        {
+            s[i].z = z;
+        }
+        // The lowest lift the climb accepts, to 1e-7 m: its swing grazes.
+        let accepted = |lift: f64| {
+            let mut s = s.clone();
+            s[2].gait.apex_lift = Some(lift);
+            let plan = Footsteps::new(&model, &s).unwrap();
+            FootstepWalk::feet(&model, &lateral, plan).is_ok()
+        };
+        let (mut lo, mut hi) = (0.0, 0.05);
+        assert!(!accepted(lo) && accepted(hi));
+        while hi - lo > 1e-7 {
+            let mid = 0.5 * (lo + hi);
+            if accepted(mid) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        s[2].gait.apex_lift = Some(hi);
+        let walk = walk_of(&model, &lateral, &s, &hip, &sway);
+        let start = walk.evaluate(&stage, false).unwrap().margin.start;
+        let graze = start
+            .warnings
+            .iter()
+            .find(|w| w.code == "terrain_graze")
+            .expect("a graze warning");
+        let gap = start.terrain_clearance.unwrap();
+        assert!((-1e-9..1e-6).contains(&gap), "{gap}");
+        assert_eq!(graze.height, Some(gap));
+        let t = graze.time.unwrap();
+        let p = walk.plan();
+        assert!(
+            t > p.time(1) + p.gait(2).double_support && t < p.time(2),
+            "{t}"
+        );
+    }
+
+    #[test]
     fn a_walk_raised_on_every_footstep_is_the_level_walk_lifted() {
         let (model, lateral, hip, sway) = fig8();
         let stage = SpatialStage::new(&model, &lateral).unwrap();
