@@ -259,12 +259,13 @@ pub fn protobuf_to_json(bytes: &[u8], message: &str) -> Value {
 }
 
 /// Series keys of the lateral plane (docs/api.md "The lateral plane") and
-/// of footstep walks (`hip_yaw`, the feet's `y` and `yaw`, the walk's
-/// `footsteps`). The JSON answer leaves them out when empty, and proto3
+/// of footstep walks (`hip_yaw`, `zmp_z`, the feet's `y` and `yaw`, the
+/// walk's `footsteps`). The JSON answer leaves them out when empty, and proto3
 /// cannot tell an empty repeated field from an absent one, so here an empty
 /// one is absent too.
-const LATERAL_ONLY: [&str; 14] = [
+const LATERAL_ONLY: [&str; 15] = [
     "hip_yaw",
+    "zmp_z",
     "y",
     "yaw",
     "footsteps",

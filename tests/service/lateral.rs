@@ -283,20 +283,35 @@ const FOOTSTEPS: &str = r#"[
 async fn footstep_walks_are_identical_on_every_transport() {
     let s = start_default().await;
     let mut planner = s.planner().await;
-    let body = format!(
-        r#"{{"preset": "paper-fig8", "lateral": {{}}, "output": {{"series": true}},
-             "hip": {{"x_sd": 0.17, "x_ed": 0.325}}, "footsteps": {FOOTSTEPS}}}"#
-    );
-    let library = library_evaluate(&body);
-    let walk = &library["walk"];
-    assert_eq!(walk["footsteps"].as_array().unwrap().len(), 4);
-    assert_eq!(
-        walk["series"]["hip_yaw"].as_array().unwrap().len(),
-        walk["series"]["t"].as_array().unwrap().len()
-    );
-    assert_same(&cli_evaluate(&body), &library, "CLI footsteps");
-    let want_pb = as_protobuf_json(&polygons_as_protobuf(library.clone()));
-    assert_evaluate_on_the_network(&s, &mut planner, &body, &want_pb).await;
+    // The turning example, then the same walk with its last two footsteps
+    // on a raised patch (zmp_z, terrain_clearance).
+    let raised = FOOTSTEPS
+        .replacen(
+            r#""x": 0.7,  "y":  0.2"#,
+            r#""x": 0.7, "z": 0.05, "y":  0.2"#,
+            1,
+        )
+        .replacen(
+            r#""x": 0.75, "y":  0.02"#,
+            r#""x": 0.75, "z": 0.05, "y":  0.02"#,
+            1,
+        );
+    for steps in [FOOTSTEPS, raised.as_str()] {
+        let body = format!(
+            r#"{{"preset": "paper-fig8", "lateral": {{}}, "output": {{"series": true}},
+                 "hip": {{"x_sd": 0.17, "x_ed": 0.325}}, "footsteps": {steps}}}"#
+        );
+        let library = library_evaluate(&body);
+        let walk = &library["walk"];
+        assert_eq!(walk["footsteps"].as_array().unwrap().len(), 4);
+        let n = walk["series"]["t"].as_array().unwrap().len();
+        for key in ["hip_yaw", "zmp_z"] {
+            assert_eq!(walk["series"][key].as_array().unwrap().len(), n, "{key}");
+        }
+        assert_same(&cli_evaluate(&body), &library, "CLI footsteps");
+        let want_pb = as_protobuf_json(&polygons_as_protobuf(library.clone()));
+        assert_evaluate_on_the_network(&s, &mut planner, &body, &want_pb).await;
+    }
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -312,7 +327,7 @@ async fn bad_footsteps_are_422_naming_the_footstep_on_every_transport() {
     );
     let raised = FOOTSTEPS.replacen(
         r#""x": 0.7,  "y":  0.2"#,
-        r#""x": 0.7, "z": 0.06, "y":  0.2"#,
+        r#""x": 0.7, "z": -0.06, "y":  0.2"#,
         1,
     );
     for (body, field) in [
