@@ -34,6 +34,53 @@ pub struct FootstepWalk {
     /// smallest counted local minimum (`None` when none counts).
     clearances: Vec<Option<(f64, f64)>>,
     hip: [Piecewise; 2],
+    /// A replanned continuation's return onto the walk's hip height and
+    /// trunk yaw (docs/model.md §12, *Replanning*).
+    rejoin: Option<Rejoin>,
+}
+
+/// Offsets that carry a measured hip height and heading back onto the
+/// walk's over `[from, to]`: value, rate and acceleration at `from`, none
+/// at `to` (docs/model.md §12, *Replanning*).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rejoin {
+    pub from: f64,
+    pub to: f64,
+    pub lift: [f64; 3],
+    pub yaw: [f64; 3],
+}
+
+/// The quintic that starts at `from` with value, rate and acceleration
+/// `start` and reaches zero with zero rate and acceleration at `to`; zero
+/// after `to`.
+pub fn quintic_return(t: f64, from: f64, to: f64, [v, d, a]: [f64; 3]) -> Jet {
+    if t >= to {
+        return Jet::constant(0.0);
+    }
+    let h = to - from;
+    let u = ((t - from) / h).max(0.0);
+    let (u2, u3) = (u * u, u * u * u);
+    let (u4, u5) = (u3 * u, u3 * u2);
+    let basis = [
+        [
+            1.0 - 10.0 * u3 + 15.0 * u4 - 6.0 * u5,
+            -30.0 * u2 + 60.0 * u3 - 30.0 * u4,
+            -60.0 * u + 180.0 * u2 - 120.0 * u3,
+        ],
+        [
+            u - 6.0 * u3 + 8.0 * u4 - 3.0 * u5,
+            1.0 - 18.0 * u2 + 32.0 * u3 - 15.0 * u4,
+            -36.0 * u + 96.0 * u2 - 60.0 * u3,
+        ],
+        [
+            0.5 * (u2 - 3.0 * u3 + 3.0 * u4 - u5),
+            0.5 * (2.0 * u - 9.0 * u2 + 12.0 * u3 - 5.0 * u4),
+            0.5 * (2.0 - 18.0 * u + 36.0 * u2 - 20.0 * u3),
+        ],
+    ];
+    let w = [v, d * h, a * h * h];
+    let at = |k: usize| (0..3).map(|j| w[j] * basis[j][k]).sum::<f64>();
+    Jet::new(at(0), at(1) / h, at(2) / (h * h))
 }
 
 /// The quintic smoothstep `10u³ − 15u⁴ + 6u⁵` of `u = (t − a)/(b − a)`
@@ -166,6 +213,7 @@ impl FootstepWalk {
             strides,
             clearances: Vec::new(),
             hip: std::array::from_fn(|_| Piecewise::hermite(&[0.0, 1.0], &[0.0; 2], &[0.0; 2])),
+            rejoin: None,
         };
         walk.check()?;
         if walk.plan.has_patches() {
@@ -325,6 +373,14 @@ impl FootstepWalk {
         FootstepWalk { hip, ..self }
     }
 
+    /// The same walk with its hip height and trunk yaw offset by `rejoin`.
+    pub fn with_rejoin(self, rejoin: Rejoin) -> FootstepWalk {
+        FootstepWalk {
+            rejoin: Some(rejoin),
+            ..self
+        }
+    }
+
     pub fn model(&self) -> &Model {
         &self.model
     }
@@ -461,7 +517,11 @@ impl FootstepWalk {
 
     /// The trunk's yaw `ψ_t(t)`.
     pub fn trunk_yaw(&self, t: f64) -> Jet {
-        self.between_landings(t, |k| self.plan.mean_yaw(k - 1, k))
+        let yaw = self.between_landings(t, |k| self.plan.mean_yaw(k - 1, k));
+        match &self.rejoin {
+            Some(r) if t >= r.from => yaw + quintic_return(t, r.from, r.to, r.yaw),
+            _ => yaw,
+        }
     }
 
     /// `ζ(t)`, how far the hip stands above `z_h` (docs/model.md §12,
@@ -469,7 +529,11 @@ impl FootstepWalk {
     /// after each landing, blended as the trunk's yaw.
     pub fn hip_lift(&self, t: f64) -> Jet {
         let z = |k: usize| self.step(k).z;
-        self.between_landings(t, |k| 0.5 * (z(k) + z(k - 1)))
+        let lift = self.between_landings(t, |k| 0.5 * (z(k) + z(k - 1)));
+        match &self.rejoin {
+            Some(r) if t >= r.from => lift + quintic_return(t, r.from, r.to, r.lift),
+            _ => lift,
+        }
     }
 
     /// `v(k)` at each landing `t_k` (`k ≥ 1`), the quintic smoothstep
@@ -675,8 +739,28 @@ impl FootstepWalk {
 
     /// The walk's instants with their hip-independent 3-D state.
     pub(crate) fn spatial_instants(&self) -> Vec<(Instant, SpatialInstant)> {
-        self.instants()
-            .into_iter()
+        self.spatial_instants_from(0.0)
+    }
+
+    /// The instants of the continuation from `t0` (docs/model.md §12,
+    /// *Replanning*): `t0` itself from the right, as a sample, then every
+    /// instant of the walk after it; the whole walk's from 0.
+    pub(crate) fn spatial_instants_from(&self, t0: f64) -> Vec<(Instant, SpatialInstant)> {
+        let mut all = self.instants();
+        if t0 > 0.0 {
+            all.retain(|i| i.t > t0 + KNOT_TOLERANCE);
+            all.insert(
+                0,
+                Instant {
+                    t: t0,
+                    side: Side::Right,
+                    kind: InstantKind::Sample,
+                    sample: true,
+                    leaving: None,
+                },
+            );
+        }
+        all.into_iter()
             .map(|i| (i, self.spatial_instant(&i)))
             .collect()
     }
@@ -721,11 +805,28 @@ impl FootstepWalk {
     /// `[t_{L−1}, t_e]`) and over the whole walk, and the 3-D series on
     /// request.
     pub fn evaluate(&self, stage: &SpatialStage, with_series: bool) -> Result<WalkReport> {
-        self.evaluate_unnamed(stage, with_series)
+        self.evaluate_from(stage, 0.0, with_series)
+    }
+
+    /// [`Self::evaluate`] of the continuation from `t0`: its instants only,
+    /// each phase and step cut to `[t0, t_e]` (one that ended before is
+    /// reported at `t0` alone), the steps that end after `t0`.
+    pub fn evaluate_from(
+        &self,
+        stage: &SpatialStage,
+        t0: f64,
+        with_series: bool,
+    ) -> Result<WalkReport> {
+        self.evaluate_unnamed(stage, t0, with_series)
             .map_err(|e| self.name_footstep(e))
     }
 
-    fn evaluate_unnamed(&self, stage: &SpatialStage, with_series: bool) -> Result<WalkReport> {
+    fn evaluate_unnamed(
+        &self,
+        stage: &SpatialStage,
+        t0: f64,
+        with_series: bool,
+    ) -> Result<WalkReport> {
         let mut series = with_series.then(Series::default);
         let mut actuators = Actuators {
             series: with_series.then(ActuatorSeries::default),
@@ -733,7 +834,7 @@ impl FootstepWalk {
         };
         let f = &self.model.robot.foot;
         let mut scored = Vec::new();
-        for (i, inst) in self.spatial_instants() {
+        for (i, inst) in self.spatial_instants_from(t0) {
             let [x, y] = self.hip(i.t);
             if i.sample {
                 let s = self.sample(i.t, i.side)?;
@@ -795,7 +896,15 @@ impl FootstepWalk {
             (near.first().map(|c| c.0), graze)
         };
         let phase = |a: f64, b: f64| {
-            let mine: Vec<_> = scored.iter().filter(|s| within(&s.0, a, b)).collect();
+            let (a, b) = (a.max(t0), b.max(t0));
+            let mine: Vec<_> = if b <= a + KNOT_TOLERANCE && b < te {
+                scored
+                    .iter()
+                    .filter(|s| (s.0.t - a).abs() <= KNOT_TOLERANCE)
+                    .collect()
+            } else {
+                scored.iter().filter(|s| within(&s.0, a, b)).collect()
+            };
             let min = mine.iter().map(|s| s.1).fold(f64::INFINITY, f64::min);
             let at = mine
                 .iter()
@@ -837,7 +946,8 @@ impl FootstepWalk {
             }
         };
         let (t3, tl1) = (p.time(3), p.time(l - 1));
-        let steps = (2..=l)
+        let steps: Vec<StepMargin> = (2..=l)
+            .filter(|&i| i == l || p.time(i) > t0 + KNOT_TOLERANCE)
             .map(|i| {
                 let to = if i == l { te } else { p.time(i) };
                 let m = phase(p.time(i - 1), to);
@@ -854,7 +964,7 @@ impl FootstepWalk {
             })
             .collect();
         Ok(WalkReport {
-            steps: l - 1,
+            steps: steps.len(),
             duration: te,
             margin: WalkMargins {
                 start: phase(0.0, t3),
@@ -870,7 +980,7 @@ impl FootstepWalk {
 }
 
 #[cfg(test)]
-mod tests_support {
+pub(crate) mod tests_support {
     pub use super::*;
     pub use crate::model::footsteps::{FootstepSpec, StepGait};
     use crate::model::lateral::{LateralKnots, LateralSpec, LinkOverrides};

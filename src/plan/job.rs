@@ -20,6 +20,9 @@ use crate::plan::optimise::optimise_footstep_walk;
 use crate::plan::optimise::{
     optimise_lateral_until, optimise_until, shape_transitions, Optimised, Options,
 };
+use crate::plan::replan::{
+    check_changes, references, replan, ContinuationHip, Measured, Reference, Replanned,
+};
 use crate::plan::search::{delay_models, plan_with_delays, Grid, Plan, Stop, MAX_GRID_POINTS};
 use crate::plan::spatial::{
     evaluate_lateral, plan_lateral, LateralHip, LateralPlan, LateralSearch, SpatialStage,
@@ -525,6 +528,64 @@ impl Job for OptimiseJob {
                 | Error::Cancelled { .. },
             ) => 0,
         }
+    }
+}
+
+/// `replan`: a footstep walk's continuation from the measured state
+/// (docs/model.md §12, *Replanning*).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReplanJob {
+    /// The walk as `optimise` plans it (with `footsteps`).
+    pub walk: OptimiseJob,
+    pub from: Measured,
+    /// The footsteps the walk was planned with, when they changed.
+    pub planned: Option<Footsteps>,
+    pub warm: Option<ContinuationHip>,
+}
+
+impl ReplanJob {
+    /// The kept walk (its stage and optimised hip), built as `optimise`
+    /// plans it when not kept; and whether it was kept.
+    pub fn reference(&self, stop: Stop) -> Result<(std::sync::Arc<Reference>, bool)> {
+        let job = &self.walk;
+        let key = format!(
+            "{:?}",
+            (&job.model, &job.lateral, &job.footsteps, &job.options)
+        );
+        references().get_or_build(key, || {
+            let (lateral, sway) = job.lateral.as_ref().expect("replan walks have lateral");
+            let out =
+                optimise_lateral_until(&job.model, lateral, *sway, &job.options, false, stop)?;
+            let (stage, walk) = job
+                .footstep_walk(&out, stop)?
+                .expect("replan walks have footsteps");
+            Ok(Reference { stage, walk })
+        })
+    }
+}
+
+impl Job for ReplanJob {
+    type Output = Replanned;
+
+    fn run_until(&self, stop: Stop) -> Result<Replanned> {
+        if let (Some(planned), Some(now)) = (&self.planned, &self.walk.footsteps) {
+            check_changes(planned, now, self.from.t)?;
+        }
+        let (reference, kept) = self.reference(stop)?;
+        let (mut out, _) = replan(
+            &reference,
+            &self.from,
+            self.warm.as_ref(),
+            &self.walk.options,
+            self.walk.output.series,
+            stop,
+        )?;
+        out.kept = kept;
+        Ok(out)
+    }
+
+    fn evaluations(result: &Result<Replanned>) -> u64 {
+        u64::from(result.is_ok())
     }
 }
 

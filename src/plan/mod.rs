@@ -6,6 +6,7 @@ pub mod evaluate;
 pub mod footsteps;
 pub mod job;
 pub mod optimise;
+pub mod replan;
 pub mod report;
 pub mod search;
 pub mod spatial;

@@ -17,7 +17,7 @@ pub mod qp;
 mod spatial;
 mod walk;
 
-pub use walk::{optimise_footstep_walk, shape_transitions};
+pub use walk::{optimise_continuation, optimise_footstep_walk, shape_transitions};
 
 pub use family::HipFamily;
 pub use spatial::LateralKnot;

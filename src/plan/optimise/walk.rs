@@ -18,7 +18,7 @@ use super::{trust_region, Options, Point, Problem, Status, PROXIMAL, REACH_MARGI
 use crate::model::error::Result;
 use crate::model::spline::solve_dense;
 use crate::motion::foot::KNOT_TOLERANCE;
-use crate::plan::footsteps::FootstepWalk;
+use crate::plan::footsteps::{quintic_return, FootstepWalk};
 use crate::plan::search::Stop;
 use crate::plan::spatial::{SpatialInstant, SpatialStage};
 use crate::plan::walk::{Phase, Piecewise, Walk, WalkSway};
@@ -443,13 +443,28 @@ fn transition<'a>(
     [x0, y0]: [&Piecewise; 2],
     options: &Options,
 ) -> (Transition<'a>, Vec<f64>) {
-    let model = stage.model();
     let k = t.len() - 1;
     let end_state = |p: &Piecewise, at: f64| {
         let j = p.eval(at);
         [j.v, j.d, j.dd]
     };
     let ends: Ends = [x0, y0].map(|p| [end_state(p, t[0]), end_state(p, t[k])]);
+    let guess = |c: usize, at: f64| [x0, y0][c].eval(at).v;
+    transition_with(stage, t, instants, ends, guess, options)
+}
+
+/// [`transition`] with its ends given and its start point the family's
+/// values at the free knots of `guess(coordinate, t)`.
+fn transition_with<'a>(
+    stage: &'a SpatialStage,
+    t: Vec<f64>,
+    instants: Vec<SpatialInstant>,
+    ends: Ends,
+    guess: impl Fn(usize, f64) -> f64,
+    options: &Options,
+) -> (Transition<'a>, Vec<f64>) {
+    let model = stage.model();
+    let k = t.len() - 1;
     let nf = k - 3;
     let flat = |(v, s): (Vec<f64>, Vec<f64>)| -> Vec<f64> { v.into_iter().chain(s).collect() };
     let offsets = ends.map(|e| flat(Transition::solve(&t, &e, &vec![0.0; nf])));
@@ -494,9 +509,9 @@ fn transition<'a>(
             })
         })
         .collect();
-    let start = [x0, y0]
-        .iter()
-        .flat_map(|p| problem.t[2..k - 1].iter().map(|&t| p.eval(t).v))
+    let start = (0..2)
+        .flat_map(|c| problem.t[2..k - 1].iter().map(move |&t| (c, t)))
+        .map(|(c, t)| guess(c, t))
         .collect();
     (problem, start)
 }
@@ -580,6 +595,58 @@ pub fn optimise_footstep_walk(
     let (problem, start) = transition(stage, t, instants, [x0, y0], options);
     let solved = problem
         .point(start)
+        .and_then(|x| trust_region(&problem, x, options, stop));
+    let (best, _, status) = solved.map_err(|e| walk.name_footstep(e))?;
+    let hip = problem.pieces(&best.p);
+    Ok((walk.with_hip(hip), status))
+}
+
+/// A footstep walk's continuation from `t0` (docs/model.md §12,
+/// *Replanning*): the family on the knots from `t0` to `t_e` with the
+/// hip's value, rate and acceleration `start` at `t0` per coordinate and
+/// `reference`'s rest at `t_e`, optimised from `reference` moved onto
+/// `start` by [`quintic_return`] over `[t0, t0 + T_c/2]`.
+pub fn optimise_continuation(
+    stage: &SpatialStage,
+    walk: FootstepWalk,
+    t0: f64,
+    start: [[f64; 3]; 2],
+    reference: &[Piecewise; 2],
+    options: &Options,
+    stop: Stop,
+) -> Result<(FootstepWalk, Status)> {
+    let tc = stage.model().gait.step_period;
+    let (boundaries, [_, b]) = walk.hip_boundaries();
+    let mut from = vec![t0];
+    from.extend(boundaries.into_iter().filter(|&s| s > t0 + tc / 16.0));
+    let t = knots(&from, FOOTSTEP_PIECES * tc, |s| {
+        if s >= b - KNOT_TOLERANCE {
+            LEAVING_PIECES
+        } else {
+            1.0
+        }
+    });
+    let te = walk.duration();
+    let rest = |c: usize| {
+        let j = reference[c].eval(te);
+        [j.v, j.d, j.dd]
+    };
+    let ends: Ends = [0, 1].map(|c| [start[c], rest(c)]);
+    let to = (t0 + 0.5 * tc).min(te);
+    let offset = [0, 1].map(|c| {
+        let r = reference[c].eval(t0);
+        [start[c][0] - r.v, start[c][1] - r.d, start[c][2] - r.dd]
+    });
+    let guess =
+        |c: usize, at: f64| reference[c].eval(at).v + quintic_return(at, t0, to, offset[c]).v;
+    let instants = walk
+        .spatial_instants_from(t0)
+        .into_iter()
+        .map(|(_, i)| i)
+        .collect();
+    let (problem, p) = transition_with(stage, t, instants, ends, guess, options);
+    let solved = problem
+        .point(p)
         .and_then(|x| trust_region(&problem, x, options, stop));
     let (best, _, status) = solved.map_err(|e| walk.name_footstep(e))?;
     let hip = problem.pieces(&best.p);
