@@ -75,6 +75,16 @@ enum Command {
         #[arg(long)]
         robot_urdf: Option<PathBuf>,
     },
+    /// A footstep walk's continuation from the robot's measured state
+    /// (`from`): prints the docs/api.md replan response.
+    Replan {
+        /// Request JSON file, or `-` for standard input.
+        #[arg(long, short)]
+        input: String,
+        /// Include the time series of the continuation.
+        #[arg(long)]
+        series: bool,
+    },
     /// Choose the foot motion for the robot's actuators: prints the
     /// docs/api.md design response; `--shard I --shards N` evaluates the
     /// I-th of N slices of the candidates, `--merge` combines the slices.
@@ -293,6 +303,20 @@ fn main() -> ExitCode {
             };
             respond(
                 api::decode_json::<api::OptimiseRequest>(&body).and_then(|mut req| {
+                    if series {
+                        req.output = Some(output);
+                    }
+                    req.call_job()?.run()
+                }),
+            )
+        }
+        Command::Replan { input, series } => {
+            let body = match read_request(&input, None) {
+                Ok(b) => b,
+                Err(code) => return code,
+            };
+            respond(
+                api::decode_json::<api::replan::ReplanRequest>(&body).and_then(|mut req| {
                     if series {
                         req.output = Some(output);
                     }

@@ -22,6 +22,7 @@ pub mod call;
 pub mod design;
 pub(crate) mod failure;
 pub mod proto;
+pub mod replan;
 mod strict_json;
 
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]

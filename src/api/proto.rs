@@ -668,3 +668,82 @@ impl From<&super::ErrorBody> for pb::Error {
         }
     }
 }
+
+impl TryFrom<pb::ReplanRequest> for crate::api::replan::ReplanRequest {
+    type Error = Error;
+
+    fn try_from(m: pb::ReplanRequest) -> Result<Self> {
+        use crate::api::replan::{
+            AccelerationInput, FromInput, MeasuredHipInput, RateInput, WarmStartInput,
+        };
+        let walk = OptimiseRequest::try_from(m.walk.unwrap_or_default())?;
+        let from = m.from.map(|f| FromInput {
+            t: f.t,
+            hip: f.hip.map(|h| MeasuredHipInput {
+                x: h.x,
+                y: h.y,
+                z: h.z,
+                yaw: h.yaw,
+                velocity: h.velocity.map(|v| RateInput {
+                    x: v.x,
+                    y: v.y,
+                    yaw: v.yaw,
+                }),
+                acceleration: h.acceleration.map(|a| AccelerationInput { x: a.x, y: a.y }),
+            }),
+            planned_footsteps: footsteps(f.planned_footsteps),
+            warm_start: f.warm_start.map(|w| WarmStartInput {
+                t: Some(w.t),
+                x: Some(w.x),
+                y: Some(w.y),
+                dx: Some(w.dx),
+                dy: Some(w.dy),
+            }),
+        });
+        Ok(crate::api::replan::ReplanRequest {
+            preset: walk.preset,
+            robot: walk.robot,
+            gait: walk.gait,
+            sampling: walk.sampling,
+            terrain: walk.terrain,
+            start: walk.start,
+            knots_per_phase: walk.knots_per_phase,
+            smoothness_weight: walk.smoothness_weight,
+            max_iterations: walk.max_iterations,
+            tolerance: walk.tolerance,
+            output: walk.output,
+            steps: walk.steps,
+            lateral: walk.lateral,
+            footsteps: walk.footsteps,
+            from,
+        })
+    }
+}
+
+impl From<&crate::plan::replan::ContinuationHip> for pb::ContinuationHip {
+    fn from(h: &crate::plan::replan::ContinuationHip) -> Self {
+        pb::ContinuationHip {
+            t: h.t.clone(),
+            x: h.x.clone(),
+            y: h.y.clone(),
+            dx: h.dx.clone(),
+            dy: h.dy.clone(),
+        }
+    }
+}
+
+impl From<&crate::plan::replan::Replanned> for pb::ReplanResponse {
+    fn from(r: &crate::plan::replan::Replanned) -> Self {
+        pb::ReplanResponse {
+            walk: Some((&r.walk).into()),
+            capturable: Some(r.capturable),
+            deficit: r.deficit.map(|d| pb::ReplanDeficit {
+                time: Some(d.time),
+                margin: Some(d.margin),
+            }),
+            hip: Some((&r.hip).into()),
+            status: serde_name(&r.status),
+            kept: Some(r.kept),
+        }
+    }
+}

@@ -10,6 +10,7 @@ use crate::api::call::Call;
 use crate::api::design::DesignRequest;
 use crate::api::failure::Failure;
 use crate::api::proto::pb;
+use crate::api::replan::ReplanRequest;
 use crate::api::{ErrorBody, EvaluateRequest, OptimiseRequest, PlanRequest};
 use crate::service::state::Shared;
 pub use crate::service::status::grpc as status;
@@ -299,6 +300,155 @@ impl pb::planner_server::Planner for Planner {
     ) -> Result<tonic::Response<Self::PlanBatchStream>, Status> {
         self.batch::<PlanRequest>("PlanBatch", request).await
     }
+
+    async fn replan(
+        &self,
+        request: tonic::Request<pb::ReplanRequest>,
+    ) -> Result<tonic::Response<pb::ReplanResponse>, Status> {
+        self.unary::<ReplanRequest>("Replan", request).await
+    }
+
+    type ReplanStreamStream = BatchStream<pb::ReplanStreamItem>;
+
+    async fn replan_stream(
+        &self,
+        request: tonic::Request<Streaming<pb::ReplanRequest>>,
+    ) -> Result<tonic::Response<Self::ReplanStreamStream>, Status> {
+        Ok(self.replan_states(request))
+    }
+}
+
+/// A `ReplanStream`'s newest state not yet answered, and how its input
+/// ended (with the status to end the answers with, if any).
+#[derive(Default)]
+struct Newest {
+    state: Option<(u64, pb::ReplanRequest)>,
+    ended: Option<Option<Status>>,
+}
+
+impl Planner {
+    /// `ReplanStream`: a reader keeps only the newest state; one worker
+    /// answers it, in order, with how many states were dropped before it.
+    /// Input silent for `stream_idle` ends the stream DEADLINE_EXCEEDED.
+    fn replan_states(
+        &self,
+        request: tonic::Request<Streaming<pb::ReplanRequest>>,
+    ) -> tonic::Response<BatchStream<pb::ReplanStreamItem>> {
+        let start = Instant::now();
+        let shared = self.shared.clone();
+        let deadline = self.deadline(request.metadata());
+        let mut input = request.into_inner();
+        let (tx, rx) = mpsc::channel(2);
+        let newest = Arc::new(std::sync::Mutex::new(Newest::default()));
+        let wake = Arc::new(tokio::sync::Notify::new());
+        let (slot, bell) = (newest.clone(), wake.clone());
+        let reader_shared = shared.clone();
+        let reader = async move {
+            let mut drain = reader_shared.drain_signal();
+            let idle = reader_shared.stream_idle;
+            let mut index = 0u64;
+            let ended = loop {
+                let next = tokio::select! {
+                    m = tokio::time::timeout(idle, input.message()) => m,
+                    _ = drain.wait_for(|&d| d) => break Some(status(&Failure::Unavailable)),
+                };
+                match next {
+                    Err(_) => {
+                        break Some(Status::deadline_exceeded(format!(
+                            "no state for {idle:?}: the stream's idle timeout"
+                        )))
+                    }
+                    Ok(Ok(Some(msg))) => {
+                        reader_shared.metrics.replan_state("received");
+                        let mut n = slot.lock().unwrap_or_else(|e| e.into_inner());
+                        if n.state.replace((index, msg)).is_some() {
+                            reader_shared.metrics.replan_state("dropped");
+                        }
+                        drop(n);
+                        bell.notify_one();
+                        index += 1;
+                    }
+                    Ok(Ok(None)) => break None,
+                    Ok(Err(s)) => {
+                        break Some(
+                            decode_failure(&s, reader_shared.body_limit).map_or(s, |f| status(&f)),
+                        )
+                    }
+                }
+            };
+            slot.lock().unwrap_or_else(|e| e.into_inner()).ended = Some(ended);
+            bell.notify_one();
+        };
+        let endpoint = format!("{PLANNER_PATH}ReplanStream");
+        let worker = with_hold(async move {
+            let _in_flight = shared.metrics.in_flight("grpc");
+            let mut code = Code::Ok;
+            let mut answered: Option<u64> = None;
+            loop {
+                let (state, ended) = {
+                    let mut n = newest.lock().unwrap_or_else(|e| e.into_inner());
+                    (n.state.take(), n.ended.clone())
+                };
+                let Some((index, msg)) = state else {
+                    match ended {
+                        Some(end) => {
+                            if let Some(s) = end {
+                                code = s.code();
+                                let _ = tx.send(Err(s)).await;
+                            }
+                            break;
+                        }
+                        None => {
+                            wake.notified().await;
+                            continue;
+                        }
+                    }
+                };
+                let result = async {
+                    let req = ReplanRequest::from_proto(msg)?;
+                    let out = shared.call(req, deadline).await?;
+                    Ok(pb::ReplanResponse::from(&out))
+                }
+                .await
+                .map_err(|f: Failure| pb::Error::from(&ErrorBody::from(&f)));
+                use pb::replan_stream_item::Result as R;
+                let item = pb::ReplanStreamItem {
+                    index: Some(index),
+                    dropped: Some(index - answered.map_or(0, |a| a + 1)),
+                    result: Some(result.map_or_else(R::Error, R::Response)),
+                };
+                shared.metrics.replan_state("answered");
+                answered = Some(index);
+                if tx.send(Ok(item)).await.is_err() {
+                    code = Code::Cancelled; // the client went away
+                    break;
+                }
+            }
+            finished(&shared, &endpoint, code, start);
+        });
+        let span = tracing::Span::current();
+        tokio::spawn(reader.instrument(span.clone()));
+        tokio::spawn(worker.instrument(span));
+        tonic::Response::new(Box::pin(ReceiverStream::new(rx)))
+    }
+}
+
+/// `fut` with the request's test-only hold (`faults.rs`) in scope: a
+/// spawned task does not inherit it.
+#[cfg(feature = "fault-injection")]
+fn with_hold<F: std::future::Future>(fut: F) -> impl std::future::Future<Output = F::Output> {
+    let hold = crate::service::hold::Hold::current();
+    async move {
+        match hold {
+            Some(h) => crate::service::hold::HOLD.scope(h, fut).await,
+            None => fut.await,
+        }
+    }
+}
+
+#[cfg(not(feature = "fault-injection"))]
+fn with_hold<F: std::future::Future>(fut: F) -> F {
+    fut
 }
 
 /// The gRPC listener's router: Planner, health and reflection.

@@ -223,6 +223,28 @@ async fn optimise(State(s): State<Arc<Shared>>, body: Negotiated) -> Result<Resp
     Ok(body.encode::<OptimiseRequest>(&out))
 }
 
+/// A footstep walk's continuation from the robot's measured state
+/// (docs/api.md `replan`).
+#[utoipa::path(
+    post, path = "/v1/replan", tag = "planner",
+    request_body(
+        description = "JSON (a walk request and `from`), or protobuf `gaitplan.v1.ReplanRequest` with Content-Type application/x-protobuf",
+        content((crate::api::replan::ReplanRequest = "application/json"), ("application/x-protobuf"))
+    ),
+    responses(
+        (status = 200, description = "The continuation's walk report, whether it is capturable, and its hip (protobuf `gaitplan.v1.ReplanResponse` with Accept: application/x-protobuf)",
+         content((crate::plan::replan::Replanned = "application/json"), ("application/x-protobuf"))),
+        (status = "4XX", description = "Bad input or a refused call (docs/api.md *Errors*)", body = ErrorBody),
+        (status = "5XX", description = "Shutting down (503) or past the deadline (504)", body = ErrorBody),
+    )
+)]
+async fn replan(State(s): State<Arc<Shared>>, body: Negotiated) -> Result<Response, Failure> {
+    use crate::api::replan::ReplanRequest;
+    let req: ReplanRequest = body.decode()?;
+    let out = s.call(req, s.deadline).await?;
+    Ok(body.encode::<ReplanRequest>(&out))
+}
+
 /// Choose the foot motion for the robot's actuators (docs/api.md `design`).
 #[utoipa::path(
     post, path = "/v1/design", tag = "planner",
@@ -543,6 +565,7 @@ pub fn router(shared: Arc<Shared>) -> Router {
         .routes(routes!(evaluate))
         .routes(routes!(plan))
         .routes(routes!(optimise))
+        .routes(routes!(replan))
         .routes(routes!(design))
         .routes(routes!(batch))
         .routes(routes!(export))

@@ -23,6 +23,7 @@ pub struct Metrics {
     evaluations: IntCounterVec,
     cancelled: IntCounterVec,
     stage_cache: IntCounterVec,
+    replan_states: IntCounterVec,
 }
 
 /// Decrements the in-flight gauge when the request ends, however it ends.
@@ -80,6 +81,14 @@ impl Metrics {
             &["result"],
         )
         .expect("valid metric");
+        let replan_states = IntCounterVec::new(
+            Opts::new(
+                "gaitplan_replan_stream_states_total",
+                "Measured states a ReplanStream received, answered, or dropped for a newer one",
+            ),
+            &["outcome"],
+        )
+        .expect("valid metric");
         let registry = Registry::new();
         for m in [
             Box::new(requests.clone()) as Box<dyn prometheus::core::Collector>,
@@ -88,6 +97,7 @@ impl Metrics {
             Box::new(evaluations.clone()),
             Box::new(cancelled.clone()),
             Box::new(stage_cache.clone()),
+            Box::new(replan_states.clone()),
         ] {
             registry.register(m).expect("metric names are unique");
         }
@@ -99,7 +109,14 @@ impl Metrics {
             evaluations,
             cancelled,
             stage_cache,
+            replan_states,
         }
+    }
+
+    /// One measured state of a `ReplanStream`: `received`, `answered` or
+    /// `dropped`.
+    pub fn replan_state(&self, outcome: &str) {
+        self.replan_states.with_label_values(&[outcome]).inc();
     }
 
     /// Counts one answered request.

@@ -61,6 +61,10 @@ pub struct Config {
     /// before the server exits anyway.
     #[arg(long, env = "GAITPLAN_DRAIN_TIMEOUT", default_value = "20s", value_parser = humantime::parse_duration)]
     pub drain_timeout: Duration,
+    /// How long a `ReplanStream` may go without a message before the
+    /// server ends it with DEADLINE_EXCEEDED.
+    #[arg(long, env = "GAITPLAN_STREAM_IDLE", default_value = "30s", value_parser = humantime::parse_duration)]
+    pub stream_idle: Duration,
     /// After SIGTERM/SIGINT, how long to keep accepting (answering 503) before
     /// closing the listeners, so that load balancers see `/readyz` fail.
     #[arg(long, env = "GAITPLAN_SHUTDOWN_DELAY", default_value = "0s", value_parser = humantime::parse_duration)]
@@ -102,6 +106,7 @@ impl Config {
             body_limit: 1 << 20,
             request_deadline: Duration::from_secs(30),
             drain_timeout: Duration::from_secs(20),
+            stream_idle: Duration::from_secs(30),
             shutdown_delay: Duration::ZERO,
             json_logs: false,
             log: "info".into(),
@@ -153,6 +158,7 @@ impl Server {
             concurrency,
             body_limit: config.body_limit,
             deadline: config.request_deadline,
+            stream_idle: config.stream_idle,
             draining: watch::Sender::new(false),
             abandoned: watch::Sender::new(false),
             health,

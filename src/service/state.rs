@@ -60,6 +60,8 @@ pub struct Shared {
     pub(crate) concurrency: usize,
     pub body_limit: usize,
     pub deadline: Duration,
+    /// How long a `ReplanStream` may be silent before it is ended.
+    pub stream_idle: Duration,
     pub(crate) draining: watch::Sender<bool>,
     /// Set when the drain's time is up: calls still running are answered
     /// 503 / UNAVAILABLE (retry elsewhere) rather than cut off unanswered.
