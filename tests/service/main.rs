@@ -15,6 +15,7 @@ mod limits;
 mod linger;
 mod openapi;
 mod optimise;
+mod replan;
 mod schema;
 mod shutdown;
 mod stages;
