@@ -489,6 +489,12 @@ mod figures {
         let o = Options::default();
         let on = on_plan(&r, t, 0.0, 0.0);
         let first = replan(&r, &on, None, &o, false, &|| false).unwrap().0;
+        let clock = std::time::Instant::now();
+        let n = r.walk.spatial_instants_from(t).len();
+        println!("{n} instants from t: {:?}", clock.elapsed());
+        let clock = std::time::Instant::now();
+        r.walk.evaluate_from(&r.stage, t, false).unwrap();
+        println!("evaluate from t: {:?}", clock.elapsed());
         for (label, from, warm) in [
             ("on plan", on, None),
             ("on plan, warm", on, Some(&first.hip)),
