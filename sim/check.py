@@ -95,6 +95,24 @@ STAIRS = [
     {"side": "left", "x": 1.2, "y": 0.1, "z": 0.24},
 ]
 
+def replanned(gaitplan, request, t, offset=0.02, rate=0.1):
+    """`request` with `from`: its optimised walk's hip at the sample at `t`
+    (rates and accelerations by central differences), moved by `offset` m
+    and `rate` m/s in x and y (docs/api.md `replan`)."""
+    planned = json.loads(subprocess.run(
+        [gaitplan, "optimise", "--input", "-", "--series"], input=json.dumps(request),
+        capture_output=True, text=True, check=True).stdout)["walk"]["series"]
+    k = int(np.searchsorted(planned["t"], t - 1e-9))
+    dt = planned["t"][k + 1] - planned["t"][k]
+    d = lambda v: (v[k + 1] - v[k - 1]) / (2 * dt)
+    dd = lambda v: (v[k + 1] - 2 * v[k] + v[k - 1]) / dt ** 2
+    x, y, yaw = planned["hip_x"], planned["hip_y"], planned["hip_yaw"]
+    return {**request, "from": {"t": planned["t"][k], "hip": {
+        "x": x[k] + offset, "y": y[k] + offset, "z": planned["hip_z"][k], "yaw": yaw[k],
+        "velocity": {"x": d(x) + rate, "y": d(y) + rate, "yaw": d(yaw)},
+        "acceleration": {"x": dd(x), "y": dd(y)}}}}
+
+
 FOOTSTEP_CASES = [
     ("footsteps, the api.md example, evaluate", "evaluate",
      {"preset": "paper-fig8", "lateral": {}, "hip": {"x_sd": 0.17, "x_ed": 0.325},
@@ -332,7 +350,13 @@ def main(gaitplan, work, svg=None):
             if not ok:
                 failures.append(f"{case}: ZMP off by {ex.max():.3e}/{ey.max():.3e} m, "
                                 f"torques by {tau.max():.3e} N m, root residual {root.max():.3e}")
-    for name, op, request in FOOTSTEP_CASES:
+    # A replanned continuation (docs/api.md `replan`): the example's walk
+    # 2 cm and 0.1 m/s off its plan at mid single support of its third step.
+    example = {"preset": "paper-fig8", "lateral": {}, "knots_per_phase": 2,
+               "footsteps": FOOTSTEPS}
+    replan_case = ("footsteps, the api.md example, replanned 2 cm and 0.1 m/s off at 1.3 s",
+                   "replan", replanned(gaitplan, example, 1.3))
+    for name, op, request in FOOTSTEP_CASES + [replan_case]:
         case = name.replace(" ", "-").replace(",", "").replace(".", "")
         ex, ey, tau, root = kinematic.lateral_errors(export(gaitplan, work, case, request, op=op))
         ok = max(ex.max(), ey.max()) <= ZMP_TOLERANCE and tau.max() <= TORQUE_TOLERANCE \

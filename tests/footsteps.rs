@@ -436,3 +436,39 @@ fn exports_are_the_report(steps: Value) {
     assert!((left_knee - peak("left_knee")).abs() < 1e-9, "{left_knee}");
     assert_eq!(m.model.gait.foot_model, gaitplan::model::FootModel::Rolling);
 }
+
+#[test]
+fn a_replanned_continuations_export_starts_at_its_time_and_is_its_report() {
+    use gaitplan::export::{motion, recording, Op};
+    use gaitplan::plan::Job;
+    let mut body = request(example());
+    let o = body.as_object_mut().unwrap();
+    o.remove("hip");
+    o.insert("knots_per_phase".into(), json!(2));
+    o.insert("output".into(), json!({"series": true}));
+    let plan = optimise_json(body.to_string().as_bytes()).unwrap();
+    let s = plan.walk.unwrap().series.unwrap();
+    let k = s.t.iter().position(|&t| t >= 1.3 - 1e-9).unwrap();
+    let dt = s.t[k + 1] - s.t[k];
+    let d = |v: &[f64]| (v[k + 1] - v[k - 1]) / (2.0 * dt);
+    let dd = |v: &[f64]| (v[k + 1] - 2.0 * v[k] + v[k - 1]) / (dt * dt);
+    body["from"] = json!({"t": s.t[k], "hip": {
+        "x": s.hip_x[k] + 0.02, "y": s.hip_y[k] + 0.02, "z": s.hip_z[k], "yaw": s.hip_yaw[k],
+        "velocity": {"x": d(&s.hip_x) + 0.1, "y": d(&s.hip_y) + 0.1, "yaw": d(&s.hip_yaw)},
+        "acceleration": {"x": dd(&s.hip_x), "y": dd(&s.hip_y)}}});
+    let req: gaitplan::api::replan::ReplanRequest =
+        gaitplan::api::decode_json(body.to_string().as_bytes()).unwrap();
+    let answer = req.call_job().unwrap().run().unwrap();
+    let series = answer.walk.series.unwrap();
+    assert_eq!(series.t[0], s.t[k]);
+    let m = motion(Op::Replan, body.to_string().as_bytes()).unwrap();
+    let support = recording::support(&m).unwrap();
+    assert_eq!(support.len(), series.t.len());
+    for (i, p) in support.iter().enumerate() {
+        assert!((p.margin - series.margin[i]).abs() < 1e-12, "sample {i}");
+        assert!((p.zmp[0] - series.zmp_x[i]).abs() < 1e-12);
+    }
+    let first = &m.spatial.as_ref().unwrap().samples[0].body.hip;
+    assert!((first.x.v - s.hip_x[k] - 0.02).abs() < 1e-12);
+    assert!((first.x.d - d(&s.hip_x) - 0.1).abs() < 1e-9);
+}

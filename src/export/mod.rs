@@ -104,6 +104,8 @@ pub enum Op {
     Evaluate,
     Plan,
     Optimise,
+    /// A footstep walk's continuation from `from` (docs/api.md `replan`).
+    Replan,
 }
 
 impl Op {
@@ -112,9 +114,12 @@ impl Op {
             "evaluate" => Ok(Op::Evaluate),
             "plan" => Ok(Op::Plan),
             "optimise" => Ok(Op::Optimise),
+            "replan" => Ok(Op::Replan),
             other => Err(Error::field(
                 field,
-                format!("unknown op {other:?}; use \"evaluate\", \"plan\" or \"optimise\""),
+                format!(
+                    "unknown op {other:?}; use \"evaluate\", \"plan\", \"optimise\" or \"replan\""
+                ),
             )),
         }
     }
@@ -451,8 +456,20 @@ impl Motion {
         hip: &HipTrajectory,
         sway: &Sway,
     ) -> Result<Motion> {
+        Motion::footstep_walk_from(walk, 0.0, lateral, hip, sway)
+    }
+
+    /// [`Self::footstep_walk`] from `t0`: a replanned continuation's
+    /// samples (docs/api.md `replan`).
+    pub fn footstep_walk_from(
+        walk: &FootstepWalk,
+        t0: f64,
+        lateral: &Lateral,
+        hip: &HipTrajectory,
+        sway: &Sway,
+    ) -> Result<Motion> {
         let samples = walk
-            .sample_times()
+            .sample_times_from(t0)
             .into_iter()
             .map(|(t, side)| walk.sample(t, side))
             .collect::<Result<_>>()?;
@@ -602,6 +619,13 @@ pub fn motion(op: Op, body: &[u8]) -> Result<Motion> {
                 return spatial_motion(&job.model, lateral, &hip, &sway, steps, Some(&job.options));
             }
             (job.model, hip, steps)
+        }
+        Op::Replan => {
+            let job = decode::<crate::api::replan::ReplanRequest>(body)?.call_job()?;
+            let (_, reference, walk) = job.continuation(&|| false)?;
+            let (hip, sway) = &reference.steady;
+            let lateral = reference.stage.lateral();
+            return Motion::footstep_walk_from(&walk, job.from.t, lateral, hip, sway);
         }
     };
     match steps {

@@ -707,7 +707,13 @@ impl FootstepWalk {
     /// The samples' times and sides: every `dt` from 0, and `t_e` from the
     /// left (the exports' and the actuators' samples).
     pub fn sample_times(&self) -> Vec<(f64, Side)> {
-        self.instants()
+        self.sample_times_from(0.0)
+    }
+
+    /// [`Self::sample_times`] of the continuation from `t0`: `t0`, then
+    /// every sample after it.
+    pub fn sample_times_from(&self, t0: f64) -> Vec<(f64, Side)> {
+        self.instants_from(t0)
             .into_iter()
             .filter(|i| i.sample)
             .map(|i| (i.t, i.side))
@@ -746,6 +752,13 @@ impl FootstepWalk {
     /// *Replanning*): `t0` itself from the right, as a sample, then every
     /// instant of the walk after it; the whole walk's from 0.
     pub(crate) fn spatial_instants_from(&self, t0: f64) -> Vec<(Instant, SpatialInstant)> {
+        self.instants_from(t0)
+            .into_iter()
+            .map(|i| (i, self.spatial_instant(&i)))
+            .collect()
+    }
+
+    fn instants_from(&self, t0: f64) -> Vec<Instant> {
         let mut all = self.instants();
         if t0 > 0.0 {
             all.retain(|i| i.t > t0 + KNOT_TOLERANCE);
@@ -760,9 +773,7 @@ impl FootstepWalk {
                 },
             );
         }
-        all.into_iter()
-            .map(|i| (i, self.spatial_instant(&i)))
-            .collect()
+        all
     }
 
     fn spatial_instant(&self, i: &Instant) -> SpatialInstant {

@@ -559,20 +559,26 @@ impl ReplanJob {
             let (stage, walk) = job
                 .footstep_walk(&out, stop)?
                 .expect("replan walks have footsteps");
-            Ok(Reference { stage, walk })
+            let sway = job.steady_sway(&out).expect("replan walks have lateral");
+            Ok(Reference {
+                stage,
+                walk,
+                steady: (job.steady_hip(&out), sway),
+            })
         })
     }
-}
 
-impl Job for ReplanJob {
-    type Output = Replanned;
-
-    fn run_until(&self, stop: Stop) -> Result<Replanned> {
+    /// The answer, the kept walk and the continuation itself (which the
+    /// exports sample).
+    pub fn continuation(
+        &self,
+        stop: Stop,
+    ) -> Result<(Replanned, std::sync::Arc<Reference>, FootstepWalk)> {
         if let (Some(planned), Some(now)) = (&self.planned, &self.walk.footsteps) {
             check_changes(planned, now, self.from.t)?;
         }
         let (reference, kept) = self.reference(stop)?;
-        let (mut out, _) = replan(
+        let (mut out, walk) = replan(
             &reference,
             &self.from,
             self.warm.as_ref(),
@@ -581,7 +587,15 @@ impl Job for ReplanJob {
             stop,
         )?;
         out.kept = kept;
-        Ok(out)
+        Ok((out, reference, walk))
+    }
+}
+
+impl Job for ReplanJob {
+    type Output = Replanned;
+
+    fn run_until(&self, stop: Stop) -> Result<Replanned> {
+        self.continuation(stop).map(|(out, _, _)| out)
     }
 
     fn evaluations(result: &Result<Replanned>) -> u64 {

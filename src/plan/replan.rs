@@ -6,6 +6,8 @@
 use crate::model::error::{Error, Result};
 use crate::model::footsteps::{wrap, Footsteps};
 use crate::motion::foot::{Side, KNOT_TOLERANCE};
+use crate::motion::hip::HipTrajectory;
+use crate::motion::sway::Sway;
 use crate::plan::footsteps::{FootstepWalk, Rejoin};
 use crate::plan::optimise::{optimise_continuation, Options, Status};
 use crate::plan::search::Stop;
@@ -110,12 +112,14 @@ pub struct Replanned {
     pub kept: bool,
 }
 
-/// What a replan keeps between calls of one walk: the stage, and the walk
-/// with its optimised hip (the plan the robot follows).
+/// What a replan keeps between calls of one walk: the stage, the walk
+/// with its optimised hip (the plan the robot follows), and the steady hip
+/// and sway it was planned from.
 #[derive(Debug, Clone)]
 pub struct Reference {
     pub stage: SpatialStage,
     pub walk: FootstepWalk,
+    pub steady: (HipTrajectory, Sway),
 }
 
 /// The walks kept for replanning, most recent last.
@@ -325,7 +329,11 @@ pub(crate) mod tests {
         let walk = walk_of(&model, &lateral, &specs, &hip, &sway);
         let (walk, _) =
             optimise_footstep_walk(&stage, walk, &Options::default(), &|| false).unwrap();
-        Reference { stage, walk }
+        Reference {
+            stage,
+            walk,
+            steady: (hip, sway),
+        }
     }
 
     /// The plan's state at `t`, moved by `dx`, `dv` in x and y.
@@ -386,6 +394,31 @@ pub(crate) mod tests {
         .unwrap()
         .0;
         assert!((warm.walk.margin.whole.min - got).abs() < 1e-6);
+    }
+
+    #[test]
+    fn the_height_and_heading_start_as_measured_and_rejoin_the_walk_within_half_a_step() {
+        let r = planned();
+        let t = mid_single_support(&r);
+        let mut from = on_plan(&r, t, 0.0, 0.0);
+        from.z -= 0.01;
+        from.yaw[0] += 0.05;
+        from.yaw[1] -= 0.1;
+        let (_, cont) = replan(&r, &from, None, &Options::default(), true, &|| false).unwrap();
+        let z = |t: f64| r.walk.model().gait.hip_height + cont.hip_lift(t).v;
+        assert!((z(t) - from.z).abs() < 1e-12);
+        let yaw = cont.trunk_yaw(t);
+        assert!((yaw.v - from.yaw[0]).abs() < 1e-12 && (yaw.d - from.yaw[1]).abs() < 1e-12);
+        let back = t + 0.5 * r.walk.model().gait.step_period;
+        for s in [back, back + 0.1] {
+            assert!((cont.hip_lift(s).v - r.walk.hip_lift(s).v).abs() < 1e-12);
+            let (a, b) = (cont.trunk_yaw(s), r.walk.trunk_yaw(s));
+            assert!((a.v - b.v).abs() < 1e-12 && (a.d - b.d).abs() < 1e-12);
+        }
+        // The offsets are C² at t: the quintic's own rates.
+        let h = 1e-6;
+        let fd = (cont.trunk_yaw(t + h).v - cont.trunk_yaw(t).v) / h;
+        assert!((fd - from.yaw[1]).abs() < 1e-4, "{fd}");
     }
 
     #[test]
