@@ -347,6 +347,7 @@ async fn health_and_reflection_answer() {
     )
     .unwrap();
     assert_eq!(file.name.as_deref(), Some("gaitplan/v1/planner.proto"));
-    // Evaluate, Plan, Optimise, Design, EvaluateBatch, PlanBatch.
-    assert_eq!(file.service[0].method.len(), 6);
+    // Evaluate, Plan, Optimise, Design, EvaluateBatch, PlanBatch, Replan,
+    // ReplanStream.
+    assert_eq!(file.service[0].method.len(), 8);
 }

@@ -10,6 +10,7 @@ const ROUTES: &[(&str, &str)] = &[
     ("post", "/v1/plan"),
     ("post", "/v1/optimise"),
     ("post", "/v1/design"),
+    ("post", "/v1/replan"),
     ("post", "/v1/batch"),
     ("post", "/v1/export"),
     ("get", "/healthz"),
@@ -158,6 +159,20 @@ async fn response_schemas_describe_real_responses() {
         r#"{"search": {"resolution": 0.05, "map": true}, "output": {"series": true}}"#,
     );
     check(&doc, response_schema(&doc, "/v1/plan"), &plan, "plan");
+    // A replan that is not capturable (its deficit), with its series.
+    let replan = {
+        use gaitplan::plan::Job;
+        let body = r#"{"preset": "paper-fig8", "lateral": {}, "steps": 1,
+            "output": {"series": true},
+            "from": {"t": 1.3, "hip": {"x": 0.47, "y": 0.2, "z": 0.75, "yaw": 0,
+              "velocity": {"x": 0.54, "y": 0.5, "yaw": 0},
+              "acceleration": {"x": -0.55, "y": -0.51}}}}"#;
+        let req: gaitplan::api::replan::ReplanRequest =
+            gaitplan::api::decode_json(body.as_bytes()).unwrap();
+        serde_json::to_value(req.call_job().unwrap().run().unwrap()).unwrap()
+    };
+    assert!(replan["deficit"].is_object() && replan["walk"]["series"].is_object());
+    check(&doc, response_schema(&doc, "/v1/replan"), &replan, "replan");
     let error = library_evaluate_error("{}");
     let schema = &doc["paths"]["/v1/evaluate"]["post"]["responses"]["4XX"]["content"]
         ["application/json"]["schema"];
