@@ -168,7 +168,7 @@ fn bad_footsteps_name_the_field() {
         request(s)
     };
     let cases: Vec<(Value, &str)> = vec![
-        (request(json!(base.as_array().unwrap()[..5])), "footsteps"),
+        (request(json!(base.as_array().unwrap()[..2])), "footsteps"),
         (with(&|s| s[3]["side"] = json!("left")), "footsteps[3].side"),
         (with(&|s| s[2]["side"] = json!("up")), "footsteps[2].side"),
         (with(&|s| s[4]["z"] = json!(-0.06)), "footsteps[4].z"),
@@ -338,6 +338,33 @@ fn the_steps_list_walks_as_the_3d_steps_walk_sample_for_sample() {
         for (u, v) in x.iter().zip(y) {
             assert!((u - v).abs() < 1e-9, "{u} {v}");
         }
+    }
+}
+
+#[test]
+fn one_and_two_step_walks_come_to_rest_with_a_positive_margin() {
+    let one = json!([
+        {"side": "left",  "x": 0.0, "y":  0.1},
+        {"side": "right", "x": 0.0, "y": -0.1},
+        {"side": "left",  "x": 0.3, "y":  0.1}
+    ]);
+    let mut two = one.clone();
+    two.as_array_mut()
+        .unwrap()
+        .push(json!({"side": "right", "x": 0.3, "y": -0.1}));
+    for (steps, list) in [(1, one), (2, two)] {
+        let mut body = request(list.clone());
+        let e = evaluate(&body);
+        assert_eq!(e["walk"]["steps"], json!(steps));
+        let o = body.as_object_mut().unwrap();
+        o.remove("hip");
+        let v = serde_json::to_value(optimise_json(body.to_string().as_bytes()).unwrap()).unwrap();
+        let m = &v["walk"]["margin"];
+        let whole = m["whole"]["min"].as_f64().unwrap();
+        assert!(whole > 0.03, "{steps} steps: {whole}");
+        // The steady part is the one instant t_a.
+        assert_eq!(m["steady"]["from"], m["steady"]["to"]);
+        assert_eq!(v["walk"]["footsteps"].as_array().unwrap().len(), steps);
     }
 }
 

@@ -9,9 +9,8 @@ use std::f64::consts::PI;
 /// Most footsteps a walk may have (docs/api.md `footsteps`).
 pub const MAX_FOOTSTEPS: usize = 1000;
 
-/// The fewest: two at rest, the two steps that leave rest, one step and
-/// the step that comes to rest (the walk of `steps: 1`).
-pub const MIN_FOOTSTEPS: usize = 6;
+/// The fewest: the two feet at rest and one step.
+pub const MIN_FOOTSTEPS: usize = 3;
 
 /// The highest raised patch a footstep may stand on (m, docs/model.md §12).
 pub const MAX_PATCH: f64 = 1.0;
@@ -97,8 +96,8 @@ impl Footsteps {
             return Err(Error::field(
                 "footsteps",
                 format!(
-                    "must hold {MIN_FOOTSTEPS} to {MAX_FOOTSTEPS} footsteps (two at rest, two \
-                     steps leaving rest, one step and one coming to rest), got {}",
+                    "must hold {MIN_FOOTSTEPS} to {MAX_FOOTSTEPS} footsteps (the two feet at \
+                     rest and at least one step), got {}",
                     specs.len()
                 ),
             ));
@@ -284,6 +283,16 @@ impl Footsteps {
         self.times[i]
     }
 
+    /// The landings that end the walk's start and begin its end phase
+    /// (docs/model.md §12): `t_a`, `a = min(3, L)`, and `t_b`,
+    /// `b = max(L − 1, a)`; on walks of fewer than four steps the steady
+    /// part is the one instant `t_a`.
+    pub fn phases(&self) -> (f64, f64) {
+        let l = self.last();
+        let a = l.min(3);
+        (self.times[a], self.times[(l - 1).max(a)])
+    }
+
     /// `t_e = t_L + T_{d,L}`.
     pub fn duration(&self) -> f64 {
         let l = self.last();
@@ -334,7 +343,8 @@ mod tests {
             Err(Error::InvalidField { field, .. }) => field,
             other => panic!("{other:?}"),
         };
-        assert_eq!(field(&base[..5]), "footsteps");
+        assert_eq!(field(&base[..2]), "footsteps");
+        assert!(Footsteps::new(&m, &base[..3]).is_ok());
         let mut s = base.clone();
         s[3].side = Leg::Left;
         assert_eq!(field(&s), "footsteps[3].side");

@@ -464,6 +464,19 @@ impl FootstepWalk {
     /// docs/model.md §12's evaluate hip, both coordinates.
     fn evaluate_hip(&self, steady: &HipTrajectory, sway: &Sway) -> [Piecewise; 2] {
         let l = self.plan.last();
+        if l < 5 {
+            // No step between leaving rest and coming to rest: one C²
+            // cubic from rest to rest in three equal segments.
+            let te = self.duration();
+            let [r0, r1] = [self.rest(0, 1), self.rest(l - 1, l)];
+            return [0, 1].map(|c| {
+                Piecewise::fit(
+                    [0.0, te / 3.0, 2.0 * te / 3.0, te],
+                    [r0[c], 0.0, 0.0],
+                    [r1[c], 0.0, 0.0],
+                )
+            });
+        }
         let mut knots: Vec<(f64, [Jet; 2])> = Vec::new();
         for i in 4..l {
             for &tau in steady.knot_times() {
@@ -808,7 +821,8 @@ impl FootstepWalk {
         b.push(self.duration());
         b.sort_by(f64::total_cmp);
         b.dedup_by(|x, y| (*x - *y).abs() <= KNOT_TOLERANCE);
-        (b, [p.time(3), p.time(p.last() - 1)])
+        let (a, e) = p.phases();
+        (b, [a, e])
     }
 
     /// Every instant scored at the walk's hip: the margins per step, per
@@ -956,7 +970,7 @@ impl FootstepWalk {
                 terrain_clearance,
             }
         };
-        let (t3, tl1) = (p.time(3), p.time(l - 1));
+        let (t3, tl1) = p.phases();
         let steps: Vec<StepMargin> = (2..=l)
             .filter(|&i| i == l || p.time(i) > t0 + KNOT_TOLERANCE)
             .map(|i| {
