@@ -354,7 +354,7 @@ def main(gaitplan, work, svg=None):
     # 2 cm and 0.1 m/s off its plan at mid single support of its third step.
     example = {"preset": "paper-fig8", "lateral": {}, "knots_per_phase": 2,
                "footsteps": FOOTSTEPS}
-    replan_case = ("footsteps, the api.md example, replanned 2 cm and 0.1 m/s off at 1.3 s",
+    replan_case = ("footsteps, the api.md example, replanned at 1.3 s 2 cm and 0.1 m per s off its plan",
                    "replan", replanned(gaitplan, example, 1.3))
     for name, op, request in FOOTSTEP_CASES + [replan_case]:
         case = name.replace(" ", "-").replace(",", "").replace(".", "")
