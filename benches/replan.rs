@@ -9,31 +9,11 @@ use gaitplan::api::replan::ReplanRequest;
 use gaitplan::plan::Job;
 use serde_json::{json, Value};
 
-/// Both feet at rest at the origin, seven steps of 0.3 m turning by π/14
-/// each, and a closing step beside the last (W = 0.2 m).
-fn quarter_turn() -> Value {
-    let (mut c, w) = ([0.0f64, 0.0], 0.1);
-    let place = |c: [f64; 2], yaw: f64, i: usize| {
-        let (side, w) = if i.is_multiple_of(2) {
-            ("left", w)
-        } else {
-            ("right", -w)
-        };
-        json!({"side": side, "x": c[0] - w * yaw.sin(), "y": c[1] + w * yaw.cos(), "yaw": yaw})
-    };
-    let mut steps = vec![place(c, 0.0, 0), place(c, 0.0, 1)];
-    for k in 1..=7 {
-        let yaw = std::f64::consts::FRAC_PI_2 * k as f64 / 7.0;
-        c = [c[0] + 0.3 * yaw.cos(), c[1] + 0.3 * yaw.sin()];
-        steps.push(place(c, yaw, k + 1));
-    }
-    steps.push(place(c, std::f64::consts::FRAC_PI_2, 9));
-    Value::Array(steps)
-}
+mod common;
 
 fn bench(c: &mut Criterion) {
     let walk = json!({"preset": "paper-fig8", "lateral": {}, "knots_per_phase": 16,
-                      "footsteps": quarter_turn()});
+                      "footsteps": serde_json::from_str::<Value>(&common::quarter_turn()).unwrap()});
     let mut with_series = walk.clone();
     with_series["output"] = json!({"series": true});
     let plan = gaitplan::api::optimise_json(with_series.to_string().as_bytes()).unwrap();

@@ -11,15 +11,17 @@ use serde_json::{json, Value};
 
 /// The bodies the root schema accepts: the requests, the responses and
 /// the error body of `docs/api.md`.
-pub const BODIES: [&str; 9] = [
+pub const BODIES: [&str; 11] = [
     "EvaluateRequest",
     "PlanRequest",
     "OptimiseRequest",
     "DesignRequest",
+    "ReplanRequest",
     "Report",
     "Plan",
     "Optimised",
     "Design",
+    "Replanned",
     "ErrorBody",
 ];
 

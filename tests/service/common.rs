@@ -521,9 +521,14 @@ impl Binary {
 
 /// `gaitplan evaluate` on `body`, its answer parsed.
 pub fn cli_evaluate(body: &str) -> Value {
+    cli_answer("evaluate", body)
+}
+
+/// `gaitplan <op>` on `body`, its answer parsed.
+pub fn cli_answer(op: &str, body: &str) -> Value {
     use std::io::Write;
     let mut child = Command::new(env!("CARGO_BIN_EXE_gaitplan"))
-        .args(["evaluate", "--input", "-"])
+        .args([op, "--input", "-"])
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .spawn()

@@ -90,24 +90,7 @@ async fn replan_is_the_library_answer_on_every_transport() {
         "gaitplan.v1.ReplanResponse",
     );
     assert_same(&without_kept(got), &as_protobuf_json(&want), "gRPC replan");
-    let cli = {
-        use std::io::Write;
-        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_gaitplan"))
-            .args(["replan", "--input", "-"])
-            .stdin(std::process::Stdio::piped())
-            .stdout(std::process::Stdio::piped())
-            .spawn()
-            .unwrap();
-        child
-            .stdin
-            .take()
-            .unwrap()
-            .write_all(body.to_string().as_bytes())
-            .unwrap();
-        let out = child.wait_with_output().unwrap();
-        assert!(out.status.success());
-        serde_json::from_slice::<Value>(&out.stdout).unwrap()
-    };
+    let cli = cli_answer("replan", &body.to_string());
     assert_eq!(cli["kept"], json!(false));
     assert_same(&without_kept(cli), &want, "CLI replan");
     // A time outside the walk names the field.
