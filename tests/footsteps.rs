@@ -499,3 +499,59 @@ fn a_replanned_continuations_export_starts_at_its_time_and_is_its_report() {
     assert!((first.x.v - s.hip_x[k] - 0.02).abs() < 1e-12);
     assert!((first.x.d - d(&s.hip_x) - 0.1).abs() < 1e-9);
 }
+
+#[test]
+fn a_replan_may_move_the_footsteps_ahead_but_not_the_swing_foots_target() {
+    use gaitplan::plan::Job;
+    let mut body = request(example());
+    let o = body.as_object_mut().unwrap();
+    o.remove("hip");
+    o.insert("knots_per_phase".into(), json!(2));
+    o.insert("output".into(), json!({"series": true}));
+    let plan = optimise_json(body.to_string().as_bytes()).unwrap();
+    let s = plan.walk.unwrap().series.unwrap();
+    body.as_object_mut().unwrap().remove("output");
+    // Mid single support of the step landing on footstep 3 (t_2 = 0.9 s).
+    let k = s.t.iter().position(|&t| t >= 1.3 - 1e-9).unwrap();
+    let dt = s.t[k + 1] - s.t[k];
+    let d = |v: &[f64]| (v[k + 1] - v[k - 1]) / (2.0 * dt);
+    body["from"] = json!({"t": s.t[k], "hip": {
+        "x": s.hip_x[k], "y": s.hip_y[k], "z": s.hip_z[k], "yaw": s.hip_yaw[k],
+        "velocity": {"x": d(&s.hip_x), "y": d(&s.hip_y), "yaw": d(&s.hip_yaw)},
+        "acceleration": {"x": 0.0, "y": 0.0}},
+        "planned_footsteps": example()});
+    let run = |b: &Value| {
+        let req: gaitplan::api::replan::ReplanRequest =
+            gaitplan::api::decode_json(b.to_string().as_bytes())?;
+        req.call_job()?.run()
+    };
+    let field = |b: &Value| match run(b) {
+        Err(Error::InvalidField { field, .. }) => field,
+        other => panic!("{:?}", other.map(|o| o.capturable)),
+    };
+    // The last footstep moves 2 cm: replanned on the new list.
+    let mut ahead = body.clone();
+    ahead["footsteps"][5]["x"] = json!(0.77);
+    assert!(run(&ahead).is_ok());
+    // The foot in the air (bound for footsteps[3]) keeps its target.
+    let mut swing = body.clone();
+    swing["footsteps"][3]["x"] = json!(0.57);
+    assert_eq!(field(&swing), "footsteps[3]");
+    // Nor can a footstep already stood on change.
+    let mut behind = body.clone();
+    behind["footsteps"][2]["y"] = json!(0.14);
+    assert_eq!(field(&behind), "footsteps[2]");
+    // The planned list is checked as footsteps are, under its own name.
+    let mut bad = body.clone();
+    bad["from"]["planned_footsteps"][3]["side"] = json!("left");
+    assert_eq!(field(&bad), "from.planned_footsteps[3].side");
+    let mut no_rate = body.clone();
+    no_rate["from"]["hip"]["velocity"]
+        .as_object_mut()
+        .unwrap()
+        .remove("yaw");
+    assert_eq!(field(&no_rate), "from.hip.velocity.yaw");
+    let mut nan = body.clone();
+    nan["from"].as_object_mut().unwrap().remove("t");
+    assert_eq!(field(&nan), "from.t");
+}
