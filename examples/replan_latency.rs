@@ -1,0 +1,107 @@
+//! One client's `Replan` latency over gRPC on a kept walk (docs/performance.md,
+//! *Replanning*): the quarter turn of `benches/replan.rs`, replanned from
+//! its plan's state with four steps to go, each call warm-started from the
+//! previous answer; the first call (which plans and keeps the walk) is not
+//! counted.
+//!
+//! usage: cargo run --release --example replan_latency -- [--grpc ADDR] [--calls N]
+//! against a running `gaitplan serve`; prints the median, p90, p99 and max.
+
+use gaitplan::api::proto::pb;
+use serde_json::{json, Value};
+use std::time::Instant;
+
+#[path = "../benches/common/mod.rs"]
+mod common;
+
+/// The walk's replan request from its optimised plan at `t`, as protobuf.
+fn request(t: f64) -> pb::ReplanRequest {
+    let walk = json!({"preset": "paper-fig8", "lateral": {}, "knots_per_phase": 16,
+                      "footsteps": serde_json::from_str::<Value>(&common::quarter_turn()).unwrap()});
+    let mut with_series = walk.clone();
+    with_series["output"] = json!({"series": true});
+    let plan = gaitplan::api::optimise_json(with_series.to_string().as_bytes()).unwrap();
+    let s = plan.walk.unwrap().series.unwrap();
+    let k = s.t.iter().position(|&u| u >= t - 1e-9).unwrap();
+    let dt = s.t[k + 1] - s.t[k];
+    let d = |v: &[f64]| (v[k + 1] - v[k - 1]) / (2.0 * dt);
+    let dd = |v: &[f64]| (v[k + 1] - 2.0 * v[k] + v[k - 1]) / (dt * dt);
+    let walk: gaitplan::api::OptimiseRequest =
+        gaitplan::api::decode_json(walk.to_string().as_bytes()).unwrap();
+    pb::ReplanRequest {
+        walk: Some(pb::OptimiseRequest {
+            preset: walk.preset,
+            knots_per_phase: walk.knots_per_phase,
+            lateral: Some(pb::LateralInput::default()),
+            footsteps: walk
+                .footsteps
+                .unwrap()
+                .into_iter()
+                .map(|f| pb::FootstepInput {
+                    side: f.side,
+                    x: f.x,
+                    y: f.y,
+                    z: f.z,
+                    yaw: f.yaw,
+                    gait: None,
+                })
+                .collect(),
+            ..Default::default()
+        }),
+        from: Some(pb::ReplanFrom {
+            t: Some(s.t[k]),
+            hip: Some(pb::ReplanHip {
+                x: Some(s.hip_x[k]),
+                y: Some(s.hip_y[k]),
+                z: Some(s.hip_z[k]),
+                yaw: Some(s.hip_yaw[k]),
+                velocity: Some(pb::ReplanRate {
+                    x: Some(d(&s.hip_x)),
+                    y: Some(d(&s.hip_y)),
+                    yaw: Some(d(&s.hip_yaw)),
+                }),
+                acceleration: Some(pb::ReplanAcceleration {
+                    x: Some(dd(&s.hip_x)),
+                    y: Some(dd(&s.hip_y)),
+                }),
+            }),
+            ..Default::default()
+        }),
+    }
+}
+
+#[tokio::main]
+async fn main() {
+    let mut args = std::env::args().skip(1);
+    let (mut grpc, mut calls) = ("127.0.0.1:50051".to_string(), 100usize);
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--grpc" => grpc = args.next().expect("--grpc ADDR"),
+            "--calls" => calls = args.next().expect("--calls N").parse().expect("a count"),
+            other => panic!("unknown argument {other}"),
+        }
+    }
+    let mut c = pb::planner_client::PlannerClient::connect(format!("http://{grpc}"))
+        .await
+        .expect("gRPC connects");
+    // Mid single support of the step landing on footstep 6: four to go.
+    let mut req = request(3.6 + 0.18 + 0.5 * (0.9 - 0.18));
+    let first = c.replan(req.clone()).await.expect("replans").into_inner();
+    req.from.as_mut().unwrap().warm_start = first.hip;
+    let mut times = Vec::with_capacity(calls);
+    for _ in 0..calls {
+        let start = Instant::now();
+        let r = c.replan(req.clone()).await.expect("replans").into_inner();
+        times.push(start.elapsed().as_secs_f64() * 1e3);
+        assert_eq!(r.kept, Some(true));
+    }
+    times.sort_by(f64::total_cmp);
+    let at = |q: f64| times[((times.len() - 1) as f64 * q).round() as usize];
+    println!(
+        "{calls} warm Replan calls over gRPC: median {:.1} ms, p90 {:.1} ms, p99 {:.1} ms, max {:.1} ms",
+        at(0.5),
+        at(0.9),
+        at(0.99),
+        times[times.len() - 1]
+    );
+}
