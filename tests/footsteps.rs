@@ -555,3 +555,17 @@ fn a_replan_may_move_the_footsteps_ahead_but_not_the_swing_foots_target() {
     nan["from"].as_object_mut().unwrap().remove("t");
     assert_eq!(field(&nan), "from.t");
 }
+
+#[test]
+fn optimise_and_replan_take_at_most_64_footsteps_evaluate_more() {
+    let long = steps_list(60, 0.3, 0.2);
+    assert_eq!(long.len(), 65);
+    let mut body = request(json!(long));
+    body.as_object_mut().unwrap().remove("hip");
+    match optimise_json(body.to_string().as_bytes()) {
+        Err(Error::InvalidField { field, .. }) => assert_eq!(field, "footsteps"),
+        other => panic!("{:?}", other.map(|o| o.margin.min)),
+    }
+    // The 65-footstep walk evaluates (its hip is the request's knots).
+    assert!(evaluate(&request(json!(steps_list(60, 0.3, 0.2))))["walk"].is_object());
+}

@@ -755,10 +755,32 @@ impl OptimiseRequest {
                 self.footsteps.as_deref(),
                 self.steps,
                 lateral.as_ref().map(|l| &l.0),
-            )?,
+            )?
+            .map(optimised_footsteps)
+            .transpose()?,
             lateral,
         })
     }
+}
+
+/// A footstep plan `optimise` (and `replan`) can take: at most
+/// [`MAX_OPTIMISED_FOOTSTEPS`](crate::model::footsteps::MAX_OPTIMISED_FOOTSTEPS).
+pub(crate) fn optimised_footsteps(
+    plan: crate::model::footsteps::Footsteps,
+) -> Result<crate::model::footsteps::Footsteps> {
+    use crate::model::footsteps::MAX_OPTIMISED_FOOTSTEPS;
+    let n = plan.last() + 1;
+    if n > MAX_OPTIMISED_FOOTSTEPS {
+        return Err(Error::field(
+            "footsteps",
+            format!(
+                "optimise and replan take at most {MAX_OPTIMISED_FOOTSTEPS} footsteps (the whole \
+                 walk's SQP grows faster than the walk; evaluate takes up to 1000), got {n}: \
+                 plan the walk in pieces of at most {MAX_OPTIMISED_FOOTSTEPS}"
+            ),
+        ));
+    }
+    Ok(plan)
 }
 
 /// Decodes a JSON `optimise` request and runs its job.

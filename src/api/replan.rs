@@ -182,7 +182,10 @@ impl ReplanRequest {
                 .ok_or_else(|| Error::field("steps", format!("must be at least 1, got {n}")))?;
             let (lateral, _) = walk.lateral.as_ref().expect("checked above");
             let specs = Footsteps::of_steps(n, walk.model.gait.step_length, lateral.step_width);
-            walk.footsteps = Some(Footsteps::new(&walk.model, &specs)?);
+            walk.footsteps = Some(super::optimised_footsteps(Footsteps::new(
+                &walk.model,
+                &specs,
+            )?)?);
         }
         let planned = match &from.planned_footsteps {
             Some(list) => {

@@ -9,6 +9,12 @@ use std::f64::consts::PI;
 /// Most footsteps a walk may have (docs/api.md `footsteps`).
 pub const MAX_FOOTSTEPS: usize = 1000;
 
+/// Most footsteps `optimise` and `replan` take (docs/api.md `footsteps`):
+/// the whole walk's SQP grows faster than the walk (a 65-footstep walk
+/// optimises in about 18 s on two cores), and its deadline would end a
+/// longer one unanswered.
+pub const MAX_OPTIMISED_FOOTSTEPS: usize = 64;
+
 /// The fewest: the two feet at rest and one step.
 pub const MIN_FOOTSTEPS: usize = 3;
 
