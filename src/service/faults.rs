@@ -18,6 +18,9 @@
 //! - `stall=N`: as `hold=N`, but a drain does not release it (the drain's
 //!   timeout is what ends it);
 //! - `held`: answered at once with the number of calls held now;
+//! - `replan-received=N`: answered (204) once the server's `ReplanStream`s
+//!   have received `N` states in all, so that a test knows which states a
+//!   held stream has seen without timing it;
 //! - `release`: answered at once (204), releasing every call held now.
 
 use crate::api::failure::Failure;
@@ -61,6 +64,18 @@ pub async fn inject(
             }
         }
         Some("held") => s.gate.held().to_string().into_response(),
+        Some(f) if f.starts_with("replan-received=") => {
+            let Ok(n) = f["replan-received=".len()..].parse::<u64>() else {
+                return (
+                    axum::http::StatusCode::BAD_REQUEST,
+                    "replan-received=N: N a count",
+                )
+                    .into_response();
+            };
+            let mut received = s.replan_received.subscribe();
+            let _ = received.wait_for(|&r| r >= n).await;
+            axum::http::StatusCode::NO_CONTENT.into_response()
+        }
         Some("release") => {
             s.gate.release();
             axum::http::StatusCode::NO_CONTENT.into_response()

@@ -367,6 +367,9 @@ impl Planner {
                         drop(n);
                         bell.notify_one();
                         index += 1;
+                        // Counted once the state is where the worker takes it.
+                        #[cfg(feature = "fault-injection")]
+                        reader_shared.replan_received.send_modify(|n| *n += 1);
                     }
                     Ok(Ok(None)) => break None,
                     Ok(Err(s)) => {

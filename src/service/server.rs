@@ -166,6 +166,8 @@ impl Server {
             auth_metrics: config.auth_metrics,
             #[cfg(feature = "fault-injection")]
             gate: Default::default(),
+            #[cfg(feature = "fault-injection")]
+            replan_received: watch::Sender::new(0),
         });
         let server = Server {
             http,

@@ -74,6 +74,10 @@ pub struct Shared {
     /// Where calls asked to hold wait (test builds only, `faults.rs`).
     #[cfg(feature = "fault-injection")]
     pub(crate) gate: Arc<crate::service::hold::Gate>,
+    /// How many states the `ReplanStream`s have received (test builds
+    /// only: `faults.rs`'s `replan-received=N` waits on it).
+    #[cfg(feature = "fault-injection")]
+    pub(crate) replan_received: watch::Sender<u64>,
 }
 
 impl Shared {

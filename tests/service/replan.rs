@@ -127,13 +127,15 @@ async fn a_replan_stream_answers_in_order_and_drops_what_came_while_it_worked() 
     for state in &states[1..] {
         tx.send(typed(state)).await.unwrap();
     }
+    // Answered once the server holds all four (no timing involved).
+    let r = c
+        .get(format!("{base}/healthz"))
+        .header(FAULT, "replan-received=4")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 204);
     let received = r#"gaitplan_replan_stream_states_total{outcome="received"}"#;
-    for _ in 0..1200 {
-        if s.metric(&c, received).await >= 4.0 {
-            break;
-        }
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
     assert_eq!(s.metric(&c, received).await, 4.0);
     drop(tx);
     release_at(&c, &base).await;
@@ -167,10 +169,8 @@ async fn a_replan_stream_answers_in_order_and_drops_what_came_while_it_worked() 
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn bad_states_are_error_items_and_an_idle_stream_is_ended() {
-    let mut config = Config::ephemeral();
-    config.stream_idle = Duration::from_millis(300);
-    let s = start(config).await;
+async fn bad_states_are_error_items_and_the_stream_goes_on() {
+    let s = start_default().await;
     let mut planner = s.planner().await;
     let good = on_plan(200);
     let mut no_from = good.clone();
@@ -194,7 +194,25 @@ async fn bad_states_are_error_items_and_an_idle_stream_is_ended() {
         Some(pb::replan_stream_item::Result::Response(_))
     ));
     assert_eq!(second.index, Some(1));
-    // Then nothing: the server ends the stream, the sender still open.
+    drop(tx);
+    assert!(answers.next().await.is_none());
+}
+
+/// A stream that sends nothing is ended after the idle timeout. The test
+/// only waits for that end, which comes later on a busier machine, never
+/// sooner: no timing can fail it.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_idle_replan_stream_is_ended() {
+    let mut config = Config::ephemeral();
+    config.stream_idle = Duration::from_millis(300);
+    let s = start(config).await;
+    let mut planner = s.planner().await;
+    let (tx, rx) = tokio::sync::mpsc::channel::<pb::ReplanRequest>(1);
+    let mut answers = planner
+        .replan_stream(ReceiverStream::new(rx))
+        .await
+        .unwrap()
+        .into_inner();
     let end = answers.next().await.unwrap().unwrap_err();
     assert_eq!(end.code(), tonic::Code::DeadlineExceeded, "{end:?}");
     assert!(answers.next().await.is_none());
