@@ -464,10 +464,11 @@ fn exports_are_the_report(steps: Value) {
     assert_eq!(m.model.gait.foot_model, gaitplan::model::FootModel::Rolling);
 }
 
-#[test]
-fn a_replanned_continuations_export_starts_at_its_time_and_is_its_report() {
-    use gaitplan::export::{motion, recording, Op};
-    use gaitplan::plan::Job;
+/// docs/api.md's example optimised (two knots per phase, with its series)
+/// as a replan request from its plan's sample at 1.3 s, moved by `dx` m and
+/// `dv` m/s in x and y; also that sample's time and the plan's hip x there
+/// with its rate.
+fn replanned(dx: f64, dv: f64) -> (Value, f64, [f64; 2]) {
     let mut body = request(example());
     let o = body.as_object_mut().unwrap();
     o.remove("hip");
@@ -480,14 +481,22 @@ fn a_replanned_continuations_export_starts_at_its_time_and_is_its_report() {
     let d = |v: &[f64]| (v[k + 1] - v[k - 1]) / (2.0 * dt);
     let dd = |v: &[f64]| (v[k + 1] - 2.0 * v[k] + v[k - 1]) / (dt * dt);
     body["from"] = json!({"t": s.t[k], "hip": {
-        "x": s.hip_x[k] + 0.02, "y": s.hip_y[k] + 0.02, "z": s.hip_z[k], "yaw": s.hip_yaw[k],
-        "velocity": {"x": d(&s.hip_x) + 0.1, "y": d(&s.hip_y) + 0.1, "yaw": d(&s.hip_yaw)},
+        "x": s.hip_x[k] + dx, "y": s.hip_y[k] + dx, "z": s.hip_z[k], "yaw": s.hip_yaw[k],
+        "velocity": {"x": d(&s.hip_x) + dv, "y": d(&s.hip_y) + dv, "yaw": d(&s.hip_yaw)},
         "acceleration": {"x": dd(&s.hip_x), "y": dd(&s.hip_y)}}});
+    (body, s.t[k], [s.hip_x[k], d(&s.hip_x)])
+}
+
+#[test]
+fn a_replanned_continuations_export_starts_at_its_time_and_is_its_report() {
+    use gaitplan::export::{motion, recording, Op};
+    use gaitplan::plan::Job;
+    let (body, t, [x, dx]) = replanned(0.02, 0.1);
     let req: gaitplan::api::replan::ReplanRequest =
         gaitplan::api::decode_json(body.to_string().as_bytes()).unwrap();
     let answer = req.call_job().unwrap().run().unwrap();
     let series = answer.walk.series.unwrap();
-    assert_eq!(series.t[0], s.t[k]);
+    assert_eq!(series.t[0], t);
     let m = motion(Op::Replan, body.to_string().as_bytes()).unwrap();
     let support = recording::support(&m).unwrap();
     assert_eq!(support.len(), series.t.len());
@@ -496,30 +505,17 @@ fn a_replanned_continuations_export_starts_at_its_time_and_is_its_report() {
         assert!((p.zmp[0] - series.zmp_x[i]).abs() < 1e-12);
     }
     let first = &m.spatial.as_ref().unwrap().samples[0].body.hip;
-    assert!((first.x.v - s.hip_x[k] - 0.02).abs() < 1e-12);
-    assert!((first.x.d - d(&s.hip_x) - 0.1).abs() < 1e-9);
+    assert!((first.x.v - x - 0.02).abs() < 1e-12);
+    assert!((first.x.d - dx - 0.1).abs() < 1e-9);
 }
 
 #[test]
 fn a_replan_may_move_the_footsteps_ahead_but_not_the_swing_foots_target() {
     use gaitplan::plan::Job;
-    let mut body = request(example());
-    let o = body.as_object_mut().unwrap();
-    o.remove("hip");
-    o.insert("knots_per_phase".into(), json!(2));
-    o.insert("output".into(), json!({"series": true}));
-    let plan = optimise_json(body.to_string().as_bytes()).unwrap();
-    let s = plan.walk.unwrap().series.unwrap();
-    body.as_object_mut().unwrap().remove("output");
     // Mid single support of the step landing on footstep 3 (t_2 = 0.9 s).
-    let k = s.t.iter().position(|&t| t >= 1.3 - 1e-9).unwrap();
-    let dt = s.t[k + 1] - s.t[k];
-    let d = |v: &[f64]| (v[k + 1] - v[k - 1]) / (2.0 * dt);
-    body["from"] = json!({"t": s.t[k], "hip": {
-        "x": s.hip_x[k], "y": s.hip_y[k], "z": s.hip_z[k], "yaw": s.hip_yaw[k],
-        "velocity": {"x": d(&s.hip_x), "y": d(&s.hip_y), "yaw": d(&s.hip_yaw)},
-        "acceleration": {"x": 0.0, "y": 0.0}},
-        "planned_footsteps": example()});
+    let (mut body, _, _) = replanned(0.0, 0.0);
+    body.as_object_mut().unwrap().remove("output");
+    body["from"]["planned_footsteps"] = example();
     let run = |b: &Value| {
         let req: gaitplan::api::replan::ReplanRequest =
             gaitplan::api::decode_json(b.to_string().as_bytes())?;

@@ -96,7 +96,8 @@ fn rename(i: usize, e: Error) -> Error {
 
 impl Footsteps {
     /// Checks the plan against the model (docs/api.md *Validation*):
-    /// count, sides, finite values, `z = 0`, and each step's gait.
+    /// count, sides, finite values, patch heights and rises, and each
+    /// step's gait.
     pub fn new(model: &Model, specs: &[FootstepSpec]) -> Result<Footsteps> {
         if specs.len() < MIN_FOOTSTEPS || specs.len() > MAX_FOOTSTEPS {
             return Err(Error::field(

@@ -93,11 +93,7 @@ impl Turn {
     /// the heading: the corners `c − r·rise` (docs/model.md §12).
     fn projected(&self, r: [f64; 2]) -> Option<(Polygon, [[f64; 2]; 2])> {
         let feet = self.stepped.as_ref()?;
-        let corners: Vec<[f64; 2]> = feet
-            .iter()
-            .flat_map(|(c, h)| c.iter().map(move |p| [p[0] - r[0] * h, p[1] - r[1] * h]))
-            .collect();
-        let polygon = Polygon::hull(&corners);
+        let polygon = projected_hull(feet.iter().map(|(c, h)| (c.as_slice(), *h)), r);
         let turned: Vec<[f64; 2]> = polygon.vertices.iter().map(|&v| self.along(v)).collect();
         let extent = Polygon::hull(&turned).extent();
         Some((polygon, extent))
@@ -252,16 +248,27 @@ pub fn placed_support_polygon(model: &Model, lateral: &Lateral, s: &SpatialSampl
     };
     let (force, _) = s.body.ground_wrench(model, lateral);
     let r = [force[0] / force[2], force[1] / force[2]];
-    let mut corners = Vec::with_capacity(8);
-    for (p, h) in turn.feet.iter().zip(turn.rise) {
-        for c in p.touching_corners(f, eps, lateral.foot_width, None) {
-            corners.push(if h != 0.0 {
-                [c[0] - r[0] * h, c[1] - r[1] * h]
-            } else {
-                c
-            });
-        }
-    }
+    let touching = turn
+        .feet
+        .map(|p| p.touching_corners(f, eps, lateral.foot_width, None));
+    projected_hull(touching.iter().map(Vec::as_slice).zip(turn.rise), r)
+}
+
+/// The hull of each foot's touching corners moved by `−r·rise` (its patch's
+/// height above the ZMP's plane, docs/model.md §12): the support polygon on
+/// that plane for the ground force `(F_x, F_y)/F_z = r`.
+fn projected_hull<'a>(feet: impl Iterator<Item = (&'a [[f64; 2]], f64)>, r: [f64; 2]) -> Polygon {
+    let corners: Vec<[f64; 2]> = feet
+        .flat_map(|(c, h)| {
+            c.iter().map(move |p| {
+                if h != 0.0 {
+                    [p[0] - r[0] * h, p[1] - r[1] * h]
+                } else {
+                    *p
+                }
+            })
+        })
+        .collect();
     Polygon::hull(&corners)
 }
 
