@@ -146,6 +146,21 @@ TERRAIN_CASES = {
 }
 
 
+# The lateral plane on the same terrains (docs/model.md §11, on slopes and
+# stairs): the steady period and a walk of 2 steps at the sagittal cases'
+# knots, and fig7's 3-D optimum on the slope; the ZMP on the slope's plane
+# or the rear tread's, x and y.
+LATERAL_TERRAIN_CASES = [
+    ("paper-fig7 lateral, slope 0.1 rad", "evaluate",
+     {**TERRAIN_CASES["paper-fig7 slope 0.1 rad"][0], "lateral": {}}, SLOPE),
+    ("paper-fig7 lateral, stairs 0.1 m", "evaluate",
+     {**TERRAIN_CASES["paper-fig7 stairs 0.1 m"][0], "lateral": {}}, 0.0),
+    ("paper-fig7 lateral optimum m = 2, slope 0.1 rad", "optimise",
+     {"preset": "paper-fig7", "terrain": {"kind": "slope", "angle": SLOPE}, "lateral": {},
+      "knots_per_phase": 2}, SLOPE),
+]
+
+
 def rear_tread(rise, steps):
     """The height of the step's rear foothold at walk time t (docs/walk.md
     §6): P_(j-1) in step j, P_0 in steps 0 and 1, P_(N+2) after the last
@@ -342,6 +357,20 @@ def main(gaitplan, work, svg=None):
                            ("walk of 2 steps", {**request, "steps": 2})]:
             case = f"{name}-{label.split()[0]}".replace(" ", "-").replace(",", "").replace("/", "-")
             ex, ey, tau, root = kinematic.lateral_errors(export(gaitplan, work, case, req, op=op))
+            ok = max(ex.max(), ey.max()) <= ZMP_TOLERANCE and tau.max() <= TORQUE_TOLERANCE \
+                and root.max() <= TORQUE_TOLERANCE
+            print(f"  {name} {label}: {len(ex)} samples, max |ZMP - zmp_x| = {ex.max():.3e} m, "
+                  f"|ZMP - zmp_y| = {ey.max():.3e} m, |torque - gaitplan's| = {tau.max():.3e} N m, "
+                  f"root residual {root.max():.3e} {'ok' if ok else 'FAIL'}")
+            if not ok:
+                failures.append(f"{case}: ZMP off by {ex.max():.3e}/{ey.max():.3e} m, "
+                                f"torques by {tau.max():.3e} N m, root residual {root.max():.3e}")
+    for name, op, request, slope in LATERAL_TERRAIN_CASES:
+        for label, req in [("steady period", request),
+                           ("walk of 2 steps", {**request, "steps": 2})]:
+            case = f"{name}-{label.split()[0]}".replace(" ", "-").replace(",", "").replace("=", "")
+            ex, ey, tau, root = kinematic.lateral_errors(export(gaitplan, work, case, req, op=op),
+                                                         slope)
             ok = max(ex.max(), ey.max()) <= ZMP_TOLERANCE and tau.max() <= TORQUE_TOLERANCE \
                 and root.max() <= TORQUE_TOLERANCE
             print(f"  {name} {label}: {len(ex)} samples, max |ZMP - zmp_x| = {ex.max():.3e} m, "

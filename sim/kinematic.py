@@ -69,18 +69,20 @@ COORDINATES_3D = ["root_x", "root_y", "root_z", "root_yaw", "root_roll", "root_p
     for joint in ("hip_yaw", "hip_roll", "hip", "knee", "ankle", "ankle_roll")]
 
 
-def lateral_errors(directory):
+def lateral_errors(directory, slope=0.0):
     """The 3-D export in MuJoCo, contacts off, at every sample:
 
     - |ZMP - (zmp_x, zmp_y)| [m], the ZMP where mj_inverse's root wrench
       (F, and the moments about the hip point: the roll hinge about x, the
       pitch hinge about -y) has no horizontal moment on the plane
-      z = zmp_z (the floor, or a footstep walk's patch):
-      x = x_h + (M_-y - (z_h - zmp_z) F_x) / F_z, likewise y with M_x;
+      z = zmp_z (the floor, a stair's rear tread, or a footstep walk's
+      patch): x = x_h + (M_-y - (z_h - zmp_z) F_x) / F_z, likewise y with
+      M_x; on a slope of angle `slope` the point of the slope's plane where
+      the moment has no component in the plane, zmp_x along the slope;
     - |joint torque - gaitplan's| [N m]: qfrc_inverse less the generalised
       forces of gaitplan's ground contacts (each foot's force at its point,
-      J_p^T F, and its free moment about z, J_r^T (0, 0, tau_z)), the
-      twelve joints;
+      J_p^T F, and its free moment about z, J_r^T (0, 0, tau_z), on a slope
+      about its normal), the twelve joints;
     - the root's share of that difference [N, N m]: zero when the contacts
       carry the whole reaction the motion needs.
     """
@@ -107,14 +109,26 @@ def lateral_errors(directory):
         # M_y = s m_roll - c m_pitch (with no yaw m_x and -m_pitch).
         c, s = np.cos(qpos[k, 3]), np.sin(qpos[k, 3])
         m_x, m_y = c * m_roll + s * m_pitch, s * m_roll - c * m_pitch
-        zmp_x.append(abs(x_h + (-m_y - z_h * fx) / fz - table["zmp_x"][k]))
-        zmp_y.append(abs(y_h + (m_x - z_h * fy) / fz - table["zmp_y"][k]))
+        if slope:
+            # The moment about the origin, M_O = M_h + h x F; on the plane
+            # n.p = 0 the ZMP is p = (n x M_O) / (n.F), n the slope's normal.
+            force = np.array([fx, fy, fz])
+            m_o = np.array([m_x, m_y, data.qfrc_inverse[3]]) + np.cross(qpos[k, :3], force)
+            normal = np.array([-np.sin(slope), 0.0, np.cos(slope)])
+            p = np.cross(normal, m_o) / normal.dot(force)
+            along = p[0] * np.cos(slope) + p[2] * np.sin(slope)
+            zmp_x.append(abs(along - table["zmp_x"][k]))
+            zmp_y.append(abs(p[1] - table["zmp_y"][k]))
+        else:
+            zmp_x.append(abs(x_h + (-m_y - z_h * fx) / fz - table["zmp_x"][k]))
+            zmp_y.append(abs(y_h + (m_x - z_h * fy) / fz - table["zmp_y"][k]))
         contact = np.zeros(model.nv)
         for side, body in zip(("left", "right"), feet):
             force = np.array([table[f"{side}_force_{a}"][k] for a in "xyz"])
             point = np.array([table[f"{side}_at_{a}"][k] for a in "xyz"])
             mujoco.mj_jac(model, data, jacp, jacr, point, body)
-            contact += jacp.T @ force + jacr.T @ np.array([0.0, 0.0, table[f"{side}_yaw_moment"][k]])
+            axis = np.array([-np.sin(slope), 0.0, np.cos(slope)])
+            contact += jacp.T @ force + jacr.T @ (axis * table[f"{side}_yaw_moment"][k])
         joint = data.qfrc_inverse - contact
         torque.append(np.abs(joint[6:] - ctrl[k]).max())
         root.append(np.abs(joint[:6]).max())

@@ -150,15 +150,6 @@ fn resolve_lateral_at(
         }
         return Ok(None);
     };
-    if !model.ground.is_level() {
-        return Err(Error::field(
-            "terrain",
-            format!(
-                "the lateral plane is modelled on level ground only, got a {} terrain",
-                model.terrain.kind()
-            ),
-        ));
-    }
     let spec = LateralSpec {
         hip_width: l.hip_width,
         foot_width: l.foot_width,

@@ -344,10 +344,10 @@ fn header(out: &mut String, model: &Model, comment: &str, compiler: &str, ground
 
 /// The MJCF document of the 3-D robot (docs/model.md §11) on level ground:
 /// floating root, 6-DoF legs, the links' 3-D inertias (module docs).
-pub fn model_3d(model: &Model, lateral: &Lateral, patches: &[Footstep]) -> String {
+pub fn model_3d(model: &Model, lateral: &Lateral, patches: &[Footstep], last: i64) -> String {
     let r = &model.robot;
     let f = &r.foot;
-    let mut floor = ground(model, -2, 4);
+    let mut floor = ground(model, -2, last + 2);
     // One box per raised patch: the footstep's sole rectangle, from the
     // floor up to its height (docs/model.md §12).
     for (k, p) in patches.iter().enumerate() {
@@ -406,9 +406,10 @@ pub fn model_3d(model: &Model, lateral: &Lateral, patches: &[Footstep]) -> Strin
 
 /// The CSV beside the 3-D model: time, `qpos`, `qvel`, `qacc` of every
 /// coordinate ([`COORDINATES_3D`]), the motor torques (the 3-D inverse
-/// dynamics), gaitplan's `zmp_x` and `zmp_y`, and each foot's ground
-/// contact (force, its point, the free moment about `z`) that the torques
-/// assume.
+/// dynamics), gaitplan's `zmp_x` and `zmp_y` (on a slope `x` along it) and
+/// the height of their plane `zmp_z`, and each foot's ground contact (force,
+/// its point, the free moment about `z`, on a slope about its normal) that
+/// the torques assume.
 pub fn trajectory_3d(motion: &Motion) -> String {
     let mut out = String::from("time");
     for prefix in ["qpos", "qvel", "qacc"] {
@@ -442,7 +443,7 @@ pub fn trajectory_3d(motion: &Motion) -> String {
         let mut values: Vec<f64> = generalised_3d(&motion.model, s).concat();
         values.extend(super::efforts_3d(s));
         values.extend(s.zmp);
-        values.push(s.body.turn.as_ref().map_or(0.0, |t| t.reference));
+        values.push(s.body.reference());
         for c in &s.contacts {
             values.extend(c.force);
             values.extend(c.at);

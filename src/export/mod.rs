@@ -26,7 +26,7 @@ use crate::model::lateral::Lateral;
 use crate::model::Model;
 use crate::motion::dynamics::{joint_torques, joint_torques_on, Body, LegTorques};
 use crate::motion::hip::HipTrajectory;
-use crate::motion::spatial_dynamics::SpatialSample;
+use crate::motion::spatial_dynamics::{Footing, SpatialSample};
 use crate::motion::sway::Sway;
 use crate::plan::footsteps::FootstepWalk;
 use crate::plan::optimise::Options;
@@ -431,7 +431,11 @@ impl Motion {
         let samples = walk
             .sample_times()
             .into_iter()
-            .map(|(t, side)| stage.walk_sample(&walk, &walk_sway, t, walk.feet(t, side)))
+            .map(|(t, side)| {
+                let (feet, holds, z_ref) = walk.feet_on(t, side);
+                let footing = Footing::on(&model.ground, holds, z_ref);
+                stage.walk_sample(&walk, &walk_sway, t, (feet, footing))
+            })
             .collect::<Result<_>>()?;
         Ok(Motion {
             model: *model,
@@ -512,14 +516,17 @@ impl Motion {
 
     /// The files of `format`.
     pub fn export(&self, format: Format) -> Result<Export> {
+        // The footholds the motion stands on: 0 ..= 2 for a steady period,
+        // 0 ..= N + 2 for a walk.
+        let last = self.steps.map_or(2, |n| n as i64 + 2);
         let files = match format {
             Format::Mjcf => vec![
                 File::text(
                     mjcf::MODEL_FILE,
                     "application/xml",
                     match &self.spatial {
-                        Some(m) => mjcf::model_3d(&self.model, &m.lateral, &m.patches),
-                        None => mjcf::model(&self.model, self.steps.map_or(2, |n| n as i64 + 2)),
+                        Some(m) => mjcf::model_3d(&self.model, &m.lateral, &m.patches, last),
+                        None => mjcf::model(&self.model, last),
                     },
                 ),
                 File::text(

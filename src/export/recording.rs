@@ -145,10 +145,16 @@ pub fn support(motion: &Motion) -> Result<Vec<Support>> {
             .iter()
             .map(|s| {
                 let polygon = placed_support_polygon(model, &m.lateral, s);
-                let z = s.body.turn.as_ref().map_or(0.0, |t| t.reference);
+                // On the ZMP's plane: a patch or a tread at its height, or
+                // the slope's plane (its `x` the distance along it).
+                let z = s.body.reference();
+                let at = |v: [f64; 2]| {
+                    let [x, _, z] = on_ground(ground, v[0], z);
+                    [x, v[1], z]
+                };
                 Support {
-                    zmp: [s.zmp[0], s.zmp[1], z],
-                    region: polygon.vertices.iter().map(|v| [v[0], v[1], z]).collect(),
+                    zmp: at(s.zmp),
+                    region: polygon.vertices.iter().map(|&v| at(v)).collect(),
                     margin: polygon.signed_distance(s.zmp),
                 }
             })

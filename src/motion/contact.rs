@@ -125,6 +125,37 @@ pub fn contact_points(f: &Foot, eps: f64, s: &FootState, leaving: Option<Point>)
     }
 }
 
+/// [`contact_points`] on a terrain (docs/model.md §10): a point counts when
+/// its height along the ground normal above the foot's own `foothold` is at
+/// most `ε`.
+pub fn contact_points_on(
+    f: &Foot,
+    eps: f64,
+    s: &FootState,
+    leaving: Option<Point>,
+    ground: &Ground,
+    foothold: (f64, f64),
+) -> Vec<Point> {
+    if ground.is_level() {
+        return contact_points(f, eps, s, leaving);
+    }
+    let counts = |p: Point| {
+        let q = s.sole_point(f, p.along(f));
+        leaving != Some(p) && ground.height((q.x.v, q.z.v), foothold) <= eps
+    };
+    let (pivot, other) = match s.phase {
+        FootPhase::RestBefore | FootPhase::RestAfter => return vec![Point::Heel, Point::Toe],
+        FootPhase::ToeOff => (Point::Toe, Point::Heel),
+        FootPhase::HeelStrike => (Point::Heel, Point::Toe),
+        FootPhase::Swing => return Vec::new(),
+    };
+    let mut v = vec![pivot];
+    if counts(other) {
+        v.push(other);
+    }
+    v
+}
+
 /// [`contact_region`] on a terrain (docs/model.md §10): heights along the
 /// ground normal from the foot's own foothold, positions along the ground.
 pub fn contact_region_on(

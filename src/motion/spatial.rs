@@ -10,6 +10,7 @@
 use crate::model::error::{Error, Leg};
 use crate::model::jet::{Jet, Lanewise, Real};
 use crate::model::lateral::Inertia3;
+use crate::model::terrain::Ground;
 use crate::model::Robot;
 use std::ops::{Add, Neg, Sub};
 
@@ -444,6 +445,29 @@ impl<S: Real> Sums3<S> {
         self.num_y = self.num_y + (w * com.y.v - com.y.dd * com.z.v * m + l_dot[0]);
         self.den = self.den + w;
         self.fx = self.fx + com.x.dd * m;
+        self.fy = self.fy + com.y.dd * m;
+    }
+
+    /// [`Self::add`] on `ground` (docs/model.md §11, *On slopes and
+    /// stairs*): on a slope the body is written in slope coordinates
+    /// `(s, y, ν)` with gravity `(−g sin α, 0, −g cos α)`, so the sums give
+    /// the ZMP on the slope's plane and `fx` is the force along it;
+    /// elsewhere exactly [`Self::add`].
+    #[inline(always)]
+    pub fn add_on(&mut self, ground: &Ground, m: f64, com: &Vec3<S>, l_dot: V<S>, g: f64) {
+        if !ground.is_tilted() {
+            return self.add(m, com, l_dot, g);
+        }
+        let (sin, cos) = (ground.sin, ground.cos);
+        let s = com.x.scale(cos) + com.z.scale(sin);
+        let n = com.z.scale(cos) - com.x.scale(sin);
+        let l_s = l_dot[0] * S::cst(cos) + l_dot[2] * S::cst(sin);
+        let w = (n.dd + S::cst(g * cos)) * m;
+        let f_s = (s.dd + S::cst(g * sin)) * m;
+        self.num_x = self.num_x + (w * s.v - f_s * n.v - l_dot[1]);
+        self.num_y = self.num_y + (w * com.y.v - com.y.dd * n.v * m + l_s);
+        self.den = self.den + w;
+        self.fx = self.fx + f_s;
         self.fy = self.fy + com.y.dd * m;
     }
 

@@ -26,8 +26,9 @@
 use crate::model::error::{Error, Leg, Result};
 use crate::model::jet::Jet;
 use crate::model::lateral::Lateral;
+use crate::model::terrain::Ground;
 use crate::model::Model;
-use crate::motion::contact::contact_region;
+use crate::motion::contact::contact_region_on;
 use crate::motion::dynamics::{split_reaction, Actuators};
 use crate::motion::foot::FootState;
 use crate::motion::spatial::spatial_leg_facing;
@@ -38,6 +39,9 @@ use crate::motion::zmp::Region;
 use std::f64::consts::FRAC_PI_2;
 
 type V = [f64; 3];
+
+/// The vertical, the free moment's axis on level ground.
+const UP: V = [0.0, 0.0, 1.0];
 
 #[inline]
 fn cross(a: V, b: V) -> V {
@@ -101,8 +105,32 @@ pub struct SpatialBody {
     pub feet: [FootState; 2],
     /// `±W/2`.
     pub foot_y: [f64; 2],
+    /// Where the feet stand on the terrain (level ground: the default).
+    pub footing: Footing,
     /// A footstep walk's turning trunk and feet (docs/model.md §12).
     pub turn: Option<BodyTurn>,
+}
+
+/// Where a 3-D body's feet stand on the model's terrain (docs/model.md §11,
+/// *On slopes and stairs*): each foot's foothold `(x, z)`, its sole point
+/// `P_j`, and the height of the plane the ZMP is taken on (on stairs the
+/// rear foothold's tread, else 0).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Footing {
+    pub holds: [(f64, f64); 2],
+    pub reference: f64,
+}
+
+impl Footing {
+    /// The footing of feet on `holds` in a step whose rear foothold is at
+    /// height `z_ref`: the ZMP's plane is that tread's on stairs, `z = 0`
+    /// (or the slope's plane through the origin) elsewhere.
+    pub fn on(ground: &Ground, holds: [(f64, f64); 2], z_ref: f64) -> Footing {
+        Footing {
+            holds,
+            reference: if ground.is_stairs() { z_ref } else { 0.0 },
+        }
+    }
 }
 
 /// A foot of a footstep walk at one instant: its stride-local sagittal
@@ -205,12 +233,14 @@ impl SpatialBody {
         lateral: &Lateral,
         x_h: Jet,
         y_h: Jet,
-        feet: [FootState; 2],
+        (feet, footing): ([FootState; 2], Footing),
         time: f64,
     ) -> Result<SpatialBody> {
         let r = &model.robot;
         let g = &model.gait;
-        let z_h = Jet::constant(g.hip_height);
+        // docs/model.md §10: the hip keeps its height above the footholds'
+        // line, so on a terrain it rises with x_h.
+        let z_h = model.ground.hip_z(g.hip_height, x_h);
         let foot_y = [0.5 * lateral.step_width, -0.5 * lateral.step_width];
         let hip_y = [0.5 * lateral.hip_width, -0.5 * lateral.hip_width];
         let leg = |k: usize, side: Leg| {
@@ -228,12 +258,13 @@ impl SpatialBody {
             trunk_com: Vec3::new(
                 x_h + Jet::constant(reach * c),
                 y_h,
-                Jet::constant(g.hip_height + reach * s),
+                model.ground.hip_z(g.hip_height + reach * s, x_h),
             ),
             trunk: Frame::pitched(Jet::constant(g.trunk_angle - FRAC_PI_2)),
             legs,
             feet,
             foot_y,
+            footing,
             turn: None,
         })
     }
@@ -298,6 +329,7 @@ impl SpatialBody {
             legs,
             feet: feet.map(|p| p.state),
             foot_y: [0.0; 2],
+            footing: Footing::default(),
             turn: Some(turn),
         })
     }
@@ -362,13 +394,27 @@ impl SpatialBody {
         [trunk, a, b, c, d, e, f]
     }
 
-    /// docs/model.md §11's ZMP sums over all seven links.
+    /// docs/model.md §11's ZMP sums over all seven links (on a slope in
+    /// slope coordinates).
     pub fn sums(&self, model: &Model, lateral: &Lateral) -> Sums3 {
         let mut s = Sums3::default();
         for l in self.links(model, lateral) {
-            s.add(l.mass, &l.com, l.momentum_rate, model.robot.gravity);
+            s.add_on(
+                &model.ground,
+                l.mass,
+                &l.com,
+                l.momentum_rate,
+                model.robot.gravity,
+            );
         }
         s
+    }
+
+    /// The height of the plane the ZMP is taken on.
+    pub fn reference(&self) -> f64 {
+        self.turn
+            .as_ref()
+            .map_or(self.footing.reference, |t| t.reference)
     }
 
     /// `(x_zmp, y_zmp)`, or `airborne` when the vertical reaction is not
@@ -376,7 +422,7 @@ impl SpatialBody {
     pub fn zmp(&self, model: &Model, lateral: &Lateral) -> Result<[f64; 2]> {
         let s = self.sums(model, lateral);
         if s.den > 0.0 {
-            Ok(s.zmp_on(self.turn.as_ref().map_or(0.0, |t| t.reference)))
+            Ok(s.zmp_on(self.reference()))
         } else {
             Err(Error::Airborne {
                 time: self.time,
@@ -400,15 +446,17 @@ impl SpatialBody {
 }
 
 /// The ground's action on one foot: a force at a point on the ground and a
-/// free moment about the vertical.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+/// free moment about the ground's normal.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Contact3 {
     /// N
     pub force: V,
     /// m
     pub at: V,
-    /// N·m about `+z`.
+    /// N·m about `axis`.
     pub yaw_moment: f64,
+    /// The ground's normal: `+z`, on a slope `(−sin α, 0, cos α)`.
+    pub axis: V,
 }
 
 /// The feet's shares of the whole reaction at `zmp` (module docs): the
@@ -423,40 +471,95 @@ pub fn contacts(
 ) -> [Contact3; 2] {
     let (f, m) = body.ground_wrench(model, lateral);
     if let Some(turn) = &body.turn {
-        return turned_contacts(turn, f, m, zmp);
+        return projected_contacts(
+            turn.heading(),
+            (turn.regions, turn.across),
+            (turn.reference, turn.rise),
+            (f, m),
+            zmp,
+        );
     }
     let foot = &model.robot.foot;
     let eps = model.sampling.contact_tolerance;
-    let regions = [0, 1].map(|k| contact_region(foot, eps, &body.feet[k], None));
+    let ground = &model.ground;
+    let holds = body.footing.holds;
+    let regions =
+        [0, 1].map(|k| contact_region_on(foot, eps, &body.feet[k], None, ground, holds[k]));
+    if ground.is_stairs() {
+        // docs/model.md §11 on stairs: §12's projected split, no yaw.
+        let reference = body.footing.reference;
+        return projected_contacts(
+            [1.0, 0.0],
+            (regions, body.foot_y),
+            (reference, holds.map(|h| h.1 - reference)),
+            (f, m),
+            zmp,
+        );
+    }
+    if !ground.is_tilted() {
+        return level_contacts(regions, body.foot_y, (f, m), zmp);
+    }
+    // On a slope the level split in slope coordinates `(s, y, ν)`, each
+    // share's force, point and free moment (about the normal) turned back.
+    let (sin, cos) = (ground.sin, ground.cos);
+    let to = |v: V| [v[0] * cos + v[2] * sin, v[1], v[2] * cos - v[0] * sin];
+    let back = |v: V| [v[0] * cos - v[2] * sin, v[1], v[0] * sin + v[2] * cos];
+    level_contacts(regions, body.foot_y, (to(f), to(m)), zmp).map(|c| Contact3 {
+        force: back(c.force),
+        at: back(c.at),
+        yaw_moment: c.yaw_moment,
+        axis: back(c.axis),
+    })
+}
+
+/// The level split of the reaction `(f, m)` (its moment about the origin)
+/// at `zmp` on the plane `z = 0`: the sagittal shares over the feet's
+/// `regions` along `x`, each on its centre line `y = foot_y` shifted by the
+/// common offset, the free moment about `z` in proportion.
+fn level_contacts(
+    regions: [Region; 2],
+    foot_y: [f64; 2],
+    (f, m): (V, V),
+    zmp: [f64; 2],
+) -> [Contact3; 2] {
     let planar = split_reaction((f[0], f[2]), zmp[0], regions);
     let share = planar.map(|c| if f[2] != 0.0 { c.force.1 / f[2] } else { 0.0 });
     // The free moment: the reaction's moment about the ZMP has no
     // horizontal part, its vertical part is `τ_z`.
     let p = [zmp[0], zmp[1], 0.0];
     let tau_z = sub(m, cross(p, f))[2];
-    let offset = zmp[1] - (share[0] * body.foot_y[0] + share[1] * body.foot_y[1]);
+    let offset = zmp[1] - (share[0] * foot_y[0] + share[1] * foot_y[1]);
     [0, 1].map(|k| {
         if share[k] == 0.0 {
             return Contact3 {
                 force: [0.0; 3],
                 at: p,
                 yaw_moment: 0.0,
+                axis: UP,
             };
         }
         let c = planar[k];
         Contact3 {
             force: [c.force.0, f[1] * share[k], c.force.1],
-            at: [c.x, body.foot_y[k] + offset, 0.0],
+            at: [c.x, foot_y[k] + offset, 0.0],
             yaw_moment: tau_z * share[k],
+            axis: UP,
         }
     })
 }
 
-/// [`contacts`] of a footstep walk's body: the same rule in the trunk's
-/// heading frame, along it as the sagittal split, across it on each foot's
-/// centre line shifted by the common offset (docs/model.md §12).
-fn turned_contacts(turn: &BodyTurn, f: V, m: V, zmp: [f64; 2]) -> [Contact3; 2] {
-    let [c, s] = turn.heading();
+/// [`contacts`] of a footstep walk's body or on stairs: the same rule in
+/// the `heading` frame, along it as the sagittal split over the feet's
+/// spans `regions`, across it on each foot's centre line `across` shifted by
+/// the common offset, on the plane `z = reference` with each foot's corners
+/// projected along F from `rise` above it (docs/model.md §12).
+fn projected_contacts(
+    [c, s]: [f64; 2],
+    (regions, across_at): ([Region; 2], [f64; 2]),
+    (reference, rise): (f64, [f64; 2]),
+    (f, m): (V, V),
+    zmp: [f64; 2],
+) -> [Contact3; 2] {
     let along = |v: [f64; 2]| c * v[0] + s * v[1];
     let across = |v: [f64; 2]| -s * v[0] + c * v[1];
     // On raised patches the split is made on the reference plane, each
@@ -464,24 +567,24 @@ fn turned_contacts(turn: &BodyTurn, f: V, m: V, zmp: [f64; 2]) -> [Contact3; 2] 
     let r = [f[0] / f[2], f[1] / f[2]];
     let (r_along, r_across) = (along(r), across(r));
     let regions = [0, 1].map(|k| {
-        let mut region = turn.regions[k];
-        if turn.rise[k] != 0.0 && region.min <= region.max {
-            region.min -= r_along * turn.rise[k];
-            region.max -= r_along * turn.rise[k];
+        let mut region = regions[k];
+        if rise[k] != 0.0 && region.min <= region.max {
+            region.min -= r_along * rise[k];
+            region.max -= r_along * rise[k];
         }
         region
     });
     let shift = |v: f64, k: usize| {
-        if turn.rise[k] != 0.0 {
-            v * turn.rise[k]
+        if rise[k] != 0.0 {
+            v * rise[k]
         } else {
             0.0
         }
     };
-    let centre = [0, 1].map(|k| turn.across[k] - shift(r_across, k));
+    let centre = [0, 1].map(|k| across_at[k] - shift(r_across, k));
     let planar = split_reaction((along([f[0], f[1]]), f[2]), along(zmp), regions);
     let share = planar.map(|p| if f[2] != 0.0 { p.force.1 / f[2] } else { 0.0 });
-    let p = [zmp[0], zmp[1], turn.reference];
+    let p = [zmp[0], zmp[1], reference];
     let tau_z = sub(m, cross(p, f))[2];
     let f_across = across([f[0], f[1]]);
     let offset = across(zmp) - (share[0] * centre[0] + share[1] * centre[1]);
@@ -491,6 +594,7 @@ fn turned_contacts(turn: &BodyTurn, f: V, m: V, zmp: [f64; 2]) -> [Contact3; 2] 
                 force: [0.0; 3],
                 at: p,
                 yaw_moment: 0.0,
+                axis: UP,
             };
         }
         let (fa, fc) = (planar[k].force.0, f_across * share[k]);
@@ -501,9 +605,10 @@ fn turned_contacts(turn: &BodyTurn, f: V, m: V, zmp: [f64; 2]) -> [Contact3; 2] 
             at: [
                 c * a - s * b + shift(r[0], k),
                 s * a + c * b + shift(r[1], k),
-                turn.reference + turn.rise[k],
+                reference + rise[k],
             ],
             yaw_moment: tau_z * share[k],
+            axis: UP,
         }
     })
 }
@@ -561,11 +666,11 @@ fn link_wrench(link: &Link3, g: f64, joint: V, load: Load<'_>) -> (V, V) {
     let mut f = link.inertial_force(g);
     let mut m = link.momentum_rate;
     match load {
-        // f_J = m(a − g) − F, M_J = L̇ − (P − c) × F − τ_z ẑ − (J − c) × f_J
+        // f_J = m(a − g) − F, M_J = L̇ − (P − c) × F − τ n − (J − c) × f_J
         Load::Ground(ground) => {
             f = sub(f, ground.force);
             m = sub(m, cross(sub(ground.at, c), ground.force));
-            m[2] -= ground.yaw_moment;
+            m = sub(m, scale(ground.axis, ground.yaw_moment));
         }
         // f_J = m(a − g) + f_c, M_J = L̇ + M_c + (P_c − c) × f_c − (J − c) × f_J
         Load::Child { at, force, moment } => {

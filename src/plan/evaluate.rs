@@ -878,6 +878,7 @@ impl Stage {
             kind: i.kind,
             sample: i.sample,
             feet: &i.feet,
+            holds: self.footholds(&i.feet),
             leaving: i.leaving,
         })
     }
@@ -938,6 +939,9 @@ pub(crate) struct InstantView<'a> {
     pub sample: Option<usize>,
     /// Left (rear, then swinging) and right (front) foot, step-local x.
     pub feet: &'a [FootState; 2],
+    /// The footholds they stand on (step-local; a swinging foot's is where
+    /// it lands).
+    pub holds: [(f64, f64); 2],
     /// The foot and point crossing `ε` here, which does not count.
     pub leaving: Option<(usize, Point)>,
 }

@@ -8,10 +8,10 @@
 //! this one is used only when a request carries `lateral`.
 
 use crate::model::error::{Error, Leg, Result};
-use crate::model::jet::{Dual6, Jet, Lanes, Lanewise, Scalar, LANES};
+use crate::model::jet::{Dual6, Jet, Lanes, Lanewise, Real, Scalar, LANES};
 use crate::model::lateral::{Lateral, LateralKnots};
 use crate::model::{HipKnots, Model};
-use crate::motion::contact::{contact_points, Point};
+use crate::motion::contact::{contact_points_on, Point};
 use crate::motion::dynamics::{ActuatorSeries, Actuators};
 use crate::motion::foot::FootState;
 use crate::motion::hip::HipTrajectory;
@@ -21,7 +21,7 @@ use crate::motion::spatial::{
     forward, spatial_joints, spatial_leg_along, spatial_leg_facing, Frame, SpatialJoints,
     SpatialLeg, Sums3, Vec3,
 };
-use crate::motion::spatial_dynamics::{self, PlacedFoot, SpatialBody, SpatialSample};
+use crate::motion::spatial_dynamics::{self, Footing, PlacedFoot, SpatialBody, SpatialSample};
 use crate::motion::sway::Sway;
 use crate::motion::zmp::Region;
 use crate::plan::evaluate::{MarginSummary, Report, Stage};
@@ -54,6 +54,14 @@ pub(crate) struct SpatialInstant {
     extent: [[f64; 2]; 2],
     /// The polygon's half-planes `n·z ≥ c`, for the optimiser.
     planes: Vec<([f64; 2], f64)>,
+    /// The feet's footholds and the height of the plane the ZMP is taken
+    /// on; that plane is reported (`zmp_z`) on stairs and in footstep walks.
+    footing: Footing,
+    reports_plane: bool,
+    /// With the feet touching two heights (stairs, raised patches): each
+    /// foot's touching corners and its height above the ZMP's plane,
+    /// projected along the ground force (docs/model.md §11, §12).
+    stepped: Option<[(Vec<[f64; 2]>, f64); 2]>,
     /// What turns at a footstep walk's instant; `None`: nothing yaws.
     turn: Option<Box<Turn>>,
 }
@@ -73,30 +81,15 @@ pub(crate) struct Turn {
     left: [[f64; 2]; 2],
     /// `(cos ψ_t, sin ψ_t)`: the extents' axes.
     heading: [f64; 2],
-    /// How far the hip stands above `z_h`, and the plane the ZMP is taken
-    /// on (docs/model.md §12, *Raised patches*).
+    /// How far the hip stands above `z_h` (docs/model.md §12, *Raised
+    /// patches*).
     lift: Jet,
-    reference: f64,
-    /// With the feet touching two patches: each foot's touching corners and
-    /// its patch above the reference, projected along the ground force.
-    stepped: Option<[(Vec<[f64; 2]>, f64); 2]>,
 }
 
 impl Turn {
     fn along(&self, p: [f64; 2]) -> [f64; 2] {
         let [c, s] = self.heading;
         [c * p[0] + s * p[1], -s * p[0] + c * p[1]]
-    }
-
-    /// On two patches, the support polygon on the reference plane for the
-    /// ground force `(F_x, F_y)/F_z = r`, and its extents along and across
-    /// the heading: the corners `c − r·rise` (docs/model.md §12).
-    fn projected(&self, r: [f64; 2]) -> Option<(Polygon, [[f64; 2]; 2])> {
-        let feet = self.stepped.as_ref()?;
-        let polygon = projected_hull(feet.iter().map(|(c, h)| (c.as_slice(), *h)), r);
-        let turned: Vec<[f64; 2]> = polygon.vertices.iter().map(|&v| self.along(v)).collect();
-        let extent = Polygon::hull(&turned).extent();
-        Some((polygon, extent))
     }
 }
 
@@ -110,7 +103,7 @@ impl SpatialInstant {
         t: f64,
         kind: InstantKind,
         sample: Option<usize>,
-        feet: &[FootState; 2],
+        (feet, footing): (&[FootState; 2], Footing),
         leaving: Option<(usize, Point)>,
     ) -> SpatialInstant {
         let r = &model.robot;
@@ -123,9 +116,14 @@ impl SpatialInstant {
             // Pitch about the foot's own principal y axis: `ω = −θ̇ ŷ`,
             // so `L̇ = −I_pitch θ̈ ŷ` exactly (no gyroscopic part).
             let l_dot = [0.0, -lateral.inertias.foot.pitch * s.angle.dd, 0.0];
-            feet_sums.add(f.mass, &com, l_dot, r.gravity);
+            feet_sums.add_on(&model.ground, f.mass, &com, l_dot, r.gravity);
         }
-        let polygon = support_polygon(model, lateral, feet, leaving);
+        let touching = touching_corners(model, lateral, feet, leaving, footing.holds);
+        let polygon = Polygon::hull(&touching.concat());
+        let stairs = model.ground.is_stairs();
+        let rise = footing.holds.map(|h| h.1 - footing.reference);
+        let two_heights = (0..2).any(|k| rise[k] != 0.0 && !touching[k].is_empty());
+        let [a, b] = touching;
         SpatialInstant {
             t,
             kind,
@@ -137,8 +135,28 @@ impl SpatialInstant {
             extent: polygon.extent(),
             planes: polygon.half_planes(),
             polygon,
+            footing,
+            reports_plane: stairs,
+            stepped: (stairs && two_heights).then(|| [(a, rise[0]), (b, rise[1])]),
             turn: None,
         }
+    }
+
+    /// With the feet on two heights, the support polygon on the ZMP's plane
+    /// for the ground force `(F_x, F_y)/F_z = r` (the corners `c − r·rise`)
+    /// and its extents (along and across a footstep walk's heading).
+    fn projected(&self, r: [f64; 2]) -> Option<(Polygon, [[f64; 2]; 2])> {
+        let feet = self.stepped.as_ref()?;
+        let polygon = projected_hull(feet.iter().map(|(c, h)| (c.as_slice(), *h)), r);
+        let extent = match self.turn.as_deref() {
+            Some(turn) => {
+                let turned: Vec<[f64; 2]> =
+                    polygon.vertices.iter().map(|&v| turn.along(v)).collect();
+                Polygon::hull(&turned).extent()
+            }
+            None => polygon.extent(),
+        };
+        Some((polygon, extent))
     }
 
     /// The feet's sagittal states (stride-local in a footstep walk).
@@ -190,8 +208,6 @@ impl SpatialInstant {
                 [c, s]
             },
             lift,
-            reference,
-            stepped: two_heights.then(|| [(a, rise[0]), (b, rise[1])]),
         };
         let turned: Vec<[f64; 2]> = polygon.vertices.iter().map(|&v| turn.along(v)).collect();
         SpatialInstant {
@@ -205,35 +221,63 @@ impl SpatialInstant {
             extent: Polygon::hull(&turned).extent(),
             planes: polygon.half_planes(),
             polygon,
+            footing: Footing {
+                holds: feet.map(|p| (0.0, p.patch)),
+                reference,
+            },
+            reports_plane: true,
+            stepped: two_heights.then(|| [(a, rise[0]), (b, rise[1])]),
             turn: Some(Box::new(turn)),
         }
     }
 }
 
 /// The support polygon of the feet `feet` (left at `y = +W/2`, right at
-/// `−W/2`): the convex hull of the sole corners at their contact points;
-/// `leaving` does not count. Every evaluation instant's, and the ROS 2
-/// recording's at each sample.
+/// `−W/2`) standing on `holds`: the convex hull of the sole corners at their
+/// contact points; `leaving` does not count. Every evaluation instant's, and
+/// the ROS 2 recording's at each sample.
 pub fn support_polygon(
     model: &Model,
     lateral: &Lateral,
     feet: &[FootState; 2],
     leaving: Option<(usize, Point)>,
+    holds: [(f64, f64); 2],
 ) -> Polygon {
+    Polygon::hull(&touching_corners(model, lateral, feet, leaving, holds).concat())
+}
+
+/// Each foot's counting sole corners `(x, y)`: §7's contact points widened
+/// across the sole (docs/model.md §11); on a terrain by §10's rule (heights
+/// along the ground normal from the foot's foothold in `holds`), each at its
+/// sole point's distance along the ground.
+fn touching_corners(
+    model: &Model,
+    lateral: &Lateral,
+    feet: &[FootState; 2],
+    leaving: Option<(usize, Point)>,
+    holds: [(f64, f64); 2],
+) -> [Vec<[f64; 2]>; 2] {
     let f = &model.robot.foot;
     let eps = model.sampling.contact_tolerance;
+    let ground = &model.ground;
     let side_y = [0.5 * lateral.step_width, -0.5 * lateral.step_width];
     let half = 0.5 * lateral.foot_width;
-    let mut corners = Vec::with_capacity(8);
-    for (k, s) in feet.iter().enumerate() {
+    [0, 1].map(|k| {
+        let s = &feet[k];
         let own = leaving.filter(|&(j, _)| j == k).map(|(_, p)| p);
-        for p in contact_points(f, eps, s, own) {
-            let x = s.sole_point(f, p.along(f)).x.v;
-            corners.push([x, side_y[k] - half]);
-            corners.push([x, side_y[k] + half]);
-        }
-    }
-    Polygon::hull(&corners)
+        contact_points_on(f, eps, s, own, ground, holds[k])
+            .into_iter()
+            .flat_map(|p| {
+                let q = s.sole_point(f, p.along(f));
+                let x = if ground.is_level() {
+                    q.x.v
+                } else {
+                    ground.along((q.x.v, q.z.v))
+                };
+                [[x, side_y[k] - half], [x, side_y[k] + half]]
+            })
+            .collect()
+    })
 }
 
 /// The support polygon of a footstep walk's sample (docs/model.md §12): the
@@ -243,11 +287,17 @@ pub fn support_polygon(
 pub fn placed_support_polygon(model: &Model, lateral: &Lateral, s: &SpatialSample) -> Polygon {
     let f = &model.robot.foot;
     let eps = model.sampling.contact_tolerance;
-    let Some(turn) = &s.body.turn else {
-        return support_polygon(model, lateral, &s.body.feet, None);
-    };
     let (force, _) = s.body.ground_wrench(model, lateral);
     let r = [force[0] / force[2], force[1] / force[2]];
+    let Some(turn) = &s.body.turn else {
+        let footing = s.body.footing;
+        let touching = touching_corners(model, lateral, &s.body.feet, None, footing.holds);
+        if !model.ground.is_stairs() {
+            return Polygon::hull(&touching.concat());
+        }
+        let rise = footing.holds.map(|h| h.1 - footing.reference);
+        return projected_hull(touching.iter().map(Vec::as_slice).zip(rise), r);
+    };
     let touching = turn
         .feet
         .map(|p| p.touching_corners(f, eps, lateral.foot_width, None));
@@ -376,25 +426,33 @@ pub struct SpatialStage {
     /// Trunk centre of mass relative to the hip in x, and its height (m).
     trunk_com: (f64, f64),
     trunk_frame: Frame,
+    /// On stairs the polygon moves with the hip (its corners are projected
+    /// along the ground force), so the lanes' fixed polygons do not apply.
+    projects: bool,
 }
 
 impl SpatialStage {
-    /// Fails on a non-level terrain: the lateral plane is defined on level
-    /// ground only (field `terrain`).
+    /// The stage of `model` on its terrain (docs/model.md §11, *On slopes
+    /// and stairs*).
     pub fn new(model: &Model, lateral: &Lateral) -> Result<SpatialStage> {
-        if !model.ground.is_level() {
-            return Err(Error::field(
-                "terrain",
-                format!(
-                    "the lateral plane is modelled on level ground only, got a {} terrain",
-                    model.terrain.kind()
-                ),
-            ));
-        }
         let stage = Stage::new(model);
         let instants: Vec<SpatialInstant> = stage
             .instants()
-            .map(|i| SpatialInstant::new(model, lateral, i.t, i.kind, i.sample, i.feet, i.leaving))
+            .map(|i| {
+                let footing = Footing {
+                    holds: i.holds,
+                    reference: 0.0,
+                };
+                SpatialInstant::new(
+                    model,
+                    lateral,
+                    i.t,
+                    i.kind,
+                    i.sample,
+                    (i.feet, footing),
+                    i.leaving,
+                )
+            })
             .collect();
         let side_y = [0.5 * lateral.step_width, -0.5 * lateral.step_width];
         let blocks = instants
@@ -412,6 +470,7 @@ impl SpatialStage {
             blocks,
             trunk_com: (reach * c, g.hip_height + reach * s),
             trunk_frame: Frame::pitched(Jet::constant(g.trunk_angle - FRAC_PI_2)),
+            projects: model.ground.is_stairs(),
         })
     }
 
@@ -427,10 +486,10 @@ impl SpatialStage {
     fn measure(&self, inst: &SpatialInstant, x_h: Jet, y_h: Jet) -> Result<Measured> {
         let (sums, legs) = self.legs_and_sums(inst, x_h, y_h)?;
         let turn = inst.turn.as_deref();
-        let z_h = self.hip_z(turn).v;
-        let zmp = sums.zmp_on(turn.map_or(0.0, |t| t.reference));
+        let z_h = self.hip_z(turn, x_h).v;
+        let zmp = sums.zmp_on(inst.footing.reference);
         let [x, y] = turn.map_or(zmp, |t| t.along(zmp));
-        let projected = turn.and_then(|t| t.projected([sums.fx / sums.den, sums.fy / sums.den]));
+        let projected = inst.projected([sums.fx / sums.den, sums.fy / sums.den]);
         let (polygon, [ex, ey]) = match &projected {
             Some((p, e)) => (p, *e),
             None => (&inst.polygon, inst.extent),
@@ -449,10 +508,15 @@ impl SpatialStage {
     }
 
     /// The hip's height at an instant: `z_h`, raised on a footstep walk's
-    /// patches.
-    fn hip_z(&self, turn: Option<&Turn>) -> Jet {
-        let z_h = Jet::constant(self.stage.model().gait.hip_height);
-        turn.map_or(z_h, |t| z_h + t.lift)
+    /// patches; on a terrain `z_h + (Δz/D_s)·x_h` (docs/model.md §10).
+    #[inline(always)]
+    fn hip_z<S: Real>(&self, turn: Option<&Turn>, x_h: Jet<S>) -> Jet<S> {
+        let model = self.stage.model();
+        let z_h = model.gait.hip_height;
+        match turn {
+            Some(t) => (Jet::constant(z_h) + t.lift).lift(),
+            None => model.ground.hip_z(z_h, x_h),
+        }
     }
 
     /// Both legs and the ZMP sums for the hip `(x_h, y_h)`; the jets'
@@ -503,7 +567,8 @@ impl SpatialStage {
         let r = &model.robot;
         let lat = &self.lateral;
         let g = r.gravity;
-        let z_h = self.hip_z(turn).lift();
+        let ground = &model.ground;
+        let z_h = self.hip_z(turn, x_h);
         let hip_y = [0.5 * lat.hip_width, -0.5 * lat.hip_width];
         let mut sums = *feet_sums;
         let inertia = &lat.inertias;
@@ -520,9 +585,9 @@ impl SpatialStage {
                 let trunk = Vec3::new(
                     x_h + Jet::constant(self.trunk_com.0),
                     y_h,
-                    Jet::constant(self.trunk_com.1),
+                    ground.hip_z(self.trunk_com.1, x_h),
                 );
-                sums.add(r.trunk.mass, &trunk, [S::cst(0.0); 3], g);
+                sums.add_on(ground, r.trunk.mass, &trunk, [S::cst(0.0); 3], g);
             }
         }
         for (k, side) in [(0, Leg::Left), (1, Leg::Right)] {
@@ -536,13 +601,15 @@ impl SpatialStage {
                     spatial_leg_along(r, at, ankles[k], forward[k], side, t)?
                 }
             };
-            sums.add(
+            sums.add_on(
+                ground,
                 r.thigh.mass,
                 &l.thigh_com,
                 l.thigh.momentum_rate(&inertia.thigh),
                 g,
             );
-            sums.add(
+            sums.add_on(
+                ground,
                 r.shin.mass,
                 &l.shin_com,
                 l.shin.momentum_rate(&inertia.shin),
@@ -620,7 +687,13 @@ impl SpatialStage {
     ) -> Result<SpatialLinearisation> {
         let lat = &self.lateral;
         let turn = inst.turn.as_deref();
-        let z_h = self.hip_z(turn).v;
+        let z_h = self.hip_z(turn, x).v;
+        // On a terrain the hip's height follows x_h (docs/model.md §10).
+        let grade = if turn.is_some() {
+            0.0
+        } else {
+            self.stage.model().ground.grade
+        };
         let side_y = [0.5 * lat.step_width, -0.5 * lat.step_width];
         let hip_y = [0.5 * lat.hip_width, -0.5 * lat.hip_width];
         let seed = |j: Jet, k: usize| {
@@ -631,11 +704,11 @@ impl SpatialStage {
             )
         };
         let (sums, _) = self.legs_and_sums(inst, seed(x, 0), seed(y, 3))?;
-        let [zx, zy] = sums.zmp_on(turn.map_or(0.0, |t| t.reference));
-        // On two patches the polygon moves with the hip; it is held at
-        // this hip's (docs/model.md §12).
+        let [zx, zy] = sums.zmp_on(inst.footing.reference);
+        // On two heights the polygon moves with the hip; it is held at
+        // this hip's (docs/model.md §11, §12).
         let r = [sums.fx.v / sums.den.v, sums.fy.v / sums.den.v];
-        let projected = turn.and_then(|t| t.projected(r)).map(|p| p.0.half_planes());
+        let projected = inst.projected(r).map(|p| p.0.half_planes());
         let gaps = projected
             .as_ref()
             .unwrap_or(&inst.planes)
@@ -655,6 +728,9 @@ impl SpatialStage {
                 }
             };
             let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            if grade != 0.0 {
+                return (l, [(d[0] + grade * d[2]) / l, d[1] / l]);
+            }
             (l, [d[0] / l, d[1] / l])
         };
         Ok(SpatialLinearisation {
@@ -670,8 +746,17 @@ impl SpatialStage {
         let model = self.stage.model();
         walk.instants_of(phase)
             .into_iter()
-            .map(|(i, feet)| {
-                SpatialInstant::new(model, &self.lateral, i.t, i.kind, None, &feet, i.leaving)
+            .map(|(i, (feet, holds, z_ref))| {
+                let footing = Footing::on(&model.ground, holds, z_ref);
+                SpatialInstant::new(
+                    model,
+                    &self.lateral,
+                    i.t,
+                    i.kind,
+                    None,
+                    (&feet, footing),
+                    i.leaving,
+                )
             })
             .collect()
     }
@@ -720,6 +805,9 @@ impl SpatialStage {
     /// [`Self::margin`] on lanes, compiled a second time for AVX where the
     /// processor has it (no FMA: both builds give the scalar loop's bits).
     fn margin_lanes(&self, hip: &HipTrajectory, sway: &Sway) -> Option<SpatialSummary> {
+        if self.projects {
+            return self.run(hip, sway, |_, _, _| {}).ok();
+        }
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx") {
             // SAFETY: the processor was just found to support AVX.
@@ -810,11 +898,19 @@ impl SpatialStage {
         let model = self.stage.model();
         walk.evaluate_by(with_series, |at| {
             let i = at.instant;
-            let inst =
-                SpatialInstant::new(model, &self.lateral, i.t, i.kind, None, &at.feet, i.leaving);
+            let footing = Footing::on(&model.ground, at.holds, at.z_ref);
+            let inst = SpatialInstant::new(
+                model,
+                &self.lateral,
+                i.t,
+                i.kind,
+                None,
+                (&at.feet, footing),
+                i.leaving,
+            );
             let m = self.measure(&inst, walk.hip(i.t), walk.hip_y(sway, i.t))?;
             if let Some(a) = at.actuators {
-                let s = self.walk_sample(walk, sway, i.t, at.feet)?;
+                let s = self.walk_sample(walk, sway, i.t, (at.feet, footing))?;
                 a.record_spatial(i.t, &s.joints, &s.torques);
             }
             if let Some(s) = at.series {
@@ -828,14 +924,15 @@ impl SpatialStage {
     }
 
     /// The 3-D inverse dynamics of a walk at `t` with the feet `feet`
-    /// (absolute, [`Walk::feet`]) and the hip `(x_h, y_h)` of [`Walk::hip`]
-    /// and [`Walk::hip_y`]: what the walk's actuators and its export see.
+    /// (absolute, [`Walk::feet_on`], with where they stand) and the hip
+    /// `(x_h, y_h)` of [`Walk::hip`] and [`Walk::hip_y`]: what the walk's
+    /// actuators and its export see.
     pub fn walk_sample(
         &self,
         walk: &Walk,
         sway: &WalkSway,
         t: f64,
-        feet: [FootState; 2],
+        feet: ([FootState; 2], Footing),
     ) -> Result<SpatialSample> {
         let model = self.stage.model();
         let body = SpatialBody::new(
@@ -877,7 +974,7 @@ impl SpatialStage {
                     &self.lateral,
                     hip.eval(i.t),
                     sway.eval(i.t),
-                    i.feet,
+                    (i.feet, i.footing),
                     i.t,
                 )?;
                 spatial_dynamics::solve(model, &self.lateral, body)
@@ -942,7 +1039,9 @@ fn push_sample(s: &mut Series, inst: &SpatialInstant, solved: &Solved, trunk: &F
             out.yaw.push((-y[0]).atan2(y[1]));
         }
         s.hip_yaw.push(turn.heading[1].atan2(turn.heading[0]));
-        s.zmp_z.push(turn.reference);
+    }
+    if inst.reports_plane {
+        s.zmp_z.push(inst.footing.reference);
     }
     s.zmp_y.push(solved.zmp[1]);
     s.hip_y.push(solved.hip[1]);
@@ -1211,6 +1310,7 @@ pub fn plan_lateral(
 mod tests {
     use super::*;
     use crate::model::lateral::{LateralSpec, LinkOverrides};
+    use crate::model::terrain::Terrain;
     use crate::model::{Preset, Robot, Sampling};
 
     /// The duals' gradient of every half-plane gap against central
@@ -1225,14 +1325,48 @@ mod tests {
         .unwrap()
     }
 
+    /// fig8 at `z_h` 0.595 m (reachable on every terrain below) on `terrain`.
+    fn fig8_on(terrain: Terrain) -> Model {
+        let mut gait = Preset::PaperFig8.gait();
+        gait.hip_height = 0.595;
+        Model::on(Robot::default(), gait, Sampling::default(), terrain).unwrap()
+    }
+
+    /// The terrains the 3-D model composes with (docs/model.md §11, *On
+    /// slopes and stairs*).
+    fn terrains() -> [Terrain; 5] {
+        [
+            Terrain::Level,
+            Terrain::Slope { angle: 0.1 },
+            Terrain::Slope { angle: -0.2 },
+            Terrain::Stairs {
+                rise: 0.1,
+                riser_offset: 0.265,
+            },
+            Terrain::Stairs {
+                rise: -0.1,
+                riser_offset: 0.265,
+            },
+        ]
+    }
+
     #[test]
     fn gap_gradients_match_central_differences() {
-        let model = fig8();
-        let mut overrides = LinkOverrides::default();
-        overrides.thigh.roll = Some(0.3);
-        overrides.shin.yaw = Some(0.02);
-        let lateral = Lateral::new(&model.robot, LateralSpec::default(), overrides).unwrap();
-        let stage = SpatialStage::new(&model, &lateral).unwrap();
+        let models = std::iter::once(fig8()).chain(terrains().map(fig8_on));
+        for model in models {
+            let mut overrides = LinkOverrides::default();
+            overrides.thigh.roll = Some(0.3);
+            overrides.shin.yaw = Some(0.02);
+            let lateral = Lateral::new(&model.robot, LateralSpec::default(), overrides).unwrap();
+            let stage = SpatialStage::new(&model, &lateral).unwrap();
+            gradients_match(&stage, &model);
+        }
+    }
+
+    /// Every half-plane's gap and both leg lengths of the linearisation
+    /// against central differences of the hip's six entries, the polygon
+    /// held at the base hip's (on stairs it moves with the hip).
+    fn gradients_match(stage: &SpatialStage, model: &Model) {
         let gait = &model.gait;
         let hip = HipTrajectory::two_knot(
             gait,
@@ -1253,7 +1387,7 @@ mod tests {
         let h = 1e-6;
         for (inst, l) in stage.instants.iter().zip(&lin).step_by(7) {
             let base = [hip.eval(inst.t), sway.eval(inst.t)];
-            let zmp = |k: usize, e: f64| {
+            let moved = |k: usize, e: f64| {
                 let mut j = base;
                 let c = match k % 3 {
                     0 => &mut j[k / 3].v,
@@ -1261,10 +1395,15 @@ mod tests {
                     _ => &mut j[k / 3].dd,
                 };
                 *c += e;
-                self::zmp_of(&stage, inst, j)
+                j
             };
-            let z = self::zmp_of(&stage, inst, base);
-            for ((gap, g), (n, c)) in l.gaps.iter().zip(&inst.planes) {
+            let zmp = |k: usize, e: f64| self::zmp_of(stage, inst, moved(k, e));
+            let z = self::zmp_of(stage, inst, base);
+            let measured = stage.measure(inst, base[0], base[1]).unwrap();
+            let polygon = measured.solved.projected.map_or(inst.polygon.clone(), |p| p.0);
+            let planes = polygon.half_planes();
+            assert_eq!(planes.len(), l.gaps.len());
+            for ((gap, g), (n, c)) in l.gaps.iter().zip(&planes) {
                 assert!((gap - (n[0] * z[0] + n[1] * z[1] - c)).abs() < 1e-15);
                 for (k, gk) in g.iter().enumerate() {
                     let (hi, lo) = (zmp(k, h), zmp(k, -h));
@@ -1275,10 +1414,52 @@ mod tests {
                     );
                 }
             }
-            if inst.polygon.signed_distance(z) > 0.0 {
-                let least = l.gaps.iter().map(|g| g.0).fold(f64::INFINITY, f64::min);
-                assert!((least - inst.polygon.signed_distance(z)).abs() < 1e-12);
+            for (leg, (length, grad)) in l.legs.iter().enumerate() {
+                for (axis, k) in [(0, 0), (1, 3)] {
+                    let [a, b] = [h, -h].map(|e| {
+                        let j = moved(k, e);
+                        stage.linearise_at(inst, j[0], j[1]).unwrap().legs[leg].0
+                    });
+                    let fd = (a - b) / (2.0 * h);
+                    assert!((grad[axis] - fd).abs() < 1e-7, "leg {leg}: {grad:?} vs {fd}");
+                }
+                assert!(*length > 0.0);
             }
+            if polygon.signed_distance(z) > 0.0 {
+                let least = l.gaps.iter().map(|g| g.0).fold(f64::INFINITY, f64::min);
+                assert!((least - polygon.signed_distance(z)).abs() < 1e-12);
+            }
+        }
+    }
+
+    /// With each ankle under its hip and no sway every leg moves in its own
+    /// vertical plane, so on every terrain the 3-D ZMP's `x` (along the
+    /// slope, or on the rear tread) and the polygon's `x` extent are §10's
+    /// (docs/model.md §11).
+    #[test]
+    fn planar_motion_is_the_sagittal_terrain_model() {
+        for model in terrains().map(fig8_on) {
+            let lateral =
+                Lateral::new(&model.robot, LateralSpec::default(), LinkOverrides::default())
+                    .unwrap();
+            let hip = HipKnots {
+                x_sd: 0.17,
+                x_ed: 0.325,
+            };
+            let flat = LateralKnots { y_s: 0.0, y_e: 0.0 };
+            let spatial = evaluate_lateral(&model, &lateral, hip, flat, true).unwrap();
+            let sagittal = crate::plan::evaluate::evaluate(&model, hip, true).unwrap();
+            let (a, b) = (spatial.series.unwrap(), sagittal.series.unwrap());
+            assert_eq!(a.zmp_x.len(), b.zmp_x.len());
+            for k in 0..a.zmp_x.len() {
+                assert!((a.zmp_x[k] - b.zmp_x[k]).abs() < 1e-12, "{:?}", model.terrain);
+                assert!((a.region_min[k] - b.region_min[k]).abs() < 1e-12);
+                assert!((a.region_max[k] - b.region_max[k]).abs() < 1e-12);
+                assert!((a.hip_z[k] - b.hip_z[k]).abs() < 1e-15);
+            }
+            let m = spatial.margin;
+            assert!((m.sagittal_min.unwrap() - sagittal.margin.min).abs() < 1e-12);
+            assert_eq!(a.zmp_z.len(), if model.ground.is_stairs() { a.t.len() } else { 0 });
         }
     }
 

@@ -384,11 +384,11 @@ impl Walk {
     }
 
     /// The evaluation instants of `phase` with the feet there (absolute).
-    pub(crate) fn instants_of(&self, phase: Phase) -> Vec<(Instant, [FootState; 2])> {
+    pub(crate) fn instants_of(&self, phase: Phase) -> Vec<(Instant, Footed)> {
         self.instants()
             .into_iter()
             .filter(|i| self.phase_of(i.t, i.side) == phase)
-            .map(|i| (i, self.feet(i.t, i.side)))
+            .map(|i| (i, self.feet_on(i.t, i.side)))
             .collect()
     }
 
@@ -490,7 +490,7 @@ impl Walk {
     /// points `P_j`; a swinging foot's is where it lands), and the height of
     /// the step's rear foothold, whose tread plane the ZMP is taken on, on
     /// stairs.
-    pub fn feet_on(&self, t: f64, side: Side) -> ([FootState; 2], [(f64, f64); 2], f64) {
+    pub fn feet_on(&self, t: f64, side: Side) -> Footed {
         let tc = self.model.gait.step_period;
         let j = self.step_at(t, side);
         let rear = self.stride_state(j, t - j as f64 * tc, side);
@@ -522,6 +522,10 @@ impl Walk {
             .collect()
     }
 }
+
+/// Both feet at an instant with the footholds they stand on and the
+/// height of the ZMP's plane ([`Walk::feet_on`]).
+pub type Footed = ([FootState; 2], [(f64, f64); 2], f64);
 
 /// The margin of one phase of a walk (fields as in the steady report, times
 /// absolute (s), x absolute (m)).
