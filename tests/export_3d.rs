@@ -516,11 +516,6 @@ fn a_lateral_plan_exports_its_best_point() {
             .unwrap_or("")
             .to_string()
     };
-    let slope = r#"{"preset": "paper-fig8", "lateral": {}, "terrain": {"kind": "slope", "angle": 0.1},
-        "hip": {"x_sd": 0.17, "x_ed": 0.325}}"#;
-    assert_eq!(field(Op::Evaluate, slope), "terrain");
-    let slope_walk = slope.replace("\"lateral\": {},", "\"lateral\": {}, \"steps\": 2,");
-    assert_eq!(field(Op::Evaluate, &slope_walk), "terrain");
     let wide = r#"{"preset": "paper-fig8", "lateral": {"step_width": 0.01},
         "hip": {"x_sd": 0.17, "x_ed": 0.325}}"#;
     assert_eq!(field(Op::Evaluate, wide), "lateral.step_width");
@@ -693,4 +688,58 @@ fn a_3d_walk_exports_from_rest_to_rest_in_every_format() {
     }
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_file(&input);
+}
+
+/// On a slope and on stairs (docs/model.md §11, *On slopes and stairs*)
+/// the MJCF stands the 3-D robot on the terrain, and every loaded contact
+/// of the CSV is on the ground under its foot: on the slope's plane with
+/// the free moment about its normal, on its own tread; `zmp_z` is the
+/// plane the ZMP is taken on (the rear tread on stairs).
+#[test]
+fn a_3d_motion_on_a_slope_or_stairs_touches_the_terrain() {
+    let slope = r#"{"preset": "paper-fig7", "lateral": {}, "steps": 2,
+        "terrain": {"kind": "slope", "angle": 0.1}, "hip": {"x_sd": 0.17, "x_ed": 0.30}}"#;
+    let stairs = r#"{"preset": "paper-fig7", "lateral": {}, "steps": 2,
+        "gait": {"hip_height": 0.595}, "terrain": {"kind": "stairs", "rise": 0.1},
+        "hip": {"x_sd": 0.145, "x_ed": 0.28}}"#;
+    for (body, is_slope) in [(slope, true), (stairs, false)] {
+        let xml = file(Format::Mjcf, body, "gaitplan.xml");
+        if is_slope {
+            assert!(xml.contains(r#"name="floor" type="plane" size="0 0 0.05" euler="0 -0.1 0""#));
+        } else {
+            assert!(xml.contains(r#"name="tread_4""#), "the walk's last tread");
+        }
+        let (header, rows) = table(&file(Format::Mjcf, body, "gaitplan_trajectory.csv"));
+        let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+        let (tan, step, rise) = (0.1f64.tan(), 0.5, 0.1);
+        let mut loaded = 0;
+        for row in &rows {
+            let zmp_z = row[col("zmp_z")];
+            if is_slope {
+                assert_eq!(zmp_z, 0.0);
+            } else {
+                assert!((zmp_z / rise - (zmp_z / rise).round()).abs() < 1e-12);
+            }
+            for side in ["left", "right"] {
+                let fz = row[col(&format!("{side}_force_z"))];
+                if fz == 0.0 {
+                    continue;
+                }
+                loaded += 1;
+                let (x, z) = (
+                    row[col(&format!("{side}_at_x"))],
+                    row[col(&format!("{side}_at_z"))],
+                );
+                if is_slope {
+                    assert!((z - x * tan).abs() < 1e-12, "{side} at ({x}, {z})");
+                } else {
+                    // Its own tread: a multiple of the rise, under the foot.
+                    let tread = (z / rise).round();
+                    assert!((z - tread * rise).abs() < 1e-12, "{side} at ({x}, {z})");
+                    assert!((x - tread * step).abs() < 0.3, "{side} at ({x}, {z})");
+                }
+            }
+        }
+        assert!(loaded > rows.len());
+    }
 }

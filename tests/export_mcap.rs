@@ -456,6 +456,38 @@ fn a_walk_on_a_slope_records_its_points_on_the_ground() {
     }
 }
 
+/// The lateral plane on a slope and on stairs (docs/model.md §11): the
+/// ZMP and the polygon's corners on the slope's plane, or on the rear
+/// tread's plane, which is the CSV's `zmp_z`.
+#[test]
+fn a_3d_walk_on_a_slope_or_stairs_records_its_points_on_the_zmp_s_plane() {
+    let slope = r#"{"preset": "paper-fig7", "lateral": {}, "steps": 1,
+        "hip": {"x_sd": 0.17, "x_ed": 0.30}, "terrain": {"kind": "slope", "angle": 0.05}}"#;
+    let stairs = r#"{"preset": "paper-fig7", "lateral": {}, "steps": 1,
+        "gait": {"hip_height": 0.595}, "hip": {"x_sd": 0.145, "x_ed": 0.28},
+        "terrain": {"kind": "stairs", "rise": 0.1}}"#;
+    for body in [slope, stairs] {
+        check(body);
+        let (topics, _) = recording(body);
+        let m = motion(Op::Evaluate, body.as_bytes()).unwrap();
+        let g = m.model.ground;
+        let samples = &m.spatial.as_ref().unwrap().samples;
+        assert_eq!(topics["/zmp"].len(), samples.len());
+        for ((_, data), s) in topics["/zmp"].iter().zip(samples) {
+            let mut c = Cdr::new(data);
+            c.header();
+            let p = c.v3();
+            let z = if g.is_tilted() {
+                p[0] * g.sin / g.cos
+            } else {
+                s.body.reference()
+            };
+            assert!((p[2] - z).abs() < 1e-12, "{p:?}");
+            assert!((p[1] - s.zmp[1]).abs() < 1e-12, "{p:?}");
+        }
+    }
+}
+
 #[test]
 fn one_plan_gives_the_same_file_every_time() {
     let bytes = || {

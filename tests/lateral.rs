@@ -583,9 +583,9 @@ fn bad_lateral_input_names_the_field() {
     );
     assert_eq!(
         field(&format!(
-            r#"{{"lateral": {{}}, "terrain": {{"kind": "slope", "angle": 0.1}}, {hip}}}"#
+            r#"{{"lateral": {{}}, "terrain": {{"kind": "slope", "angle": 0.5}}, {hip}}}"#
         )),
-        "terrain"
+        "terrain.angle"
     );
     assert_eq!(
         field(&format!(
@@ -600,11 +600,14 @@ fn bad_lateral_input_names_the_field() {
     );
     assert_eq!(
         field(&format!(
-            r#"{{"lateral": {{}}, "steps": 3, "terrain": {{"kind": "stairs", "rise": 0.05}}, {hip}}}"#
+            r#"{{"lateral": {{}}, "steps": 3, "terrain": {{"kind": "stairs", "rise": 0.5}}, {hip}}}"#
         )),
-        "terrain"
+        "terrain.rise"
     );
-    // A level terrain given explicitly is fine.
+    // A level terrain given explicitly is fine, and so are stairs.
+    json(&format!(
+        r#"{{"lateral": {{}}, "steps": 3, "terrain": {{"kind": "stairs", "rise": 0.05}}, {hip}}}"#
+    ));
     json(&format!(
         r#"{{"lateral": {{}}, "terrain": {{"kind": "level"}}, {hip}}}"#
     ));

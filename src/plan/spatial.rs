@@ -1400,7 +1400,10 @@ mod tests {
             let zmp = |k: usize, e: f64| self::zmp_of(stage, inst, moved(k, e));
             let z = self::zmp_of(stage, inst, base);
             let measured = stage.measure(inst, base[0], base[1]).unwrap();
-            let polygon = measured.solved.projected.map_or(inst.polygon.clone(), |p| p.0);
+            let polygon = measured
+                .solved
+                .projected
+                .map_or(inst.polygon.clone(), |p| p.0);
             let planes = polygon.half_planes();
             assert_eq!(planes.len(), l.gaps.len());
             for ((gap, g), (n, c)) in l.gaps.iter().zip(&planes) {
@@ -1421,7 +1424,10 @@ mod tests {
                         stage.linearise_at(inst, j[0], j[1]).unwrap().legs[leg].0
                     });
                     let fd = (a - b) / (2.0 * h);
-                    assert!((grad[axis] - fd).abs() < 1e-7, "leg {leg}: {grad:?} vs {fd}");
+                    assert!(
+                        (grad[axis] - fd).abs() < 1e-7,
+                        "leg {leg}: {grad:?} vs {fd}"
+                    );
                 }
                 assert!(*length > 0.0);
             }
@@ -1439,9 +1445,12 @@ mod tests {
     #[test]
     fn planar_motion_is_the_sagittal_terrain_model() {
         for model in terrains().map(fig8_on) {
-            let lateral =
-                Lateral::new(&model.robot, LateralSpec::default(), LinkOverrides::default())
-                    .unwrap();
+            let lateral = Lateral::new(
+                &model.robot,
+                LateralSpec::default(),
+                LinkOverrides::default(),
+            )
+            .unwrap();
             let hip = HipKnots {
                 x_sd: 0.17,
                 x_ed: 0.325,
@@ -1452,14 +1461,25 @@ mod tests {
             let (a, b) = (spatial.series.unwrap(), sagittal.series.unwrap());
             assert_eq!(a.zmp_x.len(), b.zmp_x.len());
             for k in 0..a.zmp_x.len() {
-                assert!((a.zmp_x[k] - b.zmp_x[k]).abs() < 1e-12, "{:?}", model.terrain);
+                assert!(
+                    (a.zmp_x[k] - b.zmp_x[k]).abs() < 1e-12,
+                    "{:?}",
+                    model.terrain
+                );
                 assert!((a.region_min[k] - b.region_min[k]).abs() < 1e-12);
                 assert!((a.region_max[k] - b.region_max[k]).abs() < 1e-12);
                 assert!((a.hip_z[k] - b.hip_z[k]).abs() < 1e-15);
             }
             let m = spatial.margin;
             assert!((m.sagittal_min.unwrap() - sagittal.margin.min).abs() < 1e-12);
-            assert_eq!(a.zmp_z.len(), if model.ground.is_stairs() { a.t.len() } else { 0 });
+            assert_eq!(
+                a.zmp_z.len(),
+                if model.ground.is_stairs() {
+                    a.t.len()
+                } else {
+                    0
+                }
+            );
         }
     }
 

@@ -63,7 +63,17 @@ async fn exports_every_format_and_names_bad_parameters() {
     let lateral = r#"{"preset": "paper-fig8", "lateral": {},
         "hip": {"x_sd": 0.17, "x_ed": 0.325, "y_s": -0.025, "y_e": 0.03}}"#;
     let walk = lateral.replace("\"lateral\": {},", "\"lateral\": {}, \"steps\": 2,");
-    for body in [lateral, walk.as_str()] {
+    // And on a slope and on stairs (docs/model.md §11, *On slopes and
+    // stairs*).
+    let slope = walk.replace(
+        "\"steps\": 2,",
+        "\"steps\": 2, \"terrain\": {\"kind\": \"slope\", \"angle\": 0.1},",
+    );
+    let stairs = lateral.replace(
+        "\"lateral\": {},",
+        "\"lateral\": {}, \"gait\": {\"hip_height\": 0.595}, \"terrain\": {\"kind\": \"stairs\", \"rise\": 0.1},",
+    );
+    for body in [lateral, walk.as_str(), slope.as_str(), stairs.as_str()] {
         for format in ["mjcf", "urdf", "joint-trajectory", "csv", "mcap"] {
             let r = client
                 .post(s.url(&format!("/v1/export?format={format}")))
@@ -82,20 +92,6 @@ async fn exports_every_format_and_names_bad_parameters() {
             assert_eq!(v, serde_json::to_value(&want).unwrap(), "{format} {body}");
         }
     }
-    // A 3-D walk on a slope is refused by name.
-    let slope = walk.replace(
-        "\"steps\": 2,",
-        "\"steps\": 2, \"terrain\": {\"kind\": \"slope\", \"angle\": 0.1},",
-    );
-    let r = client
-        .post(s.url("/v1/export?format=csv"))
-        .body(slope)
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 422);
-    let v: Value = serde_json::from_slice(&r.bytes().await.unwrap()).unwrap();
-    assert_eq!(v["error"]["field"], "terrain");
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -150,10 +150,10 @@ async fn bad_lateral_input_is_422_naming_the_field_on_every_transport() {
         ),
         (
             format!(
-                r#"{{"lateral": {{}}, "terrain": {{"kind": "slope", "angle": 0.1}},
+                r#"{{"lateral": {{}}, "terrain": {{"kind": "slope", "angle": 0.5}},
                      "hip": {{{hip}}}}}"#
             ),
-            "terrain",
+            "terrain.angle",
         ),
     ] {
         evaluate_is_422_naming(&s, &c, &mut planner, &body, field).await;
