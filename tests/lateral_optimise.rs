@@ -69,8 +69,8 @@ fn lateral_optimise_inputs_name_their_field() {
             "start.y_e",
         ),
         (
-            r#"{"lateral": {}, "terrain": {"kind": "slope", "angle": 0.05}}"#,
-            "terrain",
+            r#"{"lateral": {}, "terrain": {"kind": "slope", "angle": 0.5}}"#,
+            "terrain.angle",
         ),
         (r#"{"lateral": {"step_width": 0.05}}"#, "lateral.step_width"),
         (r#"{"lateral": {}, "steps": 0}"#, "steps"),

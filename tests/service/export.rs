@@ -67,7 +67,7 @@ async fn exports_every_format_and_names_bad_parameters() {
     // stairs*).
     let slope = walk.replace(
         "\"steps\": 2,",
-        "\"steps\": 2, \"terrain\": {\"kind\": \"slope\", \"angle\": 0.1},",
+        "\"steps\": 2, \"gait\": {\"hip_height\": 0.7}, \"terrain\": {\"kind\": \"slope\", \"angle\": 0.1},",
     );
     let stairs = lateral.replace(
         "\"lateral\": {},",

@@ -165,10 +165,27 @@ async fn lateral_plans_are_identical_on_every_transport() {
     let s = start_default().await;
     let c = http_client();
     let mut planner = s.planner().await;
-    let body = r#"{"preset": "paper-fig8", "lateral": {"step_width": 0.22},
+    let level = r#"{"preset": "paper-fig8", "lateral": {"step_width": 0.22},
         "hip": {"y_s": -0.02, "y_e": 0.02},
         "search": {"resolution": 0.02, "map": true, "y_s": [-0.06, 0.0], "y_e": [0.0, 0.06]},
         "steps": 2, "output": {"series": true}}"#;
+    // Up stairs (docs/model.md §11, *On slopes and stairs*): the series
+    // carries the rear tread's height, `zmp_z`.
+    let stairs = level.replace(
+        "\"steps\": 2,",
+        "\"steps\": 2, \"gait\": {\"hip_height\": 0.595}, \"terrain\": {\"kind\": \"stairs\", \"rise\": 0.1},",
+    );
+    for body in [level, stairs.as_str()] {
+        plan_is_identical_on_every_transport(&s, &c, &mut planner, body).await;
+    }
+}
+
+async fn plan_is_identical_on_every_transport(
+    s: &Running,
+    c: &reqwest::Client,
+    planner: &mut pb::planner_client::PlannerClient<tonic::transport::Channel>,
+    body: &str,
+) {
     let library = gaitplan::api::plan_answer_json(body.as_bytes()).unwrap();
     let bytes = serde_json::to_vec(&library).unwrap();
     let library: Value = serde_json::from_slice(&bytes).unwrap();
@@ -179,7 +196,7 @@ async fn lateral_plans_are_identical_on_every_transport() {
     let r = c
         .post(s.url("/v1/plan"))
         .header("content-type", "application/json")
-        .body(body)
+        .body(body.to_string())
         .send()
         .await
         .unwrap();
@@ -218,9 +235,25 @@ async fn lateral_optimisations_are_identical_on_every_transport() {
     let s = start_default().await;
     let c = http_client();
     let mut planner = s.planner().await;
-    let body = r#"{"preset": "paper-fig7", "lateral": {"step_width": 0.22},
+    let level = r#"{"preset": "paper-fig7", "lateral": {"step_width": 0.22},
         "start": {"x_sd": 0.16, "x_ed": 0.31, "y_s": -0.02, "y_e": 0.02},
         "knots_per_phase": 1, "steps": 2, "output": {"series": true}}"#;
+    // On a slope (docs/model.md §11, *On slopes and stairs*).
+    let slope = level.replace(
+        "\"steps\": 2,",
+        "\"steps\": 2, \"terrain\": {\"kind\": \"slope\", \"angle\": 0.1},",
+    );
+    for body in [level, slope.as_str()] {
+        optimise_is_identical_on_every_transport(&s, &c, &mut planner, body).await;
+    }
+}
+
+async fn optimise_is_identical_on_every_transport(
+    s: &Running,
+    c: &reqwest::Client,
+    planner: &mut pb::planner_client::PlannerClient<tonic::transport::Channel>,
+    body: &str,
+) {
     let library = gaitplan::api::optimise_json(body.as_bytes()).unwrap();
     let bytes = serde_json::to_vec(&library).unwrap();
     let library: Value = serde_json::from_slice(&bytes).unwrap();
@@ -232,7 +265,7 @@ async fn lateral_optimisations_are_identical_on_every_transport() {
     let r = c
         .post(s.url("/v1/optimise"))
         .header("content-type", "application/json")
-        .body(body)
+        .body(body.to_string())
         .send()
         .await
         .unwrap();
