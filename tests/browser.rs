@@ -1029,3 +1029,53 @@ async fn the_viewer_draws_a_footstep_walk_in_chromium() {
     );
     c.close().await.unwrap();
 }
+
+/// The lateral plane on a slope (docs/model.md §11, *On slopes and
+/// stairs*): a 3-D plan up a 0.1 rad slope from the page's address, its
+/// 3-D margins as the API's, the top view drawn in the slope's plane.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_viewer_draws_a_3d_plan_on_a_slope_in_chromium() {
+    let (_server, base) = serve(&[]);
+    let (_driver, driver) = chromedriver();
+    let c = session(&driver).await;
+    viewport(&c, 1280, 1000).await;
+    open(
+        &c,
+        &format!(
+            "{base}/#preset=paper-fig7&lateral=1&terrain.kind=slope&terrain.angle=0.1&op=plan"
+        ),
+    )
+    .await;
+    let shown = wait_text(&c, "margin-min").await;
+    let request = json!({"preset": "paper-fig7", "lateral": {},
+                         "terrain": {"kind": "slope", "angle": 0.1},
+                         "search": {"map": true}, "output": {"series": true}});
+    let (status, plan) = post(&base, "plan", &request, None).await;
+    assert_eq!(status, 200, "{plan}");
+    let m = &plan["margin"];
+    assert_shown(
+        &shown,
+        m["min"].as_f64().unwrap() * 1e3,
+        3,
+        "3-D margin [mm]",
+    );
+    for (id, key) in [
+        ("sagittal-min", "sagittal_min"),
+        ("lateral-min", "lateral_min"),
+    ] {
+        assert_shown(&text(&c, id).await, m[key].as_f64().unwrap() * 1e3, 3, key);
+    }
+    let series = &plan["series"];
+    let k = series["t"].as_array().unwrap().len() / 2;
+    scrub_to(&c, k).await;
+    assert_readouts(
+        &c,
+        series,
+        k,
+        &[("zmp-y", "zmp_y", 4), ("hip-y", "hip_y", 4)],
+    )
+    .await;
+    assert!(inked(&c, "top").await, "#top is drawn");
+    assert_eq!(console_errors(&c).await, Vec::<String>::new());
+    c.close().await.unwrap();
+}

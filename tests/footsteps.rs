@@ -169,6 +169,14 @@ fn bad_footsteps_name_the_field() {
     };
     let cases: Vec<(Value, &str)> = vec![
         (request(json!(base.as_array().unwrap()[..2])), "footsteps"),
+        (
+            {
+                let mut r = request(base.clone());
+                r["terrain"] = json!({"kind": "slope", "angle": 0.1});
+                r
+            },
+            "terrain",
+        ),
         (with(&|s| s[3]["side"] = json!("left")), "footsteps[3].side"),
         (with(&|s| s[2]["side"] = json!("up")), "footsteps[2].side"),
         (with(&|s| s[4]["z"] = json!(-0.06)), "footsteps[4].z"),

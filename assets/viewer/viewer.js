@@ -509,7 +509,8 @@ function terrain() {
   const D = value("gait.step_length");
   if (kind === "slope") {
     const a = Number(input("terrain.angle").value) || 0;
-    return { ground: (x) => x * Math.tan(a), zmpPoint: (s) => [s * Math.cos(a), s * Math.sin(a)], rise: D * Math.tan(a) };
+    return { ground: (x) => x * Math.tan(a), zmpPoint: (s) => [s * Math.cos(a), s * Math.sin(a)], rise: D * Math.tan(a),
+      along: (x, z) => x * Math.cos(a) + z * Math.sin(a) };
   }
   if (kind === "stairs") {
     const H = Number(input("terrain.rise").value) || 0;
@@ -517,9 +518,9 @@ function terrain() {
     const r = input("terrain.riser_offset").value.trim();
     const dr = r !== "" && Number.isFinite(Number(r)) ? Number(r) : (laf + D - lab) / 2;
     const ground = (x) => Math.ceil((x - dr) / D) * H; // tread j: x in [x_r(j-1), x_r(j)), x_r(j) = jD + d_r
-    return { ground, zmpPoint: (s) => [s, ground(s)], rise: H, stairs: { D, dr, H } };
+    return { ground, zmpPoint: (s) => [s, ground(s)], rise: H, stairs: { D, dr, H }, along: (x) => x };
   }
-  return { ground: () => 0, zmpPoint: (s) => [s, 0], rise: 0 };
+  return { ground: () => 0, zmpPoint: (s) => [s, 0], rise: 0, along: (x) => x };
 }
 
 /// Every point of the figure at sample i: the knees from the hip angles
@@ -622,20 +623,25 @@ function widths() {
 /// The top view (x forward, y to the left, one scale): the footprints (each
 /// place a sole lies flat), the feet at the scrubbed sample (dashed when off
 /// the ground), its support polygon, the ZMP's and the hip's paths with
-/// their points now.
+/// their points now. On a slope its x is the distance along the slope, as
+/// the ZMP's and the polygon's are (docs/api.md "The lateral plane").
 function drawTop() {
   const { ctx, w, h } = canvas("top");
   ctx.clearRect(0, 0, w, h);
   if (!state.response || !spatial()) return;
-  const s = series();
-  if (s.left.yaw && s.left.yaw.length === s.t.length) { drawFootsteps(ctx, w, h, s); return; }
+  const ter = terrain();
+  const raw = series();
+  if (raw.left.yaw && raw.left.yaw.length === raw.t.length) { drawFootsteps(ctx, w, h, raw); return; }
+  const s = { ...raw, hip_x: raw.hip_x.map((x, n) => ter.along(x, raw.hip_z ? raw.hip_z[n] : 0)) };
   const i = Number($("scrub").value);
   const lan = value("robot.foot.ankle_height"), lab = value("robot.foot.heel_length"), laf = value("robot.foot.toe_length");
   const { foot, step } = widths();
-  // A sole point's x and height at `along` from the ankle (model.md §2).
+  // A sole point's distance along the ground and its height above the
+  // ground under it, at `along` from the ankle (model.md §2, §10).
   const sole = (side, n, along) => {
     const a = s[side].angle[n];
-    return [s[side].x[n] + lan * Math.sin(a) + along * Math.cos(a), s[side].z[n] - lan * Math.cos(a) + along * Math.sin(a)];
+    const x = s[side].x[n] + lan * Math.sin(a) + along * Math.cos(a), z = s[side].z[n] - lan * Math.cos(a) + along * Math.sin(a);
+    return [ter.along(x, z), z - ter.ground(x)];
   };
   let x0 = Infinity, x1 = -Infinity;
   for (const side of ["left", "right"]) {

@@ -99,6 +99,18 @@ impl Footsteps {
     /// count, sides, finite values, patch heights and rises, and each
     /// step's gait.
     pub fn new(model: &Model, specs: &[FootstepSpec]) -> Result<Footsteps> {
+        // A footstep walk carries its own ground: the floor and each
+        // footstep's raised patch (docs/model.md §12).
+        if !model.ground.is_level() {
+            return Err(Error::field(
+                "terrain",
+                format!(
+                    "a footstep walk stands on the floor and its footsteps' raised patches \
+                     (footsteps[i].z), not on a {} terrain: give stairs as patches",
+                    model.terrain.kind()
+                ),
+            ));
+        }
         if specs.len() < MIN_FOOTSTEPS || specs.len() > MAX_FOOTSTEPS {
             return Err(Error::field(
                 "footsteps",
