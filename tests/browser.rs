@@ -365,6 +365,23 @@ fn assert_shown(shown: &str, want: f64, decimals: i32, what: &str) {
 /// tests run side by side and Chromium locks a profile to one browser.
 static SESSIONS: AtomicUsize = AtomicUsize::new(0);
 
+/// The 3-D margin `shown` and the sagittal and lateral minima the page
+/// shows are the API's `margin`'s (mm, three decimals).
+async fn assert_3d_margins_shown(c: &Client, shown: &str, m: &Value) {
+    assert_shown(
+        shown,
+        m["min"].as_f64().unwrap() * 1e3,
+        3,
+        "3-D margin [mm]",
+    );
+    for (id, key) in [
+        ("sagittal-min", "sagittal_min"),
+        ("lateral-min", "lateral_min"),
+    ] {
+        assert_shown(&text(c, id).await, m[key].as_f64().unwrap() * 1e3, 3, key);
+    }
+}
+
 async fn session(driver: &str) -> Client {
     let profile = std::env::temp_dir().join(format!(
         "gaitplan-chromium-{}-{}",
@@ -812,19 +829,7 @@ async fn the_viewer_draws_a_3d_plan_and_walk_in_chromium() {
                          "search": {"map": true}, "output": {"series": true}});
     let (status, plan) = post(&base, "plan", &request, None).await;
     assert_eq!(status, 200, "{plan}");
-    let m = &plan["margin"];
-    assert_shown(
-        &shown,
-        m["min"].as_f64().unwrap() * 1e3,
-        3,
-        "3-D margin [mm]",
-    );
-    for (id, key) in [
-        ("sagittal-min", "sagittal_min"),
-        ("lateral-min", "lateral_min"),
-    ] {
-        assert_shown(&text(&c, id).await, m[key].as_f64().unwrap() * 1e3, 3, key);
-    }
+    assert_3d_margins_shown(&c, &shown, &plan["margin"]).await;
     let best = text(&c, "best-y").await;
     let (y_s, y_e) = best.split_once(',').unwrap();
     assert_shown(y_s, plan["hip"]["y_s"].as_f64().unwrap(), 4, "y_s");
@@ -899,7 +904,7 @@ async fn the_viewer_draws_a_3d_plan_and_walk_in_chromium() {
     wait_text_until(&c, "call", "shows no evaluate answer", |t| t == "evaluate").await;
     assert_shown(
         &text(&c, "margin-min").await,
-        m["min"].as_f64().unwrap() * 1e3,
+        plan["margin"]["min"].as_f64().unwrap() * 1e3,
         3,
         "evaluated 3-D margin [mm]",
     );
@@ -1052,19 +1057,7 @@ async fn the_viewer_draws_a_3d_plan_on_a_slope_in_chromium() {
                          "search": {"map": true}, "output": {"series": true}});
     let (status, plan) = post(&base, "plan", &request, None).await;
     assert_eq!(status, 200, "{plan}");
-    let m = &plan["margin"];
-    assert_shown(
-        &shown,
-        m["min"].as_f64().unwrap() * 1e3,
-        3,
-        "3-D margin [mm]",
-    );
-    for (id, key) in [
-        ("sagittal-min", "sagittal_min"),
-        ("lateral-min", "lateral_min"),
-    ] {
-        assert_shown(&text(&c, id).await, m[key].as_f64().unwrap() * 1e3, 3, key);
-    }
+    assert_3d_margins_shown(&c, &shown, &plan["margin"]).await;
     let series = &plan["series"];
     let k = series["t"].as_array().unwrap().len() / 2;
     scrub_to(&c, k).await;

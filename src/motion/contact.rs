@@ -2,7 +2,6 @@
 //! the ground, the x span they support, when a roll switches contact, and
 //! how high a swinging foot clears the ground.
 
-use crate::model::jet::Jet2;
 use crate::model::terrain::Ground;
 use crate::model::Foot;
 use crate::motion::foot::{FootPhase, FootState, FootTrajectory, KNOT_TOLERANCE};
@@ -169,30 +168,10 @@ pub fn contact_region_on(
     if ground.is_level() {
         return contact_region(f, eps, s, leaving);
     }
-    let at = |p: Jet2| (p.x.v, p.z.v);
-    let (heel, toe) = s.heel_and_toe(f);
-    let (heel, toe) = (at(heel), at(toe));
-    let counts = |p: Point, q: (f64, f64)| leaving != Some(p) && ground.height(q, foothold) <= eps;
     let mut region = Region::EMPTY;
-    let mut include = |q: (f64, f64)| region.include(ground.along(q));
-    match s.phase {
-        FootPhase::RestBefore | FootPhase::RestAfter => {
-            include(heel);
-            include(toe);
-        }
-        FootPhase::ToeOff => {
-            include(toe);
-            if counts(Point::Heel, heel) {
-                include(heel);
-            }
-        }
-        FootPhase::HeelStrike => {
-            include(heel);
-            if counts(Point::Toe, toe) {
-                include(toe);
-            }
-        }
-        FootPhase::Swing => {}
+    for p in contact_points_on(f, eps, s, leaving, ground, foothold) {
+        let q = s.sole_point(f, p.along(f));
+        region.include(ground.along((q.x.v, q.z.v)));
     }
     region
 }
