@@ -239,3 +239,46 @@ fn a_reader_that_stops_early_is_no_error() {
     assert_eq!(out.status.code(), Some(0), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
+
+/// The lateral plane on a slope and up stairs (docs/model.md §11, *On
+/// slopes and stairs*): the command line's answers are the library's, and
+/// `batch` answers the same lines in order.
+#[test]
+fn the_lateral_plane_on_terrains_answers_as_the_library() {
+    let slope = r#"{"preset": "paper-fig7", "lateral": {}, "terrain": {"kind": "slope", "angle": 0.1}, "hip": {"x_sd": 0.17, "x_ed": 0.3}, "output": {"series": true}}"#;
+    let stairs = r#"{"preset": "paper-fig7", "lateral": {}, "gait": {"hip_height": 0.595}, "terrain": {"kind": "stairs", "rise": 0.1}, "hip": {"x_sd": 0.145, "x_ed": 0.28}, "steps": 2}"#;
+    let mut lines = Vec::new();
+    for body in [slope, stairs] {
+        let (code, v) = run("evaluate", body);
+        assert_eq!(code, 0, "{v}");
+        let library = gaitplan::api::evaluate_json(body.as_bytes()).unwrap();
+        assert_eq!(v, serde_json::to_value(&library).unwrap());
+        assert!(v["margin"]["lateral_min"].is_number());
+        lines.push(serde_json::to_string(&library).unwrap());
+    }
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gaitplan"))
+        .args(["batch", "--op", "evaluate", "--input", "-", "--output", "-"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let input = format!("{slope}\n{stairs}\n");
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(input.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success());
+    let got: Vec<Value> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let want: Vec<Value> = lines
+        .iter()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(got, want);
+}
