@@ -646,3 +646,44 @@ fn the_cli_answers_a_3d_design_as_the_library() {
     assert_eq!(got, serde_json::to_value(run(small_3d())).unwrap());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// On a slope and up stairs (docs/model.md §11, *On slopes and stairs*) a
+/// 3-D design's single candidate is the decoupled 3-D `plan` on that
+/// terrain, with its terrain clearance.
+#[test]
+fn a_3d_design_on_a_terrain_is_plan_in_3d_on_that_terrain() {
+    for (terrain, gait) in [
+        (json!({"kind": "slope", "angle": 0.1}), json!({})),
+        (
+            json!({"kind": "stairs", "rise": 0.1}),
+            json!({"hip_height": 0.595}),
+        ),
+    ] {
+        let one = json!({"preset": "paper-fig7", "lateral": {}, "gait": gait, "terrain": terrain});
+        let single = run(one.clone());
+        let mut plan = one.clone();
+        plan["search"] = json!({"resolution": design::DEFAULT_RESOLUTION});
+        let plan = gaitplan::api::plan_answer_json(plan.to_string().as_bytes()).unwrap();
+        let plan = serde_json::to_value(plan).unwrap();
+        let c = &single.front[0];
+        assert_eq!(json!(c.margin), plan["margin"]["min"], "{terrain}");
+        assert_eq!(
+            json!(c.lateral_min),
+            plan["margin"]["lateral_min"],
+            "{terrain}"
+        );
+        for k in ["x_sd", "x_ed", "y_s", "y_e"] {
+            assert_eq!(
+                serde_json::to_value(&c.hip).unwrap()[k],
+                plan["hip"][k],
+                "{k}"
+            );
+        }
+        assert!(c.peaks.contains_key("ankle_roll_torque"));
+        assert_eq!(
+            json!(c.terrain_clearance),
+            plan["margin"]["terrain_clearance"],
+            "{terrain}"
+        );
+    }
+}
