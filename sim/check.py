@@ -323,6 +323,20 @@ def closed_loop(gaitplan, work, failures):
                 failures.append(f"closed loop, {label}: margin {margin:+.3f} m, expected to fall, it {verdict(r)}")
 
 
+def check_3d(name, case, directory, failures, slope=0.0):
+    """MuJoCo's inverse dynamics of one 3-D export against gaitplan's ZMP
+    (x, y), torques and contacts: prints the errors, records a failure."""
+    ex, ey, tau, root = kinematic.lateral_errors(directory, slope)
+    ok = max(ex.max(), ey.max()) <= ZMP_TOLERANCE and tau.max() <= TORQUE_TOLERANCE \
+        and root.max() <= TORQUE_TOLERANCE
+    print(f"  {name}: {len(ex)} samples, max |ZMP - zmp_x| = {ex.max():.3e} m, "
+          f"|ZMP - zmp_y| = {ey.max():.3e} m, |torque - gaitplan's| = {tau.max():.3e} N m, "
+          f"root residual {root.max():.3e} {'ok' if ok else 'FAIL'}")
+    if not ok:
+        failures.append(f"{case}: ZMP off by {ex.max():.3e}/{ey.max():.3e} m, "
+                        f"torques by {tau.max():.3e} N m, root residual {root.max():.3e}")
+
+
 def main(gaitplan, work, svg=None):
     start = time.monotonic()
     failures = []
@@ -356,29 +370,13 @@ def main(gaitplan, work, svg=None):
         for label, req in [("steady period", request),
                            ("walk of 2 steps", {**request, "steps": 2})]:
             case = f"{name}-{label.split()[0]}".replace(" ", "-").replace(",", "").replace("/", "-")
-            ex, ey, tau, root = kinematic.lateral_errors(export(gaitplan, work, case, req, op=op))
-            ok = max(ex.max(), ey.max()) <= ZMP_TOLERANCE and tau.max() <= TORQUE_TOLERANCE \
-                and root.max() <= TORQUE_TOLERANCE
-            print(f"  {name} {label}: {len(ex)} samples, max |ZMP - zmp_x| = {ex.max():.3e} m, "
-                  f"|ZMP - zmp_y| = {ey.max():.3e} m, |torque - gaitplan's| = {tau.max():.3e} N m, "
-                  f"root residual {root.max():.3e} {'ok' if ok else 'FAIL'}")
-            if not ok:
-                failures.append(f"{case}: ZMP off by {ex.max():.3e}/{ey.max():.3e} m, "
-                                f"torques by {tau.max():.3e} N m, root residual {root.max():.3e}")
+            check_3d(f"{name} {label}", case, export(gaitplan, work, case, req, op=op), failures)
     for name, op, request, slope in LATERAL_TERRAIN_CASES:
         for label, req in [("steady period", request),
                            ("walk of 2 steps", {**request, "steps": 2})]:
             case = f"{name}-{label.split()[0]}".replace(" ", "-").replace(",", "").replace("=", "")
-            ex, ey, tau, root = kinematic.lateral_errors(export(gaitplan, work, case, req, op=op),
-                                                         slope)
-            ok = max(ex.max(), ey.max()) <= ZMP_TOLERANCE and tau.max() <= TORQUE_TOLERANCE \
-                and root.max() <= TORQUE_TOLERANCE
-            print(f"  {name} {label}: {len(ex)} samples, max |ZMP - zmp_x| = {ex.max():.3e} m, "
-                  f"|ZMP - zmp_y| = {ey.max():.3e} m, |torque - gaitplan's| = {tau.max():.3e} N m, "
-                  f"root residual {root.max():.3e} {'ok' if ok else 'FAIL'}")
-            if not ok:
-                failures.append(f"{case}: ZMP off by {ex.max():.3e}/{ey.max():.3e} m, "
-                                f"torques by {tau.max():.3e} N m, root residual {root.max():.3e}")
+            check_3d(f"{name} {label}", case, export(gaitplan, work, case, req, op=op), failures,
+                     slope)
     # A replanned continuation (docs/api.md `replan`): the example's walk
     # 2 cm and 0.1 m/s off its plan at mid single support of its third step.
     example = {"preset": "paper-fig8", "lateral": {}, "knots_per_phase": 2,
@@ -387,15 +385,7 @@ def main(gaitplan, work, svg=None):
                    "replan", replanned(gaitplan, example, 1.3))
     for name, op, request in FOOTSTEP_CASES + [replan_case]:
         case = name.replace(" ", "-").replace(",", "").replace(".", "")
-        ex, ey, tau, root = kinematic.lateral_errors(export(gaitplan, work, case, request, op=op))
-        ok = max(ex.max(), ey.max()) <= ZMP_TOLERANCE and tau.max() <= TORQUE_TOLERANCE \
-            and root.max() <= TORQUE_TOLERANCE
-        print(f"  {name}: {len(ex)} samples, max |ZMP - zmp_x| = {ex.max():.3e} m, "
-              f"|ZMP - zmp_y| = {ey.max():.3e} m, |torque - gaitplan's| = {tau.max():.3e} N m, "
-              f"root residual {root.max():.3e} {'ok' if ok else 'FAIL'}")
-        if not ok:
-            failures.append(f"{case}: ZMP off by {ex.max():.3e}/{ey.max():.3e} m, "
-                            f"torques by {tau.max():.3e} N m, root residual {root.max():.3e}")
+        check_3d(name, case, export(gaitplan, work, case, request, op=op), failures)
     # Open loop the optimum's walk is a measurement, not a verdict: with no
     # balance controller an error in the divergent component of motion grows
     # like e^(omega t), and the same optimum 1e-6 m apart may walk or fall

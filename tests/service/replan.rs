@@ -200,7 +200,8 @@ async fn bad_states_are_error_items_and_the_stream_goes_on() {
 
 /// A stream that sends nothing is ended after the idle timeout. The test
 /// only waits for that end, which comes later on a busier machine, never
-/// sooner: no timing can fail it.
+/// sooner; and whether it arrives before the response's headers (a slow
+/// client) or after them, it is the same status: no timing can fail it.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn an_idle_replan_stream_is_ended() {
     let mut config = Config::ephemeral();
@@ -208,14 +209,16 @@ async fn an_idle_replan_stream_is_ended() {
     let s = start(config).await;
     let mut planner = s.planner().await;
     let (tx, rx) = tokio::sync::mpsc::channel::<pb::ReplanRequest>(1);
-    let mut answers = planner
-        .replan_stream(ReceiverStream::new(rx))
-        .await
-        .unwrap()
-        .into_inner();
-    let end = answers.next().await.unwrap().unwrap_err();
+    let end = match planner.replan_stream(ReceiverStream::new(rx)).await {
+        Err(status) => status,
+        Ok(response) => {
+            let mut answers = response.into_inner();
+            let end = answers.next().await.unwrap().unwrap_err();
+            assert!(answers.next().await.is_none());
+            end
+        }
+    };
     assert_eq!(end.code(), tonic::Code::DeadlineExceeded, "{end:?}");
-    assert!(answers.next().await.is_none());
     drop(tx);
     // The server is unaffected.
     let r = http_client().get(s.url("/healthz")).send().await.unwrap();
