@@ -12,6 +12,7 @@
 //! improves by at least a tenth of the prediction; `Δ` grows on good
 //! agreement and shrinks otherwise.
 
+mod active_set;
 mod family;
 pub mod qp;
 mod spatial;
@@ -29,6 +30,7 @@ use crate::plan::report::{MarginReport, Series, Warning};
 use crate::plan::search::{grid_best, grid_search, Grid};
 use qp::Qp;
 use serde::Serialize;
+use std::cell::RefCell;
 
 /// Reachability safety factor κ: legs stay below `(1 − κ)` of full stretch
 /// (0.08 mm on the default 0.8 m leg), so the knee never locks.
@@ -55,6 +57,9 @@ pub struct Options {
     pub tolerance: f64,
     /// Starting `(x_sd, x_ed)`; `None` for the 10 mm grid's best point.
     pub start: Option<HipKnots>,
+    /// The QP solver (the library's choice: the API always takes the
+    /// default).
+    pub solver: qp::Solver,
 }
 
 impl Default for Options {
@@ -65,6 +70,7 @@ impl Default for Options {
             max_iterations: 50,
             tolerance: 1e-7,
             start: None,
+            solver: qp::Solver::default(),
         }
     }
 }
@@ -203,6 +209,8 @@ struct Sqp<'a> {
     options: Options,
     boxes: ([f64; 2], [f64; 2]),
     reach_limit: f64,
+    /// The last QP's active rows.
+    warm: RefCell<Vec<u64>>,
 }
 
 impl Problem for Sqp<'_> {
@@ -247,30 +255,30 @@ impl Problem for Sqp<'_> {
             .map(|(r, b)| r.lower.min(r.upper) + b)
             .fold(f64::INFINITY, f64::min);
         let w = self.options.smoothness_weight;
-        let mut qp = StepQp::new(&[(fam, &x.p)], w, radius);
+        let mut qp = StepQp::new(&[(fam, &x.p)], w, radius, self.options.solver);
         for (i, r) in lin.iter().enumerate() {
             // lower + ∇lower·δ ≥ s and upper − J_upper·δ ≥ s.
             if r.lower - bounds[i] <= upper_bound {
                 let a = StepQp::local(0, fam, i, &r.lower_gradient, -1.0);
-                qp.row(&a, 1.0, r.lower);
+                qp.row(row_key(HALF_PLANE, i, 0), &a, 1.0, r.lower);
             }
             if r.upper - bounds[i] <= upper_bound {
                 let a = StepQp::local(0, fam, i, &r.upper_gradient, 1.0);
-                qp.row(&a, 1.0, r.upper);
+                qp.row(row_key(HALF_PLANE, i, 1), &a, 1.0, r.upper);
             }
             // ℓ + (∂ℓ/∂x_h)·δx_h ≤ (l_th + l_sh)(1 − κ) where the limit is
             // within reach.
             let b0: f64 = (0..n).map(|k| fam.basis[0][(i, k)].abs()).sum();
-            for &(l, dl) in &r.legs {
+            for (j, &(l, dl)) in r.legs.iter().enumerate() {
                 if l + dl.abs() * b0 * radius >= self.reach_limit {
                     let a = StepQp::local(0, fam, i, &[dl, 0.0, 0.0], 1.0);
-                    qp.row(&a, 0.0, self.reach_limit - l);
+                    qp.row(row_key(REACH, i, j), &a, 0.0, self.reach_limit - l);
                 }
             }
         }
         qp.bound(0, self.boxes.0, x.p[0]);
         qp.bound(fam.ed_index, self.boxes.1, x.p[fam.ed_index]);
-        let Some((delta, s, status)) = qp.solve(&[(0, n)]) else {
+        let Some((delta, s, status)) = qp.solve(&[(0, n)], &self.warm) else {
             return Ok((vec![0.0; n], 0.0, qp.status, false));
         };
         let trial: Vec<f64> = x.p.iter().zip(&delta).map(|(a, b)| a + b).collect();
@@ -291,9 +299,10 @@ struct StepQp {
 }
 
 impl StepQp {
-    fn new(families: &[(&HipFamily, &[f64])], w: f64, radius: f64) -> StepQp {
+    fn new(families: &[(&HipFamily, &[f64])], w: f64, radius: f64, solver: qp::Solver) -> StepQp {
         let total: usize = families.iter().map(|(f, _)| 2 * f.len()).sum();
         let mut qp = Qp::new(total + 1);
+        qp.solver = solver;
         let mut offset = 0;
         for (fam, p) in families {
             let n = fam.len();
@@ -313,6 +322,7 @@ impl StepQp {
             offset += 2 * n;
         }
         qp.q[total] = -1.0;
+        qp.epigraph = Some(total);
         let mut out = StepQp {
             qp,
             s: total,
@@ -321,8 +331,18 @@ impl StepQp {
         let mut offset = 0;
         for (fam, _) in families {
             for k in 0..fam.len() {
-                out.row(&[(offset + k, 1.0)], 0.0, radius);
-                out.row(&[(offset + k, -1.0)], 0.0, radius);
+                out.row(
+                    row_key(TRUST, offset + k, 0),
+                    &[(offset + k, 1.0)],
+                    0.0,
+                    radius,
+                );
+                out.row(
+                    row_key(TRUST, offset + k, 1),
+                    &[(offset + k, -1.0)],
+                    0.0,
+                    radius,
+                );
             }
             offset += 2 * fam.len();
         }
@@ -341,26 +361,36 @@ impl StepQp {
             .collect()
     }
 
-    /// `a·δ + s_coef·s ≤ b`.
-    fn row(&mut self, a: &[(usize, f64)], s_coef: f64, b: f64) {
-        let mut dense = vec![0.0; self.s + 1];
+    /// `a·δ + s_coef·s ≤ b`, named `key` (see [`row_key`]).
+    fn row(&mut self, key: u64, a: &[(usize, f64)], s_coef: f64, b: f64) {
+        let mut entries: Vec<(usize, f64)> = Vec::with_capacity(a.len() + 1);
         for &(c, v) in a {
-            dense[c] += v;
+            match entries.iter_mut().find(|e| e.0 == c) {
+                Some(e) => e.1 += v,
+                None => entries.push((c, v)),
+            }
         }
-        dense[self.s] = s_coef;
-        self.qp.row(dense, b);
+        entries.push((self.s, s_coef));
+        self.qp.keyed_sparse_row(key, entries, b);
     }
 
     /// `lo ≤ p_var + δ_var ≤ hi`.
     fn bound(&mut self, var: usize, [lo, hi]: [f64; 2], p: f64) {
-        self.row(&[(var, 1.0)], 0.0, hi - p);
-        self.row(&[(var, -1.0)], 0.0, p - lo);
+        self.row(row_key(BOX, var, 0), &[(var, 1.0)], 0.0, hi - p);
+        self.row(row_key(BOX, var, 1), &[(var, -1.0)], 0.0, p - lo);
     }
 
-    /// Solves; the knot changes of the families' `(offset, len)` in order,
-    /// and `s`, or `None` (the status kept) when Clarabel gave nothing usable.
-    fn solve(&mut self, families: &[(usize, usize)]) -> Option<(Vec<f64>, f64, String)> {
+    /// Solves from the last step's active set `warm` (then updated); the
+    /// knot changes of the families' `(offset, len)` in order, and `s`, or
+    /// `None` (the status kept) when the solver gave nothing usable.
+    fn solve(
+        &mut self,
+        families: &[(usize, usize)],
+        warm: &RefCell<Vec<u64>>,
+    ) -> Option<(Vec<f64>, f64, String)> {
+        self.qp.warm = warm.borrow().clone();
         let sol = self.qp.solve();
+        *warm.borrow_mut() = sol.active.clone();
         self.status = sol.status.clone();
         if !sol.usable {
             return None;
@@ -371,6 +401,18 @@ impl StepQp {
             .collect();
         Some((delta, sol.x[self.s], sol.status))
     }
+}
+
+/// Kinds of QP rows, for [`row_key`].
+const HALF_PLANE: u64 = 0;
+const REACH: u64 = 1;
+const TRUST: u64 = 2;
+const BOX: u64 = 3;
+
+/// A row's name from one SQP step to the next: its kind, instant (or
+/// variable) and index there.
+fn row_key(kind: u64, i: usize, j: usize) -> u64 {
+    (kind << 56) | ((i as u64) << 16) | j as u64
 }
 
 /// One problem of the trust-region loop: the objective at a point and the
@@ -514,6 +556,7 @@ pub fn optimise_until(
         boxes,
         reach_limit: (lt + ls) * (1.0 - REACH_MARGIN),
         family,
+        warm: RefCell::default(),
     };
     let x = sqp.point(sqp.family.from_two_knot(start))?;
     let start_margin = x.margin;

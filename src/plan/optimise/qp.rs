@@ -1,14 +1,26 @@
-//! The one place that speaks Clarabel: dense QP data in, solution out.
+//! The SQP's QPs: dense data in, solution out.
 //!
-//! Problems here are small (a few dozen variables, a few hundred rows), so
-//! they are assembled densely and converted to Clarabel's CSC form once per
-//! solve. Every constraint is a row `a·x ≤ b` (Clarabel's nonnegative cone on
-//! the slack `b − a·x`).
+//! Problems here are small (a few dozen variables, a few hundred rows). An
+//! SQP step's QP maximises an epigraph variable `s`, and the dense
+//! active-set method of [`super::active_set`] solves it exactly; Clarabel
+//! (an interior point, the reference) solves what that method declines, and
+//! every QP when [`Solver::Clarabel`] is asked for. Every constraint is a
+//! row `a·x ≤ b` (Clarabel's nonnegative cone on the slack `b − a·x`).
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
+
+/// Which method solves the SQP's QPs (docs/model.md §9, *The QP solver*).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Solver {
+    /// The dense active-set method, with Clarabel for what it declines.
+    #[default]
+    ActiveSet,
+    /// Clarabel alone (the reference).
+    Clarabel,
+}
 
 /// `minimise ½ xᵀPx + qᵀx  subject to  e_r·x = 0,  a_r·x ≤ b_r`.
 #[derive(Debug, Clone, PartialEq)]
@@ -22,6 +34,17 @@ pub struct Qp {
     pub rows: Vec<(Vec<f64>, f64)>,
     /// Rows `a·x ≤ b` given by their nonzero entries, after `rows`.
     pub sparse_rows: Vec<(Vec<(usize, f64)>, f64)>,
+    /// A key per row of `rows` and of `sparse_rows` ([`UNKEYED`] for none):
+    /// what names a row from one SQP step's QP to the next.
+    pub row_keys: Vec<u64>,
+    pub sparse_keys: Vec<u64>,
+    /// Keys of the rows guessed active (the last step's active set): the
+    /// active-set method starts from them.
+    pub warm: Vec<u64>,
+    /// The epigraph variable `s` (no curvature, no equality entries,
+    /// `q_s < 0`), which lets the active-set method start.
+    pub epigraph: Option<usize>,
+    pub solver: Solver,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -31,7 +54,13 @@ pub struct QpSolution {
     pub status: String,
     /// True when the solution can be used (`Solved` or `AlmostSolved`).
     pub usable: bool,
+    /// The keys of the rows active at the solution (the active-set method's;
+    /// empty from Clarabel).
+    pub active: Vec<u64>,
 }
+
+/// The key of a row that has none.
+pub const UNKEYED: u64 = u64::MAX;
 
 impl Qp {
     pub fn new(n: usize) -> Qp {
@@ -41,19 +70,49 @@ impl Qp {
             equalities: Vec::new(),
             rows: Vec::new(),
             sparse_rows: Vec::new(),
+            row_keys: Vec::new(),
+            sparse_keys: Vec::new(),
+            warm: Vec::new(),
+            epigraph: None,
+            solver: Solver::default(),
         }
     }
 
     /// A row `a·x ≤ b` by its nonzero entries.
     pub fn sparse_row(&mut self, a: Vec<(usize, f64)>, b: f64) {
+        self.keyed_sparse_row(UNKEYED, a, b);
+    }
+
+    pub fn keyed_sparse_row(&mut self, key: u64, a: Vec<(usize, f64)>, b: f64) {
         self.sparse_rows.push((a, b));
+        self.sparse_keys.push(key);
     }
 
     pub fn row(&mut self, a: Vec<f64>, b: f64) {
+        self.keyed_row(UNKEYED, a, b);
+    }
+
+    pub fn keyed_row(&mut self, key: u64, a: Vec<f64>, b: f64) {
         self.rows.push((a, b));
+        self.row_keys.push(key);
     }
 
     pub fn solve(&self) -> QpSolution {
+        if let (Solver::ActiveSet, Some(s)) = (self.solver, self.epigraph) {
+            if let Some((x, active)) = super::active_set::solve(self, s) {
+                return QpSolution {
+                    x,
+                    status: "Solved".to_string(),
+                    usable: true,
+                    active,
+                };
+            }
+        }
+        self.solve_clarabel()
+    }
+
+    /// Clarabel's solution.
+    pub fn solve_clarabel(&self) -> QpSolution {
         let n = self.q.len();
         let upper = csc(n, n, |r, c| if r <= c { self.p[r][c] } else { 0.0 });
         let eq = self.equalities.len();
@@ -97,6 +156,7 @@ impl Qp {
                     x: vec![0.0; n],
                     status: format!("SetupError({e})"),
                     usable: false,
+                    active: Vec::new(),
                 }
             }
         };
@@ -106,6 +166,7 @@ impl Qp {
             x: solver.solution.x.clone(),
             status: format!("{status:?}"),
             usable: matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved),
+            active: Vec::new(),
         }
     }
 }

@@ -11,8 +11,8 @@
 //! `(l_th + l_sh)(1 − κ)`. Steps are accepted on the true signed distance.
 
 use super::{
-    nearest_feasible, trust_region, HipFamily, Iteration, Knot, Options, Point, Problem, Status,
-    StepQp, REACH_MARGIN, START_RESOLUTION,
+    nearest_feasible, row_key, trust_region, HipFamily, Iteration, Knot, Options, Point, Problem,
+    Status, StepQp, HALF_PLANE, REACH, REACH_MARGIN, START_RESOLUTION,
 };
 use crate::model::error::{Error, Result};
 use crate::model::lateral::{Lateral, LateralKnots};
@@ -67,6 +67,8 @@ struct Sqp3<'a> {
     /// `x_sd`, `x_ed`, `y_s`, `y_e`.
     boxes: [[f64; 2]; 4],
     reach_limit: f64,
+    /// The last QP's active rows.
+    warm: std::cell::RefCell<Vec<u64>>,
 }
 
 impl Sqp3<'_> {
@@ -136,7 +138,12 @@ impl Problem for Sqp3<'_> {
             .fold(f64::INFINITY, f64::min);
         let w = self.options.smoothness_weight;
         let y_at = 2 * nx;
-        let mut qp = StepQp::new(&[(&self.x, px), (&self.y, py)], w, radius);
+        let mut qp = StepQp::new(
+            &[(&self.x, px), (&self.y, py)],
+            w,
+            radius,
+            self.options.solver,
+        );
         let both = |i: usize, g: &[f64; 6], sign: f64| {
             let mut a = StepQp::local(0, &self.x, i, &g[..3], sign);
             a.extend(StepQp::local(y_at, &self.y, i, &g[3..], sign));
@@ -144,9 +151,9 @@ impl Problem for Sqp3<'_> {
         };
         for (i, (l, r)) in lin.iter().zip(&reach).enumerate() {
             // gap + ∇gap·δ ≥ s.
-            for ((gap, g), b) in l.gaps.iter().zip(r) {
+            for (j, ((gap, g), b)) in l.gaps.iter().zip(r).enumerate() {
                 if gap - b <= upper_bound {
-                    qp.row(&both(i, g, -1.0), 1.0, *gap);
+                    qp.row(row_key(HALF_PLANE, i, j), &both(i, g, -1.0), 1.0, *gap);
                 }
             }
             // ℓ + ∇ℓ·(δx_h, δy_h) ≤ (l_th + l_sh)(1 − κ) where within reach.
@@ -156,10 +163,15 @@ impl Problem for Sqp3<'_> {
                     .sum::<f64>()
             };
             let (bx, by) = (b0(&self.x), b0(&self.y));
-            for &(len, [dx, dy]) in &l.legs {
+            for (j, &(len, [dx, dy])) in l.legs.iter().enumerate() {
                 if len + (dx.abs() * bx + dy.abs() * by) * radius >= self.reach_limit {
                     let g = [dx, 0.0, 0.0, dy, 0.0, 0.0];
-                    qp.row(&both(i, &g, 1.0), 0.0, self.reach_limit - len);
+                    qp.row(
+                        row_key(REACH, i, j),
+                        &both(i, &g, 1.0),
+                        0.0,
+                        self.reach_limit - len,
+                    );
                 }
             }
         }
@@ -168,7 +180,7 @@ impl Problem for Sqp3<'_> {
         for ((k, var), b) in boxed.into_iter().zip(vars).zip(self.boxes) {
             qp.bound(var, b, x.p[k]);
         }
-        let Some((delta, s, status)) = qp.solve(&[(0, nx), (y_at, ny)]) else {
+        let Some((delta, s, status)) = qp.solve(&[(0, nx), (y_at, ny)], &self.warm) else {
             return Ok((vec![0.0; nx + ny], 0.0, qp.status, false));
         };
         let trial: Vec<f64> = x.p.iter().zip(&delta).map(|(a, b)| a + b).collect();
@@ -268,6 +280,7 @@ pub(super) fn optimise_lateral(
         options: *options,
         boxes: [boxes.0, boxes.1, side, side],
         reach_limit: (lt + ls) * (1.0 - REACH_MARGIN),
+        warm: Default::default(),
     };
     let mut p = sqp.x.from_two_knot(start_x);
     p.extend(sqp.y.from_two_knot_sway(start_y));

@@ -14,7 +14,10 @@
 //! makes a transition worse.
 
 use super::qp::Qp;
-use super::{trust_region, Options, Point, Problem, Status, PROXIMAL, REACH_MARGIN};
+use super::{
+    row_key, trust_region, Options, Point, Problem, Status, HALF_PLANE, PROXIMAL, REACH,
+    REACH_MARGIN, TRUST,
+};
 use crate::model::error::Result;
 use crate::model::spline::solve_dense;
 use crate::motion::foot::KNOT_TOLERANCE;
@@ -50,6 +53,8 @@ struct Transition<'a> {
     local: Vec<[Vec<f64>; 3]>,
     options: Options,
     reach_limit: f64,
+    /// The last QP's active rows.
+    warm: std::cell::RefCell<Vec<u64>>,
 }
 
 /// Cubic Hermite weights of `(v_i, s_i, v_{i+1}, s_{i+1})` for the value,
@@ -339,6 +344,8 @@ impl Problem for Transition<'_> {
             }
         }
         qp.q[nv] = -1.0;
+        qp.epigraph = Some(nv);
+        qp.solver = self.options.solver;
         // Instant i's row over both coordinates' segment entries, for
         // weights `g` of (x, ẋ, ẍ, y, ẏ, ÿ).
         let local_row = |i: usize, g: [f64; 6], orders: usize| {
@@ -356,7 +363,7 @@ impl Problem for Transition<'_> {
             row
         };
         for (i, (l, plane_rows)) in lin.iter().zip(&rows).enumerate() {
-            for ((gap, a), (_, g)) in plane_rows.iter().zip(&l.gaps) {
+            for (j, ((gap, a), (_, g))) in plane_rows.iter().zip(&l.gaps).enumerate() {
                 if gap - l1(a) <= upper_bound {
                     // gap + a·δ ≥ s.
                     let mut row: Vec<(usize, f64)> = local_row(i, *g, 3)
@@ -364,14 +371,15 @@ impl Problem for Transition<'_> {
                         .map(|(e, v)| (e, -v))
                         .collect();
                     row.push((nv, 1.0));
-                    qp.sparse_row(row, *gap);
+                    qp.keyed_sparse_row(row_key(HALF_PLANE, i, j), row, *gap);
                 }
             }
             let b0 = &self.local[i][0];
-            for &(len, [dx, dy]) in &l.legs {
+            for (j, &(len, [dx, dy])) in l.legs.iter().enumerate() {
                 let reach: f64 = b0.iter().map(|r| r.abs()).sum::<f64>() * (dx.abs() + dy.abs());
                 if len + reach * radius >= self.reach_limit {
-                    qp.sparse_row(
+                    qp.keyed_sparse_row(
+                        row_key(REACH, i, j),
                         local_row(i, [dx, 0.0, 0.0, dy, 0.0, 0.0], 1),
                         self.reach_limit - len,
                     );
@@ -380,11 +388,14 @@ impl Problem for Transition<'_> {
         }
         for c in 0..2 {
             for j in 2..k - 1 {
-                qp.sparse_row(vec![(value(c, j), 1.0)], radius);
-                qp.sparse_row(vec![(value(c, j), -1.0)], radius);
+                let key = |sign| row_key(TRUST, value(c, j), sign);
+                qp.keyed_sparse_row(key(0), vec![(value(c, j), 1.0)], radius);
+                qp.keyed_sparse_row(key(1), vec![(value(c, j), -1.0)], radius);
             }
         }
+        qp.warm = self.warm.borrow().clone();
         let sol = qp.solve();
+        *self.warm.borrow_mut() = sol.active.clone();
         if !sol.usable {
             return Ok((vec![0.0; n], 0.0, sol.status, false));
         }
@@ -492,6 +503,7 @@ fn transition_with<'a>(
         local: Vec::new(),
         options: *options,
         reach_limit: (lt + ls) * (1.0 - REACH_MARGIN),
+        warm: Default::default(),
     };
     problem.local = problem
         .instants
