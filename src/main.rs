@@ -61,7 +61,7 @@ enum Command {
         #[arg(long)]
         robot_urdf: Option<PathBuf>,
     },
-    /// Refine the hip knots with the Clarabel SQP: prints the docs/api.md
+    /// Refine the hip knots with the SQP: prints the docs/api.md
     /// optimise response.
     Optimise {
         /// Request JSON file, or `-` for standard input.

@@ -255,3 +255,58 @@ fn bad_options_name_their_field() {
         assert_eq!(e.field_name(), Some(field));
     }
 }
+
+/// The SQP's QPs solved exactly by the active-set method reach Clarabel's
+/// optimum (docs/model.md §9, *The QP solver*): both presets, every
+/// `knots_per_phase`, driven to the optimum (`tolerance` 1e-10).
+#[test]
+fn the_active_set_qp_reaches_clarabels_optimum() {
+    use gaitplan::plan::optimise::qp::Solver;
+    for preset in [Preset::PaperFig7, Preset::PaperFig8] {
+        let m = model(preset.gait());
+        for k in 0..=32 {
+            let run = |solver| {
+                let o = Options {
+                    knots_per_phase: k,
+                    tolerance: 1e-10,
+                    max_iterations: 1000,
+                    solver,
+                    ..Options::default()
+                };
+                optimise(&m, &o, false).unwrap()
+            };
+            let (exact, reference) = (run(Solver::ActiveSet), run(Solver::Clarabel));
+            assert_eq!(exact.status, Status::Converged, "{preset:?} m = {k}");
+            let gap = (exact.margin.min - reference.margin.min).abs();
+            assert!(gap <= 1e-6, "{preset:?} m = {k}: {gap:e} m apart");
+        }
+    }
+}
+
+/// The same in 3-D, for every `knots_per_phase` the active-set method takes
+/// (its null space up to 68 dimensions: `m ≤ 16`; above, Clarabel solves
+/// either way), at the default tolerance.
+#[test]
+fn the_active_set_qp_reaches_clarabels_3d_optimum() {
+    use gaitplan::model::lateral::{Lateral, LateralSpec, LinkOverrides};
+    use gaitplan::plan::optimise::optimise_lateral_until;
+    use gaitplan::plan::optimise::qp::Solver;
+    for preset in [Preset::PaperFig7, Preset::PaperFig8] {
+        let m = model(preset.gait());
+        let l = Lateral::new(&m.robot, LateralSpec::default(), LinkOverrides::default()).unwrap();
+        for k in 0..=16 {
+            let run = |solver| {
+                let o = Options {
+                    knots_per_phase: k,
+                    solver,
+                    ..Options::default()
+                };
+                optimise_lateral_until(&m, &l, l.default_knots(), &o, false, &|| false).unwrap()
+            };
+            let (exact, reference) = (run(Solver::ActiveSet), run(Solver::Clarabel));
+            assert_eq!(exact.status, reference.status, "{preset:?} m = {k}");
+            let gap = (exact.margin.min - reference.margin.min).abs();
+            assert!(gap <= 1e-6, "{preset:?} m = {k}: {gap:e} m apart");
+        }
+    }
+}

@@ -203,7 +203,7 @@ async fn plan(State(s): State<Arc<Shared>>, body: Negotiated) -> Result<Response
     Ok(body.encode::<PlanRequest>(&out))
 }
 
-/// Refine the hip knots with the Clarabel SQP (docs/api.md `optimise`).
+/// Refine the hip knots with the SQP (docs/api.md `optimise`).
 #[utoipa::path(
     post, path = "/v1/optimise", tag = "planner",
     request_body(

@@ -657,3 +657,108 @@ fn cholesky(h: &[f64], n: usize) -> Option<Vec<f64>> {
     }
     Some(l)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::qp::{Qp, Solver};
+
+    /// A random epigraph QP of the SQP's shape: `max s − ρ/2‖x‖²` under
+    /// rows `s ≤ g_i + a_i·x`, a box `|x_k| ≤ Δ` and two equalities.
+    fn random_qp(seed: u64, n: usize, rows: usize) -> Qp {
+        let mut state = seed;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let mut qp = Qp::new(n + 1);
+        for k in 0..n {
+            qp.p[k][k] = 1e-2 * (1.0 + next().abs());
+        }
+        qp.p[0][1] = 1e-3;
+        qp.p[1][0] = 1e-3;
+        qp.q[n] = -1.0;
+        qp.epigraph = Some(n);
+        qp.equalities.push(vec![(0, 1.0), (2, -1.0), (3, 0.5)]);
+        qp.equalities.push(vec![(1, 1.0), (4, 1.0)]);
+        for r in 0..rows {
+            let mut a: Vec<(usize, f64)> = (0..n).map(|k| (k, -next())).collect();
+            a.push((n, 1.0));
+            qp.keyed_sparse_row(r as u64, a, 0.1 + 0.05 * next());
+        }
+        for k in 0..n {
+            qp.keyed_sparse_row((1000 + 2 * k) as u64, vec![(k, 1.0)], 0.3);
+            qp.keyed_sparse_row((1001 + 2 * k) as u64, vec![(k, -1.0)], 0.3);
+        }
+        qp
+    }
+
+    fn clarabel(qp: &Qp) -> Vec<f64> {
+        let mut c = qp.clone();
+        c.solver = Solver::Clarabel;
+        let s = c.solve();
+        assert!(s.usable, "{}", s.status);
+        s.x
+    }
+
+    fn objective(qp: &Qp, x: &[f64]) -> f64 {
+        let n = x.len();
+        let quad: f64 = (0..n)
+            .flat_map(|i| (0..n).map(move |j| (i, j)))
+            .map(|(i, j)| 0.5 * x[i] * qp.p[i][j] * x[j])
+            .sum();
+        quad + qp.q.iter().zip(x).map(|(a, b)| a * b).sum::<f64>()
+    }
+
+    #[test]
+    fn random_qps_reach_clarabels_optimum_and_hold_every_row() {
+        for seed in 0..40 {
+            let qp = random_qp(seed, 8, 30);
+            let (x, active) = super::solve(&qp, 8).expect("the method solves it");
+            let reference = clarabel(&qp);
+            let (f, g) = (objective(&qp, &x), objective(&qp, &reference));
+            assert!((f - g).abs() <= 1e-7, "seed {seed}: {f} vs Clarabel's {g}");
+            for (a, b) in &qp.sparse_rows {
+                let v: f64 = a.iter().map(|&(k, c)| c * x[k]).sum();
+                assert!(
+                    v <= b + 1e-12,
+                    "seed {seed}: a row is violated by {}",
+                    v - b
+                );
+            }
+            for e in &qp.equalities {
+                let v: f64 = e.iter().map(|&(k, c)| c * x[k]).sum();
+                assert!(v.abs() <= 1e-12, "seed {seed}: an equality is off by {v}");
+            }
+            // Started from its own active set, it answers the same.
+            let mut warm = qp.clone();
+            warm.warm = active;
+            let (y, _) = super::solve(&warm, 8).unwrap();
+            let d = x
+                .iter()
+                .zip(&y)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            assert!(
+                d <= 1e-9,
+                "seed {seed}: a warm start moved the answer by {d}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_start_outside_a_row_without_s_is_declined() {
+        let mut qp = random_qp(1, 8, 30);
+        qp.sparse_row(vec![(0, 1.0)], -0.01);
+        assert!(super::solve(&qp, 8).is_none());
+        // Qp::solve then answers with Clarabel.
+        assert!(qp.solve().usable);
+    }
+
+    #[test]
+    fn a_singular_hessian_is_declined() {
+        let mut qp = random_qp(2, 8, 30);
+        qp.p[5][5] = 0.0;
+        assert!(super::solve(&qp, 8).is_none());
+    }
+}

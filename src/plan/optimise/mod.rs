@@ -1,5 +1,5 @@
 //! `optimise`: beyond the paper's grid. A trust-region SQP over the hip knot
-//! values (docs/model.md §9), each step a convex QP solved by Clarabel over the
+//! values (docs/model.md §9), each step a convex QP (`active_set`, or Clarabel) over the
 //! ZMP margin linearised at every evaluation instant.
 //!
 //! At the current knots `p`, every instant `i` has gaps `a_i = x_zmp − x_min`
@@ -145,7 +145,7 @@ pub struct Iteration {
     /// Trust radius after this step (m).
     pub trust_radius: f64,
     pub accepted: bool,
-    /// Clarabel's status for this QP.
+    /// The QP solver's status for this QP (`Solved`, or Clarabel's).
     pub solver_status: String,
 }
 
@@ -226,7 +226,7 @@ impl Problem for Sqp<'_> {
     }
 
     /// The QP at `x` with trust radius `radius`; returns the step, the
-    /// predicted objective gain and Clarabel's status.
+    /// predicted objective gain and the QP solver's status.
     fn step(&self, x: &Point, radius: f64) -> Result<(Vec<f64>, f64, String, bool)> {
         let fam = &self.family;
         let n = fam.len();
@@ -294,7 +294,7 @@ impl Problem for Sqp<'_> {
 struct StepQp {
     qp: Qp,
     s: usize,
-    /// Clarabel's status of the last solve.
+    /// The QP solver's status of the last solve.
     status: String,
 }
 
@@ -416,7 +416,7 @@ fn row_key(kind: u64, i: usize, j: usize) -> u64 {
 }
 
 /// One problem of the trust-region loop: the objective at a point and the
-/// QP step from it (`(δ, predicted gain, Clarabel's status, usable)`).
+/// QP step from it (`(δ, predicted gain, the QP solver's status, usable)`).
 trait Problem {
     fn point(&self, p: Vec<f64>) -> Result<Point>;
     fn step(&self, x: &Point, radius: f64) -> Result<(Vec<f64>, f64, String, bool)>;
