@@ -17,6 +17,12 @@
 //! `d = −L⁻ᵀQ₂Q₂ᵀL⁻¹h` and the multipliers `Rμ = −Q₁ᵀL⁻¹h` cost a few
 //! triangular and orthogonal products.
 //!
+//! A primal start far from the optimum adds and drops rows many times over,
+//! so the rows are first found by a dual (Goldfarb–Idnani) search on the
+//! QP with a small curvature on `s`, which adds only violated rows; the
+//! primal method starts at that point with those rows and, the QPs being
+//! nearly the same, usually confirms them in one iteration.
+//!
 //! It declines (and the caller falls back to Clarabel) when a problem is
 //! outside that shape: no epigraph variable, a start that violates a row
 //! without `s`, a Hessian not positive definite on the null space, a
@@ -30,11 +36,11 @@ use std::sync::Arc;
 const EPS: f64 = 1e-13;
 /// A multiplier above `−TOL_DUAL` is taken as nonnegative.
 const TOL_DUAL: f64 = 1e-12;
-/// The largest null space solved here. A cold start adds and drops rows
-/// several times over before it settles, each change `O(n²)`; Clarabel's
-/// cost grows more slowly, and the two measure alike at about this size
-/// (the 3-D family with `m = 16`, the walks' transitions).
-pub const MAX_DIMENSION: usize = 68;
+/// The largest null space solved here: each added or dropped row costs
+/// `O(n²)`, and the first QP of a run adds and drops hundreds. Measured:
+/// the walks' transitions (up to 90) solve twice as fast as with Clarabel,
+/// the 3-D family at `m = 32` (132) slower.
+pub const MAX_DIMENSION: usize = 100;
 
 /// The equalities' null space and the Hessian on it: the same for every
 /// QP of one SQP run, so kept between calls (see [`reduction`]).
@@ -120,7 +126,15 @@ pub fn solve(qp: &Qp, s: usize) -> Option<(Vec<f64>, Vec<u64>)> {
             .filter(|&i| keys[i] != UNKEYED && warm.contains(&keys[i]))
             .collect()
     };
-    let (x, active) = ActiveSet::new(&red, qp, s, rows, scale_s)?.run(&guess)?;
+    let mut set = ActiveSet::new(&red, qp, s, rows, scale_s)?;
+    let guess = match dual_search(&red, &set.rows, &set.g, scale_s, &guess) {
+        Some((rows, u)) => {
+            set.start_at(u);
+            rows
+        }
+        None => guess,
+    };
+    let (x, active) = set.run(&guess)?;
     Some((x, active.into_iter().map(|i| keys[i]).collect()))
 }
 
@@ -351,6 +365,19 @@ impl<'a> ActiveSet<'a> {
         self.q.clear();
         self.q.resize(nr * nr, 0.0);
         (0..nr).for_each(|i| self.q[i * nr + i] = 1.0);
+    }
+
+    /// Moves the start to `u` (which must hold every row without `s`),
+    /// with `s` at the smallest gap there.
+    fn start_at(&mut self, u: Vec<f64>) {
+        self.u = u;
+        self.red.lift(&self.u, &mut self.x);
+        let gap = |r: &Row| r.b - sparse_dot(&r.a, &self.x);
+        let reference = (0..self.rows.len())
+            .filter(|&i| self.rows[i].c > 0.0)
+            .min_by(|&i, &j| gap(&self.rows[i]).total_cmp(&gap(&self.rows[j])))
+            .expect("a row with s");
+        self.reset(reference);
     }
 
     /// `s` at the current point: the reference row's gap.
@@ -592,7 +619,12 @@ impl<'a> ActiveSet<'a> {
                             }
                         }
                         if !self.add(i) {
-                            return None;
+                            // Nearly dependent rows: start the working set
+                            // again from the reference here.
+                            self.reset(self.reference);
+                            if !self.add(i) {
+                                return None;
+                            }
                         }
                     }
                     at_minimum = false;
@@ -610,6 +642,180 @@ impl<'a> ActiveSet<'a> {
         out.push(self.s_value());
         out.extend_from_slice(&self.x[self.s..]);
         out
+    }
+}
+
+/// The rows active at the optimum of the QP with `s` given the small
+/// curvature `ε` (so that the whole Hessian is positive definite), found by
+/// the dual method of Goldfarb and Idnani: from the unconstrained minimum,
+/// the most violated row is added each time, dropping the rows whose
+/// multipliers would turn negative. It adds only rows that are violated,
+/// so it does not wander as a primal start far from the optimum does; the
+/// primal method then solves the exact QP from its rows.
+fn dual_search(
+    red: &Reduction,
+    rows: &[Row],
+    g: &[f64],
+    scale_s: f64,
+    guess: &[usize],
+) -> Option<(Vec<usize>, Vec<f64>)> {
+    let nr = red.nr;
+    let n = nr + 1;
+    let lmin = (0..nr)
+        .map(|i| red.l[i * nr + i])
+        .fold(f64::INFINITY, f64::min);
+    let eps = 1e-3 * lmin * lmin;
+    // L of blockdiag(ZᵀPZ, ε), row-major.
+    let mut l = vec![0.0; n * n];
+    for i in 0..nr {
+        l[i * n..i * n + nr].copy_from_slice(&red.l[i * nr..(i + 1) * nr]);
+    }
+    l[n * n - 1] = eps.sqrt();
+    let forward = |v: &mut [f64]| {
+        for i in 0..n {
+            let s = dot(&l[i * n..i * n + i], &v[..i]);
+            v[i] = (v[i] - s) / l[i * n + i];
+        }
+    };
+    let backward = |v: &mut [f64]| {
+        for i in (0..n).rev() {
+            let s: f64 = (i + 1..n).map(|j| l[j * n + i] * v[j]).sum();
+            v[i] = (v[i] - s) / l[i * n + i];
+        }
+    };
+    // The unconstrained minimum v = −G⁻¹(g, −σ).
+    let mut v: Vec<f64> = g.iter().copied().chain([-scale_s]).map(|x| -x).collect();
+    forward(&mut v);
+    backward(&mut v);
+    let mut q = vec![0.0; n * n];
+    (0..n).for_each(|i| q[i * n + i] = 1.0);
+    let mut r: Vec<Vec<f64>> = Vec::new();
+    let mut active: Vec<usize> = Vec::new();
+    let mut lambda: Vec<f64> = Vec::new();
+    let mut in_set = vec![false; rows.len()];
+    let size = rows.iter().map(|r| r.b.abs()).fold(1e-3, f64::max);
+    let tol = 1e-12 * size;
+    // The row's normal (Zᵀa, c) in (u, s).
+    let normal = |i: usize| {
+        let mut nv = vec![0.0; n];
+        red.project(&rows[i].a, &mut nv[..nr]);
+        nv[nr] = rows[i].c;
+        nv
+    };
+    let rotate = |q: &mut [f64], a: usize, b: usize, c: f64, s: f64| {
+        let (lo, hi) = q.split_at_mut(b * n);
+        for (x, y) in lo[a * n..(a + 1) * n].iter_mut().zip(hi[..n].iter_mut()) {
+            let (xa, xb) = (*x, *y);
+            *x = c * xa + s * xb;
+            *y = -s * xa + c * xb;
+        }
+    };
+    let mut x = vec![0.0; red.z.len() / nr];
+    let budget = 4 * (rows.len() + n) + 50;
+    let mut steps = 0;
+    let mut guessed = guess.iter();
+    loop {
+        // A guessed row that is violated, else the most violated row.
+        red.lift(&v[..nr], &mut x);
+        let slack = |i: usize| rows[i].b - sparse_dot(&rows[i].a, &x) - rows[i].c * v[nr];
+        let next = guessed
+            .by_ref()
+            .map(|&i| (i, slack(i)))
+            .find(|&(i, s)| !in_set[i] && s < -tol);
+        let Some((p, sp)) = next.or_else(|| {
+            (0..rows.len())
+                .filter(|&i| !in_set[i])
+                .map(|i| (i, slack(i)))
+                .filter(|&(_, s)| s < -tol)
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+        }) else {
+            return Some((active, v[..nr].to_vec()));
+        };
+        let mut sp = sp;
+        let np = normal(p);
+        let mut lambda_p = 0.0;
+        loop {
+            steps += 1;
+            if steps > budget {
+                return None;
+            }
+            let k = active.len();
+            // d = Qᵀ L⁻¹ (−n_p): the row as Cᵀv ≥ c₀.
+            let mut w: Vec<f64> = np.iter().map(|x| -x).collect();
+            forward(&mut w);
+            let d: Vec<f64> = q.chunks_exact(n).map(|c| dot(c, &w)).collect();
+            // The primal step z = L⁻ᵀ Q₂ d₂ and the dual one R⁻¹d₁.
+            let mut z = vec![0.0; n];
+            for (c, col) in q.chunks_exact(n).enumerate().skip(k) {
+                z.iter_mut().zip(col).for_each(|(z, q)| *z += d[c] * q);
+            }
+            backward(&mut z);
+            let mut rd = vec![0.0; k];
+            for i in (0..k).rev() {
+                let t: f64 = (i + 1..k).map(|j| r[j][i] * rd[j]).sum();
+                rd[i] = (d[i] - t) / r[i][i];
+            }
+            let zn: f64 = -dot(&z, &np);
+            let full = if zn > EPS * norm(&z) * norm(&np) {
+                -sp / zn
+            } else {
+                f64::INFINITY
+            };
+            let partial = (0..k)
+                .filter(|&j| rd[j] > 0.0)
+                .map(|j| (j, lambda[j] / rd[j]))
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            let t = partial.map_or(full, |(_, t)| t.min(full));
+            if !t.is_finite() {
+                return None;
+            }
+            if full.is_finite() {
+                v.iter_mut().zip(&z).for_each(|(v, z)| *v += t * z);
+            }
+            lambda.iter_mut().zip(&rd).for_each(|(u, r)| *u -= t * r);
+            lambda_p += t;
+            if t == full {
+                // Add p: fold d[k..] into d[k].
+                let mut d = d;
+                for j in (k + 1..n).rev() {
+                    if d[j] != 0.0 {
+                        let (c, sn, rr) = givens(d[j - 1], d[j]);
+                        d[j - 1] = rr;
+                        d[j] = 0.0;
+                        rotate(&mut q, j - 1, j, c, sn);
+                    }
+                }
+                d.truncate(k + 1);
+                d.resize(n, 0.0);
+                r.push(d);
+                active.push(p);
+                lambda.push(lambda_p);
+                in_set[p] = true;
+                break;
+            }
+            // Drop the row whose multiplier reached zero, then go on with p.
+            let (j, _) = partial.expect("a partial step");
+            in_set[active.remove(j)] = false;
+            lambda.remove(j);
+            r.remove(j);
+            for c in j..r.len() {
+                let (a, b) = (r[c][c], r[c][c + 1]);
+                if b == 0.0 {
+                    continue;
+                }
+                let (cs, sn, rr) = givens(a, b);
+                r[c][c] = rr;
+                r[c][c + 1] = 0.0;
+                for col in r.iter_mut().skip(c + 1) {
+                    let (x0, y0) = (col[c], col[c + 1]);
+                    col[c] = cs * x0 + sn * y0;
+                    col[c + 1] = -sn * x0 + cs * y0;
+                }
+                rotate(&mut q, c, c + 1, cs, sn);
+            }
+            red.lift(&v[..nr], &mut x);
+            sp = rows[p].b - sparse_dot(&rows[p].a, &x) - rows[p].c * v[nr];
+        }
     }
 }
 

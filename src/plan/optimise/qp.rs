@@ -2,7 +2,7 @@
 //!
 //! Problems here are small (a few dozen variables, a few hundred rows). An
 //! SQP step's QP maximises an epigraph variable `s`, and the dense
-//! active-set method of [`super::active_set`] solves it exactly; Clarabel
+//! active-set method of `active_set` solves it exactly; Clarabel
 //! (an interior point, the reference) solves what that method declines, and
 //! every QP when [`Solver::Clarabel`] is asked for. Every constraint is a
 //! row `a·x ≤ b` (Clarabel's nonnegative cone on the slack `b − a·x`).
