@@ -284,7 +284,7 @@ fn the_active_set_qp_reaches_clarabels_optimum() {
 }
 
 /// The same in 3-D, for every `knots_per_phase` the active-set method takes
-/// (its null space up to 68 dimensions: `m ≤ 16`; above, Clarabel solves
+/// (its null space up to 100 dimensions: `m ≤ 24`; above, Clarabel solves
 /// either way), at the default tolerance.
 #[test]
 fn the_active_set_qp_reaches_clarabels_3d_optimum() {
@@ -294,7 +294,7 @@ fn the_active_set_qp_reaches_clarabels_3d_optimum() {
     for preset in [Preset::PaperFig7, Preset::PaperFig8] {
         let m = model(preset.gait());
         let l = Lateral::new(&m.robot, LateralSpec::default(), LinkOverrides::default()).unwrap();
-        for k in 0..=16 {
+        for k in 0..=24 {
             let run = |solver| {
                 let o = Options {
                     knots_per_phase: k,
