@@ -266,20 +266,12 @@ impl Reduction {
 
     /// `L⁻¹v` in place.
     fn forward(&self, v: &mut [f64]) {
-        let n = self.nr;
-        for i in 0..n {
-            let s = dot(&self.l[i * n..i * n + i], &v[..i]);
-            v[i] = (v[i] - s) / self.l[i * n + i];
-        }
+        forward(&self.l, v);
     }
 
     /// `L⁻ᵀv` in place.
     fn backward(&self, v: &mut [f64]) {
-        let n = self.nr;
-        for i in (0..n).rev() {
-            let s: f64 = (i + 1..n).map(|j| self.l[j * n + i] * v[j]).sum();
-            v[i] = (v[i] - s) / self.l[i * n + i];
-        }
+        backward(&self.l, v);
     }
 }
 
@@ -298,10 +290,8 @@ struct ActiveSet<'a> {
     reference: usize,
     active: Vec<usize>,
     in_set: Vec<bool>,
-    /// `Q` (`nr × nr`, column by column) and `R`'s columns (each of length
-    /// `nr`, zero below its diagonal) of `L⁻¹N`.
-    q: Vec<f64>,
-    r: Vec<Vec<f64>>,
+    /// The QR factorisation of `L⁻¹N`.
+    qr: Qr,
     s: usize,
     /// `σ = −q_s`.
     scale_s: f64,
@@ -344,8 +334,7 @@ impl<'a> ActiveSet<'a> {
             active: Vec::new(),
             in_set: vec![false; rows.len()],
             rows,
-            q: Vec::new(),
-            r: Vec::new(),
+            qr: Qr::new(nr),
             s,
             scale_s,
             size,
@@ -361,10 +350,7 @@ impl<'a> ActiveSet<'a> {
         self.reference = reference;
         self.in_set[reference] = true;
         self.active.clear();
-        self.r.clear();
-        self.q.clear();
-        self.q.resize(nr * nr, 0.0);
-        (0..nr).for_each(|i| self.q[i * nr + i] = 1.0);
+        self.qr = Qr::new(nr);
     }
 
     /// Moves the start to `u` (which must hold every row without `s`),
@@ -410,67 +396,28 @@ impl<'a> ActiveSet<'a> {
     /// Appends row `i` to the working set; false (and the set unchanged)
     /// when it is numerically dependent on it.
     fn add(&mut self, i: usize) -> bool {
-        let nr = self.red.nr;
-        let k = self.active.len();
-        if k >= nr {
+        if self.active.len() >= self.red.nr {
             return false;
         }
         let mut w = self.normal(i);
         self.red.forward(&mut w);
         let size = norm(&w);
-        // z = Qᵀw, then rotations fold z[k..] into z[k]; they act on Q's
-        // columns k.. only, where R's columns are zero.
-        let mut z: Vec<f64> = self.q.chunks_exact(nr).map(|c| dot(c, &w)).collect();
-        for j in (k + 1..nr).rev() {
-            if z[j] != 0.0 {
-                let (c, sn, rr) = givens(z[j - 1], z[j]);
-                z[j - 1] = rr;
-                z[j] = 0.0;
-                self.rotate_q(j - 1, j, c, sn);
-            }
-        }
+        let mut z = self.qr.qt(&w);
+        let k = self.qr.fold(&mut z);
         if z[k].abs().partial_cmp(&(1e-12 * size)) != Some(std::cmp::Ordering::Greater) {
             return false;
         }
-        z[k + 1..].iter_mut().for_each(|x| *x = 0.0);
-        self.r.push(z);
+        self.qr.push(z);
         self.active.push(i);
         self.in_set[i] = true;
         true
     }
 
-    /// Drops the `j`-th active row (not the reference) and retriangulates.
+    /// Drops the `j`-th active row (not the reference).
     fn drop_at(&mut self, j: usize) {
         let i = self.active.remove(j);
         self.in_set[i] = false;
-        self.r.remove(j);
-        for c in j..self.r.len() {
-            let (a, b) = (self.r[c][c], self.r[c][c + 1]);
-            if b == 0.0 {
-                continue;
-            }
-            let (cs, sn, rr) = givens(a, b);
-            self.r[c][c] = rr;
-            self.r[c][c + 1] = 0.0;
-            for col in self.r.iter_mut().skip(c + 1) {
-                let (x, y) = (col[c], col[c + 1]);
-                col[c] = cs * x + sn * y;
-                col[c + 1] = -sn * x + cs * y;
-            }
-            self.rotate_q(c, c + 1, cs, sn);
-        }
-    }
-
-    /// `Q ← QGᵀ` for the rotation of coordinates `(a, b)`.
-    fn rotate_q(&mut self, a: usize, b: usize, c: f64, s: f64) {
-        let nr = self.red.nr;
-        let (lo, hi) = self.q.split_at_mut(b * nr);
-        let (qa, qb) = (&mut lo[a * nr..(a + 1) * nr], &mut hi[..nr]);
-        for (x, y) in qa.iter_mut().zip(qb.iter_mut()) {
-            let (xa, xb) = (*x, *y);
-            *x = c * xa + s * xb;
-            *y = -s * xa + c * xb;
-        }
+        self.qr.remove(j);
     }
 
     /// Makes row `reference` (with `s`, active at the current point) carry
@@ -504,24 +451,25 @@ impl<'a> ActiveSet<'a> {
             *h += g + self.scale_s * a;
         }
         self.red.forward(&mut h);
-        let z: Vec<f64> = self.q.chunks_exact(nr).map(|c| dot(c, &h)).collect();
+        let z = self.qr.qt(&h);
         let k = self.active.len();
+        let r = &self.qr.r;
         // R μ = −z₁.
         let mut mu = vec![0.0; k];
         for i in (0..k).rev() {
-            let v: f64 = (i + 1..k).map(|j| self.r[j][i] * mu[j]).sum();
-            mu[i] = (-z[i] - v) / self.r[i][i];
+            let v: f64 = (i + 1..k).map(|j| r[j][i] * mu[j]).sum();
+            mu[i] = (-z[i] - v) / r[i][i];
         }
         // Lᵀd = −Q₂z₂ (+ Q₁R⁻ᵀ shift).
         let mut y: Vec<f64> = (0..k).map(|_| 0.0).collect();
         if let Some(shift) = shift {
             for i in 0..k {
-                let v = shift[i] - (0..i).map(|j| self.r[i][j] * y[j]).sum::<f64>();
-                y[i] = v / self.r[i][i];
+                let v = shift[i] - (0..i).map(|j| r[i][j] * y[j]).sum::<f64>();
+                y[i] = v / r[i][i];
             }
         }
         let mut d = vec![0.0; nr];
-        for (c, col) in self.q.chunks_exact(nr).enumerate() {
+        for (c, col) in self.qr.q.chunks_exact(nr).enumerate() {
             let w = if c < k { y[c] } else { -z[c] };
             d.iter_mut().zip(col).for_each(|(d, q)| *d += w * q);
         }
@@ -671,25 +619,13 @@ fn dual_search(
         l[i * n..i * n + nr].copy_from_slice(&red.l[i * nr..(i + 1) * nr]);
     }
     l[n * n - 1] = eps.sqrt();
-    let forward = |v: &mut [f64]| {
-        for i in 0..n {
-            let s = dot(&l[i * n..i * n + i], &v[..i]);
-            v[i] = (v[i] - s) / l[i * n + i];
-        }
-    };
-    let backward = |v: &mut [f64]| {
-        for i in (0..n).rev() {
-            let s: f64 = (i + 1..n).map(|j| l[j * n + i] * v[j]).sum();
-            v[i] = (v[i] - s) / l[i * n + i];
-        }
-    };
+    let forward = |v: &mut [f64]| forward(&l, v);
+    let backward = |v: &mut [f64]| backward(&l, v);
     // The unconstrained minimum v = −G⁻¹(g, −σ).
     let mut v: Vec<f64> = g.iter().copied().chain([-scale_s]).map(|x| -x).collect();
     forward(&mut v);
     backward(&mut v);
-    let mut q = vec![0.0; n * n];
-    (0..n).for_each(|i| q[i * n + i] = 1.0);
-    let mut r: Vec<Vec<f64>> = Vec::new();
+    let mut qr = Qr::new(n);
     let mut active: Vec<usize> = Vec::new();
     let mut lambda: Vec<f64> = Vec::new();
     let mut in_set = vec![false; rows.len()];
@@ -701,14 +637,6 @@ fn dual_search(
         red.project(&rows[i].a, &mut nv[..nr]);
         nv[nr] = rows[i].c;
         nv
-    };
-    let rotate = |q: &mut [f64], a: usize, b: usize, c: f64, s: f64| {
-        let (lo, hi) = q.split_at_mut(b * n);
-        for (x, y) in lo[a * n..(a + 1) * n].iter_mut().zip(hi[..n].iter_mut()) {
-            let (xa, xb) = (*x, *y);
-            *x = c * xa + s * xb;
-            *y = -s * xa + c * xb;
-        }
     };
     let mut x = vec![0.0; red.z.len() / nr];
     let budget = 4 * (rows.len() + n) + 50;
@@ -743,17 +671,17 @@ fn dual_search(
             // d = Qᵀ L⁻¹ (−n_p): the row as Cᵀv ≥ c₀.
             let mut w: Vec<f64> = np.iter().map(|x| -x).collect();
             forward(&mut w);
-            let d: Vec<f64> = q.chunks_exact(n).map(|c| dot(c, &w)).collect();
+            let d = qr.qt(&w);
             // The primal step z = L⁻ᵀ Q₂ d₂ and the dual one R⁻¹d₁.
             let mut z = vec![0.0; n];
-            for (c, col) in q.chunks_exact(n).enumerate().skip(k) {
+            for (c, col) in qr.q.chunks_exact(n).enumerate().skip(k) {
                 z.iter_mut().zip(col).for_each(|(z, q)| *z += d[c] * q);
             }
             backward(&mut z);
             let mut rd = vec![0.0; k];
             for i in (0..k).rev() {
-                let t: f64 = (i + 1..k).map(|j| r[j][i] * rd[j]).sum();
-                rd[i] = (d[i] - t) / r[i][i];
+                let t: f64 = (i + 1..k).map(|j| qr.r[j][i] * rd[j]).sum();
+                rd[i] = (d[i] - t) / qr.r[i][i];
             }
             let zn: f64 = -dot(&z, &np);
             let full = if zn > EPS * norm(&z) * norm(&np) {
@@ -775,19 +703,9 @@ fn dual_search(
             lambda.iter_mut().zip(&rd).for_each(|(u, r)| *u -= t * r);
             lambda_p += t;
             if t == full {
-                // Add p: fold d[k..] into d[k].
                 let mut d = d;
-                for j in (k + 1..n).rev() {
-                    if d[j] != 0.0 {
-                        let (c, sn, rr) = givens(d[j - 1], d[j]);
-                        d[j - 1] = rr;
-                        d[j] = 0.0;
-                        rotate(&mut q, j - 1, j, c, sn);
-                    }
-                }
-                d.truncate(k + 1);
-                d.resize(n, 0.0);
-                r.push(d);
+                qr.fold(&mut d);
+                qr.push(d);
                 active.push(p);
                 lambda.push(lambda_p);
                 in_set[p] = true;
@@ -797,25 +715,108 @@ fn dual_search(
             let (j, _) = partial.expect("a partial step");
             in_set[active.remove(j)] = false;
             lambda.remove(j);
-            r.remove(j);
-            for c in j..r.len() {
-                let (a, b) = (r[c][c], r[c][c + 1]);
-                if b == 0.0 {
-                    continue;
-                }
-                let (cs, sn, rr) = givens(a, b);
-                r[c][c] = rr;
-                r[c][c + 1] = 0.0;
-                for col in r.iter_mut().skip(c + 1) {
-                    let (x0, y0) = (col[c], col[c + 1]);
-                    col[c] = cs * x0 + sn * y0;
-                    col[c + 1] = -sn * x0 + cs * y0;
-                }
-                rotate(&mut q, c, c + 1, cs, sn);
-            }
+            qr.remove(j);
             red.lift(&v[..nr], &mut x);
             sp = rows[p].b - sparse_dot(&rows[p].a, &x) - rows[p].c * v[nr];
         }
+    }
+}
+
+/// `Q [R; 0]` of the working rows' normals (scaled by `L⁻¹`), kept up to
+/// date by Givens rotations as rows come and go.
+struct Qr {
+    n: usize,
+    /// `Q`, `n × n`, column by column.
+    q: Vec<f64>,
+    /// `R`'s columns, each of length `n`, zero below its diagonal.
+    r: Vec<Vec<f64>>,
+}
+
+impl Qr {
+    fn new(n: usize) -> Qr {
+        let mut q = vec![0.0; n * n];
+        (0..n).for_each(|i| q[i * n + i] = 1.0);
+        Qr {
+            n,
+            q,
+            r: Vec::new(),
+        }
+    }
+
+    /// `Qᵀw`.
+    fn qt(&self, w: &[f64]) -> Vec<f64> {
+        self.q.chunks_exact(self.n).map(|c| dot(c, w)).collect()
+    }
+
+    /// Folds `z = Qᵀw`'s entries from `k = R`'s width on into `z[k]`,
+    /// rotating `Q`'s columns `k..` (where `R` is zero); returns `k`.
+    fn fold(&mut self, z: &mut [f64]) -> usize {
+        let k = self.r.len();
+        for j in (k + 1..self.n).rev() {
+            if z[j] != 0.0 {
+                let (c, sn, rr) = givens(z[j - 1], z[j]);
+                z[j - 1] = rr;
+                z[j] = 0.0;
+                self.rotate(j - 1, j, c, sn);
+            }
+        }
+        k
+    }
+
+    /// Appends the folded `z` as `R`'s next column.
+    fn push(&mut self, mut z: Vec<f64>) {
+        let k = self.r.len();
+        z[k + 1..].iter_mut().for_each(|x| *x = 0.0);
+        self.r.push(z);
+    }
+
+    /// Removes `R`'s `j`-th column and retriangulates.
+    fn remove(&mut self, j: usize) {
+        self.r.remove(j);
+        for c in j..self.r.len() {
+            let (a, b) = (self.r[c][c], self.r[c][c + 1]);
+            if b == 0.0 {
+                continue;
+            }
+            let (cs, sn, rr) = givens(a, b);
+            self.r[c][c] = rr;
+            self.r[c][c + 1] = 0.0;
+            for col in self.r.iter_mut().skip(c + 1) {
+                let (x, y) = (col[c], col[c + 1]);
+                col[c] = cs * x + sn * y;
+                col[c + 1] = -sn * x + cs * y;
+            }
+            self.rotate(c, c + 1, cs, sn);
+        }
+    }
+
+    /// `Q ← QGᵀ` for the rotation of coordinates `(a, b)`, `a < b`.
+    fn rotate(&mut self, a: usize, b: usize, c: f64, s: f64) {
+        let n = self.n;
+        let (lo, hi) = self.q.split_at_mut(b * n);
+        for (x, y) in lo[a * n..(a + 1) * n].iter_mut().zip(hi[..n].iter_mut()) {
+            let (xa, xb) = (*x, *y);
+            *x = c * xa + s * xb;
+            *y = -s * xa + c * xb;
+        }
+    }
+}
+
+/// `L⁻¹v` in place for a lower triangular `L` (row-major, `n × n`).
+fn forward(l: &[f64], v: &mut [f64]) {
+    let n = v.len();
+    for i in 0..n {
+        let s = dot(&l[i * n..i * n + i], &v[..i]);
+        v[i] = (v[i] - s) / l[i * n + i];
+    }
+}
+
+/// `L⁻ᵀv` in place.
+fn backward(l: &[f64], v: &mut [f64]) {
+    let n = v.len();
+    for i in (0..n).rev() {
+        let s: f64 = (i + 1..n).map(|j| l[j * n + i] * v[j]).sum();
+        v[i] = (v[i] - s) / l[i * n + i];
     }
 }
 
