@@ -698,6 +698,7 @@ impl TryFrom<pb::ReplanRequest> for crate::api::replan::ReplanRequest {
                 y: Some(w.y),
                 dx: Some(w.dx),
                 dy: Some(w.dy),
+                active: Some(w.active),
             }),
         });
         Ok(crate::api::replan::ReplanRequest {
@@ -728,6 +729,7 @@ impl From<&crate::plan::replan::ContinuationHip> for pb::ContinuationHip {
             y: h.y.clone(),
             dx: h.dx.clone(),
             dy: h.dy.clone(),
+            active: h.active.clone(),
         }
     }
 }

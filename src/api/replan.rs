@@ -50,6 +50,8 @@ pub struct WarmStartInput {
     pub y: Option<Vec<f64>>,
     pub dx: Option<Vec<f64>>,
     pub dy: Option<Vec<f64>>,
+    /// The previous answer's `hip.active`; optional.
+    pub active: Option<Vec<u64>>,
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, utoipa::ToSchema)]
@@ -220,6 +222,7 @@ impl ReplanRequest {
                     y: need(&w.y, "y")?,
                     dx: need(&w.dx, "dx")?,
                     dy: need(&w.dy, "dy")?,
+                    active: w.active.clone().unwrap_or_default(),
                 };
                 hip.check()?;
                 Ok::<_, Error>(hip)

@@ -21,6 +21,7 @@ use crate::plan::spatial::{SpatialInstant, SpatialStage};
 use crate::plan::walk::{
     timeline, Instant, PhaseMargin, Piecewise, StepMargin, WalkMargins, WalkReport,
 };
+use rayon::prelude::*;
 
 /// A footstep walk: its plan, strides and hip `(x_h, y_h)` on `[0, t_e]`.
 #[derive(Debug, Clone)]
@@ -766,9 +767,25 @@ impl FootstepWalk {
     /// instant of the walk after it; the whole walk's from 0.
     pub(crate) fn spatial_instants_from(&self, t0: f64) -> Vec<(Instant, SpatialInstant)> {
         self.instants_from(t0)
-            .into_iter()
+            .into_par_iter()
             .map(|i| (i, self.spatial_instant(&i)))
             .collect()
+    }
+
+    /// The walk's index of the continuation's first instant from `t0`
+    /// (the last at or before `t0`, which `t0` replaces), so that every
+    /// instant of a continuation keeps its walk's index.
+    pub(crate) fn first_instant_index(&self, t0: f64) -> usize {
+        let before = self
+            .instants()
+            .iter()
+            .filter(|i| i.t <= t0 + KNOT_TOLERANCE)
+            .count();
+        if t0 > 0.0 {
+            before - 1
+        } else {
+            0
+        }
     }
 
     fn instants_from(&self, t0: f64) -> Vec<Instant> {
@@ -842,7 +859,19 @@ impl FootstepWalk {
         t0: f64,
         with_series: bool,
     ) -> Result<WalkReport> {
-        self.evaluate_unnamed(stage, t0, with_series)
+        self.evaluate_instants(stage, t0, &self.spatial_instants_from(t0), with_series)
+    }
+
+    /// [`Self::evaluate_from`] on the continuation's instants, already
+    /// built (they do not depend on the hip).
+    pub(crate) fn evaluate_instants(
+        &self,
+        stage: &SpatialStage,
+        t0: f64,
+        instants: &[(Instant, SpatialInstant)],
+        with_series: bool,
+    ) -> Result<WalkReport> {
+        self.evaluate_unnamed(stage, t0, instants, with_series)
             .map_err(|e| self.name_footstep(e))
     }
 
@@ -850,6 +879,7 @@ impl FootstepWalk {
         &self,
         stage: &SpatialStage,
         t0: f64,
+        instants: &[(Instant, SpatialInstant)],
         with_series: bool,
     ) -> Result<WalkReport> {
         let mut series = with_series.then(Series::default);
@@ -859,14 +889,19 @@ impl FootstepWalk {
         };
         let f = &self.model.robot.foot;
         let mut scored = Vec::new();
-        for (i, inst) in self.spatial_instants_from(t0) {
+        // The samples' inverse dynamics on both cores, recorded in order.
+        let samples: Vec<Option<Result<SpatialSample>>> = instants
+            .par_iter()
+            .map(|(i, _)| i.sample.then(|| self.sample(i.t, i.side)))
+            .collect();
+        for ((i, inst), sample) in instants.iter().zip(samples) {
             let [x, y] = self.hip(i.t);
-            if i.sample {
-                let s = self.sample(i.t, i.side)?;
+            if let Some(s) = sample {
+                let s = s?;
                 actuators.record_spatial(i.t, &s.joints, &s.torques);
             }
             let out = series.as_mut().filter(|_| i.sample);
-            let (d, gaps) = stage.score(&inst, x, y, out)?;
+            let (d, gaps) = stage.score(inst, x, y, out)?;
             let pivot = if i.sample {
                 inst.feet()
                     .iter()
@@ -879,7 +914,7 @@ impl FootstepWalk {
             } else {
                 0.0
             };
-            scored.push((i, d, gaps, pivot));
+            scored.push((*i, d, gaps, pivot));
         }
         let p = &self.plan;
         let l = p.last();

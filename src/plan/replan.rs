@@ -9,7 +9,7 @@ use crate::motion::foot::{Side, KNOT_TOLERANCE};
 use crate::motion::hip::HipTrajectory;
 use crate::motion::sway::Sway;
 use crate::plan::footsteps::{FootstepWalk, Rejoin};
-use crate::plan::optimise::{optimise_continuation, Options, Status};
+use crate::plan::optimise::{optimise_continuation, Continuation, Guess, Options, Status};
 use crate::plan::search::Stop;
 use crate::plan::spatial::SpatialStage;
 use crate::plan::walk::{Piecewise, WalkReport};
@@ -43,14 +43,25 @@ pub struct ContinuationHip {
     /// m/s
     pub dx: Vec<f64>,
     pub dy: Vec<f64>,
+    /// The rows of the continuation's last QP that were active there
+    /// (opaque keys of an instant and a half-plane or leg): a warm start
+    /// that names them lets the next call's first QP start from them.
+    pub active: Vec<u64>,
 }
 
 impl ContinuationHip {
-    fn of([px, py]: &[Piecewise; 2]) -> ContinuationHip {
+    fn of([px, py]: &[Piecewise; 2], active: Vec<u64>) -> ContinuationHip {
         let t = px.knots().to_vec();
         let (x, dx) = t.iter().map(|&s| (px.eval(s).v, px.eval(s).d)).unzip();
         let (y, dy) = t.iter().map(|&s| (py.eval(s).v, py.eval(s).d)).unzip();
-        ContinuationHip { t, x, y, dx, dy }
+        ContinuationHip {
+            t,
+            x,
+            y,
+            dx,
+            dy,
+            active,
+        }
     }
 
     /// Checks a warm start (field `from.warm_start`): equal lengths, at
@@ -240,20 +251,29 @@ pub fn replan(
                     ),
                 ));
             }
-            w.pieces()
+            (w.pieces(), &w.active[..])
         }
-        None => walk.hip_pieces().clone(),
+        None => (walk.hip_pieces().clone(), &[][..]),
     };
-    let (continuation, status) = optimise_continuation(
+    let guess = Guess {
+        hip: &guess.0,
+        rows: guess.1,
+    };
+    let Continuation {
+        walk: continuation,
+        status,
+        rows,
+        instants,
+    } = optimise_continuation(
         &reference.stage,
         moved,
         t,
         [from.x, from.y],
-        &guess,
+        guess,
         options,
         stop,
     )?;
-    let report = continuation.evaluate_from(&reference.stage, t, series)?;
+    let report = continuation.evaluate_instants(&reference.stage, t, &instants, series)?;
     let whole = &report.margin.whole;
     let capturable = whole.min > 0.0;
     let deficit = (!capturable).then_some(Deficit {
@@ -261,7 +281,7 @@ pub fn replan(
         margin: whole.min,
     });
     let replanned = Replanned {
-        hip: ContinuationHip::of(continuation.hip_pieces()),
+        hip: ContinuationHip::of(continuation.hip_pieces(), rows),
         walk: report,
         capturable,
         deficit,
@@ -394,6 +414,24 @@ pub(crate) mod tests {
         .unwrap()
         .0;
         assert!((warm.walk.margin.whole.min - got).abs() < 1e-6);
+        // The rows of its last QP, the first QP's guess, change only where
+        // the QP starts: without them the answer is the same.
+        assert!(!out.hip.active.is_empty());
+        let mut bare = out.hip.clone();
+        bare.active.clear();
+        let cold = replan(&r, &from, Some(&bare), &Options::default(), false, &|| {
+            false
+        })
+        .unwrap()
+        .0;
+        assert_eq!(cold.hip.t, warm.hip.t);
+        for (a, b) in [(&cold.hip.x, &warm.hip.x), (&cold.hip.y, &warm.hip.y)] {
+            let d = a
+                .iter()
+                .zip(b)
+                .fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
+            assert!(d < 1e-9, "the guess moved the hip by {d} m");
+        }
     }
 
     #[test]

@@ -41,6 +41,9 @@ const TOL_DUAL: f64 = 1e-12;
 /// the walks' transitions (up to 90) solve twice as fast as with Clarabel,
 /// the 3-D family at `m = 32` (132) slower.
 pub const MAX_DIMENSION: usize = 100;
+/// The primal iterations a warm start's rows get before the dual search:
+/// the optimum's own rows take two.
+const GUESSED_ITERATIONS: usize = 10;
 
 /// The equalities' null space and the Hessian on it: the same for every
 /// QP of one SQP run, so kept between calls (see [`reduction`]).
@@ -127,6 +130,18 @@ pub fn solve(qp: &Qp, s: usize) -> Option<(Vec<f64>, Vec<u64>)> {
             .collect()
     };
     let mut set = ActiveSet::new(&red, qp, s, rows, scale_s)?;
+    let named = |(x, active): (Vec<f64>, Vec<usize>)| {
+        Some((x, active.into_iter().map(|i| keys[i]).collect()))
+    };
+    // A warm start that names the optimum's rows (a replan from the state
+    // its previous answer started at) is confirmed in a few primal
+    // iterations; one that does not is given up after them.
+    if !guess.is_empty() {
+        if let Some(found) = set.run(&guess, GUESSED_ITERATIONS) {
+            return named(found);
+        }
+        set.start_at(vec![0.0; red.nr]);
+    }
     let guess = match dual_search(&red, &set.rows, &set.g, scale_s, &guess) {
         Some((rows, u)) => {
             set.start_at(u);
@@ -134,8 +149,8 @@ pub fn solve(qp: &Qp, s: usize) -> Option<(Vec<f64>, Vec<u64>)> {
         }
         None => guess,
     };
-    let (x, active) = set.run(&guess)?;
-    Some((x, active.into_iter().map(|i| keys[i]).collect()))
+    let budget = 4 * (set.rows.len() + red.nr) + 50;
+    named(set.run(&guess, budget)?)
 }
 
 /// The reduction for `qp`'s Hessian and equalities, reused when the last
@@ -477,7 +492,9 @@ impl<'a> ActiveSet<'a> {
         (d, mu)
     }
 
-    fn run(mut self, guess: &[usize]) -> Option<(Vec<f64>, Vec<usize>)> {
+    /// The optimum from the current point with the rows `guess` as
+    /// targets, within `budget` iterations.
+    fn run(&mut self, guess: &[usize], budget: usize) -> Option<(Vec<f64>, Vec<usize>)> {
         // A guessed row joins the working set as a target: the steps move
         // towards it holding with equality, and it is given up only when a
         // blocking row conflicts with it.
@@ -486,7 +503,6 @@ impl<'a> ActiveSet<'a> {
                 self.add(i);
             }
         }
-        let budget = 4 * (self.rows.len() + self.red.nr) + 50;
         let tol = 1e-12 * self.size;
         let mut at_minimum = false;
         let mut dx = vec![0.0; self.nf];
@@ -949,6 +965,19 @@ mod tests {
             assert!(
                 d <= 1e-9,
                 "seed {seed}: a warm start moved the answer by {d}"
+            );
+            // A wrong guess (every bound, each pair in conflict) is given
+            // up, and the dual search finds the same optimum.
+            let mut wrong = qp.clone();
+            wrong.warm = (1000..1016).collect();
+            let (y, _) = super::solve(&wrong, 8).unwrap();
+            let d = x
+                .iter()
+                .zip(&y)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            assert!(
+                d <= 1e-9,
+                "seed {seed}: a wrong guess moved the answer by {d}"
             );
         }
     }

@@ -18,7 +18,8 @@ pub mod qp;
 mod spatial;
 mod walk;
 
-pub use walk::{optimise_continuation, optimise_footstep_walk, shape_transitions};
+pub(crate) use walk::{optimise_continuation, Continuation};
+pub use walk::{optimise_footstep_walk, shape_transitions, Guess};
 
 pub use family::HipFamily;
 pub use spatial::LateralKnot;
@@ -410,9 +411,15 @@ const TRUST: u64 = 2;
 const BOX: u64 = 3;
 
 /// A row's name from one SQP step to the next: its kind, instant (or
-/// variable) and index there.
+/// variable) and index there. Below 2⁵³, so a JSON client keeps it exact.
 fn row_key(kind: u64, i: usize, j: usize) -> u64 {
-    (kind << 56) | ((i as u64) << 16) | j as u64
+    ((i as u64) << 20) | (kind << 16) | j as u64
+}
+
+/// Whether a row belongs to an instant (a half-plane or a leg's reach),
+/// not to a variable's bound.
+fn instant_row(key: u64) -> bool {
+    matches!((key >> 16) & 0xf, HALF_PLANE | REACH)
 }
 
 /// One problem of the trust-region loop: the objective at a point and the

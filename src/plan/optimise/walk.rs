@@ -15,8 +15,8 @@
 
 use super::qp::Qp;
 use super::{
-    row_key, trust_region, Options, Point, Problem, Status, HALF_PLANE, PROXIMAL, REACH,
-    REACH_MARGIN, TRUST,
+    instant_row, row_key, trust_region, Options, Point, Problem, Status, HALF_PLANE, PROXIMAL,
+    REACH, REACH_MARGIN, TRUST,
 };
 use crate::model::error::Result;
 use crate::model::spline::solve_dense;
@@ -24,7 +24,8 @@ use crate::motion::foot::KNOT_TOLERANCE;
 use crate::plan::footsteps::{quintic_return, FootstepWalk};
 use crate::plan::search::Stop;
 use crate::plan::spatial::{SpatialInstant, SpatialStage};
-use crate::plan::walk::{Phase, Piecewise, Walk, WalkSway};
+use crate::plan::walk::{Instant, Phase, Piecewise, Walk, WalkSway};
+use rayon::prelude::*;
 
 /// The longest piece of a shaped transition, as a share of `T_c`.
 const PIECES_PER_PERIOD: f64 = 8.0;
@@ -55,6 +56,9 @@ struct Transition<'a> {
     reach_limit: f64,
     /// The last QP's active rows.
     warm: std::cell::RefCell<Vec<u64>>,
+    /// The key of `instants[0]`'s rows: a continuation's instants keep
+    /// their walk's index, so its rows keep their keys between replans.
+    first_instant: usize,
 }
 
 /// Cubic Hermite weights of `(v_i, s_i, v_{i+1}, s_{i+1})` for the value,
@@ -224,9 +228,15 @@ impl Transition<'_> {
 impl Problem for Transition<'_> {
     fn point(&self, p: Vec<f64>) -> Result<Point> {
         let [x, y] = self.pieces(&p);
+        // The instants on both cores; the first error in time order.
+        let distances: Vec<Result<f64>> = self
+            .instants
+            .par_iter()
+            .map(|inst| self.stage.distance(inst, x.eval(inst.t), y.eval(inst.t)))
+            .collect();
         let mut margin = f64::INFINITY;
-        for inst in &self.instants {
-            margin = margin.min(self.stage.distance(inst, x.eval(inst.t), y.eval(inst.t))?);
+        for d in distances {
+            margin = margin.min(d?);
         }
         let objective = margin - self.options.smoothness_weight * self.energy(&p).0;
         Ok(Point {
@@ -240,45 +250,40 @@ impl Problem for Transition<'_> {
         let nf = self.free();
         let n = 2 * nf;
         let [px, py] = self.pieces(&x.p);
-        let lin = self
+        let lin: Vec<Result<_>> = self
             .instants
-            .iter()
+            .par_iter()
             .map(|inst| {
                 self.stage
                     .linearise_at(inst, px.eval(inst.t), py.eval(inst.t))
             })
-            .collect::<Result<Vec<_>>>()?;
-        // ∂gap/∂p per half-plane: the ZMP's gradient in (x, ẋ, ẍ, y, ẏ, ÿ)
-        // times the local rows of both coordinates.
-        let gradient = |i: usize, g: &[f64; 6]| -> Vec<f64> {
-            let l = &self.local[i];
-            let mut a = vec![0.0; n];
+            .collect();
+        let lin = lin.into_iter().collect::<Result<Vec<_>>>()?;
+        // Per half-plane: its gap, and the most its linear model moves
+        // per unit of trust radius, the 1-norm of ∂gap/∂p (the ZMP's
+        // gradient in (x, ẋ, ẍ, y, ẏ, ÿ) times both coordinates' local rows).
+        let local = &self.local;
+        let norm = |i: usize, g: &[f64; 6]| -> f64 {
+            let l = &local[i];
+            let mut sum = 0.0;
             for c in 0..2 {
-                for o in 0..3 {
-                    for (k, r) in l[o].iter().enumerate() {
-                        a[c * nf + k] += g[3 * c + o] * r;
-                    }
+                for ((r0, r1), r2) in l[0].iter().zip(&l[1]).zip(&l[2]) {
+                    sum += (g[3 * c] * r0 + g[3 * c + 1] * r1 + g[3 * c + 2] * r2).abs();
                 }
             }
-            a
+            sum
         };
-        let rows: Vec<Vec<(f64, Vec<f64>)>> = lin
-            .iter()
+        let rows: Vec<Vec<(f64, f64)>> = lin
+            .par_iter()
             .enumerate()
-            .map(|(i, l)| {
-                l.gaps
-                    .iter()
-                    .map(|(gap, g)| (*gap, gradient(i, g)))
-                    .collect()
-            })
+            .map(|(i, l)| l.gaps.iter().map(|(gap, g)| (*gap, norm(i, g))).collect())
             .collect();
-        let l1 = |a: &[f64]| a.iter().map(|v| v.abs()).sum::<f64>() * radius;
         // A half-plane whose gap stays above the best reachable `s` over the
         // whole trust region never binds, and is left out.
         let upper_bound = rows
             .iter()
             .flatten()
-            .map(|(gap, a)| gap + l1(a))
+            .map(|(gap, a)| gap + a * radius)
             .fold(f64::INFINITY, f64::min);
         let w = self.options.smoothness_weight;
         // The QP in every knot's value and slope (the C² conditions as
@@ -364,14 +369,15 @@ impl Problem for Transition<'_> {
         };
         for (i, (l, plane_rows)) in lin.iter().zip(&rows).enumerate() {
             for (j, ((gap, a), (_, g))) in plane_rows.iter().zip(&l.gaps).enumerate() {
-                if gap - l1(a) <= upper_bound {
+                if gap - a * radius <= upper_bound {
                     // gap + a·δ ≥ s.
                     let mut row: Vec<(usize, f64)> = local_row(i, *g, 3)
                         .into_iter()
                         .map(|(e, v)| (e, -v))
                         .collect();
                     row.push((nv, 1.0));
-                    qp.keyed_sparse_row(row_key(HALF_PLANE, i, j), row, *gap);
+                    let key = row_key(HALF_PLANE, self.first_instant + i, j);
+                    qp.keyed_sparse_row(key, row, *gap);
                 }
             }
             let b0 = &self.local[i][0];
@@ -379,7 +385,7 @@ impl Problem for Transition<'_> {
                 let reach: f64 = b0.iter().map(|r| r.abs()).sum::<f64>() * (dx.abs() + dy.abs());
                 if len + reach * radius >= self.reach_limit {
                     qp.keyed_sparse_row(
-                        row_key(REACH, i, j),
+                        row_key(REACH, self.first_instant + i, j),
                         local_row(i, [dx, 0.0, 0.0, dy, 0.0, 0.0], 1),
                         self.reach_limit - len,
                     );
@@ -504,6 +510,7 @@ fn transition_with<'a>(
         options: *options,
         reach_limit: (lt + ls) * (1.0 - REACH_MARGIN),
         warm: Default::default(),
+        first_instant: 0,
     };
     problem.local = problem
         .instants
@@ -613,20 +620,39 @@ pub fn optimise_footstep_walk(
     Ok((walk.with_hip(hip), status))
 }
 
+/// A continuation found by [`optimise_continuation`].
+pub(crate) struct Continuation {
+    /// The walk with the continuation's hip.
+    pub walk: FootstepWalk,
+    pub status: Status,
+    /// The instants' rows active in its last QP: the next call's guess.
+    pub rows: Vec<u64>,
+    /// Its instants, for its report.
+    pub instants: Vec<(Instant, SpatialInstant)>,
+}
+
+/// Where a continuation's SQP starts: the hip it is moved from, and the
+/// rows a previous answer's last QP had active (its first QP's guess).
+pub struct Guess<'a> {
+    pub hip: &'a [Piecewise; 2],
+    pub rows: &'a [u64],
+}
+
 /// A footstep walk's continuation from `t0` (docs/model.md §12,
 /// *Replanning*): the family on the knots from `t0` to `t_e` with the
 /// hip's value, rate and acceleration `start` at `t0` per coordinate and
-/// `reference`'s rest at `t_e`, optimised from `reference` moved onto
+/// `guess.hip`'s rest at `t_e`, optimised from `guess.hip` moved onto
 /// `start` by [`quintic_return`] over `[t0, t0 + T_c/2]`.
-pub fn optimise_continuation(
+pub(crate) fn optimise_continuation(
     stage: &SpatialStage,
     walk: FootstepWalk,
     t0: f64,
     start: [[f64; 3]; 2],
-    reference: &[Piecewise; 2],
+    guess: Guess,
     options: &Options,
     stop: Stop,
-) -> Result<(FootstepWalk, Status)> {
+) -> Result<Continuation> {
+    let reference = guess.hip;
     let tc = stage.model().gait.step_period;
     let (boundaries, [_, b]) = walk.hip_boundaries();
     let mut from = vec![t0];
@@ -649,20 +675,26 @@ pub fn optimise_continuation(
         let r = reference[c].eval(t0);
         [start[c][0] - r.v, start[c][1] - r.d, start[c][2] - r.dd]
     });
-    let guess =
+    let moved =
         |c: usize, at: f64| reference[c].eval(at).v + quintic_return(at, t0, to, offset[c]).v;
-    let instants = walk
-        .spatial_instants_from(t0)
-        .into_iter()
-        .map(|(_, i)| i)
-        .collect();
-    let (problem, p) = transition_with(stage, t, instants, ends, guess, options);
+    let (times, instants): (Vec<Instant>, Vec<SpatialInstant>) =
+        walk.spatial_instants_from(t0).into_iter().unzip();
+    let (mut problem, p) = transition_with(stage, t, instants, ends, moved, options);
+    problem.first_instant = walk.first_instant_index(t0);
+    *problem.warm.borrow_mut() = guess.rows.to_vec();
     let solved = problem
         .point(p)
         .and_then(|x| trust_region(&problem, x, options, stop));
     let (best, _, status) = solved.map_err(|e| walk.name_footstep(e))?;
     let hip = problem.pieces(&best.p);
-    Ok((walk.with_hip(hip), status))
+    let mut rows = problem.warm.into_inner();
+    rows.retain(|&k| instant_row(k));
+    Ok(Continuation {
+        walk: walk.with_hip(hip),
+        status,
+        rows,
+        instants: times.into_iter().zip(problem.instants).collect(),
+    })
 }
 
 #[cfg(test)]
