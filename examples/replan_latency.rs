@@ -4,7 +4,11 @@
 //! previous answer; the first call (which plans and keeps the walk) is not
 //! counted.
 //!
-//! usage: cargo run --release --example replan_latency -- [--grpc ADDR] [--calls N]
+//! With `--stream HZ` it sends the same warm-started state `N` times over
+//! one `ReplanStream` at `HZ` per second instead, and counts the answers
+//! and the states the server dropped.
+//!
+//! usage: cargo run --release --example replan_latency -- [--grpc ADDR] [--calls N] [--stream HZ]
 //! against a running `gaitplan serve`; prints the median, p90, p99 and max.
 
 use gaitplan::api::proto::pb;
@@ -73,11 +77,19 @@ fn request(t: f64) -> pb::ReplanRequest {
 #[tokio::main]
 async fn main() {
     let mut args = std::env::args().skip(1);
-    let (mut grpc, mut calls) = ("127.0.0.1:50051".to_string(), 100usize);
+    let (mut grpc, mut calls, mut stream) = ("127.0.0.1:50051".to_string(), 100usize, None);
     while let Some(a) = args.next() {
         match a.as_str() {
             "--grpc" => grpc = args.next().expect("--grpc ADDR"),
             "--calls" => calls = args.next().expect("--calls N").parse().expect("a count"),
+            "--stream" => {
+                stream = Some(
+                    args.next()
+                        .expect("--stream HZ")
+                        .parse::<f64>()
+                        .expect("a rate"),
+                )
+            }
             other => panic!("unknown argument {other}"),
         }
     }
@@ -88,6 +100,9 @@ async fn main() {
     let mut req = request(3.6 + 0.18 + 0.5 * (0.9 - 0.18));
     let first = c.replan(req.clone()).await.expect("replans").into_inner();
     req.from.as_mut().unwrap().warm_start = first.hip;
+    if let Some(hz) = stream {
+        return stream_at(&mut c, req, calls, hz).await;
+    }
     let mut times = Vec::with_capacity(calls);
     for _ in 0..calls {
         let start = Instant::now();
@@ -103,5 +118,60 @@ async fn main() {
         at(0.9),
         at(0.99),
         times[times.len() - 1]
+    );
+}
+
+/// `calls` states over one `ReplanStream`, one every `1/hz` s: how many
+/// were answered and dropped, and each answer's delay after its state.
+async fn stream_at(
+    c: &mut pb::planner_client::PlannerClient<tonic::transport::Channel>,
+    req: pb::ReplanRequest,
+    calls: usize,
+    hz: f64,
+) {
+    let (tx, rx) = tokio::sync::mpsc::channel(calls);
+    let sent = std::sync::Arc::new(std::sync::Mutex::new(Vec::with_capacity(calls)));
+    let clock = sent.clone();
+    tokio::spawn(async move {
+        let mut tick = tokio::time::interval(std::time::Duration::from_secs_f64(1.0 / hz));
+        tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Burst);
+        for _ in 0..calls {
+            tick.tick().await;
+            clock.lock().unwrap().push(Instant::now());
+            tx.send(req.clone()).await.expect("the stream is open");
+        }
+    });
+    let mut answers = c
+        .replan_stream(tokio_stream::wrappers::ReceiverStream::new(rx))
+        .await
+        .expect("the stream opens")
+        .into_inner();
+    let (mut answered, mut dropped, mut delays) = (0usize, 0u64, Vec::new());
+    while answered + (dropped as usize) < calls {
+        let item = answers
+            .message()
+            .await
+            .expect("an item")
+            .expect("not ended");
+        let index = item.index.expect("an index") as usize;
+        delays.push(sent.lock().unwrap()[index].elapsed().as_secs_f64() * 1e3);
+        dropped += item.dropped.unwrap_or(0);
+        answered += 1;
+        assert!(
+            matches!(
+                item.result,
+                Some(pb::replan_stream_item::Result::Response(_))
+            ),
+            "state {index} answered with an error"
+        );
+    }
+    delays.sort_by(f64::total_cmp);
+    let at = |q: f64| delays[((delays.len() - 1) as f64 * q).round() as usize];
+    println!(
+        "{calls} warm states at {hz} Hz over one ReplanStream: {answered} answered, {dropped} \
+         dropped; answer after its state: median {:.1} ms, p99 {:.1} ms, max {:.1} ms",
+        at(0.5),
+        at(0.99),
+        delays[delays.len() - 1]
     );
 }

@@ -170,58 +170,34 @@ impl Transition<'_> {
         [self.piece(0, fx), self.piece(1, fy)]
     }
 
-    /// `∫ẍ² dt + ∫ÿ² dt` over the transition, with its gradient and
-    /// Hessian in `p` (exact: the curvatures are affine in `p`).
-    fn energy(&self, p: &[f64]) -> (f64, Vec<f64>, Vec<Vec<f64>>) {
+    /// `∫ẍ² dt + ∫ÿ² dt` over the transition (exact: the curvature is
+    /// linear on each piece).
+    fn energy(&self, p: &[f64]) -> f64 {
         let nf = self.free();
         let k = self.knots();
         let mut e = 0.0;
-        let mut grad = vec![0.0; 2 * nf];
-        let mut hess = vec![vec![0.0; 2 * nf]; 2 * nf];
         for c in 0..2 {
             let a0 = &self.offsets[c];
             let f = &p[c * nf..(c + 1) * nf];
-            let at = |j: usize| -> (f64, &[f64]) {
-                let row = &self.basis[j];
-                (
-                    a0[j] + row.iter().zip(f).map(|(b, x)| b * x).sum::<f64>(),
-                    row,
-                )
-            };
+            let at =
+                |j: usize| a0[j] + self.basis[j].iter().zip(f).map(|(b, x)| b * x).sum::<f64>();
             for i in 0..k {
                 let h = self.t[i + 1] - self.t[i];
                 let idx = [i, k + 1 + i, i + 1, k + 2 + i];
                 let curvature = |u: f64| {
                     let w = hermite_weights(u, h)[2];
                     let mut val = 0.0;
-                    let mut g = vec![0.0; nf];
                     for (wj, &j) in w.iter().zip(&idx) {
-                        let (x, row) = at(j);
-                        val += wj * x;
-                        for (gk, r) in g.iter_mut().zip(row) {
-                            *gk += wj * r;
-                        }
+                        val += wj * at(j);
                     }
-                    (val, g)
+                    val
                 };
-                let ((ca, ga), (cb, gb)) = (curvature(0.0), curvature(1.0));
+                let (ca, cb) = (curvature(0.0), curvature(1.0));
                 // ∫ of the linear curvature: h(A² + AB + B²)/3.
                 e += h * (ca * ca + ca * cb + cb * cb) / 3.0;
-                for r in 0..nf {
-                    grad[c * nf + r] +=
-                        h * (2.0 * ca * ga[r] + cb * ga[r] + ca * gb[r] + 2.0 * cb * gb[r]) / 3.0;
-                    for q in 0..nf {
-                        hess[c * nf + r][c * nf + q] += h
-                            * (2.0 * ga[r] * ga[q]
-                                + ga[r] * gb[q]
-                                + gb[r] * ga[q]
-                                + 2.0 * gb[r] * gb[q])
-                            / 3.0;
-                    }
-                }
             }
         }
-        (e, grad, hess)
+        e
     }
 }
 
@@ -238,7 +214,7 @@ impl Problem for Transition<'_> {
         for d in distances {
             margin = margin.min(d?);
         }
-        let objective = margin - self.options.smoothness_weight * self.energy(&p).0;
+        let objective = margin - self.options.smoothness_weight * self.energy(&p);
         Ok(Point {
             p,
             margin,
@@ -420,7 +396,7 @@ impl Problem for Transition<'_> {
             .map(|(gap, _)| *gap)
             .fold(f64::INFINITY, f64::min);
         let energy_now = x.margin - x.objective;
-        let predicted = (t_gain - w * self.energy(&trial).0) - (model_now - energy_now);
+        let predicted = (t_gain - w * self.energy(&trial)) - (model_now - energy_now);
         Ok((delta, predicted, sol.status, true))
     }
 }
