@@ -954,31 +954,22 @@ mod tests {
                 let v: f64 = e.iter().map(|&(k, c)| c * x[k]).sum();
                 assert!(v.abs() <= 1e-12, "seed {seed}: an equality is off by {v}");
             }
-            // Started from its own active set, it answers the same.
-            let mut warm = qp.clone();
-            warm.warm = active;
-            let (y, _) = super::solve(&warm, 8).unwrap();
-            let d = x
-                .iter()
-                .zip(&y)
-                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-            assert!(
-                d <= 1e-9,
-                "seed {seed}: a warm start moved the answer by {d}"
-            );
-            // A wrong guess (every bound, each pair in conflict) is given
-            // up, and the dual search finds the same optimum.
-            let mut wrong = qp.clone();
-            wrong.warm = (1000..1016).collect();
-            let (y, _) = super::solve(&wrong, 8).unwrap();
-            let d = x
-                .iter()
-                .zip(&y)
-                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-            assert!(
-                d <= 1e-9,
-                "seed {seed}: a wrong guess moved the answer by {d}"
-            );
+            // Started from its own active set it answers the same; so it
+            // does from a wrong guess (every bound, each pair in conflict),
+            // which is given up for the dual search.
+            for (name, guess) in [
+                ("its active set", active),
+                ("a wrong guess", (1000..1016).collect()),
+            ] {
+                let mut warm = qp.clone();
+                warm.warm = guess;
+                let (y, _) = super::solve(&warm, 8).unwrap();
+                let d = x
+                    .iter()
+                    .zip(&y)
+                    .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                assert!(d <= 1e-9, "seed {seed}: {name} moved the answer by {d}");
+            }
         }
     }
 
