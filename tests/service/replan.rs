@@ -83,6 +83,23 @@ async fn replan_is_the_library_answer_on_every_transport() {
     let got: Value = serde_json::from_slice(&r.bytes().await.unwrap()).unwrap();
     assert_eq!(got["kept"], json!(true), "the library's call kept the walk");
     assert_same(&without_kept(got), &want, "HTTP replan");
+    // The answer's hip, with the rows its last QP had active, warm-starts
+    // the next call.
+    assert!(want["hip"]["active"]
+        .as_array()
+        .is_some_and(|a| !a.is_empty()));
+    let mut warm = body.clone();
+    warm["from"]["warm_start"] = want["hip"].clone();
+    let r = http_client()
+        .post(s.url("/v1/replan"))
+        .header("content-type", "application/json")
+        .body(warm.to_string())
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    let got: Value = serde_json::from_slice(&r.bytes().await.unwrap()).unwrap();
+    assert_same(&without_kept(got), &library(&warm), "HTTP warm replan");
     let mut planner = s.planner().await;
     let answer = planner.replan(typed(&body)).await.unwrap().into_inner();
     let got = protobuf_to_json(
