@@ -291,9 +291,14 @@ impl Request for EvaluateRequest {
         if model.samples > CHEAP_SAMPLES || !cheap_steps(self.steps) {
             return;
         }
-        match self.job().and_then(|job| job.run()) {
-            Ok(report) => check_report(model, &report, self.series()),
-            Err(e) => check_run_error(&e, &["steps"]),
+        // Making the job checks `steps`, `output` and `footsteps` (a 422
+        // naming its field); a run's refusals are planner errors.
+        match self.job() {
+            Err(e) => check_job_error(&e),
+            Ok(job) => match job.run() {
+                Ok(report) => check_report(model, &report, self.series()),
+                Err(e) => check_run_error(&e, &["steps"]),
+            },
         }
     }
 }
@@ -326,7 +331,11 @@ impl Request for PlanRequest {
         {
             return;
         }
-        match self.call_job().and_then(|job| job.run()) {
+        let job = match self.call_job() {
+            Err(e) => return check_job_error(&e),
+            Ok(job) => job,
+        };
+        match job.run() {
             Ok(PlanAnswer::Sagittal(plan)) => check_plan(model, &plan, xs.len() * xe.len() * tries),
             Ok(PlanAnswer::Lateral(plan)) => {
                 assert_finite(&plan);
@@ -358,6 +367,15 @@ impl Request for OptimiseRequest {
 }
 
 // ------------------------------------------------------- what runs answer
+
+/// A request refused as its job is made: a 422 naming the field.
+fn check_job_error(e: &Error) {
+    check_error_body(e);
+    assert!(
+        matches!(e, Error::InvalidField { field, .. } if !field.is_empty()),
+        "making the job gave {e:?}"
+    );
+}
 
 /// A planner error of a run: typed, with finite labels.
 fn check_run_error(e: &Error, fields: &[&str]) {
