@@ -291,8 +291,17 @@ fn solve_tridiagonal(sub: &[f64], diag: &[f64], sup: &[f64], mut rhs: Vec<f64>) 
 
 /// Gaussian elimination with partial pivoting, for the small cyclic systems
 /// (at most a few dozen knots per period).
-pub(crate) fn solve_dense(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
+pub(crate) fn solve_dense(a: Vec<Vec<f64>>, b: Vec<f64>) -> Vec<f64> {
+    let columns = solve_dense_many(a, b.into_iter().map(|r| vec![r]).collect());
+    columns.into_iter().map(|mut r| r.remove(0)).collect()
+}
+
+/// [`solve_dense`] for several right-hand sides at once (`b[row]` holds
+/// each one's entry of that row): one elimination, so a family of splines
+/// on one set of knots costs one factorisation, not one per member.
+pub(crate) fn solve_dense_many(mut a: Vec<Vec<f64>>, mut b: Vec<Vec<f64>>) -> Vec<Vec<f64>> {
     let n = b.len();
+    let m = b.first().map_or(0, Vec::len);
     for col in 0..n {
         let piv = (col..n)
             .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
@@ -306,14 +315,19 @@ pub(crate) fn solve_dense(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
                 for (x, p) in lower[0][col..].iter_mut().zip(&upper[col][col..]) {
                     *x -= k * p;
                 }
-                b[row] -= k * b[col];
+                let (upper, lower) = b.split_at_mut(row);
+                for (x, p) in lower[0].iter_mut().zip(&upper[col]) {
+                    *x -= k * p;
+                }
             }
         }
     }
-    let mut x = vec![0.0; n];
+    let mut x = vec![vec![0.0; m]; n];
     for row in (0..n).rev() {
-        let s: f64 = (row + 1..n).map(|c| a[row][c] * x[c]).sum();
-        x[row] = (b[row] - s) / a[row][row];
+        for r in 0..m {
+            let s: f64 = (row + 1..n).map(|c| a[row][c] * x[c][r]).sum();
+            x[row][r] = (b[row][r] - s) / a[row][row];
+        }
     }
     x
 }

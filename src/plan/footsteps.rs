@@ -17,7 +17,7 @@ use crate::motion::spatial::{Frame, Vec3};
 use crate::motion::spatial_dynamics::{self, PlacedFoot, SpatialBody, SpatialSample};
 use crate::motion::sway::Sway;
 use crate::plan::report::{InstantKind, Series, Warning};
-use crate::plan::spatial::{SpatialInstant, SpatialStage};
+use crate::plan::spatial::{Measured, SpatialInstant, SpatialStage};
 use crate::plan::walk::{
     timeline, Instant, PhaseMargin, Piecewise, StepMargin, WalkMargins, WalkReport,
 };
@@ -533,7 +533,7 @@ impl FootstepWalk {
     pub fn trunk_yaw(&self, t: f64) -> Jet {
         let yaw = self.between_landings(t, |k| self.plan.mean_yaw(k - 1, k));
         match &self.rejoin {
-            Some(r) if t >= r.from => yaw + quintic_return(t, r.from, r.to, r.yaw),
+            Some(r) if t >= r.from && t < r.to => yaw + quintic_return(t, r.from, r.to, r.yaw),
             _ => yaw,
         }
     }
@@ -545,7 +545,7 @@ impl FootstepWalk {
         let z = |k: usize| self.step(k).z;
         let lift = self.between_landings(t, |k| 0.5 * (z(k) + z(k - 1)));
         match &self.rejoin {
-            Some(r) if t >= r.from => lift + quintic_return(t, r.from, r.to, r.lift),
+            Some(r) if t >= r.from && t < r.to => lift + quintic_return(t, r.from, r.to, r.lift),
             _ => lift,
         }
     }
@@ -772,6 +772,30 @@ impl FootstepWalk {
             .collect()
     }
 
+    /// [`Self::spatial_instants_from`] of this walk with its rejoin, the
+    /// instants from the rejoin's end on taken from `kept` (the same walk's
+    /// without it: past the rejoin nothing an instant holds differs), so
+    /// that a replan builds only the instants the measured state moves.
+    pub(crate) fn continuation_instants(
+        &self,
+        t0: f64,
+        kept: &[(Instant, SpatialInstant)],
+    ) -> Vec<(Instant, SpatialInstant)> {
+        let settled = self.rejoin.map_or(f64::INFINITY, |r| r.to);
+        let mut out: Vec<(Instant, SpatialInstant)> = self
+            .instants_from(t0)
+            .into_par_iter()
+            .filter(|i| i.t < settled)
+            .map(|i| (i, self.spatial_instant(&i)))
+            .collect();
+        out.extend(
+            kept.iter()
+                .filter(|(i, _)| i.t >= settled && i.t > t0 + KNOT_TOLERANCE)
+                .cloned(),
+        );
+        out
+    }
+
     /// The walk's index of the continuation's first instant from `t0`
     /// (the last at or before `t0`, which `t0` replaces), so that every
     /// instant of a continuation keeps its walk's index.
@@ -889,19 +913,27 @@ impl FootstepWalk {
         };
         let f = &self.model.robot.foot;
         let mut scored = Vec::new();
-        // The samples' inverse dynamics on both cores, recorded in order.
-        let samples: Vec<Option<Result<SpatialSample>>> = instants
+        // The samples' inverse dynamics and the scores on both cores,
+        // recorded in order.
+        type Scored = (Option<Result<SpatialSample>>, Result<Measured>);
+        let measured: Vec<Scored> = instants
             .par_iter()
-            .map(|(i, _)| i.sample.then(|| self.sample(i.t, i.side)))
+            .map(|(i, inst)| {
+                let [x, y] = self.hip(i.t);
+                let sample = i.sample.then(|| self.sample(i.t, i.side));
+                (sample, stage.score(inst, x, y))
+            })
             .collect();
-        for ((i, inst), sample) in instants.iter().zip(samples) {
-            let [x, y] = self.hip(i.t);
+        for ((i, inst), (sample, m)) in instants.iter().zip(measured) {
             if let Some(s) = sample {
                 let s = s?;
                 actuators.record_spatial(i.t, &s.joints, &s.torques);
             }
-            let out = series.as_mut().filter(|_| i.sample);
-            let (d, gaps) = stage.score(inst, x, y, out)?;
+            let m = m?;
+            if let Some(out) = series.as_mut().filter(|_| i.sample) {
+                stage.record(out, inst, &m);
+            }
+            let (d, gaps) = (m.d, m.gaps);
             let pivot = if i.sample {
                 inst.feet()
                     .iter()

@@ -560,11 +560,7 @@ impl ReplanJob {
                 .footstep_walk(&out, stop)?
                 .expect("replan walks have footsteps");
             let sway = job.steady_sway(&out).expect("replan walks have lateral");
-            Ok(Reference {
-                stage,
-                walk,
-                steady: (job.steady_hip(&out), sway),
-            })
+            Ok(Reference::new(stage, walk, (job.steady_hip(&out), sway)))
         })
     }
 

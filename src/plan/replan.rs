@@ -11,8 +11,8 @@ use crate::motion::sway::Sway;
 use crate::plan::footsteps::{FootstepWalk, Rejoin};
 use crate::plan::optimise::{optimise_continuation, Continuation, Guess, Options, Status};
 use crate::plan::search::Stop;
-use crate::plan::spatial::SpatialStage;
-use crate::plan::walk::{Piecewise, WalkReport};
+use crate::plan::spatial::{SpatialInstant, SpatialStage};
+use crate::plan::walk::{Instant, Piecewise, WalkReport};
 use serde::Serialize;
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -131,6 +131,20 @@ pub struct Reference {
     pub stage: SpatialStage,
     pub walk: FootstepWalk,
     pub steady: (HipTrajectory, Sway),
+    /// The walk's instants, which continuations share past their rejoin.
+    instants: Vec<(Instant, SpatialInstant)>,
+}
+
+impl Reference {
+    pub fn new(stage: SpatialStage, walk: FootstepWalk, steady: (HipTrajectory, Sway)) -> Self {
+        let instants = walk.spatial_instants();
+        Reference {
+            stage,
+            walk,
+            steady,
+            instants,
+        }
+    }
 }
 
 /// The walks kept for replanning, most recent last.
@@ -258,6 +272,7 @@ pub fn replan(
     let guess = Guess {
         hip: &guess.0,
         rows: guess.1,
+        instants: &reference.instants,
     };
     let Continuation {
         walk: continuation,
@@ -349,11 +364,7 @@ pub(crate) mod tests {
         let walk = walk_of(&model, &lateral, &specs, &hip, &sway);
         let (walk, _) =
             optimise_footstep_walk(&stage, walk, &Options::default(), &|| false).unwrap();
-        Reference {
-            stage,
-            walk,
-            steady: (hip, sway),
-        }
+        Reference::new(stage, walk, (hip, sway))
     }
 
     /// The plan's state at `t`, moved by `dx`, `dv` in x and y.
@@ -374,6 +385,25 @@ pub(crate) mod tests {
         let p = r.walk.plan();
         let start = p.time(3) + p.gait(4).double_support;
         0.5 * (start + p.time(4))
+    }
+
+    #[test]
+    fn a_continuation_builds_only_the_instants_its_rejoin_moves() {
+        let r = planned();
+        let t = mid_single_support(&r);
+        let tc = r.walk.model().gait.step_period;
+        let moved = r.walk.clone().with_rejoin(Rejoin {
+            from: t,
+            to: t + 0.5 * tc,
+            lift: [0.01, 0.02, 0.1],
+            yaw: [0.05, 0.1, 0.0],
+        });
+        let built = moved.spatial_instants_from(t);
+        let shared = moved.continuation_instants(t, &r.instants);
+        assert_eq!(format!("{built:?}"), format!("{shared:?}"));
+        // The rejoin does move the instants it spans.
+        let unmoved = r.walk.spatial_instants_from(t);
+        assert_ne!(format!("{unmoved:?}"), format!("{built:?}"));
     }
 
     #[test]

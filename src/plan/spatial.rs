@@ -376,11 +376,11 @@ fn ankle(foot: &FootState, y: f64) -> Vec3 {
 
 /// One instant of one hip in 3-D: the solved legs and ZMP, the signed
 /// distance `d` and the gaps to the polygon's x and y extents.
-struct Measured {
+pub(crate) struct Measured {
     sums: Sums3,
     solved: Solved,
-    d: f64,
-    gaps: [f64; 2],
+    pub(crate) d: f64,
+    pub(crate) gaps: [f64; 2],
 }
 
 /// The margins of one hip in 3-D.
@@ -762,19 +762,16 @@ impl SpatialStage {
     }
 
     /// One instant at the hip `(x_h, y_h)`: the signed distance and the
-    /// gaps to the polygon's extents, its sample pushed onto `series`.
-    pub(crate) fn score(
-        &self,
-        inst: &SpatialInstant,
-        x_h: Jet,
-        y_h: Jet,
-        series: Option<&mut Series>,
-    ) -> Result<(f64, [f64; 2])> {
-        let m = self.measure(inst, x_h, y_h)?;
-        if let Some(s) = series {
-            push_sample(s, inst, &m.solved, &self.trunk_frame, m.d);
-        }
-        Ok((m.d, m.gaps))
+    /// gaps to the polygon's extents, and what its series sample needs
+    /// ([`Self::record`]); instants are scored on both cores and recorded
+    /// in order.
+    pub(crate) fn score(&self, inst: &SpatialInstant, x_h: Jet, y_h: Jet) -> Result<Measured> {
+        self.measure(inst, x_h, y_h)
+    }
+
+    /// Pushes a scored instant's sample onto `series`.
+    pub(crate) fn record(&self, series: &mut Series, inst: &SpatialInstant, m: &Measured) {
+        push_sample(series, inst, &m.solved, &self.trunk_frame, m.d);
     }
 
     /// The signed distance of the 3-D ZMP to the polygon at one instant for

@@ -19,7 +19,7 @@ use super::{
     REACH, REACH_MARGIN, TRUST,
 };
 use crate::model::error::Result;
-use crate::model::spline::solve_dense;
+use crate::model::spline::solve_dense_many;
 use crate::motion::foot::KNOT_TOLERANCE;
 use crate::plan::footsteps::{quintic_return, FootstepWalk};
 use crate::plan::search::Stop;
@@ -44,7 +44,6 @@ struct Transition<'a> {
     instants: Vec<SpatialInstant>,
     /// Knots `t_0 … t_K`.
     t: Vec<f64>,
-    ends: Ends,
     /// The knots' values and slopes as `a_c + B·f` of coordinate `c`'s free
     /// values `f` (rows `v_0 … v_K`, then `s_0 … s_K`): the ends only move
     /// `a_c`, so both coordinates share `B`.
@@ -102,17 +101,24 @@ impl Transition<'_> {
         self.t[1..self.knots()].partition_point(|&k| k <= t)
     }
 
-    /// The values and slopes of coordinate `c` for its free values `f`:
+    /// The knots' values and slopes (`v_0 … v_K`, then `s_0 … s_K`) of
+    /// the member with ends `e` and free values `f`, per case `(e, f)`:
     /// the unknowns `v_1`, `v_{K−1}` and `s_1 … s_{K−1}` solve C² at the
-    /// inner knots and the two end curvatures.
-    fn solve(t: &[f64], ends: &[[f64; 3]; 2], f: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    /// inner knots and the two end curvatures, in one elimination for all.
+    fn solve(t: &[f64], cases: &[(&[[f64; 3]; 2], &[f64])]) -> Vec<Vec<f64>> {
         let k = t.len() - 1;
-        let mut v = vec![0.0; k + 1];
-        let mut s = vec![0.0; k + 1];
-        (v[0], s[0], v[k], s[k]) = (ends[0][0], ends[0][1], ends[1][0], ends[1][1]);
-        v[2..k - 1].copy_from_slice(f);
-        // Unknowns: v_1, v_{K−1}, s_1 … s_{K−1}; a full row over
-        // (v_0 … v_K, s_0 … s_K) is split into unknowns and knowns.
+        let knowns: Vec<Vec<f64>> = cases
+            .iter()
+            .map(|(ends, f)| {
+                let mut x = vec![0.0; 2 * (k + 1)];
+                (x[0], x[k + 1], x[k], x[2 * k + 1]) =
+                    (ends[0][0], ends[0][1], ends[1][0], ends[1][1]);
+                x[2..k - 1].copy_from_slice(f);
+                x
+            })
+            .collect();
+        // A full row over (v_0 … v_K, s_0 … s_K) is split into unknowns
+        // and knowns.
         let unknown = |j: usize| -> Option<usize> {
             match j {
                 1 => Some(0),
@@ -120,21 +126,6 @@ impl Transition<'_> {
                 j if j >= k + 2 && j <= 2 * k => Some(j - k),
                 _ => None,
             }
-        };
-        let n = k + 1;
-        let mut a = Vec::with_capacity(n);
-        let mut b = Vec::with_capacity(n);
-        let mut push = |row: Vec<(usize, f64)>, rhs: f64| {
-            let mut dense = vec![0.0; n];
-            let mut rhs = rhs;
-            for (j, w) in row {
-                match unknown(j) {
-                    Some(u) => dense[u] += w,
-                    None => rhs -= w * if j <= k { v[j] } else { s[j - k - 1] },
-                }
-            }
-            a.push(dense);
-            b.push(rhs);
         };
         // Acceleration of segment i at its start (u = 0) or end (u = 1).
         let accel = |i: usize, u: f64| -> Vec<(usize, f64)> {
@@ -146,23 +137,67 @@ impl Transition<'_> {
                 (k + 2 + i, w[3]),
             ]
         };
-        push(accel(0, 0.0), ends[0][2]);
+        let mut rows = vec![accel(0, 0.0)];
         for i in 1..k {
             let mut row = accel(i - 1, 1.0);
             row.extend(accel(i, 0.0).into_iter().map(|(j, w)| (j, -w)));
-            push(row, 0.0);
+            rows.push(row);
         }
-        push(accel(k - 1, 1.0), ends[1][2]);
-        let x = solve_dense(a, b);
-        v[1] = x[0];
-        v[k - 1] = x[1];
-        s[1..k].copy_from_slice(&x[2..]);
-        (v, s)
+        rows.push(accel(k - 1, 1.0));
+        let n = k + 1;
+        let (mut a, mut b) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        for (r, row) in rows.iter().enumerate() {
+            let mut dense = vec![0.0; n];
+            let mut rhs: Vec<f64> = cases
+                .iter()
+                .map(|(ends, _)| match r {
+                    0 => ends[0][2],
+                    r if r == k => ends[1][2],
+                    _ => 0.0,
+                })
+                .collect();
+            for &(j, w) in row {
+                match unknown(j) {
+                    Some(u) => dense[u] += w,
+                    None => {
+                        for (x, known) in rhs.iter_mut().zip(&knowns) {
+                            *x -= w * known[j];
+                        }
+                    }
+                }
+            }
+            a.push(dense);
+            b.push(rhs);
+        }
+        let x = solve_dense_many(a, b);
+        knowns
+            .into_iter()
+            .enumerate()
+            .map(|(c, mut v)| {
+                v[1] = x[0][c];
+                v[k - 1] = x[1][c];
+                for i in 1..k {
+                    v[k + 1 + i] = x[i + 1][c];
+                }
+                v
+            })
+            .collect()
+    }
+
+    /// Coordinate `c`'s knot values and slopes (as [`Self::solve`] orders
+    /// them) for its free values `f`: the family is affine in `f`.
+    fn values(&self, c: usize, f: &[f64]) -> Vec<f64> {
+        self.offsets[c]
+            .iter()
+            .zip(&self.basis)
+            .map(|(a, b)| a + b.iter().zip(f).map(|(b, x)| b * x).sum::<f64>())
+            .collect()
     }
 
     fn piece(&self, c: usize, f: &[f64]) -> Piecewise {
-        let (v, s) = Self::solve(&self.t, &self.ends[c], f);
-        Piecewise::hermite(&self.t, &v, &s)
+        let vs = self.values(c, f);
+        let (v, s) = vs.split_at(self.knots() + 1);
+        Piecewise::hermite(&self.t, v, s)
     }
 
     fn pieces(&self, p: &[f64]) -> [Piecewise; 2] {
@@ -177,20 +212,13 @@ impl Transition<'_> {
         let k = self.knots();
         let mut e = 0.0;
         for c in 0..2 {
-            let a0 = &self.offsets[c];
-            let f = &p[c * nf..(c + 1) * nf];
-            let at =
-                |j: usize| a0[j] + self.basis[j].iter().zip(f).map(|(b, x)| b * x).sum::<f64>();
+            let vs = self.values(c, &p[c * nf..(c + 1) * nf]);
             for i in 0..k {
                 let h = self.t[i + 1] - self.t[i];
                 let idx = [i, k + 1 + i, i + 1, k + 2 + i];
                 let curvature = |u: f64| {
                     let w = hermite_weights(u, h)[2];
-                    let mut val = 0.0;
-                    for (wj, &j) in w.iter().zip(&idx) {
-                        val += wj * at(j);
-                    }
-                    val
+                    w.iter().zip(&idx).map(|(wj, &j)| wj * vs[j]).sum::<f64>()
                 };
                 let (ca, cb) = (curvature(0.0), curvature(1.0));
                 // ∫ of the linear curvature: h(A² + AB + B²)/3.
@@ -274,7 +302,11 @@ impl Problem for Transition<'_> {
         let entries =
             |c: usize, i: usize| [value(c, i), slope(c, i), value(c, i + 1), slope(c, i + 1)];
         let vs: Vec<(Vec<f64>, Vec<f64>)> = (0..2)
-            .map(|c| Self::solve(&self.t, &self.ends[c], &x.p[c * nf..(c + 1) * nf]))
+            .map(|c| {
+                let mut v = self.values(c, &x.p[c * nf..(c + 1) * nf]);
+                let s = v.split_off(k + 1);
+                (v, s)
+            })
             .collect();
         let mut qp = Qp::new(nv + 1);
         for (c, (v, sl)) in vs.iter().enumerate() {
@@ -459,18 +491,24 @@ fn transition_with<'a>(
     let model = stage.model();
     let k = t.len() - 1;
     let nf = k - 3;
-    let flat = |(v, s): (Vec<f64>, Vec<f64>)| -> Vec<f64> { v.into_iter().chain(s).collect() };
-    let offsets = ends.map(|e| flat(Transition::solve(&t, &e, &vec![0.0; nf])));
-    // The solve is affine in `f`: its columns for unit `f`, less the offset
-    // (with coordinate x's ends; the linear part does not depend on them).
-    let cols: Vec<Vec<f64>> = (0..nf)
-        .map(|j| {
-            let mut f = vec![0.0; nf];
-            f[j] = 1.0;
-            let c = flat(Transition::solve(&t, &ends[0], &f));
-            c.iter().zip(&offsets[0]).map(|(c, a)| c - a).collect()
-        })
+    // The solve is affine in `f`: both ends' members at `f = 0`, and the
+    // columns for unit `f` less the first (with coordinate x's ends; the
+    // linear part does not depend on them).
+    let zeros = vec![0.0; nf];
+    let units: Vec<Vec<f64>> = (0..nf)
+        .map(|j| (0..nf).map(|i| if i == j { 1.0 } else { 0.0 }).collect())
         .collect();
+    let cases: Vec<(&[[f64; 3]; 2], &[f64])> = [(&ends[0], &zeros[..]), (&ends[1], &zeros[..])]
+        .into_iter()
+        .chain(units.iter().map(|f| (&ends[0], &f[..])))
+        .collect();
+    let mut members = Transition::solve(&t, &cases);
+    let cols: Vec<Vec<f64>> = members
+        .split_off(2)
+        .into_iter()
+        .map(|c| c.iter().zip(&members[0]).map(|(c, a)| c - a).collect())
+        .collect();
+    let offsets: [Vec<f64>; 2] = members.try_into().expect("two ends' members");
     let basis = (0..offsets[0].len())
         .map(|r| cols.iter().map(|c| c[r]).collect())
         .collect();
@@ -479,7 +517,6 @@ fn transition_with<'a>(
         stage,
         instants,
         t,
-        ends,
         offsets,
         basis,
         local: Vec::new(),
@@ -607,11 +644,13 @@ pub(crate) struct Continuation {
     pub instants: Vec<(Instant, SpatialInstant)>,
 }
 
-/// Where a continuation's SQP starts: the hip it is moved from, and the
-/// rows a previous answer's last QP had active (its first QP's guess).
+/// Where a continuation's SQP starts: the hip it is moved from, the rows
+/// a previous answer's last QP had active (its first QP's guess), and the
+/// planned walk's instants (those past the rejoin are reused).
 pub struct Guess<'a> {
     pub hip: &'a [Piecewise; 2],
     pub rows: &'a [u64],
+    pub(crate) instants: &'a [(Instant, SpatialInstant)],
 }
 
 /// A footstep walk's continuation from `t0` (docs/model.md §12,
@@ -653,8 +692,10 @@ pub(crate) fn optimise_continuation(
     });
     let moved =
         |c: usize, at: f64| reference[c].eval(at).v + quintic_return(at, t0, to, offset[c]).v;
-    let (times, instants): (Vec<Instant>, Vec<SpatialInstant>) =
-        walk.spatial_instants_from(t0).into_iter().unzip();
+    let (times, instants): (Vec<Instant>, Vec<SpatialInstant>) = walk
+        .continuation_instants(t0, guess.instants)
+        .into_iter()
+        .unzip();
     let (mut problem, p) = transition_with(stage, t, instants, ends, moved, options);
     problem.first_instant = walk.first_instant_index(t0);
     *problem.warm.borrow_mut() = guess.rows.to_vec();
@@ -765,9 +806,10 @@ mod tests {
         let t = knots(&[0.0, 0.18, 0.9, 1.08, 1.8], 0.9, |_| MIN_PIECES);
         let ends = [[0.05, 0.0, 0.0], [0.4, 0.3, -1.2]];
         let f: Vec<f64> = (0..t.len() - 4).map(|j| 0.05 + 0.02 * j as f64).collect();
-        let (v, s) = Transition::solve(&t, &ends, &f);
-        let p = Piecewise::hermite(&t, &v, &s);
         let k = t.len() - 1;
+        let vs = Transition::solve(&t, &[(&ends, &f[..])]).remove(0);
+        let (v, s) = vs.split_at(k + 1);
+        let p = Piecewise::hermite(&t, v, s);
         let a = p.eval_segment(0, t[0]);
         let b = p.eval_segment(k - 1, t[k]);
         for (j, e) in [(a, ends[0]), (b, ends[1])] {
