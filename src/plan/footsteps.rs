@@ -775,57 +775,40 @@ impl FootstepWalk {
     /// [`Self::spatial_instants_from`] of this walk with its rejoin, the
     /// instants from the rejoin's end on taken from `kept` (the same walk's
     /// without it: past the rejoin nothing an instant holds differs), so
-    /// that a replan builds only the instants the measured state moves.
+    /// that a replan builds only the instants the measured state moves;
+    /// and the walk's index of the first (the last at or before `t0`,
+    /// which `t0` replaces), so that every instant of a continuation keeps
+    /// its walk's index.
     pub(crate) fn continuation_instants(
         &self,
         t0: f64,
         kept: &[(Instant, SpatialInstant)],
-    ) -> Vec<(Instant, SpatialInstant)> {
+    ) -> (usize, Vec<(Instant, SpatialInstant)>) {
         let settled = self.rejoin.map_or(f64::INFINITY, |r| r.to);
-        let mut out: Vec<(Instant, SpatialInstant)> = self
-            .instants_from(t0)
+        // From 0 the whole walk, else `t0` in place of the instants to then.
+        let after = match t0 > 0.0 {
+            true => kept.partition_point(|(i, _)| i.t <= t0 + KNOT_TOLERANCE),
+            false => 0,
+        };
+        let moved = after + kept[after..].partition_point(|(i, _)| i.t < settled);
+        let fresh: Vec<Instant> = (t0 > 0.0)
+            .then(|| Instant::sample_at(t0))
+            .into_iter()
+            .chain(kept[after..moved].iter().map(|(i, _)| *i))
+            .collect();
+        let mut out: Vec<(Instant, SpatialInstant)> = fresh
             .into_par_iter()
-            .filter(|i| i.t < settled)
             .map(|i| (i, self.spatial_instant(&i)))
             .collect();
-        out.extend(
-            kept.iter()
-                .filter(|(i, _)| i.t >= settled && i.t > t0 + KNOT_TOLERANCE)
-                .cloned(),
-        );
-        out
-    }
-
-    /// The walk's index of the continuation's first instant from `t0`
-    /// (the last at or before `t0`, which `t0` replaces), so that every
-    /// instant of a continuation keeps its walk's index.
-    pub(crate) fn first_instant_index(&self, t0: f64) -> usize {
-        let before = self
-            .instants()
-            .iter()
-            .filter(|i| i.t <= t0 + KNOT_TOLERANCE)
-            .count();
-        if t0 > 0.0 {
-            before - 1
-        } else {
-            0
-        }
+        out.extend_from_slice(&kept[moved..]);
+        (after.saturating_sub(1), out)
     }
 
     fn instants_from(&self, t0: f64) -> Vec<Instant> {
         let mut all = self.instants();
         if t0 > 0.0 {
             all.retain(|i| i.t > t0 + KNOT_TOLERANCE);
-            all.insert(
-                0,
-                Instant {
-                    t: t0,
-                    side: Side::Right,
-                    kind: InstantKind::Sample,
-                    sample: true,
-                    leaving: None,
-                },
-            );
+            all.insert(0, Instant::sample_at(t0));
         }
         all
     }

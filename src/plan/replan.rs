@@ -390,20 +390,24 @@ pub(crate) mod tests {
     #[test]
     fn a_continuation_builds_only_the_instants_its_rejoin_moves() {
         let r = planned();
-        let t = mid_single_support(&r);
         let tc = r.walk.model().gait.step_period;
-        let moved = r.walk.clone().with_rejoin(Rejoin {
-            from: t,
-            to: t + 0.5 * tc,
-            lift: [0.01, 0.02, 0.1],
-            yaw: [0.05, 0.1, 0.0],
-        });
-        let built = moved.spatial_instants_from(t);
-        let shared = moved.continuation_instants(t, &r.instants);
-        assert_eq!(format!("{built:?}"), format!("{shared:?}"));
-        // The rejoin does move the instants it spans.
-        let unmoved = r.walk.spatial_instants_from(t);
-        assert_ne!(format!("{unmoved:?}"), format!("{built:?}"));
+        for t in [0.0, mid_single_support(&r)] {
+            let moved = r.walk.clone().with_rejoin(Rejoin {
+                from: t,
+                to: t + 0.5 * tc,
+                lift: [0.01, 0.02, 0.1],
+                yaw: [0.05, 0.1, 0.0],
+            });
+            let built = moved.spatial_instants_from(t);
+            let (first, shared) = moved.continuation_instants(t, &r.instants);
+            assert_eq!(format!("{built:?}"), format!("{shared:?}"), "from {t}");
+            // The first keeps its walk's index: the last at or before t.
+            let before = r.instants.iter().filter(|(i, _)| i.t <= t).count();
+            assert_eq!(first, if t > 0.0 { before - 1 } else { 0 });
+            // The rejoin does move the instants it spans.
+            let unmoved = r.walk.spatial_instants_from(t);
+            assert_ne!(format!("{unmoved:?}"), format!("{built:?}"));
+        }
     }
 
     #[test]

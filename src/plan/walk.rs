@@ -610,6 +610,19 @@ pub(crate) struct Instant {
     pub leaving: Option<(usize, Point)>,
 }
 
+impl Instant {
+    /// A sample at `t` from the right, where a continuation starts.
+    pub(crate) fn sample_at(t: f64) -> Instant {
+        Instant {
+            t,
+            side: Side::Right,
+            kind: InstantKind::Sample,
+            sample: true,
+            leaving: None,
+        }
+    }
+}
+
 /// What one plane makes of one walk instant: the margin `d` and, in 3-D,
 /// the smallest gaps to the polygon's x and y extents.
 #[derive(Debug, Clone, Copy)]

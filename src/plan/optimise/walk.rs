@@ -692,12 +692,10 @@ pub(crate) fn optimise_continuation(
     });
     let moved =
         |c: usize, at: f64| reference[c].eval(at).v + quintic_return(at, t0, to, offset[c]).v;
-    let (times, instants): (Vec<Instant>, Vec<SpatialInstant>) = walk
-        .continuation_instants(t0, guess.instants)
-        .into_iter()
-        .unzip();
+    let (first, instants) = walk.continuation_instants(t0, guess.instants);
+    let (times, instants): (Vec<Instant>, Vec<SpatialInstant>) = instants.into_iter().unzip();
     let (mut problem, p) = transition_with(stage, t, instants, ends, moved, options);
-    problem.first_instant = walk.first_instant_index(t0);
+    problem.first_instant = first;
     *problem.warm.borrow_mut() = guess.rows.to_vec();
     let solved = problem
         .point(p)
