@@ -878,17 +878,6 @@ impl FootstepWalk {
         instants: &[(Instant, SpatialInstant)],
         with_series: bool,
     ) -> Result<WalkReport> {
-        self.evaluate_unnamed(stage, t0, instants, with_series)
-            .map_err(|e| self.name_footstep(e))
-    }
-
-    fn evaluate_unnamed(
-        &self,
-        stage: &SpatialStage,
-        t0: f64,
-        instants: &[(Instant, SpatialInstant)],
-        with_series: bool,
-    ) -> Result<WalkReport> {
         let mut series = with_series.then(Series::default);
         let mut actuators = Actuators {
             series: with_series.then(ActuatorSeries::default),
@@ -912,7 +901,8 @@ impl FootstepWalk {
                 let s = s?;
                 actuators.record_spatial(i.t, &s.joints, &s.torques);
             }
-            let m = m?;
+            // A sample names its footstep itself.
+            let m = m.map_err(|e| self.name_footstep(e))?;
             if let Some(out) = series.as_mut().filter(|_| i.sample) {
                 stage.record(out, inst, &m);
             }
