@@ -64,6 +64,22 @@ fn typed(body: &Value) -> pb::ReplanRequest {
     to_typed(&nested.to_string(), "gaitplan.v1.ReplanRequest")
 }
 
+/// `body` posted to `/v1/replan`: the status and the JSON answered.
+async fn post_replan(s: &Running, body: &Value) -> (u16, Value) {
+    let r = http_client()
+        .post(s.url("/v1/replan"))
+        .header("content-type", "application/json")
+        .body(body.to_string())
+        .send()
+        .await
+        .unwrap();
+    let status = r.status().as_u16();
+    (
+        status,
+        serde_json::from_slice(&r.bytes().await.unwrap()).unwrap(),
+    )
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn replan_is_the_library_answer_on_every_transport() {
     let s = start_default().await;
@@ -72,15 +88,8 @@ async fn replan_is_the_library_answer_on_every_transport() {
     assert_eq!(want["capturable"], json!(true));
     let m = want["walk"]["margin"]["whole"]["min"].as_f64().unwrap();
     assert!(m > 0.03, "{m}");
-    let r = http_client()
-        .post(s.url("/v1/replan"))
-        .header("content-type", "application/json")
-        .body(body.to_string())
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 200);
-    let got: Value = serde_json::from_slice(&r.bytes().await.unwrap()).unwrap();
+    let (status, got) = post_replan(&s, &body).await;
+    assert_eq!(status, 200);
     assert_eq!(got["kept"], json!(true), "the library's call kept the walk");
     assert_same(&without_kept(got), &want, "HTTP replan");
     // The answer's hip, with the rows its last QP had active, warm-starts
@@ -90,15 +99,8 @@ async fn replan_is_the_library_answer_on_every_transport() {
         .is_some_and(|a| !a.is_empty()));
     let mut warm = body.clone();
     warm["from"]["warm_start"] = want["hip"].clone();
-    let r = http_client()
-        .post(s.url("/v1/replan"))
-        .header("content-type", "application/json")
-        .body(warm.to_string())
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 200);
-    let got: Value = serde_json::from_slice(&r.bytes().await.unwrap()).unwrap();
+    let (status, got) = post_replan(&s, &warm).await;
+    assert_eq!(status, 200);
     assert_same(&without_kept(got), &library(&warm), "HTTP warm replan");
     let mut planner = s.planner().await;
     let answer = planner.replan(typed(&body)).await.unwrap().into_inner();
@@ -113,15 +115,8 @@ async fn replan_is_the_library_answer_on_every_transport() {
     // A time outside the walk names the field.
     let mut late = body.clone();
     late["from"]["t"] = json!(9.0);
-    let r = http_client()
-        .post(s.url("/v1/replan"))
-        .header("content-type", "application/json")
-        .body(late.to_string())
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 422);
-    let e: Value = serde_json::from_slice(&r.bytes().await.unwrap()).unwrap();
+    let (status, e) = post_replan(&s, &late).await;
+    assert_eq!(status, 422);
     assert_eq!(e["error"]["field"], "from.t");
 }
 
