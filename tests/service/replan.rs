@@ -73,11 +73,7 @@ async fn post_replan(s: &Running, body: &Value) -> (u16, Value) {
         .send()
         .await
         .unwrap();
-    let status = r.status().as_u16();
-    (
-        status,
-        serde_json::from_slice(&r.bytes().await.unwrap()).unwrap(),
-    )
+    error_of(r).await
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

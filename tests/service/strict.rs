@@ -14,11 +14,7 @@ async fn evaluate_error(c: &reqwest::Client, s: &Running, body: String) -> (u16,
         .send()
         .await
         .unwrap();
-    let status = r.status().as_u16();
-    (
-        status,
-        serde_json::from_slice(&r.bytes().await.unwrap()).unwrap(),
-    )
+    error_of(r).await
 }
 
 /// Every object inside `v` (the root included), by its request path.
