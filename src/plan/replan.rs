@@ -387,6 +387,19 @@ pub(crate) mod tests {
         0.5 * (start + p.time(4))
     }
 
+    /// The linearisation dispatched on this processor (AVX where it has it)
+    /// gives the portable build's bits at every instant of a footstep walk.
+    #[test]
+    fn the_dispatched_linearisation_is_the_portable_ones_bits() {
+        let r = planned();
+        for (_, inst) in r.walk.spatial_instants() {
+            let [x, y] = r.walk.hip(inst.t);
+            let fast = r.stage.linearise_at(&inst, x, y).unwrap();
+            let portable = r.stage.linearise_at_body(&inst, x, y).unwrap();
+            assert_eq!(format!("{fast:?}"), format!("{portable:?}"));
+        }
+    }
+
     #[test]
     fn a_continuation_builds_only_the_instants_its_rejoin_moves() {
         let r = planned();

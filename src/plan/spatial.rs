@@ -521,6 +521,7 @@ impl SpatialStage {
 
     /// Both legs and the ZMP sums for the hip `(x_h, y_h)`; the jets'
     /// entries are plain values or carry derivatives with respect to the hip.
+    #[inline(always)]
     fn legs_and_sums<S: Scalar + Lanewise + Default>(
         &self,
         inst: &SpatialInstant,
@@ -679,7 +680,39 @@ impl SpatialStage {
     }
 
     /// [`Self::linearise`] at one instant for the hip `(x_h, y_h)`.
+    ///
+    /// Where the processor has AVX the duals' arithmetic is compiled a
+    /// second time for it (a six-entry gradient in two vector instructions
+    /// per operation instead of three); no instruction that rounds
+    /// differently (FMA) is enabled, so both give the same bits.
     pub(crate) fn linearise_at(
+        &self,
+        inst: &SpatialInstant,
+        x: Jet,
+        y: Jet,
+    ) -> Result<SpatialLinearisation> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the processor was just found to support AVX.
+            return unsafe { self.linearise_at_avx(inst, x, y) };
+        }
+        self.linearise_at_body(inst, x, y)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn linearise_at_avx(
+        &self,
+        inst: &SpatialInstant,
+        x: Jet,
+        y: Jet,
+    ) -> Result<SpatialLinearisation> {
+        self.linearise_at_body(inst, x, y)
+    }
+
+    /// [`Self::linearise_at`] in the portable build (no AVX).
+    #[inline(always)]
+    pub(crate) fn linearise_at_body(
         &self,
         inst: &SpatialInstant,
         x: Jet,
