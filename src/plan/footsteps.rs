@@ -13,8 +13,11 @@ use crate::motion::contact::{stride_clearance, stride_switches, Point, COLLISION
 use crate::motion::dynamics::{ActuatorSeries, Actuators};
 use crate::motion::foot::{FootPhase, FootState, FootTrajectory, Side, KNOT_TOLERANCE};
 use crate::motion::hip::HipTrajectory;
+use crate::motion::spatial::SpatialJoints;
 use crate::motion::spatial::{Frame, Vec3};
-use crate::motion::spatial_dynamics::{self, PlacedFoot, SpatialBody, SpatialSample};
+use crate::motion::spatial_dynamics::{
+    self, PlacedFoot, SpatialBody, SpatialSample, SpatialTorques,
+};
 use crate::motion::sway::Sway;
 use crate::plan::report::{InstantKind, Series, Warning};
 use crate::plan::spatial::{Measured, SpatialInstant, SpatialStage};
@@ -112,6 +115,12 @@ pub const MAX_TURN: f64 = std::f64::consts::FRAC_PI_2;
 /// Samples per swing at which the swinging sole is checked against the
 /// standing one.
 const SWING_CHECKS: usize = 32;
+
+/// What a walk's report keeps of a sample's inverse dynamics.
+type JointsAndTorques = ([SpatialJoints; 2], [SpatialTorques; 2]);
+/// What it keeps of an instant's score: the signed distance, the gaps to
+/// the polygon's extents, and the whole of it for a series sample.
+type Score = (f64, [f64; 2], Option<Box<Measured>>);
 
 /// The sole's four corners on the ground for the ankle `(x, y)` at yaw `ψ`.
 fn sole(f: &crate::model::Foot, width: f64, [x, y]: [f64; 2], yaw: f64) -> [[f64; 2]; 4] {
@@ -886,27 +895,33 @@ impl FootstepWalk {
         let f = &self.model.robot.foot;
         let mut scored = Vec::new();
         // The samples' inverse dynamics and the scores on both cores,
-        // recorded in order.
-        type Scored = (Option<Result<SpatialSample>>, Result<Measured>);
+        // recorded in order; of a sample only its joints and torques are
+        // kept (the body it carries is most of its size).
+        type Scored = (Option<Result<JointsAndTorques>>, Result<Score>);
         let measured: Vec<Scored> = instants
             .par_iter()
             .map(|(i, inst)| {
                 let [x, y] = self.hip(i.t);
-                let sample = i.sample.then(|| self.sample(i.t, i.side));
-                (sample, stage.score(inst, x, y))
+                let sample = i
+                    .sample
+                    .then(|| self.sample(i.t, i.side).map(|s| (s.joints, s.torques)));
+                let score = stage.score(inst, x, y).map(|m| {
+                    let (d, gaps) = (m.d, m.gaps);
+                    (d, gaps, (with_series && i.sample).then(|| Box::new(m)))
+                });
+                (sample, score)
             })
             .collect();
         for ((i, inst), (sample, m)) in instants.iter().zip(measured) {
             if let Some(s) = sample {
-                let s = s?;
-                actuators.record_spatial(i.t, &s.joints, &s.torques);
+                let (joints, torques) = s?;
+                actuators.record_spatial(i.t, &joints, &torques);
             }
             // A sample names its footstep itself.
-            let m = m.map_err(|e| self.name_footstep(e))?;
-            if let Some(out) = series.as_mut().filter(|_| i.sample) {
+            let (d, gaps, kept) = m.map_err(|e| self.name_footstep(e))?;
+            if let (Some(out), Some(m)) = (series.as_mut(), kept) {
                 stage.record(out, inst, &m);
             }
-            let (d, gaps) = (m.d, m.gaps);
             let pivot = if i.sample {
                 inst.feet()
                     .iter()
