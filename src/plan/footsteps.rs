@@ -13,8 +13,7 @@ use crate::motion::contact::{stride_clearance, stride_switches, Point, COLLISION
 use crate::motion::dynamics::{ActuatorSeries, Actuators};
 use crate::motion::foot::{FootPhase, FootState, FootTrajectory, Side, KNOT_TOLERANCE};
 use crate::motion::hip::HipTrajectory;
-use crate::motion::spatial::SpatialJoints;
-use crate::motion::spatial::{Frame, Vec3};
+use crate::motion::spatial::{Frame, SpatialJoints, Vec3};
 use crate::motion::spatial_dynamics::{
     self, PlacedFoot, SpatialBody, SpatialSample, SpatialTorques,
 };
@@ -115,12 +114,6 @@ pub const MAX_TURN: f64 = std::f64::consts::FRAC_PI_2;
 /// Samples per swing at which the swinging sole is checked against the
 /// standing one.
 const SWING_CHECKS: usize = 32;
-
-/// What a walk's report keeps of a sample's inverse dynamics.
-type JointsAndTorques = ([SpatialJoints; 2], [SpatialTorques; 2]);
-/// What it keeps of an instant's score: the signed distance, the gaps to
-/// the polygon's extents, and the whole of it for a series sample.
-type Score = (f64, [f64; 2], Option<Box<Measured>>);
 
 /// The sole's four corners on the ground for the ankle `(x, y)` at yaw `ψ`.
 fn sole(f: &crate::model::Foot, width: f64, [x, y]: [f64; 2], yaw: f64) -> [[f64; 2]; 4] {
@@ -895,9 +888,12 @@ impl FootstepWalk {
         let f = &self.model.robot.foot;
         let mut scored = Vec::new();
         // The samples' inverse dynamics and the scores on both cores,
-        // recorded in order; of a sample only its joints and torques are
-        // kept (the body it carries is most of its size).
-        type Scored = (Option<Result<JointsAndTorques>>, Result<Score>);
+        // recorded in order. Of a sample only its joints and torques are
+        // kept (the body it carries is most of its size), of a score its
+        // distance and gaps, and the whole of it for a series sample.
+        type Sample = ([SpatialJoints; 2], [SpatialTorques; 2]);
+        type Score = (f64, [f64; 2], Option<Box<Measured>>);
+        type Scored = (Option<Result<Sample>>, Result<Score>);
         let measured: Vec<Scored> = instants
             .par_iter()
             .map(|(i, inst)| {
