@@ -1393,6 +1393,37 @@ mod tests {
         assert!((a.margin.whole.min - b.margin.whole.min).abs() < 1e-9);
     }
 
+    /// A linearisation's distance is the score's, bit for bit, on one
+    /// height and on two (the projected polygon), and a hip no leg
+    /// reaches fails both with the same error: the optimiser scores its
+    /// points from their linearisations.
+    #[test]
+    fn the_linearisations_distance_is_the_scores() {
+        let (model, lateral, hip, sway) = fig8();
+        let stage = SpatialStage::new(&model, &lateral).unwrap();
+        let level = along(&[(0.3, 0.0, StepGait::default()); 4], 0.2);
+        // The stairs stand on two heights at some samples (see below).
+        for specs in [level, stairs()] {
+            let walk = walk_of(&model, &lateral, &specs, &hip, &sway);
+            for (_, inst) in walk.spatial_instants() {
+                let [x, y] = walk.hip(inst.t);
+                for dx in [0.0, 0.02, -0.03] {
+                    let x = Jet { v: x.v + dx, ..x };
+                    let lin = stage.linearise_at(&inst, x, y).unwrap();
+                    let score = stage.score(&inst, x, y).unwrap();
+                    assert_eq!(lin.d.to_bits(), score.d.to_bits(), "t {}", inst.t);
+                }
+                let far = Jet { v: x.v + 1.0, ..x };
+                let a = stage
+                    .linearise_at(&inst, far, y)
+                    .err()
+                    .map(|e| e.to_string());
+                let b = stage.score(&inst, far, y).err().map(|e| e.to_string());
+                assert!(a.is_some() && a == b, "t {}: {a:?} vs {b:?}", inst.t);
+            }
+        }
+    }
+
     #[test]
     fn on_two_patches_the_margin_is_the_zmps_distance_to_the_projected_soles() {
         // Independently of the reference plane: the ZMP on z = 0 and every

@@ -402,6 +402,10 @@ pub struct SpatialLinearisation {
     /// `(x_h, ẋ_h, ẍ_h, y_h, ẏ_h, ÿ_h)`. Inside the polygon the smallest gap
     /// is the signed distance.
     pub gaps: Vec<(f64, [f64; 6])>,
+    /// The ZMP's signed distance to the polygon (m), the bits of
+    /// [`SpatialStage::score`]'s: the optimiser scores a point from its
+    /// linearisation.
+    pub d: f64,
     /// Per leg: the hip–ankle distance `ℓ` (m) and `∂ℓ/∂(x_h, y_h)`.
     pub legs: [(f64, [f64; 2]); 2],
 }
@@ -741,8 +745,11 @@ impl SpatialStage {
         // On two heights the polygon moves with the hip; it is held at
         // this hip's (docs/model.md §11, §12).
         let r = [sums.fx.v / sums.den.v, sums.fy.v / sums.den.v];
-        let projected = inst.projected(r).map(|p| p.0.half_planes());
-        let gaps = projected
+        let projected = inst.projected(r);
+        let polygon = projected.as_ref().map_or(&inst.polygon, |p| &p.0);
+        let d = polygon.signed_distance([zx.v, zy.v]);
+        let planes = projected.as_ref().map(|p| p.0.half_planes());
+        let gaps = planes
             .as_ref()
             .unwrap_or(&inst.planes)
             .iter()
@@ -769,6 +776,7 @@ impl SpatialStage {
         Ok(SpatialLinearisation {
             t: inst.t,
             gaps,
+            d,
             legs: [leg(0), leg(1)],
         })
     }
@@ -805,12 +813,6 @@ impl SpatialStage {
     /// Pushes a scored instant's sample onto `series`.
     pub(crate) fn record(&self, series: &mut Series, inst: &SpatialInstant, m: &Measured) {
         push_sample(series, inst, &m.solved, &self.trunk_frame, m.d);
-    }
-
-    /// The signed distance of the 3-D ZMP to the polygon at one instant for
-    /// the hip `(x_h, y_h)`.
-    pub(crate) fn distance(&self, inst: &SpatialInstant, x_h: Jet, y_h: Jet) -> Result<f64> {
-        Ok(self.measure(inst, x_h, y_h)?.d)
     }
 
     /// The 3-D margins of one hip: no series, for searches. [`LANES`]

@@ -23,9 +23,11 @@ use crate::model::spline::solve_dense_many;
 use crate::motion::foot::KNOT_TOLERANCE;
 use crate::plan::footsteps::{quintic_return, FootstepWalk};
 use crate::plan::search::Stop;
-use crate::plan::spatial::{SpatialInstant, SpatialStage};
+use crate::plan::spatial::{SpatialInstant, SpatialLinearisation, SpatialStage};
 use crate::plan::walk::{Instant, Phase, Piecewise, Walk, WalkSway};
 use rayon::prelude::*;
+use std::cell::RefCell;
+use std::rc::Rc;
 
 /// The longest piece of a shaped transition, as a share of `T_c`.
 const PIECES_PER_PERIOD: f64 = 8.0;
@@ -54,10 +56,39 @@ struct Transition<'a> {
     options: Options,
     reach_limit: f64,
     /// The last QP's active rows.
-    warm: std::cell::RefCell<Vec<u64>>,
+    warm: RefCell<Vec<u64>>,
+    /// The linearisations at the points evaluated last: a point is scored
+    /// from its linearisation (the same distances), so the step from it
+    /// needs no second pass over the instants.
+    linearised: RefCell<Linearised>,
     /// The key of `instants[0]`'s rows: a continuation's instants keep
     /// their walk's index, so its rows keep their keys between replans.
     first_instant: usize,
+}
+
+/// Every instant's linearisation at a point `p`.
+type AtPoint = (Vec<f64>, Rc<Vec<SpatialLinearisation>>);
+
+/// The linearisations a trust-region loop asks for again: the point it
+/// steps from (kept while trials from it are rejected) and the last trial.
+#[derive(Default)]
+struct Linearised {
+    current: Option<AtPoint>,
+    trial: Option<AtPoint>,
+}
+
+impl Linearised {
+    /// The linearisation at `p`, if it is one of the two kept; `p` then
+    /// becomes the current point.
+    fn at(&mut self, p: &[f64]) -> Option<Rc<Vec<SpatialLinearisation>>> {
+        if self.trial.as_ref().is_some_and(|(q, _)| q == p) {
+            self.current = self.trial.take();
+        }
+        self.current
+            .as_ref()
+            .filter(|(q, _)| q == p)
+            .map(|(_, l)| l.clone())
+    }
 }
 
 /// Cubic Hermite weights of `(v_i, s_i, v_{i+1}, s_{i+1})` for the value,
@@ -89,6 +120,21 @@ fn hermite_weights(u: f64, h: f64) -> [[f64; 4]; 3] {
 impl Transition<'_> {
     fn knots(&self) -> usize {
         self.t.len() - 1
+    }
+
+    /// Every instant linearised at `p`, on both cores; the first error in
+    /// time order.
+    fn linearise(&self, p: &[f64]) -> Result<Rc<Vec<SpatialLinearisation>>> {
+        let [x, y] = self.pieces(p);
+        let lin: Vec<Result<_>> = self
+            .instants
+            .par_iter()
+            .map(|inst| {
+                self.stage
+                    .linearise_at(inst, x.eval(inst.t), y.eval(inst.t))
+            })
+            .collect();
+        Ok(Rc::new(lin.into_iter().collect::<Result<_>>()?))
     }
 
     /// Free values per coordinate.
@@ -231,18 +277,10 @@ impl Transition<'_> {
 
 impl Problem for Transition<'_> {
     fn point(&self, p: Vec<f64>) -> Result<Point> {
-        let [x, y] = self.pieces(&p);
-        // The instants on both cores; the first error in time order.
-        let distances: Vec<Result<f64>> = self
-            .instants
-            .par_iter()
-            .map(|inst| self.stage.distance(inst, x.eval(inst.t), y.eval(inst.t)))
-            .collect();
-        let mut margin = f64::INFINITY;
-        for d in distances {
-            margin = margin.min(d?);
-        }
+        let lin = self.linearise(&p)?;
+        let margin = lin.iter().map(|l| l.d).fold(f64::INFINITY, f64::min);
         let objective = margin - self.options.smoothness_weight * self.energy(&p);
+        self.linearised.borrow_mut().trial = Some((p.clone(), lin));
         Ok(Point {
             p,
             margin,
@@ -253,16 +291,15 @@ impl Problem for Transition<'_> {
     fn step(&self, x: &Point, radius: f64) -> Result<(Vec<f64>, f64, String, bool)> {
         let nf = self.free();
         let n = 2 * nf;
-        let [px, py] = self.pieces(&x.p);
-        let lin: Vec<Result<_>> = self
-            .instants
-            .par_iter()
-            .map(|inst| {
-                self.stage
-                    .linearise_at(inst, px.eval(inst.t), py.eval(inst.t))
-            })
-            .collect();
-        let lin = lin.into_iter().collect::<Result<Vec<_>>>()?;
+        let kept = self.linearised.borrow_mut().at(&x.p);
+        let lin = match kept {
+            Some(lin) => lin,
+            None => {
+                let lin = self.linearise(&x.p)?;
+                self.linearised.borrow_mut().current = Some((x.p.clone(), lin.clone()));
+                lin
+            }
+        };
         // Per half-plane: its gap, and the most its linear model moves
         // per unit of trust radius, the 1-norm of ∂gap/∂p (the ZMP's
         // gradient in (x, ẋ, ẍ, y, ẏ, ÿ) times both coordinates' local rows).
@@ -523,6 +560,7 @@ fn transition_with<'a>(
         options: *options,
         reach_limit: (lt + ls) * (1.0 - REACH_MARGIN),
         warm: Default::default(),
+        linearised: Default::default(),
         first_instant: 0,
     };
     problem.local = problem
