@@ -8,7 +8,7 @@ use crate::model::footsteps::{wrap, Footstep, Footsteps};
 use crate::model::jet::Jet;
 use crate::model::lateral::Lateral;
 use crate::model::spline::Spline;
-use crate::model::Model;
+use crate::model::{Gait, Model};
 use crate::motion::contact::{stride_clearance, stride_switches, Point, COLLISION_TOLERANCE};
 use crate::motion::dynamics::{ActuatorSeries, Actuators};
 use crate::motion::foot::{FootPhase, FootState, FootTrajectory, Side, KNOT_TOLERANCE};
@@ -36,10 +36,20 @@ pub struct FootstepWalk {
     /// On raised patches: each stride's terrain clearance `(gap, t)`, the
     /// smallest counted local minimum (`None` when none counts).
     clearances: Vec<Option<(f64, f64)>>,
+    /// Off raised patches: each stride's swing clearance (docs/model.md
+    /// §7). It does not depend on the hip, so a walk finds it once for all
+    /// its reports (a replan's continuations carry their walk's).
+    swing_clearances: Vec<Option<f64>>,
     hip: [Piecewise; 2],
     /// A replanned continuation's return onto the walk's hip height and
     /// trunk yaw (docs/model.md §12, *Replanning*).
     rejoin: Option<Rejoin>,
+}
+
+/// The rise of the stride landing on footstep `i ≥ 2` (m): its height
+/// over the footstep the same foot left.
+fn rise(plan: &Footsteps, i: usize) -> f64 {
+    plan.footsteps()[i].z - plan.footsteps()[i - 2].z
 }
 
 /// Offsets that carry a measured hip height and heading back onto the
@@ -203,10 +213,8 @@ impl FootstepWalk {
     pub fn feet(model: &Model, lateral: &Lateral, plan: Footsteps) -> Result<FootstepWalk> {
         let strides = (0..=plan.last())
             .map(|i| {
-                (i >= 2).then(|| {
-                    let rise = plan.footsteps()[i].z - plan.footsteps()[i - 2].z;
-                    FootTrajectory::between(&model.robot, plan.gait(i), rise)
-                })
+                (i >= 2)
+                    .then(|| FootTrajectory::between(&model.robot, plan.gait(i), rise(&plan, i)))
             })
             .collect();
         let mut walk = FootstepWalk {
@@ -215,6 +223,7 @@ impl FootstepWalk {
             plan,
             strides,
             clearances: Vec::new(),
+            swing_clearances: Vec::new(),
             hip: std::array::from_fn(|_| Piecewise::hermite(&[0.0, 1.0], &[0.0; 2], &[0.0; 2])),
             rejoin: None,
         };
@@ -224,8 +233,29 @@ impl FootstepWalk {
                 .map(|i| if i >= 2 { walk.clearance(i) } else { None })
                 .collect();
             walk.check_clearances()?;
+        } else {
+            walk.swing_clearances = walk.swing_clearances();
         }
         Ok(walk)
+    }
+
+    /// Each stride's swing clearance, found once for strides of the same
+    /// gait and rise (they are the same trajectory).
+    fn swing_clearances(&self) -> Vec<Option<f64>> {
+        let f = &self.model.robot.foot;
+        let mut found: Vec<(&Gait, f64, Option<f64>)> = Vec::new();
+        (0..=self.plan.last())
+            .map(|i| {
+                let stride = self.strides[i].as_ref()?;
+                let (gait, rise) = (self.plan.gait(i), rise(&self.plan, i));
+                if let Some(&(_, _, c)) = found.iter().find(|s| s.0 == gait && s.1 == rise) {
+                    return c;
+                }
+                let c = stride_clearance(stride, f);
+                found.push((gait, rise, c));
+                c
+            })
+            .collect()
     }
 
     /// The swing onto footstep `i`'s gap to the terrain below it at `t`
@@ -947,11 +977,8 @@ impl FootstepWalk {
         let lowest = |c: &mut dyn Iterator<Item = f64>| {
             c.fold(None, |m: Option<f64>, c| Some(m.map_or(c, |m| m.min(c))))
         };
-        let patches = p.has_patches();
         let clearance = |a: f64, b: f64| {
-            let mut c = strides_in(a, b)
-                .filter(|_| !patches)
-                .filter_map(|i| stride_clearance(self.strides[i].as_ref()?, f));
+            let mut c = strides_in(a, b).filter_map(|i| *self.swing_clearances.get(i)?);
             lowest(&mut c)
         };
         let eps = self.model.sampling.contact_tolerance;
@@ -1391,6 +1418,34 @@ mod tests {
         assert!(close(&sa.hip_z, &sb.hip_z, 0.1) && close(&sa.left.z, &sb.left.z, 0.1));
         assert!(sb.zmp_z.iter().all(|&z| z == 0.1) && sa.zmp_z.iter().all(|&z| z == 0.0));
         assert!((a.margin.whole.min - b.margin.whole.min).abs() < 1e-9);
+    }
+
+    /// The swing clearances a walk keeps are each stride's own, also where
+    /// strides share a gait and where neighbours differ, and the report's
+    /// whole-walk clearance is their smallest.
+    #[test]
+    fn the_kept_swing_clearances_are_each_strides() {
+        let (model, lateral, hip, sway) = fig8();
+        let stage = SpatialStage::new(&model, &lateral).unwrap();
+        let low = |lift: f64| StepGait {
+            apex_lift: Some(lift),
+            toe_off_angle: Some(-0.2),
+            heel_strike_angle: Some(0.2),
+            ..StepGait::default()
+        };
+        let steps = [0.01, 0.03, 0.01, 0.03, 0.01].map(|l| (0.3, 0.0, low(l)));
+        let walk = walk_of(&model, &lateral, &along(&steps, 0.2), &hip, &sway);
+        let f = &model.robot.foot;
+        let direct: Vec<Option<f64>> = walk
+            .strides
+            .iter()
+            .map(|s| stride_clearance(s.as_ref()?, f))
+            .collect();
+        assert_eq!(walk.swing_clearances, direct);
+        let lowest = direct.iter().flatten().copied().reduce(f64::min);
+        assert!(lowest.is_some(), "the low swings have interior minima");
+        let report = walk.evaluate(&stage, false).unwrap();
+        assert_eq!(report.margin.whole.swing_clearance, lowest);
     }
 
     /// A linearisation's distance is the score's, bit for bit, on one

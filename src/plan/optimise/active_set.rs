@@ -86,7 +86,7 @@ pub fn solve(qp: &Qp, s: usize) -> Option<(Vec<f64>, Vec<u64>)> {
     let scale_s = -qp.q[s];
     let mut rows = Vec::with_capacity(qp.rows.len() + qp.sparse_rows.len());
     let mut push = |entries: &mut dyn Iterator<Item = (usize, f64)>, b: f64| {
-        let mut a = Vec::new();
+        let mut a = Vec::with_capacity(entries.size_hint().0.min(nv));
         let mut c = 0.0;
         for (k, v) in entries {
             if k == s {

@@ -403,7 +403,8 @@ impl Problem for Transition<'_> {
             let seg = self.segment(t);
             let h = self.t[seg + 1] - self.t[seg];
             let wts = hermite_weights((t - self.t[seg]) / h, h);
-            let mut row = Vec::with_capacity(8);
+            // Room for a half-plane's `s` entry too.
+            let mut row = Vec::with_capacity(9);
             for c in 0..2 {
                 for (r, e) in entries(c, seg).into_iter().enumerate() {
                     let a: f64 = (0..orders).map(|o| g[3 * c + o] * wts[o][r]).sum();
