@@ -24,6 +24,7 @@ use crate::plan::walk::{
     timeline, Instant, PhaseMargin, Piecewise, StepMargin, WalkMargins, WalkReport,
 };
 use rayon::prelude::*;
+use std::sync::OnceLock;
 
 /// A footstep walk: its plan, strides and hip `(x_h, y_h)` on `[0, t_e]`.
 #[derive(Debug, Clone)]
@@ -36,10 +37,11 @@ pub struct FootstepWalk {
     /// On raised patches: each stride's terrain clearance `(gap, t)`, the
     /// smallest counted local minimum (`None` when none counts).
     clearances: Vec<Option<(f64, f64)>>,
-    /// Off raised patches: each stride's swing clearance (docs/model.md
-    /// §7). It does not depend on the hip, so a walk finds it once for all
-    /// its reports (a replan's continuations carry their walk's).
-    swing_clearances: Vec<Option<f64>>,
+    /// Each stride's swing clearance (docs/model.md §7), found at the
+    /// first report: it does not depend on the hip, so it is found once
+    /// for all of a walk's reports (a replan's continuations carry the
+    /// kept walk's).
+    swing_clearances: OnceLock<Vec<Option<f64>>>,
     hip: [Piecewise; 2],
     /// A replanned continuation's return onto the walk's hip height and
     /// trunk yaw (docs/model.md §12, *Replanning*).
@@ -223,7 +225,7 @@ impl FootstepWalk {
             plan,
             strides,
             clearances: Vec::new(),
-            swing_clearances: Vec::new(),
+            swing_clearances: OnceLock::new(),
             hip: std::array::from_fn(|_| Piecewise::hermite(&[0.0, 1.0], &[0.0; 2], &[0.0; 2])),
             rejoin: None,
         };
@@ -233,15 +235,23 @@ impl FootstepWalk {
                 .map(|i| if i >= 2 { walk.clearance(i) } else { None })
                 .collect();
             walk.check_clearances()?;
-        } else {
-            walk.swing_clearances = walk.swing_clearances();
         }
         Ok(walk)
     }
 
-    /// Each stride's swing clearance, found once for strides of the same
+    /// Each stride's swing clearance off raised patches (none on them: the
+    /// terrain clearance replaces it), found once for strides of the same
     /// gait and rise (they are the same trajectory).
-    fn swing_clearances(&self) -> Vec<Option<f64>> {
+    pub(crate) fn swing_clearances(&self) -> &[Option<f64>] {
+        self.swing_clearances.get_or_init(|| {
+            if self.plan.has_patches() {
+                return Vec::new();
+            }
+            self.find_swing_clearances()
+        })
+    }
+
+    fn find_swing_clearances(&self) -> Vec<Option<f64>> {
         let f = &self.model.robot.foot;
         let mut found: Vec<(&Gait, f64, Option<f64>)> = Vec::new();
         (0..=self.plan.last())
@@ -978,7 +988,8 @@ impl FootstepWalk {
             c.fold(None, |m: Option<f64>, c| Some(m.map_or(c, |m| m.min(c))))
         };
         let clearance = |a: f64, b: f64| {
-            let mut c = strides_in(a, b).filter_map(|i| *self.swing_clearances.get(i)?);
+            let kept = self.swing_clearances();
+            let mut c = strides_in(a, b).filter_map(|i| *kept.get(i)?);
             lowest(&mut c)
         };
         let eps = self.model.sampling.contact_tolerance;
@@ -1441,7 +1452,7 @@ mod tests {
             .iter()
             .map(|s| stride_clearance(s.as_ref()?, f))
             .collect();
-        assert_eq!(walk.swing_clearances, direct);
+        assert_eq!(walk.swing_clearances(), direct);
         let lowest = direct.iter().flatten().copied().reduce(f64::min);
         assert!(lowest.is_some(), "the low swings have interior minima");
         let report = walk.evaluate(&stage, false).unwrap();

@@ -138,6 +138,8 @@ pub struct Reference {
 impl Reference {
     pub fn new(stage: SpatialStage, walk: FootstepWalk, steady: (HipTrajectory, Sway)) -> Self {
         let instants = walk.spatial_instants();
+        // Found here, so that every continuation (a clone) carries them.
+        walk.swing_clearances();
         Reference {
             stage,
             walk,
