@@ -1468,7 +1468,8 @@ mod tests {
         let (model, lateral, hip, sway) = fig8();
         let stage = SpatialStage::new(&model, &lateral).unwrap();
         let level = along(&[(0.3, 0.0, StepGait::default()); 4], 0.2);
-        // The stairs stand on two heights at some samples (see below).
+        // The stairs stand on two heights at some samples (the next test
+        // counts them).
         for specs in [level, stairs()] {
             let walk = walk_of(&model, &lateral, &specs, &hip, &sway);
             for (_, inst) in walk.spatial_instants() {
