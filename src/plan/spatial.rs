@@ -402,8 +402,8 @@ pub struct SpatialLinearisation {
     /// `(x_h, ẋ_h, ẍ_h, y_h, ẏ_h, ÿ_h)`. Inside the polygon the smallest gap
     /// is the signed distance.
     pub gaps: Vec<(f64, [f64; 6])>,
-    /// The ZMP's signed distance to the polygon (m), the bits of
-    /// [`SpatialStage::score`]'s: the optimiser scores a point from its
+    /// The ZMP's signed distance to the polygon (m), the same bits as an
+    /// instant's score: the optimiser scores a point from its
     /// linearisation.
     pub d: f64,
     /// Per leg: the hip–ankle distance `ℓ` (m) and `∂ℓ/∂(x_h, y_h)`.
