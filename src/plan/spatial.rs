@@ -159,6 +159,19 @@ impl SpatialInstant {
         Some((polygon, extent))
     }
 
+    /// The support polygon and its extents: `projected` (of
+    /// [`Self::projected`]) where the feet stand on two heights, else the
+    /// instant's own.
+    fn support<'a>(
+        &'a self,
+        projected: &'a Option<(Polygon, [[f64; 2]; 2])>,
+    ) -> (&'a Polygon, [[f64; 2]; 2]) {
+        match projected {
+            Some((p, e)) => (p, *e),
+            None => (&self.polygon, self.extent),
+        }
+    }
+
     /// The feet's sagittal states (stride-local in a footstep walk).
     pub(crate) fn feet(&self) -> &[FootState; 2] {
         &self.feet
@@ -494,10 +507,7 @@ impl SpatialStage {
         let zmp = sums.zmp_on(inst.footing.reference);
         let [x, y] = turn.map_or(zmp, |t| t.along(zmp));
         let projected = inst.projected([sums.fx / sums.den, sums.fy / sums.den]);
-        let (polygon, [ex, ey]) = match &projected {
-            Some((p, e)) => (p, *e),
-            None => (&inst.polygon, inst.extent),
-        };
+        let (polygon, [ex, ey]) = inst.support(&projected);
         Ok(Measured {
             sums,
             d: polygon.signed_distance(zmp),
@@ -746,8 +756,7 @@ impl SpatialStage {
         // this hip's (docs/model.md §11, §12).
         let r = [sums.fx.v / sums.den.v, sums.fy.v / sums.den.v];
         let projected = inst.projected(r);
-        let polygon = projected.as_ref().map_or(&inst.polygon, |p| &p.0);
-        let d = polygon.signed_distance([zx.v, zy.v]);
+        let d = inst.support(&projected).0.signed_distance([zx.v, zy.v]);
         let planes = projected.as_ref().map(|p| p.0.half_planes());
         let gaps = planes
             .as_ref()
