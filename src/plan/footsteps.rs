@@ -19,7 +19,7 @@ use crate::motion::spatial_dynamics::{
 };
 use crate::motion::sway::Sway;
 use crate::plan::report::{InstantKind, Series, Warning};
-use crate::plan::spatial::{Measured, SpatialInstant, SpatialStage};
+use crate::plan::spatial::{Measured, SpatialInstant, SpatialLinearisation, SpatialStage};
 use crate::plan::walk::{
     timeline, Instant, PhaseMargin, Piecewise, StepMargin, WalkMargins, WalkReport,
 };
@@ -908,18 +908,26 @@ impl FootstepWalk {
         t0: f64,
         with_series: bool,
     ) -> Result<WalkReport> {
-        self.evaluate_instants(stage, t0, &self.spatial_instants_from(t0), with_series)
+        let instants = self.spatial_instants_from(t0);
+        self.evaluate_instants(stage, t0, (&instants, None), with_series)
     }
 
     /// [`Self::evaluate_from`] on the continuation's instants, already
-    /// built (they do not depend on the hip).
+    /// built (they do not depend on the hip), and on their linearisations
+    /// at this walk's hip when the optimiser has them: an instant then
+    /// takes its distance and gaps from its linearisation (the same bits
+    /// as its score) unless a series records it.
     pub(crate) fn evaluate_instants(
         &self,
         stage: &SpatialStage,
         t0: f64,
-        instants: &[(Instant, SpatialInstant)],
+        (instants, linearised): (
+            &[(Instant, SpatialInstant)],
+            Option<&[SpatialLinearisation]>,
+        ),
         with_series: bool,
     ) -> Result<WalkReport> {
+        let te = self.duration();
         let mut series = with_series.then(Series::default);
         let mut actuators = Actuators {
             series: with_series.then(ActuatorSeries::default),
@@ -934,16 +942,26 @@ impl FootstepWalk {
         type Sample = ([SpatialJoints; 2], [SpatialTorques; 2]);
         type Score = (f64, [f64; 2], Option<Box<Measured>>);
         type Scored = (Option<Result<Sample>>, Result<Score>);
+        debug_assert!(linearised.is_none_or(|l| l.len() == instants.len()));
         let measured: Vec<Scored> = instants
             .par_iter()
-            .map(|(i, inst)| {
+            .enumerate()
+            .map(|(k, (i, inst))| {
                 let [x, y] = self.hip(i.t);
                 let sample = i
                     .sample
                     .then(|| self.sample(i.t, i.side).map(|s| (s.joints, s.torques)));
-                let score = stage.score(inst, x, y).map(|m| {
-                    let (d, gaps) = (m.d, m.gaps);
-                    (d, gaps, (with_series && i.sample).then(|| Box::new(m)))
+                let record = with_series && i.sample;
+                // A linearisation holds the walk's hip where `hip` does not
+                // clamp it: strictly inside the walk.
+                let kept = linearised
+                    .filter(|_| !record && i.t > 0.0 && i.t < te)
+                    .map(|l| Ok((l[k].d, l[k].extent_gaps, None)));
+                let score = kept.unwrap_or_else(|| {
+                    stage.score(inst, x, y).map(|m| {
+                        let (d, gaps) = (m.d, m.gaps);
+                        (d, gaps, record.then(|| Box::new(m)))
+                    })
                 });
                 (sample, score)
             })
@@ -974,7 +992,6 @@ impl FootstepWalk {
         }
         let p = &self.plan;
         let l = p.last();
-        let te = self.duration();
         let before = |i: &Instant, b: f64| {
             i.t < b - KNOT_TOLERANCE || (i.t <= b + KNOT_TOLERANCE && i.side == Side::Left)
         };
@@ -1459,12 +1476,12 @@ mod tests {
         assert_eq!(report.margin.whole.swing_clearance, lowest);
     }
 
-    /// A linearisation's distance is the score's, bit for bit, on one
-    /// height and on two (the projected polygon), and a hip no leg
-    /// reaches fails both with the same error: the optimiser scores its
-    /// points from their linearisations.
+    /// A linearisation's distance and extent gaps are the score's, bit for
+    /// bit, on one height and on two (the projected polygon), and a hip no
+    /// leg reaches fails both with the same error: the optimiser scores
+    /// its points from their linearisations, and a replan reports them.
     #[test]
-    fn the_linearisations_distance_is_the_scores() {
+    fn the_linearisations_distance_and_gaps_are_the_scores() {
         let (model, lateral, hip, sway) = fig8();
         let stage = SpatialStage::new(&model, &lateral).unwrap();
         let level = along(&[(0.3, 0.0, StepGait::default()); 4], 0.2);
@@ -1479,6 +1496,8 @@ mod tests {
                     let lin = stage.linearise_at(&inst, x, y).unwrap();
                     let score = stage.score(&inst, x, y).unwrap();
                     assert_eq!(lin.d.to_bits(), score.d.to_bits(), "t {}", inst.t);
+                    let bits = |g: [f64; 2]| g.map(f64::to_bits);
+                    assert_eq!(bits(lin.extent_gaps), bits(score.gaps), "t {}", inst.t);
                 }
                 let far = Jet { v: x.v + 1.0, ..x };
                 let a = stage

@@ -281,6 +281,7 @@ pub fn replan(
         status,
         rows,
         instants,
+        linearised,
     } = optimise_continuation(
         &reference.stage,
         moved,
@@ -290,7 +291,12 @@ pub fn replan(
         options,
         stop,
     )?;
-    let report = continuation.evaluate_instants(&reference.stage, t, &instants, series)?;
+    let report = continuation.evaluate_instants(
+        &reference.stage,
+        t,
+        (&instants, linearised.as_deref().map(Vec::as_slice)),
+        series,
+    )?;
     let whole = &report.margin.whole;
     let capturable = whole.min > 0.0;
     let deficit = (!capturable).then_some(Deficit {
@@ -506,6 +512,26 @@ pub(crate) mod tests {
         let h = 1e-6;
         let fd = (cont.trunk_yaw(t + h).v - cont.trunk_yaw(t).v) / h;
         assert!((fd - from.yaw[1]).abs() < 1e-4, "{fd}");
+    }
+
+    /// A replan reports its continuation from the SQP's last
+    /// linearisations: the same report, bit for bit, as evaluating the
+    /// continuation afresh, on the plan and off it.
+    #[test]
+    fn a_replans_report_is_its_continuations_evaluation() {
+        let r = planned();
+        let t = mid_single_support(&r);
+        for (dx, dv) in [(0.0, 0.0), (0.02, 0.1)] {
+            let from = on_plan(&r, t, dx, dv);
+            let (out, cont) =
+                replan(&r, &from, None, &Options::default(), false, &|| false).unwrap();
+            let fresh = cont.evaluate_from(&r.stage, t, false).unwrap();
+            assert_eq!(
+                format!("{:?}", out.walk),
+                format!("{fresh:?}"),
+                "{dx} m off"
+            );
+        }
     }
 
     #[test]

@@ -387,6 +387,12 @@ fn ankle(foot: &FootState, y: f64) -> Vec3 {
     Vec3::new(foot.ankle.x, Jet::constant(y), foot.ankle.z)
 }
 
+/// The gaps of the ZMP `(x, y)` (along the heading on a footstep walk)
+/// to the support polygon's extents `[[x_min, x_max], [y_min, y_max]]`.
+fn extent_gaps([x, y]: [f64; 2], [ex, ey]: [[f64; 2]; 2]) -> [f64; 2] {
+    [(x - ex[0]).min(ex[1] - x), (y - ey[0]).min(ey[1] - y)]
+}
+
 /// One instant of one hip in 3-D: the solved legs and ZMP, the signed
 /// distance `d` and the gaps to the polygon's x and y extents.
 pub(crate) struct Measured {
@@ -419,6 +425,9 @@ pub struct SpatialLinearisation {
     /// instant's score: the optimiser scores a point from its
     /// linearisation.
     pub d: f64,
+    /// The ZMP's gaps to the polygon's x and y extents (m), the same bits
+    /// as the score's: with `d`, what a report takes from an instant.
+    pub extent_gaps: [f64; 2],
     /// Per leg: the hip–ankle distance `ℓ` (m) and `∂ℓ/∂(x_h, y_h)`.
     pub legs: [(f64, [f64; 2]); 2],
 }
@@ -505,13 +514,13 @@ impl SpatialStage {
         let turn = inst.turn.as_deref();
         let z_h = self.hip_z(turn, x_h).v;
         let zmp = sums.zmp_on(inst.footing.reference);
-        let [x, y] = turn.map_or(zmp, |t| t.along(zmp));
+        let along = turn.map_or(zmp, |t| t.along(zmp));
         let projected = inst.projected([sums.fx / sums.den, sums.fy / sums.den]);
-        let (polygon, [ex, ey]) = inst.support(&projected);
+        let (polygon, extent) = inst.support(&projected);
         Ok(Measured {
             sums,
             d: polygon.signed_distance(zmp),
-            gaps: [(x - ex[0]).min(ex[1] - x), (y - ey[0]).min(ey[1] - y)],
+            gaps: extent_gaps(along, extent),
             solved: Solved {
                 hip: [x_h.v, y_h.v, z_h],
                 zmp,
@@ -756,7 +765,10 @@ impl SpatialStage {
         // this hip's (docs/model.md §11, §12).
         let r = [sums.fx.v / sums.den.v, sums.fy.v / sums.den.v];
         let projected = inst.projected(r);
-        let d = inst.support(&projected).0.signed_distance([zx.v, zy.v]);
+        let zmp = [zx.v, zy.v];
+        let (polygon, extent) = inst.support(&projected);
+        let d = polygon.signed_distance(zmp);
+        let along = turn.map_or(zmp, |t| t.along(zmp));
         let planes = projected.as_ref().map(|p| p.0.half_planes());
         let gaps = planes
             .as_ref()
@@ -786,6 +798,7 @@ impl SpatialStage {
             t: inst.t,
             gaps,
             d,
+            extent_gaps: extent_gaps(along, extent),
             legs: [leg(0), leg(1)],
         })
     }

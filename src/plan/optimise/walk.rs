@@ -681,6 +681,10 @@ pub(crate) struct Continuation {
     pub rows: Vec<u64>,
     /// Its instants, for its report.
     pub instants: Vec<(Instant, SpatialInstant)>,
+    /// Their linearisations at the continuation's hip, which the SQP
+    /// already holds: the report takes each instant's distance and gaps
+    /// from them instead of scoring it again.
+    pub linearised: Option<Rc<Vec<SpatialLinearisation>>>,
 }
 
 /// Where a continuation's SQP starts: the hip it is moved from, the rows
@@ -741,6 +745,7 @@ pub(crate) fn optimise_continuation(
         .and_then(|x| trust_region(&problem, x, options, stop));
     let (best, _, status) = solved.map_err(|e| walk.name_footstep(e))?;
     let hip = problem.pieces(&best.p);
+    let linearised = problem.linearised.borrow_mut().at(&best.p);
     let mut rows = problem.warm.into_inner();
     rows.retain(|&k| instant_row(k));
     Ok(Continuation {
@@ -748,6 +753,7 @@ pub(crate) fn optimise_continuation(
         status,
         rows,
         instants: times.into_iter().zip(problem.instants).collect(),
+        linearised,
     })
 }
 
