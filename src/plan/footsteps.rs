@@ -26,6 +26,28 @@ use crate::plan::walk::{
 use rayon::prelude::*;
 use std::sync::OnceLock;
 
+/// A continuation's instants in time order: those its rejoin moves,
+/// built, then the planned walk's from the rejoin's end on, shared.
+pub(crate) struct ContinuationInstants<'a> {
+    /// The walk's index of the first (the last at or before `t0`, which
+    /// `t0` replaces), so that every instant of a continuation keeps its
+    /// walk's index.
+    pub first: usize,
+    fresh: Vec<(Instant, SpatialInstant)>,
+    kept: &'a [(Instant, SpatialInstant)],
+}
+
+impl ContinuationInstants<'_> {
+    /// Every instant, in order.
+    pub(crate) fn all(&self) -> Vec<(Instant, &SpatialInstant)> {
+        self.fresh
+            .iter()
+            .chain(self.kept)
+            .map(|(i, s)| (*i, s))
+            .collect()
+    }
+}
+
 /// A footstep walk: its plan, strides and hip `(x_h, y_h)` on `[0, t_e]`.
 #[derive(Debug, Clone)]
 pub struct FootstepWalk {
@@ -815,17 +837,15 @@ impl FootstepWalk {
     }
 
     /// [`Self::spatial_instants_from`] of this walk with its rejoin, the
-    /// instants from the rejoin's end on taken from `kept` (the same walk's
+    /// instants from the rejoin's end on shared with `kept` (the same walk's
     /// without it: past the rejoin nothing an instant holds differs), so
-    /// that a replan builds only the instants the measured state moves;
-    /// and the walk's index of the first (the last at or before `t0`,
-    /// which `t0` replaces), so that every instant of a continuation keeps
-    /// its walk's index.
-    pub(crate) fn continuation_instants(
+    /// that a replan builds only the instants the measured state moves and
+    /// copies none.
+    pub(crate) fn continuation_instants<'a>(
         &self,
         t0: f64,
-        kept: &[(Instant, SpatialInstant)],
-    ) -> (usize, Vec<(Instant, SpatialInstant)>) {
+        kept: &'a [(Instant, SpatialInstant)],
+    ) -> ContinuationInstants<'a> {
         let settled = self.rejoin.map_or(f64::INFINITY, |r| r.to);
         // From 0 the whole walk, else `t0` in place of the instants to then.
         let after = match t0 > 0.0 {
@@ -838,12 +858,14 @@ impl FootstepWalk {
             .into_iter()
             .chain(kept[after..moved].iter().map(|(i, _)| *i))
             .collect();
-        let mut out: Vec<(Instant, SpatialInstant)> = fresh
-            .into_par_iter()
-            .map(|i| (i, self.spatial_instant(&i)))
-            .collect();
-        out.extend_from_slice(&kept[moved..]);
-        (after.saturating_sub(1), out)
+        ContinuationInstants {
+            first: after.saturating_sub(1),
+            fresh: fresh
+                .into_par_iter()
+                .map(|i| (i, self.spatial_instant(&i)))
+                .collect(),
+            kept: &kept[moved..],
+        }
     }
 
     fn instants_from(&self, t0: f64) -> Vec<Instant> {
@@ -909,6 +931,7 @@ impl FootstepWalk {
         with_series: bool,
     ) -> Result<WalkReport> {
         let instants = self.spatial_instants_from(t0);
+        let instants: Vec<_> = instants.iter().map(|(i, s)| (*i, s)).collect();
         self.evaluate_instants(stage, t0, (&instants, None), with_series)
     }
 
@@ -922,7 +945,7 @@ impl FootstepWalk {
         stage: &SpatialStage,
         t0: f64,
         (instants, linearised): (
-            &[(Instant, SpatialInstant)],
+            &[(Instant, &SpatialInstant)],
             Option<&[SpatialLinearisation]>,
         ),
         with_series: bool,

@@ -271,16 +271,18 @@ pub fn replan(
         }
         None => (walk.hip_pieces().clone(), &[][..]),
     };
+    let shared = moved.continuation_instants(t, &reference.instants);
+    let instants = shared.all();
     let guess = Guess {
         hip: &guess.0,
         rows: guess.1,
-        instants: &reference.instants,
+        instants: &instants,
+        first_instant: shared.first,
     };
     let Continuation {
         walk: continuation,
         status,
         rows,
-        instants,
         linearised,
     } = optimise_continuation(
         &reference.stage,
@@ -420,7 +422,8 @@ pub(crate) mod tests {
                 yaw: [0.05, 0.1, 0.0],
             });
             let built = moved.spatial_instants_from(t);
-            let (first, shared) = moved.continuation_instants(t, &r.instants);
+            let shared = moved.continuation_instants(t, &r.instants);
+            let (first, shared) = (shared.first, shared.all());
             assert_eq!(format!("{built:?}"), format!("{shared:?}"), "from {t}");
             // The first keeps its walk's index: the last at or before t.
             let before = r.instants.iter().filter(|(i, _)| i.t <= t).count();

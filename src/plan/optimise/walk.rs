@@ -43,7 +43,7 @@ type Ends = [[[f64; 3]; 2]; 2];
 /// One transition's SQP.
 struct Transition<'a> {
     stage: &'a SpatialStage,
-    instants: Vec<SpatialInstant>,
+    instants: Vec<&'a SpatialInstant>,
     /// Knots `t_0 … t_K`.
     t: Vec<f64>,
     /// The knots' values and slopes as `a_c + B·f` of coordinate `c`'s free
@@ -502,7 +502,7 @@ fn knots(boundaries: &[f64], tc: f64, min_pieces: impl Fn(f64) -> f64) -> Vec<f6
 fn transition<'a>(
     stage: &'a SpatialStage,
     t: Vec<f64>,
-    instants: Vec<SpatialInstant>,
+    instants: Vec<&'a SpatialInstant>,
     [x0, y0]: [&Piecewise; 2],
     options: &Options,
 ) -> (Transition<'a>, Vec<f64>) {
@@ -521,7 +521,7 @@ fn transition<'a>(
 fn transition_with<'a>(
     stage: &'a SpatialStage,
     t: Vec<f64>,
-    instants: Vec<SpatialInstant>,
+    instants: Vec<&'a SpatialInstant>,
     ends: Ends,
     guess: impl Fn(usize, f64) -> f64,
     options: &Options,
@@ -603,7 +603,7 @@ fn shape(
         |_| MIN_PIECES,
     );
     let instants = stage.walk_instants(walk, phase);
-    let (problem, start) = transition(stage, t, instants, pieces, options);
+    let (problem, start) = transition(stage, t, instants.iter().collect(), pieces, options);
     let x = problem.point(start)?;
     let (best, _, status) = trust_region(&problem, x, options, stop)?;
     Ok((problem.pieces(&best.p), status))
@@ -657,11 +657,8 @@ pub fn optimise_footstep_walk(
             }
         },
     );
-    let instants = walk
-        .spatial_instants()
-        .into_iter()
-        .map(|(_, i)| i)
-        .collect();
+    let instants = walk.spatial_instants();
+    let instants = instants.iter().map(|(_, i)| i).collect();
     let [x0, y0] = walk.hip_pieces();
     let (problem, start) = transition(stage, t, instants, [x0, y0], options);
     let solved = problem
@@ -679,9 +676,7 @@ pub(crate) struct Continuation {
     pub status: Status,
     /// The instants' rows active in its last QP: the next call's guess.
     pub rows: Vec<u64>,
-    /// Its instants, for its report.
-    pub instants: Vec<(Instant, SpatialInstant)>,
-    /// Their linearisations at the continuation's hip, which the SQP
+    /// The linearisations of its instants at the continuation's hip, which the SQP
     /// already holds: the report takes each instant's distance and gaps
     /// from them instead of scoring it again.
     pub linearised: Option<Rc<Vec<SpatialLinearisation>>>,
@@ -689,11 +684,13 @@ pub(crate) struct Continuation {
 
 /// Where a continuation's SQP starts: the hip it is moved from, the rows
 /// a previous answer's last QP had active (its first QP's guess), and the
-/// planned walk's instants (those past the rejoin are reused).
+/// continuation's instants (built once, for the SQP and the report) with
+/// the walk's index of the first.
 pub struct Guess<'a> {
     pub hip: &'a [Piecewise; 2],
     pub rows: &'a [u64],
-    pub(crate) instants: &'a [(Instant, SpatialInstant)],
+    pub(crate) instants: &'a [(Instant, &'a SpatialInstant)],
+    pub(crate) first_instant: usize,
 }
 
 /// A footstep walk's continuation from `t0` (docs/model.md §12,
@@ -735,10 +732,9 @@ pub(crate) fn optimise_continuation(
     });
     let moved =
         |c: usize, at: f64| reference[c].eval(at).v + quintic_return(at, t0, to, offset[c]).v;
-    let (first, instants) = walk.continuation_instants(t0, guess.instants);
-    let (times, instants): (Vec<Instant>, Vec<SpatialInstant>) = instants.into_iter().unzip();
+    let instants = guess.instants.iter().map(|(_, s)| *s).collect();
     let (mut problem, p) = transition_with(stage, t, instants, ends, moved, options);
-    problem.first_instant = first;
+    problem.first_instant = guess.first_instant;
     *problem.warm.borrow_mut() = guess.rows.to_vec();
     let solved = problem
         .point(p)
@@ -752,7 +748,6 @@ pub(crate) fn optimise_continuation(
         walk: walk.with_hip(hip),
         status,
         rows,
-        instants: times.into_iter().zip(problem.instants).collect(),
         linearised,
     })
 }
@@ -807,7 +802,13 @@ mod tests {
                 };
                 let t = knots(&walk.transition_boundaries(phase), 0.9, |_| MIN_PIECES);
                 let instants = stage.walk_instants(&walk, phase);
-                let (problem, p) = transition(&stage, t, instants, pieces, &Options::default());
+                let (problem, p) = transition(
+                    &stage,
+                    t,
+                    instants.iter().collect(),
+                    pieces,
+                    &Options::default(),
+                );
                 let n = p.len();
                 let [px, py] = problem.pieces(&p);
                 let h = 1e-6;
