@@ -24,6 +24,7 @@ use crate::plan::walk::{
     timeline, Instant, PhaseMargin, Piecewise, StepMargin, WalkMargins, WalkReport,
 };
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::OnceLock;
 
 /// A continuation's instants in time order: those its rejoin moves,
@@ -932,14 +933,16 @@ impl FootstepWalk {
     ) -> Result<WalkReport> {
         let instants = self.spatial_instants_from(t0);
         let instants: Vec<_> = instants.iter().map(|(i, s)| (*i, s)).collect();
-        self.evaluate_instants(stage, t0, (&instants, None), with_series)
+        let report = self.evaluate_instants(stage, t0, (&instants, None), with_series, None)?;
+        Ok(report.expect("a report without a flag is never abandoned"))
     }
 
     /// [`Self::evaluate_from`] on the continuation's instants, already
     /// built (they do not depend on the hip), and on their linearisations
     /// at this walk's hip when the optimiser has them: an instant then
     /// takes its distance and gaps from its linearisation (the same bits
-    /// as its score) unless a series records it.
+    /// as its score) unless a series records it. `None` when `abandoned`
+    /// was set before every instant was measured.
     pub(crate) fn evaluate_instants(
         &self,
         stage: &SpatialStage,
@@ -949,7 +952,8 @@ impl FootstepWalk {
             Option<&[SpatialLinearisation]>,
         ),
         with_series: bool,
-    ) -> Result<WalkReport> {
+        abandoned: Option<&AtomicBool>,
+    ) -> Result<Option<WalkReport>> {
         let te = self.duration();
         let mut series = with_series.then(Series::default);
         let mut actuators = Actuators {
@@ -966,10 +970,13 @@ impl FootstepWalk {
         type Score = (f64, [f64; 2], Option<Box<Measured>>);
         type Scored = (Option<Result<Sample>>, Result<Score>);
         debug_assert!(linearised.is_none_or(|l| l.len() == instants.len()));
-        let measured: Vec<Scored> = instants
+        let Some(measured): Option<Vec<Scored>> = instants
             .par_iter()
             .enumerate()
             .map(|(k, (i, inst))| {
+                if abandoned.is_some_and(|a| a.load(Ordering::Relaxed)) {
+                    return None;
+                }
                 let [x, y] = self.hip(i.t);
                 let sample = i
                     .sample
@@ -986,9 +993,12 @@ impl FootstepWalk {
                         (d, gaps, record.then(|| Box::new(m)))
                     })
                 });
-                (sample, score)
+                Some((sample, score))
             })
-            .collect();
+            .collect::<Option<_>>()
+        else {
+            return Ok(None);
+        };
         for ((i, inst), (sample, m)) in instants.iter().zip(measured) {
             if let Some(s) = sample {
                 let (joints, torques) = s?;
@@ -1117,7 +1127,7 @@ impl FootstepWalk {
                 }
             })
             .collect();
-        Ok(WalkReport {
+        Ok(Some(WalkReport {
             steps: steps.len(),
             duration: te,
             margin: WalkMargins {
@@ -1129,7 +1139,7 @@ impl FootstepWalk {
             actuators: Some(actuators),
             series,
             footsteps: Some(steps),
-        })
+        }))
     }
 }
 

@@ -283,21 +283,15 @@ pub fn replan(
         walk: continuation,
         status,
         rows,
-        linearised,
+        report,
     } = optimise_continuation(
         &reference.stage,
         moved,
-        t,
-        [from.x, from.y],
+        (t, [from.x, from.y]),
         guess,
         options,
-        stop,
-    )?;
-    let report = continuation.evaluate_instants(
-        &reference.stage,
-        t,
-        (&instants, linearised.as_deref().map(Vec::as_slice)),
         series,
+        stop,
     )?;
     let whole = &report.margin.whole;
     let capturable = whole.min > 0.0;
@@ -519,21 +513,28 @@ pub(crate) mod tests {
 
     /// A replan reports its continuation from the SQP's last
     /// linearisations: the same report, bit for bit, as evaluating the
-    /// continuation afresh, on the plan and off it.
+    /// continuation afresh, on the plan and off it, and warm-started from
+    /// that answer (which converges where it starts, so its report is the
+    /// one made beside the first step).
     #[test]
     fn a_replans_report_is_its_continuations_evaluation() {
         let r = planned();
         let t = mid_single_support(&r);
         for (dx, dv) in [(0.0, 0.0), (0.02, 0.1)] {
             let from = on_plan(&r, t, dx, dv);
-            let (out, cont) =
+            let (first, _) =
                 replan(&r, &from, None, &Options::default(), false, &|| false).unwrap();
-            let fresh = cont.evaluate_from(&r.stage, t, false).unwrap();
-            assert_eq!(
-                format!("{:?}", out.walk),
-                format!("{fresh:?}"),
-                "{dx} m off"
-            );
+            for warm in [None, Some(&first.hip)] {
+                let (out, cont) =
+                    replan(&r, &from, warm, &Options::default(), false, &|| false).unwrap();
+                let fresh = cont.evaluate_from(&r.stage, t, false).unwrap();
+                assert_eq!(
+                    format!("{:?}", out.walk),
+                    format!("{fresh:?}"),
+                    "{dx} m off, warm {}",
+                    warm.is_some()
+                );
+            }
         }
     }
 

@@ -32,6 +32,7 @@ use crate::plan::search::{grid_best, grid_search, Grid};
 use qp::Qp;
 use serde::Serialize;
 use std::cell::RefCell;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Reachability safety factor κ: legs stay below `(1 − κ)` of full stretch
 /// (0.08 mm on the default 0.8 m leg), so the knee never locks.
@@ -497,6 +498,47 @@ fn trust_region(
     Ok((x, iterations, status))
 }
 
+/// [`trust_region`] from `x` with `beside(abandoned)` on the other
+/// core: work on the start point (a continuation's report) that the
+/// first step's QP, serial, leaves that core free for. Its result is
+/// returned when the loop ends where it started, as a warm replan does
+/// after one step; `abandoned` is set once the loop evaluates a trial, and
+/// the work may then give up instead of taking the cores from the loop.
+fn trust_region_beside<R: Send>(
+    problem: &(impl Problem + Sync),
+    x: Point,
+    options: &Options,
+    stop: crate::plan::search::Stop,
+    beside: impl FnOnce(&AtomicBool) -> R + Send,
+) -> Result<(Point, Status, Option<R>)> {
+    /// The problem, flagging the first trial it evaluates.
+    struct Watched<'a, P> {
+        problem: &'a P,
+        abandoned: &'a AtomicBool,
+    }
+    impl<P: Problem> Problem for Watched<'_, P> {
+        fn point(&self, p: Vec<f64>) -> Result<Point> {
+            self.abandoned.store(true, Ordering::Relaxed);
+            self.problem.point(p)
+        }
+        fn step(&self, x: &Point, radius: f64) -> Result<(Vec<f64>, f64, String, bool)> {
+            self.problem.step(x, radius)
+        }
+    }
+    let abandoned = AtomicBool::new(false);
+    let watched = Watched {
+        problem,
+        abandoned: &abandoned,
+    };
+    let (solved, work) = rayon::join(
+        || trust_region(&watched, x, options, stop),
+        || beside(&abandoned),
+    );
+    let (best, iterations, status) = solved?;
+    let moved = iterations.iter().any(|i| i.accepted);
+    Ok((best, status, (!moved).then_some(work)))
+}
+
 /// The feasible point of `grid` nearest to `target`.
 fn nearest_feasible(map: &crate::plan::search::MarginMap, target: HipKnots) -> Option<HipKnots> {
     let mut best: Option<(f64, HipKnots)> = None;
@@ -647,4 +689,39 @@ pub fn optimise_lateral_until(
         series: o.series,
         walk: None,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Maximises `−(p − 1)²`; a step goes straight to 1.
+    struct Bowl;
+
+    impl Problem for Bowl {
+        fn point(&self, p: Vec<f64>) -> Result<Point> {
+            let objective = -(p[0] - 1.0).powi(2);
+            Ok(Point {
+                p,
+                margin: objective,
+                objective,
+            })
+        }
+        fn step(&self, x: &Point, _radius: f64) -> Result<(Vec<f64>, f64, String, bool)> {
+            let d = 1.0 - x.p[0];
+            Ok((vec![d], d * d, "Solved".to_string(), true))
+        }
+    }
+
+    #[test]
+    fn the_work_beside_the_loop_is_kept_only_where_the_loop_did_not_move() {
+        for (start, kept) in [(1.0, true), (0.9, false)] {
+            let x = Bowl.point(vec![start]).unwrap();
+            let (best, status, work) =
+                trust_region_beside(&Bowl, x, &Options::default(), &|| false, |_| start).unwrap();
+            assert_eq!(status, Status::Converged);
+            assert!((best.p[0] - 1.0).abs() < 1e-12, "{}", best.p[0]);
+            assert_eq!(work, kept.then_some(start), "from {start}");
+        }
+    }
 }

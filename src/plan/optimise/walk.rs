@@ -15,8 +15,8 @@
 
 use super::qp::Qp;
 use super::{
-    instant_row, row_key, trust_region, Options, Point, Problem, Status, HALF_PLANE, PROXIMAL,
-    REACH, REACH_MARGIN, TRUST,
+    instant_row, row_key, trust_region, trust_region_beside, Options, Point, Problem, Status,
+    HALF_PLANE, PROXIMAL, REACH, REACH_MARGIN, TRUST,
 };
 use crate::model::error::Result;
 use crate::model::spline::solve_dense_many;
@@ -24,10 +24,10 @@ use crate::motion::foot::KNOT_TOLERANCE;
 use crate::plan::footsteps::{quintic_return, FootstepWalk};
 use crate::plan::search::Stop;
 use crate::plan::spatial::{SpatialInstant, SpatialLinearisation, SpatialStage};
-use crate::plan::walk::{Instant, Phase, Piecewise, Walk, WalkSway};
+use crate::plan::walk::{Instant, Phase, Piecewise, Walk, WalkReport, WalkSway};
 use rayon::prelude::*;
-use std::cell::RefCell;
-use std::rc::Rc;
+use std::sync::atomic::AtomicBool;
+use std::sync::{Arc, Mutex, MutexGuard};
 
 /// The longest piece of a shaped transition, as a share of `T_c`.
 const PIECES_PER_PERIOD: f64 = 8.0;
@@ -56,18 +56,18 @@ struct Transition<'a> {
     options: Options,
     reach_limit: f64,
     /// The last QP's active rows.
-    warm: RefCell<Vec<u64>>,
+    warm: Mutex<Vec<u64>>,
     /// The linearisations at the points evaluated last: a point is scored
     /// from its linearisation (the same distances), so the step from it
     /// needs no second pass over the instants.
-    linearised: RefCell<Linearised>,
+    linearised: Mutex<Linearised>,
     /// The key of `instants[0]`'s rows: a continuation's instants keep
     /// their walk's index, so its rows keep their keys between replans.
     first_instant: usize,
 }
 
 /// Every instant's linearisation at a point `p`.
-type AtPoint = (Vec<f64>, Rc<Vec<SpatialLinearisation>>);
+type AtPoint = (Vec<f64>, Arc<Vec<SpatialLinearisation>>);
 
 /// The linearisations a trust-region loop asks for again: the point it
 /// steps from (kept while trials from it are rejected) and the last trial.
@@ -80,7 +80,7 @@ struct Linearised {
 impl Linearised {
     /// The linearisation at `p`, if it is one of the two kept; `p` then
     /// becomes the current point.
-    fn at(&mut self, p: &[f64]) -> Option<Rc<Vec<SpatialLinearisation>>> {
+    fn at(&mut self, p: &[f64]) -> Option<Arc<Vec<SpatialLinearisation>>> {
         if self.trial.as_ref().is_some_and(|(q, _)| q == p) {
             self.current = self.trial.take();
         }
@@ -89,6 +89,11 @@ impl Linearised {
             .filter(|(q, _)| q == p)
             .map(|(_, l)| l.clone())
     }
+}
+
+/// The value behind `m`, also after a panic elsewhere in the call.
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
 /// Cubic Hermite weights of `(v_i, s_i, v_{i+1}, s_{i+1})` for the value,
@@ -124,7 +129,7 @@ impl Transition<'_> {
 
     /// Every instant linearised at `p`, on both cores; the first error in
     /// time order.
-    fn linearise(&self, p: &[f64]) -> Result<Rc<Vec<SpatialLinearisation>>> {
+    fn linearise(&self, p: &[f64]) -> Result<Arc<Vec<SpatialLinearisation>>> {
         let [x, y] = self.pieces(p);
         let lin: Vec<Result<_>> = self
             .instants
@@ -134,7 +139,7 @@ impl Transition<'_> {
                     .linearise_at(inst, x.eval(inst.t), y.eval(inst.t))
             })
             .collect();
-        Ok(Rc::new(lin.into_iter().collect::<Result<_>>()?))
+        Ok(Arc::new(lin.into_iter().collect::<Result<_>>()?))
     }
 
     /// Free values per coordinate.
@@ -280,7 +285,7 @@ impl Problem for Transition<'_> {
         let lin = self.linearise(&p)?;
         let margin = lin.iter().map(|l| l.d).fold(f64::INFINITY, f64::min);
         let objective = margin - self.options.smoothness_weight * self.energy(&p);
-        self.linearised.borrow_mut().trial = Some((p.clone(), lin));
+        lock(&self.linearised).trial = Some((p.clone(), lin));
         Ok(Point {
             p,
             margin,
@@ -291,12 +296,12 @@ impl Problem for Transition<'_> {
     fn step(&self, x: &Point, radius: f64) -> Result<(Vec<f64>, f64, String, bool)> {
         let nf = self.free();
         let n = 2 * nf;
-        let kept = self.linearised.borrow_mut().at(&x.p);
+        let kept = lock(&self.linearised).at(&x.p);
         let lin = match kept {
             Some(lin) => lin,
             None => {
                 let lin = self.linearise(&x.p)?;
-                self.linearised.borrow_mut().current = Some((x.p.clone(), lin.clone()));
+                lock(&self.linearised).current = Some((x.p.clone(), lin.clone()));
                 lin
             }
         };
@@ -445,9 +450,9 @@ impl Problem for Transition<'_> {
                 qp.keyed_sparse_row(key(1), vec![(value(c, j), -1.0)], radius);
             }
         }
-        qp.warm = self.warm.borrow().clone();
+        qp.warm = lock(&self.warm).clone();
         let sol = qp.solve();
-        *self.warm.borrow_mut() = sol.active.clone();
+        *lock(&self.warm) = sol.active.clone();
         if !sol.usable {
             return Ok((vec![0.0; n], 0.0, sol.status, false));
         }
@@ -676,10 +681,9 @@ pub(crate) struct Continuation {
     pub status: Status,
     /// The instants' rows active in its last QP: the next call's guess.
     pub rows: Vec<u64>,
-    /// The linearisations of its instants at the continuation's hip, which the SQP
-    /// already holds: the report takes each instant's distance and gaps
-    /// from them instead of scoring it again.
-    pub linearised: Option<Rc<Vec<SpatialLinearisation>>>,
+    /// Its report, each instant's distance and gaps taken from the SQP's
+    /// linearisations at its hip instead of scored again.
+    pub report: WalkReport,
 }
 
 /// Where a continuation's SQP starts: the hip it is moved from, the rows
@@ -697,14 +701,15 @@ pub struct Guess<'a> {
 /// *Replanning*): the family on the knots from `t0` to `t_e` with the
 /// hip's value, rate and acceleration `start` at `t0` per coordinate and
 /// `guess.hip`'s rest at `t_e`, optimised from `guess.hip` moved onto
-/// `start` by [`quintic_return`] over `[t0, t0 + T_c/2]`.
+/// `start` by [`quintic_return`] over `[t0, t0 + T_c/2]`; and its report
+/// (with `series` when asked).
 pub(crate) fn optimise_continuation(
     stage: &SpatialStage,
     walk: FootstepWalk,
-    t0: f64,
-    start: [[f64; 3]; 2],
+    (t0, start): (f64, [[f64; 3]; 2]),
     guess: Guess,
     options: &Options,
+    series: bool,
     stop: Stop,
 ) -> Result<Continuation> {
     let reference = guess.hip;
@@ -735,20 +740,39 @@ pub(crate) fn optimise_continuation(
     let instants = guess.instants.iter().map(|(_, s)| *s).collect();
     let (mut problem, p) = transition_with(stage, t, instants, ends, moved, options);
     problem.first_instant = guess.first_instant;
-    *problem.warm.borrow_mut() = guess.rows.to_vec();
-    let solved = problem
-        .point(p)
-        .and_then(|x| trust_region(&problem, x, options, stop));
-    let (best, _, status) = solved.map_err(|e| walk.name_footstep(e))?;
-    let hip = problem.pieces(&best.p);
-    let linearised = problem.linearised.borrow_mut().at(&best.p);
-    let mut rows = problem.warm.into_inner();
+    *lock(&problem.warm) = guess.rows.to_vec();
+    let start = problem.point(p).map_err(|e| walk.name_footstep(e))?;
+    let walk = walk.with_hip(problem.pieces(&start.p));
+    let report_at = |walk: &FootstepWalk, p: &[f64], abandoned: Option<&AtomicBool>| {
+        let linearised = lock(&problem.linearised).at(p);
+        let linearised = linearised.as_deref().map(Vec::as_slice);
+        walk.evaluate_instants(stage, t0, (guess.instants, linearised), series, abandoned)
+    };
+    // The report at the start point beside the first step: a warm
+    // continuation ends there.
+    let at_start = start.p.clone();
+    let (best, status, early) = trust_region_beside(&problem, start, options, stop, |abandoned| {
+        report_at(&walk, &at_start, Some(abandoned))
+    })
+    .map_err(|e| walk.name_footstep(e))?;
+    let (walk, report) = match early.transpose()?.flatten() {
+        Some(report) => (walk, report),
+        None => {
+            let walk = walk.with_hip(problem.pieces(&best.p));
+            let report = report_at(&walk, &best.p, None)?;
+            (
+                walk,
+                report.expect("a report without a flag is never abandoned"),
+            )
+        }
+    };
+    let mut rows = problem.warm.into_inner().unwrap_or_else(|e| e.into_inner());
     rows.retain(|&k| instant_row(k));
     Ok(Continuation {
-        walk: walk.with_hip(hip),
+        walk,
         status,
         rows,
-        linearised,
+        report,
     })
 }
 
