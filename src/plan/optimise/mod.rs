@@ -417,6 +417,11 @@ fn row_key(kind: u64, i: usize, j: usize) -> u64 {
     ((i as u64) << 20) | (kind << 16) | j as u64
 }
 
+/// The instant and half-plane of a half-plane row's key.
+fn half_plane_of(key: u64) -> Option<(usize, usize)> {
+    ((key >> 16) & 0xf == HALF_PLANE).then_some(((key >> 20) as usize, (key & 0xffff) as usize))
+}
+
 /// Whether a row belongs to an instant (a half-plane or a leg's reach),
 /// not to a variable's bound.
 fn instant_row(key: u64) -> bool {

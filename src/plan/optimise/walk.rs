@@ -15,8 +15,8 @@
 
 use super::qp::Qp;
 use super::{
-    instant_row, row_key, trust_region, trust_region_beside, Options, Point, Problem, Status,
-    HALF_PLANE, PROXIMAL, REACH, REACH_MARGIN, TRUST,
+    half_plane_of, instant_row, row_key, trust_region, trust_region_beside, Options, Point,
+    Problem, Status, HALF_PLANE, PROXIMAL, REACH, REACH_MARGIN, TRUST,
 };
 use crate::model::error::Result;
 use crate::model::spline::solve_dense_many;
@@ -697,6 +697,27 @@ pub struct Guess<'a> {
     pub(crate) first_instant: usize,
 }
 
+/// How far apart (m) the start point's gaps at the previous answer's
+/// active half-planes may be for the start to count as that answer's
+/// optimum. Measured on the quarter turn's warm replans: 0.5–1.6 µm where
+/// the first step finds no gain, 0.1–2 mm where the loop takes a step.
+const BALANCED: f64 = 1e-5;
+
+/// Whether the linearisation `lin` (its first instant keyed
+/// `first_instant`) holds the half-planes of `rows` at gaps within
+/// [`BALANCED`] of each other: the start is then (nearly) the vertex of the
+/// QP those rows came from, and the first step is expected to end the loop.
+fn balanced(lin: &[SpatialLinearisation], first_instant: usize, rows: &[u64]) -> bool {
+    let gaps = rows.iter().filter_map(|&k| {
+        let (i, j) = half_plane_of(k)?;
+        Some(lin.get(i.checked_sub(first_instant)?)?.gaps.get(j)?.0)
+    });
+    let (lo, hi) = gaps.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), g| {
+        (lo.min(g), hi.max(g))
+    });
+    hi - lo <= BALANCED
+}
+
 /// A footstep walk's continuation from `t0` (docs/model.md §12,
 /// *Replanning*): the family on the knots from `t0` to `t_e` with the
 /// hip's value, rate and acceleration `start` at `t0` per coordinate and
@@ -748,10 +769,18 @@ pub(crate) fn optimise_continuation(
         let linearised = linearised.as_deref().map(Vec::as_slice);
         walk.evaluate_instants(stage, t0, (guess.instants, linearised), series, abandoned)
     };
-    // The report at the start point beside the first step: a warm
-    // continuation ends there.
+    // The report at the start point beside the first step when the loop
+    // is expected to end there: the start balances the previous answer's
+    // rows. Otherwise the report would only slow the loop's first QP
+    // (two busy cores run each slower here) and be thrown away.
     let at_start = start.p.clone();
+    let expected = lock(&problem.linearised)
+        .at(&start.p)
+        .is_some_and(|lin| balanced(&lin, guess.first_instant, guess.rows));
     let (best, status, early) = trust_region_beside(&problem, start, options, stop, |abandoned| {
+        if !expected {
+            return Ok(None);
+        }
         report_at(&walk, &at_start, Some(abandoned))
     })
     .map_err(|e| walk.name_footstep(e))?;
