@@ -417,15 +417,20 @@ fn row_key(kind: u64, i: usize, j: usize) -> u64 {
     ((i as u64) << 20) | (kind << 16) | j as u64
 }
 
+/// The kind of a row from its key.
+fn row_kind(key: u64) -> u64 {
+    (key >> 16) & 0xf
+}
+
 /// The instant and half-plane of a half-plane row's key.
 fn half_plane_of(key: u64) -> Option<(usize, usize)> {
-    ((key >> 16) & 0xf == HALF_PLANE).then_some(((key >> 20) as usize, (key & 0xffff) as usize))
+    (row_kind(key) == HALF_PLANE).then_some(((key >> 20) as usize, (key & 0xffff) as usize))
 }
 
 /// Whether a row belongs to an instant (a half-plane or a leg's reach),
 /// not to a variable's bound.
 fn instant_row(key: u64) -> bool {
-    matches!((key >> 16) & 0xf, HALF_PLANE | REACH)
+    matches!(row_kind(key), HALF_PLANE | REACH)
 }
 
 /// One problem of the trust-region loop: the objective at a point and the

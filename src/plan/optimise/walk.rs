@@ -704,9 +704,10 @@ pub struct Guess<'a> {
 const BALANCED: f64 = 1e-5;
 
 /// Whether the linearisation `lin` (its first instant keyed
-/// `first_instant`) holds the half-planes of `rows` at gaps within
-/// [`BALANCED`] of each other: the start is then (nearly) the vertex of the
-/// QP those rows came from, and the first step is expected to end the loop.
+/// `first_instant`) holds the half-planes of `rows`, at least one, at gaps
+/// within [`BALANCED`] of each other: the start is then (nearly) the vertex
+/// of the QP those rows came from, and the first step is expected to end
+/// the loop.
 fn balanced(lin: &[SpatialLinearisation], first_instant: usize, rows: &[u64]) -> bool {
     let gaps = rows.iter().filter_map(|&k| {
         let (i, j) = half_plane_of(k)?;
@@ -715,7 +716,7 @@ fn balanced(lin: &[SpatialLinearisation], first_instant: usize, rows: &[u64]) ->
     let (lo, hi) = gaps.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), g| {
         (lo.min(g), hi.max(g))
     });
-    hi - lo <= BALANCED
+    lo <= hi && hi - lo <= BALANCED
 }
 
 /// A footstep walk's continuation from `t0` (docs/model.md §12,
@@ -764,31 +765,36 @@ pub(crate) fn optimise_continuation(
     *lock(&problem.warm) = guess.rows.to_vec();
     let start = problem.point(p).map_err(|e| walk.name_footstep(e))?;
     let walk = walk.with_hip(problem.pieces(&start.p));
-    let report_at = |walk: &FootstepWalk, p: &[f64], abandoned: Option<&AtomicBool>| {
-        let linearised = lock(&problem.linearised).at(p);
-        let linearised = linearised.as_deref().map(Vec::as_slice);
+    let report_at = |walk: &FootstepWalk,
+                     linearised: Option<&[SpatialLinearisation]>,
+                     abandoned: Option<&AtomicBool>| {
         walk.evaluate_instants(stage, t0, (guess.instants, linearised), series, abandoned)
     };
     // The report at the start point beside the first step when the loop
     // is expected to end there: the start balances the previous answer's
     // rows. Otherwise the report would only slow the loop's first QP
     // (two busy cores run each slower here) and be thrown away.
-    let at_start = start.p.clone();
-    let expected = lock(&problem.linearised)
-        .at(&start.p)
-        .is_some_and(|lin| balanced(&lin, guess.first_instant, guess.rows));
+    let at_start = lock(&problem.linearised).at(&start.p);
+    let expected = at_start
+        .as_deref()
+        .is_some_and(|lin| balanced(lin, guess.first_instant, guess.rows));
     let (best, status, early) = trust_region_beside(&problem, start, options, stop, |abandoned| {
         if !expected {
             return Ok(None);
         }
-        report_at(&walk, &at_start, Some(abandoned))
+        report_at(
+            &walk,
+            at_start.as_deref().map(Vec::as_slice),
+            Some(abandoned),
+        )
     })
     .map_err(|e| walk.name_footstep(e))?;
     let (walk, report) = match early.transpose()?.flatten() {
         Some(report) => (walk, report),
         None => {
             let walk = walk.with_hip(problem.pieces(&best.p));
-            let report = report_at(&walk, &best.p, None)?;
+            let linearised = lock(&problem.linearised).at(&best.p);
+            let report = report_at(&walk, linearised.as_deref().map(Vec::as_slice), None)?;
             (
                 walk,
                 report.expect("a report without a flag is never abandoned"),
